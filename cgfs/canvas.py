@@ -1,0 +1,76 @@
+"""The canvas: a float image, its one quantization to bytes, and PNG files.
+
+Every renderer (both cgfs backends and the Mitsuba reference) produces the
+same kind of array: shape ``(height, width, 3)``, float64, row 0 at the top,
+values in "colour x intensity" units where 255 is full brightness and values
+above it are allowed.  :func:`quantize` is the only way that becomes bytes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CgfsError
+
+
+def new_canvas(width: int, height: int) -> np.ndarray:
+    """A black float canvas of ``height`` rows and ``width`` columns."""
+    return np.zeros((height, width, 3), dtype=np.float64)
+
+
+def quantize(image: np.ndarray) -> np.ndarray:
+    """Float canvas to 8-bit RGB: clamp to [0, 255], round half to even.
+
+    This is what a browser's ``Uint8ClampedArray`` does with the values the
+    official demos store in it, so it reproduces their canvases byte for
+    byte.  NaN, should one ever appear, becomes 0 as it does there.
+    """
+    image = np.asarray(image, dtype=np.float64)
+    clamped = np.clip(np.nan_to_num(image, nan=0.0), 0.0, 255.0)
+    return np.rint(clamped).astype(np.uint8)
+
+
+def write_png(path: str | Path, pixels: np.ndarray) -> Path:
+    """Write 8-bit RGB ``pixels`` to ``path`` atomically.
+
+    The file appears complete or not at all: it is written beside the target
+    and renamed into place, so a failure never leaves half an image behind.
+    """
+    from PIL import Image as PILImage
+
+    path = Path(path)
+    pixels = np.asarray(pixels)
+    if pixels.dtype != np.uint8 or pixels.ndim != 3 or pixels.shape[2] != 3:
+        raise ValueError(f"write_png needs an (H, W, 3) uint8 array, got {pixels.dtype} {pixels.shape}")
+    if path.suffix.lower() != ".png":
+        raise CgfsError(f"{path}: output must be a .png file")
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise CgfsError(f"{path}: output folder {str(directory)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            PILImage.fromarray(pixels).save(f, format="PNG")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_png(path: str | Path) -> np.ndarray:
+    """Read a PNG (or any image Pillow knows) as an ``(H, W, 3)`` uint8 array."""
+    from PIL import Image as PILImage, UnidentifiedImageError
+
+    path = Path(path)
+    try:
+        with PILImage.open(path) as im:
+            return np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
+    except FileNotFoundError:
+        raise CgfsError(f"{path}: no such image file") from None
+    except (UnidentifiedImageError, OSError) as exc:
+        raise CgfsError(f"{path}: not a readable image ({exc.__class__.__name__})") from None

@@ -1,0 +1,113 @@
+"""One entry point for rendering: scene + options + backend -> :class:`Rendering`.
+
+Both backends return the same float canvas convention (see
+:mod:`cgfs.canvas`); :class:`Rendering` wraps it with its 8-bit
+quantization, shows itself inline in Jupyter and converts to numpy.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .canvas import quantize, write_png
+from .errors import OptionsError
+from .options import RenderOptions, resolve_options
+from .scene import Scene
+
+#: The renderers cgfs ships: ``listing`` is the chapter transcribed,
+#: ``fast`` its vectorized twin with bit-identical 8-bit output.
+BACKENDS = ("fast", "listing")
+
+
+def render_canvas(
+    scene: Scene,
+    options: RenderOptions,
+    backend: str = "fast",
+    progress: Callable[[int, int], None] | None = None,
+) -> np.ndarray:
+    """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``."""
+    if backend == "listing":
+        from . import listing
+
+        return listing.render(scene, options, progress=progress)
+    if backend == "fast":
+        from . import fast
+
+        return fast.render(scene, options)
+    raise OptionsError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+
+
+@dataclass(frozen=True)
+class Rendering:
+    """A rendered image, with what produced it.
+
+    ``np.asarray(rendering)`` gives the 8-bit RGB pixels; ``canvas`` holds
+    the float values before quantization.  In Jupyter it displays inline.
+    """
+
+    scene: Scene
+    options: RenderOptions
+    backend: str
+    canvas: np.ndarray = field(repr=False)
+    seconds: float
+
+    @property
+    def pixels(self) -> np.ndarray:
+        """The 8-bit RGB image, ``(H, W, 3)`` uint8 (see :func:`cgfs.canvas.quantize`)."""
+        return quantize(self.canvas)
+
+    def __array__(self, dtype=None, copy=None):
+        pixels = self.pixels
+        return pixels if dtype is None else pixels.astype(dtype)
+
+    def save(self, path: str | Path) -> Path:
+        """Write the image as PNG, atomically; returns the path."""
+        return write_png(path, self.pixels)
+
+    def _repr_png_(self) -> bytes:
+        from PIL import Image as PILImage
+
+        buffer = io.BytesIO()
+        PILImage.fromarray(self.pixels).save(buffer, format="PNG")
+        return buffer.getvalue()
+
+
+def render(
+    scene: Scene,
+    options: RenderOptions | None = None,
+    *,
+    backend: str = "fast",
+    progress: Callable[[int, int], None] | None = None,
+    **overrides,
+) -> Rendering:
+    """Render a scene.
+
+    Parameters
+    ----------
+    scene : Scene
+        From :func:`cgfs.load_scene` or built in Python.
+    options : RenderOptions, optional
+        Complete options; if omitted they are resolved from the scene file's
+        defaults and ``overrides`` (e.g. ``recursion_depth=1``).
+    backend : {"fast", "listing"}
+        Which renderer to use; both give the same 8-bit image.
+    progress : callable, optional
+        ``progress(done, total)``; the listing backend reports per column.
+
+    Returns
+    -------
+    Rendering
+    """
+    if options is None:
+        options = resolve_options(scene, **overrides)
+    elif overrides:
+        raise OptionsError("pass either complete options or keyword overrides, not both")
+    start = time.perf_counter()
+    canvas = render_canvas(scene, options, backend, progress)
+    return Rendering(scene, options, backend, canvas, time.perf_counter() - start)
