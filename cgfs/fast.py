@@ -1,0 +1,251 @@
+"""The fast backend: the listings vectorized over all rays with numpy.
+
+Same scene, same options, same 8-bit output as :mod:`cgfs.listing`, bit for
+bit.  That holds because every floating-point operation below is the one the
+listing performs, in the same order, on float64: IEEE 754 makes ``+ - * /``
+and ``sqrt`` exact-rounded, so numpy elementwise gives the listing's bits.
+Two traps are avoided on purpose:
+
+* no ``@``, ``einsum`` or ``sum``: dot products are written out
+  ``a0*b0 + a1*b1 + a2*b2`` in the listing's order;
+* ``np.float_power`` instead of ``np.power``: on AVX-512 machines numpy's
+  ``power`` uses a SIMD approximation that differs from C's ``pow`` (the
+  listing's ``math.pow``) in the last bit for about 4% of inputs.
+
+Reflections are traced without recursion: a forward pass follows the
+reflective rays level by level, keeping each level's local colour and ``r``;
+a backward pass then mixes ``local * (1 - r) + reflected * r`` from the
+deepest level up, which is exactly the order in which listing 4.4's
+recursion returns.  Rays are processed in chunks, in parallel threads
+(numpy releases the GIL inside its loops).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from .options import RenderOptions
+from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
+
+INF = math.inf
+
+#: Rays per chunk: large enough to amortize numpy's per-call cost, small
+#: enough for a chunk's working set to stay in cache.
+CHUNK_RAYS = 65536
+
+
+# ---- vectors are (3, n) arrays: one contiguous row per component ----
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _length(v: np.ndarray) -> np.ndarray:
+    return np.sqrt(_dot(v, v))
+
+
+def _column(v) -> np.ndarray:
+    """A scene vector as a (3, 1) array, to broadcast against (3, n) ones."""
+    return np.asarray(v, dtype=np.float64).reshape(3, 1)
+
+
+class _SceneArrays:
+    """The scene's spheres and lights as arrays, indexed by sphere id."""
+
+    def __init__(self, scene: Scene):
+        self.spheres = scene.spheres
+        self.centers = np.array([s.center for s in scene.spheres], dtype=np.float64).reshape(-1, 3).T.copy()
+        self.colors = np.array([s.color for s in scene.spheres], dtype=np.float64).reshape(-1, 3).T.copy()
+        self.specular = np.array([s.specular for s in scene.spheres], dtype=np.float64)
+        self.reflective = np.array([s.reflective for s in scene.spheres], dtype=np.float64)
+        self.lights = scene.lights
+        self.background = _column(scene.background)
+
+
+# ---- IntersectRaySphere and ClosestIntersection (listing 4.1) ----
+
+
+def _roots(O: np.ndarray, D: np.ndarray, a: np.ndarray, center: np.ndarray, radius: float):
+    """The roots of the rays that meet one sphere.
+
+    Returns ``(idx, t1, t2)``: the indices of the rays whose discriminant is
+    not negative, and their two roots.  Every other ray's roots are
+    ``(inf, inf)``, which no interval test accepts as better than infinity.
+    ``a = <D, D>`` is passed in: it does not depend on the sphere, and
+    computing it once gives the same bits as computing it per sphere.
+    """
+    CO = O - center
+    b = 2 * _dot(CO, D)
+    c = _dot(CO, CO) - radius * radius
+    discriminant = b * b - 4 * a * c
+    idx = np.flatnonzero(discriminant >= 0)
+    if idx.size < discriminant.size:
+        a = np.broadcast_to(a, discriminant.shape)
+        b, a, discriminant = b[idx], a[idx], discriminant[idx]
+    root = np.sqrt(discriminant)
+    two_a = 2 * a
+    t1 = (-b + root) / two_a
+    t2 = (-b - root) / two_a
+    return idx, t1, t2
+
+
+def _closest_intersection(O, D, t_min, t_max, sa: _SceneArrays, options: RenderOptions):
+    """Per ray: the id of the nearest sphere hit (-1 for none) and its ``t``."""
+    n = np.broadcast_shapes(O.shape, D.shape)[1]
+    closest_t = np.full(n, INF)
+    closest_id = np.full(n, -1, dtype=np.intp)
+    a = _dot(D, D)
+    contains = options.interval.contains
+    for k, sphere in enumerate(sa.spheres):
+        idx, t1, t2 = _roots(O, D, a, sa.centers[:, k : k + 1], sphere.radius)
+        for t in (t1, t2):
+            better = contains(t, t_min, t_max) & (t < closest_t[idx])
+            where = idx[better]
+            closest_t[where] = t[better]
+            closest_id[where] = k
+    return closest_id, closest_t
+
+
+def _blocked(O, D, t_min, t_max, sa: _SceneArrays, options: RenderOptions) -> np.ndarray:
+    """Per shadow ray: whether ClosestIntersection would find any sphere.
+
+    The listing keeps a root when it lies in the interval and is below the
+    best so far, which starts at infinity; so a ray is blocked exactly when
+    some finite root lies in the interval.
+    """
+    blocked = np.zeros(np.broadcast_shapes(O.shape, D.shape)[1], dtype=bool)
+    a = _dot(D, D)
+    contains = options.interval.contains
+    for k, sphere in enumerate(sa.spheres):
+        idx, t1, t2 = _roots(O, D, a, sa.centers[:, k : k + 1], sphere.radius)
+        for t in (t1, t2):
+            blocked[idx[contains(t, t_min, t_max) & (t < INF)]] = True
+    return blocked
+
+
+# ---- ComputeLighting with the shadow check (listing 4.3) ----
+
+
+def _compute_lighting(P, N, V, s, sa: _SceneArrays, options: RenderOptions) -> np.ndarray:
+    i = np.zeros(P.shape[1])
+    length_N = _length(N)
+    length_V = _length(V)
+    has_specular = s != NO_SPECULAR
+    for light in sa.lights:
+        if isinstance(light, AmbientLight):
+            i += light.intensity
+            continue
+
+        if isinstance(light, PointLight):
+            L = _column(light.position) - P
+            t_max = 1.0
+        else:
+            L = _column(light.direction)  # the same for every ray: broadcast
+            t_max = INF
+
+        # Shadow check
+        lit = ~_blocked(P, L, options.shadow_epsilon, t_max, sa, options)
+
+        # Diffuse
+        L = np.broadcast_to(L, P.shape)
+        n_dot_l = _dot(N, L)
+        m = np.flatnonzero(lit & (n_dot_l > 0))
+        i[m] = i[m] + light.intensity * n_dot_l[m] / (length_N[m] * _length(L[:, m]))
+
+        # Specular
+        m = np.flatnonzero(lit & has_specular)
+        Lm, Nm = L[:, m], N[:, m]
+        R = 2 * _dot(Nm, Lm) * Nm - Lm
+        r_dot_v = _dot(R, V[:, m])
+        shine = r_dot_v > 0
+        m = m[shine]
+        base = r_dot_v[shine] / (_length(R[:, shine]) * length_V[m])
+        i[m] = i[m] + light.intensity * np.float_power(base, s[m])
+    return i
+
+
+# ---- TraceRay with reflections (listing 4.4), unrolled ----
+
+
+def _trace_rays(O, D, recursion_depth: int, sa: _SceneArrays, options: RenderOptions) -> np.ndarray:
+    """Colours ``(3, n)`` of rays ``O + t D`` traced from ``t_min = 1`` (the projection plane)."""
+    # ---- Forward: follow reflective rays level by level ----
+    levels = []  # per level: (colours of its rays, indices of rays that reflect, their r)
+    t_min = 1.0
+    depth = recursion_depth
+    while True:
+        closest_id, closest_t = _closest_intersection(O, D, t_min, INF, sa, options)
+        hit = np.flatnonzero(closest_id >= 0)
+        colors = np.empty(D.shape)
+        colors[...] = sa.background
+
+        ids = closest_id[hit]
+        Dh = D[:, hit]
+        Oh = O[:, hit] if O.shape[1] > 1 else O
+        P = Oh + closest_t[hit] * Dh
+        N = P - sa.centers[:, ids]
+        N = (1.0 / _length(N)) * N
+        V = -Dh
+        lighting = _compute_lighting(P, N, V, sa.specular[ids], sa, options)
+        colors[:, hit] = lighting * sa.colors[:, ids]
+
+        r = sa.reflective[ids]
+        reflects = np.flatnonzero(r > 0) if depth > 0 else hit[:0]
+        levels.append((colors, hit[reflects], r[reflects]))
+        if reflects.size == 0:
+            break
+
+        # Reflected rays leave P along ReflectRay(-D, N)
+        Vr, Nr = V[:, reflects], N[:, reflects]
+        O = P[:, reflects]
+        D = 2 * _dot(Nr, Vr) * Nr - Vr
+        t_min = options.reflection_epsilon
+        depth -= 1
+
+    # ---- Backward: mix local and reflected colours, deepest level first ----
+    reflected = None
+    for colors, reflecting, r in reversed(levels):
+        if reflected is not None:
+            colors[:, reflecting] = (1 - r) * colors[:, reflecting] + r * reflected
+        reflected = colors
+    return reflected
+
+
+def _primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
+    """CanvasToViewport for every pixel, ``(3, H*W)`` in screen order (row 0 at the top)."""
+    width, height = options.width, options.height
+    x = np.arange(width) - width / 2  # canvas x of each screen column
+    y = height / 2 - np.arange(height) - 1  # canvas y of each screen row (PutPixel inverted)
+    D = np.empty((3, height, width))
+    D[0] = (x * scene.viewport_width / width)[None, :]
+    D[1] = (y * scene.viewport_height / height)[:, None]
+    D[2] = scene.projection_distance
+    return D.reshape(3, -1)
+
+
+def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:
+    """Render ``scene``: the float canvas ``(H, W, 3)``, as :func:`cgfs.listing.render` gives."""
+    sa = _SceneArrays(scene)
+    D = _primary_directions(scene, options)
+    O = _column(scene.camera_position)
+    out = np.empty_like(D)
+
+    def work(start: int) -> None:
+        stop = min(start + CHUNK_RAYS, D.shape[1])
+        out[:, start:stop] = _trace_rays(O, D[:, start:stop], options.recursion_depth, sa, options)
+
+    starts = range(0, D.shape[1], CHUNK_RAYS)
+    workers = threads or min(len(starts), os.cpu_count() or 1)
+    with np.errstate(all="ignore"):
+        if workers <= 1:
+            for start in starts:
+                work(start)
+        else:
+            with ThreadPoolExecutor(max_workers=workers) as pool:
+                list(pool.map(work, starts))
+    return out.reshape(3, options.height, options.width).transpose(1, 2, 0).copy()
