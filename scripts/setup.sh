@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Set up cgfs on a fresh machine: a virtual environment in .venv with the
+# package (editable) and its test tools, plus a libLLVM that Mitsuba's LLVM
+# variants can use. Safe to run again: it only does what is missing.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+say() { echo "setup: $*" >&2; }
+
+# ---- Python ----
+python="${PYTHON:-python3}"
+if ! "$python" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
+    say "cgfs needs Python >= 3.11; '$python' is $("$python" --version 2>&1 || echo missing)"
+    exit 1
+fi
+
+# ---- Virtual environment and the package ----
+if [ ! -x .venv/bin/python ]; then
+    say "creating .venv"
+    "$python" -m venv .venv
+fi
+stamp=.venv/.cgfs-installed
+want="$(sha256sum pyproject.toml | cut -d' ' -f1)"
+if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    say "installing cgfs and its dependencies into .venv"
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+    echo "$want" > "$stamp"
+fi
+
+# ---- libLLVM for Mitsuba's LLVM variants ----
+# Dr.Jit's LLVM backend needs libLLVM >= 16; Debian bookworm's default 15
+# aborts the process. Mitsuba falls back to scalar_rgb without it (slower).
+have_llvm() {
+    local f
+    for f in /usr/lib/*/libLLVM*.so* /usr/lib/libLLVM*.so* /usr/lib64/libLLVM*.so*; do
+        [[ "$f" =~ libLLVM(-|\.so\.)(1[6-9]|[2-9][0-9]) ]] && return 0
+    done
+    return 1
+}
+if ! have_llvm; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        say "installing libllvm19 for Mitsuba's LLVM backend"
+        if ! { apt-get install -y -qq libllvm19 >/dev/null 2>&1 \
+               || { apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq libllvm19 >/dev/null 2>&1; }; }; then
+            say "could not install libllvm19; the Mitsuba cross-check will use scalar_rgb"
+        fi
+    else
+        say "no libLLVM >= 16 found (install libllvm19 or set DRJIT_LIBLLVM_PATH); the Mitsuba cross-check will use scalar_rgb"
+    fi
+fi
