@@ -1,0 +1,84 @@
+"""The fast backend reproduces the listing backend bit for bit."""
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import cgfs
+from cgfs import AmbientLight, DirectionalLight, PointLight, RenderOptions, Scene, Sphere
+
+from .paths import SHIPPED_SCENES
+
+
+def both(scene, options):
+    fast = cgfs.render(scene, options, backend="fast")
+    listing = cgfs.render(scene, options, backend="listing")
+    return fast, listing
+
+
+@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
+def test_shipped_scenes_agree_for_every_setting(path):
+    scene = cgfs.load_scene(path)
+    for interval, epsilon, depth in itertools.product(["closed", "open"], [0.0, 0.001], range(6)):
+        options = cgfs.resolve_options(
+            scene, width=48, height=40, interval=interval, shadow_epsilon=epsilon,
+            reflection_epsilon=epsilon or 0.001, recursion_depth=depth,
+        )
+        fast, listing = both(scene, options)
+        assert np.array_equal(fast.pixels, listing.pixels), (interval, epsilon, depth)
+        assert np.array_equal(fast.canvas, listing.canvas), (interval, epsilon, depth)
+
+
+@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
+def test_shipped_scenes_agree_at_their_own_size(path):
+    scene = cgfs.load_scene(path)
+    options = cgfs.resolve_options(scene, width=150, height=150)
+    fast, listing = both(scene, options)
+    assert np.array_equal(fast.canvas, listing.canvas)
+
+
+# ---- randomized scenes ----
+
+coordinate = st.floats(-6, 6, allow_nan=False, width=64)
+vec = st.tuples(coordinate, coordinate, coordinate)
+channel = st.floats(0, 255, allow_nan=False)
+colour = st.tuples(channel, channel, channel)
+
+sphere = st.builds(
+    Sphere,
+    center=st.tuples(coordinate, coordinate, st.floats(-2, 12)),
+    radius=st.floats(0.1, 4),
+    color=colour,
+    specular=st.sampled_from([-1.0, 0.0, 1.0, 10.0, 500.0]) | st.floats(0.5, 200),
+    reflective=st.sampled_from([0.0, 1.0]) | st.floats(0, 1),
+)
+light = st.one_of(
+    st.builds(AmbientLight, st.floats(0, 1)),
+    st.builds(PointLight, st.floats(0, 1), vec),
+    st.builds(DirectionalLight, st.floats(0, 1), vec.filter(lambda v: any(v))),
+)
+scenes = st.builds(
+    Scene,
+    spheres=st.lists(sphere, min_size=1, max_size=5).map(tuple),
+    lights=st.lists(light, min_size=0, max_size=4).map(tuple),
+    background=colour,
+    camera_position=st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)),
+)
+options = st.builds(
+    RenderOptions,
+    width=st.integers(1, 13),
+    height=st.integers(1, 11),
+    recursion_depth=st.integers(0, 5),
+    shadow_epsilon=st.sampled_from([0.0, 0.001]) | st.floats(0, 0.5),
+    reflection_epsilon=st.sampled_from([0.0, 0.001]) | st.floats(0, 0.5),
+    interval=st.sampled_from(["closed", "open"]),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(scene=scenes, options=options)
+def test_random_scenes_agree(scene, options):
+    fast, listing = both(scene, options)
+    assert np.array_equal(fast.canvas, listing.canvas)

@@ -1,0 +1,53 @@
+"""Pixel-exact conformance with the official online demos' canvases.
+
+The canvases in ``tests/golden`` were produced by the demos' own code; the
+demos compare strictly, so the scenes are rendered with the open interval.
+"""
+
+import numpy as np
+import pytest
+
+import cgfs
+
+from .paths import GOLDEN_DIR, SCENES_DIR
+
+CASES = [
+    ("official-shadows-demo", dict(shadow_epsilon=0.001), "demo-shadows-eps0.001"),
+    ("official-shadows-demo", dict(shadow_epsilon=0.0), "demo-shadows-eps0"),
+    ("official-reflections-demo", dict(recursion_depth=0), "demo-reflections-r0"),
+    ("official-reflections-demo", dict(recursion_depth=3), "demo-reflections-r3"),
+]
+
+
+def render_case(scene_name, overrides, backend):
+    scene = cgfs.load_scene(SCENES_DIR / f"{scene_name}.toml")
+    options = cgfs.resolve_options(scene, **overrides)
+    assert options.interval is cgfs.Interval.OPEN and (options.width, options.height) == (600, 600)
+    return cgfs.render(scene, options, backend=backend).pixels
+
+
+def assert_same_canvas(got, golden_name):
+    golden = cgfs.read_png(GOLDEN_DIR / f"{golden_name}.png")
+    differing = (got != golden).any(axis=2)
+    assert not differing.any(), f"{differing.sum()} pixels differ from {golden_name}, first at {np.argwhere(differing)[0]}"
+
+
+@pytest.mark.parametrize("backend", ["fast", "listing"])
+@pytest.mark.parametrize("scene_name, overrides, golden_name", CASES, ids=[c[2] for c in CASES])
+def test_matches_official_demo(scene_name, overrides, golden_name, backend):
+    assert_same_canvas(render_case(scene_name, overrides, backend), golden_name)
+
+
+def test_golden_canvases_are_distinct():
+    """The comparisons above can fail: the four canvases differ from each other."""
+    canvases = [cgfs.read_png(GOLDEN_DIR / f"{c[2]}.png") for c in CASES]
+    for i in range(len(canvases)):
+        for j in range(i + 1, len(canvases)):
+            assert (canvases[i] != canvases[j]).any(axis=2).mean() > 0.01
+
+
+def test_closed_interval_does_not_reproduce_the_acne_demo():
+    scene = cgfs.load_scene(SCENES_DIR / "official-shadows-demo.toml")
+    got = cgfs.render(scene, shadow_epsilon=0.0, interval="closed").pixels
+    golden = cgfs.read_png(GOLDEN_DIR / "demo-shadows-eps0.png")
+    assert (got != golden).any(axis=2).mean() > 0.05  # about 7%
