@@ -70,68 +70,105 @@ class _SceneArrays:
 # ---- IntersectRaySphere and ClosestIntersection (listing 4.1) ----
 
 
-def _roots(O: np.ndarray, D: np.ndarray, a: np.ndarray, center: np.ndarray, radius: float):
+def _origin_terms(O: np.ndarray, sa: _SceneArrays) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per sphere, the parts of IntersectRaySphere that depend on the origin only.
+
+    ``CO = O - center`` and ``c = <CO, CO> - r^2`` are the same for every ray
+    leaving ``O``, so the shadow rays of all lights share them.
+    """
+    terms = []
+    for k, sphere in enumerate(sa.spheres):
+        CO = O - sa.centers[:, k : k + 1]
+        terms.append((CO, _dot(CO, CO) - sphere.radius * sphere.radius))
+    return terms
+
+
+class _Directions:
+    """Ray directions ``D`` with the parts of IntersectRaySphere that depend on ``D`` only.
+
+    ``a = <D, D>``, ``4 a`` and ``2 a`` are the same for every sphere;
+    computing them once gives the same bits as computing them per sphere.
+    """
+
+    def __init__(self, D: np.ndarray):
+        self.D = D
+        self.a = _dot(D, D)
+        self.four_a = 4 * self.a
+        self.two_a = 2 * self.a
+        self.has_zero = not np.all(self.a != 0)  # D = 0 somewhere: such a ray meets nothing
+
+
+def _roots(CO: np.ndarray, c: np.ndarray, rays: _Directions):
     """The roots of the rays that meet one sphere.
 
     Returns ``(idx, t1, t2)``: the indices of the rays whose discriminant is
-    not negative, and their two roots.  Every other ray's roots are
+    not negative (and whose direction is not zero), and their two roots.  Every other ray's roots are
     ``(inf, inf)``, which no interval test accepts as better than infinity.
-    ``a = <D, D>`` is passed in: it does not depend on the sphere, and
-    computing it once gives the same bits as computing it per sphere.
     """
-    CO = O - center
-    b = 2 * _dot(CO, D)
-    c = _dot(CO, CO) - radius * radius
-    discriminant = b * b - 4 * a * c
-    idx = np.flatnonzero(discriminant >= 0)
+    b = 2 * _dot(CO, rays.D)
+    discriminant = b * b - rays.four_a * c
+    meets = discriminant >= 0
+    if rays.has_zero:
+        meets &= rays.a != 0
+    idx = np.flatnonzero(meets)
+    two_a = rays.two_a
     if idx.size < discriminant.size:
-        a = np.broadcast_to(a, discriminant.shape)
-        b, a, discriminant = b[idx], a[idx], discriminant[idx]
+        b, discriminant = b[idx], discriminant[idx]
+        if two_a.size > 1:
+            two_a = two_a[idx]
     root = np.sqrt(discriminant)
-    two_a = 2 * a
     t1 = (-b + root) / two_a
     t2 = (-b - root) / two_a
     return idx, t1, t2
 
 
-def _closest_intersection(O, D, t_min, t_max, sa: _SceneArrays, options: RenderOptions):
-    """Per ray: the id of the nearest sphere hit (-1 for none) and its ``t``."""
-    n = np.broadcast_shapes(O.shape, D.shape)[1]
+def _ray_count(terms, rays: _Directions) -> int:
+    return max(rays.D.shape[1], *(CO.shape[1] for CO, _ in terms))
+
+
+def _closest_intersection(terms, rays: _Directions, t_min, t_max, options: RenderOptions):
+    """Per ray: the id of the nearest sphere hit (-1 for none) and its ``t``.
+
+    The listing tests ``t1`` and then ``t2`` against the best so far.  As
+    ``t2 <= t1`` always (``a > 0``), that keeps ``t2`` when it lies in the
+    interval, else ``t1`` when it does; the same choice is made here in one
+    step per sphere.
+    """
+    n = _ray_count(terms, rays)
     closest_t = np.full(n, INF)
     closest_id = np.full(n, -1, dtype=np.intp)
-    a = _dot(D, D)
     contains = options.interval.contains
-    for k, sphere in enumerate(sa.spheres):
-        idx, t1, t2 = _roots(O, D, a, sa.centers[:, k : k + 1], sphere.radius)
-        for t in (t1, t2):
-            better = contains(t, t_min, t_max) & (t < closest_t[idx])
-            where = idx[better]
-            closest_t[where] = t[better]
-            closest_id[where] = k
+    for k, (CO, c) in enumerate(terms):
+        idx, t1, t2 = _roots(CO, c, rays)
+        t = np.where(contains(t2, t_min, t_max), t2, np.where(contains(t1, t_min, t_max), t1, INF))
+        better = t < closest_t[idx]
+        where = idx[better]
+        closest_t[where] = t[better]
+        closest_id[where] = k
     return closest_id, closest_t
 
 
-def _blocked(O, D, t_min, t_max, sa: _SceneArrays, options: RenderOptions) -> np.ndarray:
+def _blocked(terms, rays: _Directions, t_min, t_max, options: RenderOptions) -> np.ndarray:
     """Per shadow ray: whether ClosestIntersection would find any sphere.
 
     The listing keeps a root when it lies in the interval and is below the
     best so far, which starts at infinity; so a ray is blocked exactly when
     some finite root lies in the interval.
     """
-    blocked = np.zeros(np.broadcast_shapes(O.shape, D.shape)[1], dtype=bool)
-    a = _dot(D, D)
+    blocked = np.zeros(_ray_count(terms, rays), dtype=bool)
     contains = options.interval.contains
-    for k, sphere in enumerate(sa.spheres):
-        idx, t1, t2 = _roots(O, D, a, sa.centers[:, k : k + 1], sphere.radius)
-        for t in (t1, t2):
-            blocked[idx[contains(t, t_min, t_max) & (t < INF)]] = True
+    for CO, c in terms:
+        idx, t1, t2 = _roots(CO, c, rays)
+        hit = (contains(t1, t_min, t_max) & (t1 < INF)) | (contains(t2, t_min, t_max) & (t2 < INF))
+        blocked[idx[hit]] = True
     return blocked
 
 
 # ---- ComputeLighting with the shadow check (listing 4.3) ----
 
 
-def _compute_lighting(P, N, V, s, sa: _SceneArrays, options: RenderOptions) -> np.ndarray:
+def _compute_lighting(P, terms, N, V, s, sa: _SceneArrays, options: RenderOptions) -> np.ndarray:
+    """Listing 4.3 for every point ``P``; ``terms`` are ``_origin_terms(P)``."""
     i = np.zeros(P.shape[1])
     length_N = _length(N)
     length_V = _length(V)
@@ -149,7 +186,7 @@ def _compute_lighting(P, N, V, s, sa: _SceneArrays, options: RenderOptions) -> n
             t_max = INF
 
         # Shadow check
-        lit = ~_blocked(P, L, options.shadow_epsilon, t_max, sa, options)
+        lit = ~_blocked(terms, _Directions(L), options.shadow_epsilon, t_max, options)
 
         # Diffuse
         L = np.broadcast_to(L, P.shape)
@@ -178,8 +215,9 @@ def _trace_rays(O, D, recursion_depth: int, sa: _SceneArrays, options: RenderOpt
     levels = []  # per level: (colours of its rays, indices of rays that reflect, their r)
     t_min = 1.0
     depth = recursion_depth
+    terms = _origin_terms(O, sa)
     while True:
-        closest_id, closest_t = _closest_intersection(O, D, t_min, INF, sa, options)
+        closest_id, closest_t = _closest_intersection(terms, _Directions(D), t_min, INF, options)
         hit = np.flatnonzero(closest_id >= 0)
         colors = np.empty(D.shape)
         colors[...] = sa.background
@@ -191,7 +229,8 @@ def _trace_rays(O, D, recursion_depth: int, sa: _SceneArrays, options: RenderOpt
         N = P - sa.centers[:, ids]
         N = (1.0 / _length(N)) * N
         V = -Dh
-        lighting = _compute_lighting(P, N, V, sa.specular[ids], sa, options)
+        terms = _origin_terms(P, sa)  # shared by the shadow rays and the reflected rays from P
+        lighting = _compute_lighting(P, terms, N, V, sa.specular[ids], sa, options)
         colors[:, hit] = lighting * sa.colors[:, ids]
 
         r = sa.reflective[ids]
@@ -203,6 +242,8 @@ def _trace_rays(O, D, recursion_depth: int, sa: _SceneArrays, options: RenderOpt
         # Reflected rays leave P along ReflectRay(-D, N)
         Vr, Nr = V[:, reflects], N[:, reflects]
         O = P[:, reflects]
+        if reflects.size < P.shape[1]:
+            terms = [(CO[:, reflects], c[reflects]) for CO, c in terms]
         D = 2 * _dot(Nr, Vr) * Nr - Vr
         t_min = options.reflection_epsilon
         depth -= 1

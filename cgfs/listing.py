@@ -64,6 +64,8 @@ def intersect_ray_sphere(O: Vec3, D: Vec3, sphere: Sphere) -> tuple[float, float
     discriminant = b * b - 4 * a * c
     if discriminant < 0:
         return INF, INF
+    if a == 0:  # D = 0, e.g. a point light exactly at P: a ray with no direction meets nothing
+        return INF, INF
 
     t1 = (-b + math.sqrt(discriminant)) / (2 * a)
     t2 = (-b - math.sqrt(discriminant)) / (2 * a)

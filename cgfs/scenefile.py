@@ -121,8 +121,8 @@ def _light(t: "_Table") -> Light:
     if kind == "point":
         return PointLight(intensity, t.vector("position"))
     direction = t.vector("direction")
-    if direction == (0.0, 0.0, 0.0):
-        t.fail("direction", "must not be the zero vector (a direction needs a length)")
+    if sum(c * c for c in direction) == 0:  # also catches lengths whose square underflows
+        t.fail("direction", f"must not be the zero vector (a direction needs a length), got {list(direction)}")
     return DirectionalLight(intensity, direction)
 
 

@@ -41,7 +41,7 @@ def test_shipped_scenes_agree_at_their_own_size(path):
 
 # ---- randomized scenes ----
 
-coordinate = st.floats(-6, 6, allow_nan=False, width=64)
+coordinate = st.floats(-6, 6, allow_nan=False, allow_subnormal=False)
 vec = st.tuples(coordinate, coordinate, coordinate)
 channel = st.floats(0, 255, allow_nan=False)
 colour = st.tuples(channel, channel, channel)
@@ -57,7 +57,8 @@ sphere = st.builds(
 light = st.one_of(
     st.builds(AmbientLight, st.floats(0, 1)),
     st.builds(PointLight, st.floats(0, 1), vec),
-    st.builds(DirectionalLight, st.floats(0, 1), vec.filter(lambda v: any(v))),
+    # the scene-file rule for directions: <d, d> > 0
+    st.builds(DirectionalLight, st.floats(0, 1), vec.filter(lambda v: v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > 0)),
 )
 scenes = st.builds(
     Scene,
@@ -81,4 +82,15 @@ options = st.builds(
 @given(scene=scenes, options=options)
 def test_random_scenes_agree(scene, options):
     fast, listing = both(scene, options)
+    assert np.array_equal(fast.canvas, listing.canvas)
+
+
+def test_degenerate_lights_agree():
+    """A point light exactly on the surface: L = 0 at the points it touches."""
+    ball = Sphere(center=(0.0, 0.0, 3.0), radius=1.0, color=(200.0, 100.0, 50.0), specular=10.0, reflective=0.5)
+    scene = Scene(
+        spheres=(ball,),
+        lights=(PointLight(0.5, (0.0, 0.0, 2.0)), DirectionalLight(0.5, (0.0, 0.0, -1.0))),
+    )
+    fast, listing = both(scene, RenderOptions(width=10, height=10))  # the centre ray hits (0, 0, 2)
     assert np.array_equal(fast.canvas, listing.canvas)

@@ -81,3 +81,9 @@ def test_interval_contains_is_the_one_place_the_convention_lives():
     assert Interval.CLOSED.contains(1.0, 1.0, 2.0) and Interval.CLOSED.contains(2.0, 1.0, 2.0)
     assert not Interval.OPEN.contains(1.0, 1.0, 2.0) and not Interval.OPEN.contains(2.0, 1.0, 2.0)
     assert Interval.OPEN.contains(1.5, 1.0, 2.0)
+
+
+def test_a_ray_without_direction_meets_nothing():
+    # a point light exactly at P gives L = 0; the shadow ray must not divide by zero
+    assert intersect_ray_sphere(O, (0.0, 0.0, 0.0), sphere((0.0, 0.0, 0.5))) == (math.inf, math.inf)
+    assert intersect_ray_sphere(O, (0.0, 0.0, 1e-170), sphere((0.0, 0.0, 3.0))) == (math.inf, math.inf)

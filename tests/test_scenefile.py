@@ -99,6 +99,7 @@ BAD = [
     ('[[light]]\ntype = "spot"\nintensity = 1\n', "[[light]] 1, key 'type': must be one of 'ambient', 'point', 'directional', got 'spot'"),
     ('[[light]]\nintensity = 1\n', "[[light]] 1: missing key 'type'"),
     ('[[light]]\ntype = "directional"\nintensity = 1\ndirection = [0, 0, 0]\n', "key 'direction': must not be the zero vector"),
+    ('[[light]]\ntype = "directional"\nintensity = 1\ndirection = [0, 0, 1e-170]\n', "key 'direction': must not be the zero vector"),
     ('[[light]]\ntype = "point"\nintensity = 1\n', "[[light]] 1: missing key 'position'"),
     ('[[light]]\ntype = "ambient"\nintensity = 1\nposition = [0, 0, 0]\n', "unknown key 'position'"),
     ('[[light]]\ntype = "ambient"\nintensity = -1\n', "key 'intensity': must be >= 0"),
