@@ -3,8 +3,8 @@
 Prints, for 600 x 600 at recursion depth 3: the fast backend's render time
 (best and median of several runs after a warm-up), the listing backend's
 render time (one run), and the peak memory of each, measured in a fresh
-child process (peak resident set size, and the peak of Python/numpy
-allocations traced by tracemalloc).
+child process (peak resident set size from /proc/self/status, Linux, and
+the peak of Python/numpy allocations traced by tracemalloc).
 
 Run:  .venv/bin/python benchmarks/bench_render.py [--runs N] [--skip-listing]
 """
@@ -26,20 +26,26 @@ SCENE = ROOT / "chapters" / "04-shadows-and-reflections" / "scenes" / "official-
 NODE_DEMO_SECONDS = 0.67
 
 _CHILD = """
-import json, resource, sys, time, tracemalloc
+import json, sys, time, tracemalloc
 import cgfs
+
+def high_water_kib():
+    # VmHWM: this process's peak resident set (unlike ru_maxrss, not inherited across fork)
+    with open("/proc/self/status") as f:
+        return int(next(line for line in f if line.startswith("VmHWM")).split()[1])
+
 backend = sys.argv[1]
 scene = cgfs.load_scene(sys.argv[2])
 options = cgfs.resolve_options(scene, width=600, height=600, recursion_depth=3)
-baseline_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+baseline_kib = high_water_kib()
 tracemalloc.start()
 start = time.perf_counter()
 cgfs.render(scene, options, backend=backend)
 seconds = time.perf_counter() - start
 traced_peak = tracemalloc.get_traced_memory()[1]
 tracemalloc.stop()
-print(json.dumps({"seconds": seconds, "rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
-                  "baseline_kib": baseline_kib, "traced_peak": traced_peak}))
+print(json.dumps({"seconds": seconds, "rss_kib": high_water_kib(), "baseline_kib": baseline_kib,
+                  "traced_peak": traced_peak}))
 """
 
 

@@ -122,10 +122,6 @@ def _roots(CO: np.ndarray, c: np.ndarray, rays: _Directions):
     return idx, t1, t2
 
 
-def _ray_count(terms, rays: _Directions) -> int:
-    return max(rays.D.shape[1], *(CO.shape[1] for CO, _ in terms))
-
-
 def _closest_intersection(terms, rays: _Directions, t_min, t_max, options: RenderOptions):
     """Per ray: the id of the nearest sphere hit (-1 for none) and its ``t``.
 
@@ -134,7 +130,7 @@ def _closest_intersection(terms, rays: _Directions, t_min, t_max, options: Rende
     interval, else ``t1`` when it does; the same choice is made here in one
     step per sphere.
     """
-    n = _ray_count(terms, rays)
+    n = rays.D.shape[1]  # primary and reflected rays: one direction per ray
     closest_t = np.full(n, INF)
     closest_id = np.full(n, -1, dtype=np.intp)
     contains = options.interval.contains
@@ -148,14 +144,15 @@ def _closest_intersection(terms, rays: _Directions, t_min, t_max, options: Rende
     return closest_id, closest_t
 
 
-def _blocked(terms, rays: _Directions, t_min, t_max, options: RenderOptions) -> np.ndarray:
+def _blocked(n: int, terms, rays: _Directions, t_min, t_max, options: RenderOptions) -> np.ndarray:
     """Per shadow ray: whether ClosestIntersection would find any sphere.
 
     The listing keeps a root when it lies in the interval and is below the
     best so far, which starts at infinity; so a ray is blocked exactly when
-    some finite root lies in the interval.
+    some finite root lies in the interval.  ``n`` is the number of rays (a
+    directional light's single direction is broadcast over all of them).
     """
-    blocked = np.zeros(_ray_count(terms, rays), dtype=bool)
+    blocked = np.zeros(n, dtype=bool)
     contains = options.interval.contains
     for CO, c in terms:
         idx, t1, t2 = _roots(CO, c, rays)
@@ -186,7 +183,7 @@ def _compute_lighting(P, terms, N, V, s, sa: _SceneArrays, options: RenderOption
             t_max = INF
 
         # Shadow check
-        lit = ~_blocked(terms, _Directions(L), options.shadow_epsilon, t_max, options)
+        lit = ~_blocked(P.shape[1], terms, _Directions(L), options.shadow_epsilon, t_max, options)
 
         # Diffuse
         L = np.broadcast_to(L, P.shape)

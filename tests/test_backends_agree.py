@@ -62,7 +62,7 @@ light = st.one_of(
 )
 scenes = st.builds(
     Scene,
-    spheres=st.lists(sphere, min_size=1, max_size=5).map(tuple),
+    spheres=st.lists(sphere, min_size=0, max_size=5).map(tuple),
     lights=st.lists(light, min_size=0, max_size=4).map(tuple),
     background=colour,
     camera_position=st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)),
