@@ -55,11 +55,18 @@ def write_png(path: str | Path, pixels: np.ndarray) -> Path:
     try:
         with os.fdopen(fd, "wb") as f:
             PILImage.fromarray(pixels).save(f, format="PNG")
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it a normal file's mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def read_png(path: str | Path) -> np.ndarray:

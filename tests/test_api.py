@@ -108,3 +108,16 @@ def test_listing_backend_reports_progress_per_column():
     seen = []
     cgfs.render(scene, width=5, height=3, backend="listing", progress=lambda d, t: seen.append((d, t)))
     assert seen == [(1, 5), (2, 5), (3, 5), (4, 5), (5, 5)]
+
+
+def test_saved_png_has_an_ordinary_file_mode(tmp_path):
+    import os
+    import stat
+
+    scene = cgfs.load_scene(SCENES_DIR / "book-online.toml")
+    old = os.umask(0o022)
+    try:
+        path = cgfs.render(scene, width=4, height=4).save(tmp_path / "m.png")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644
