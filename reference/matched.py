@@ -141,7 +141,8 @@ class MatchedRender:
     sphere_index : ndarray
         ``(H, W)`` int, the sphere the primary ray hit, -1 for none.
     depth : ndarray
-        ``(H, W)`` float64, the primary hit's ``t`` in CanvasToViewport units
+        ``(H, W)`` float64, Mitsuba's primary hit ``t`` (float32 on JIT
+        variants, before any refinement) in CanvasToViewport units
         (``t >= 1``), ``inf`` for none.
     sees_light : dict
         Light index -> ``(H, W)`` bool: the primary hit sees that light
@@ -401,7 +402,8 @@ def _define_integrator() -> type:
                 V = -D
 
                 if aovs is None:
-                    aovs = [mi.Float(dr.select(hit, mi.Float(index), -1.0)), mi.Float(dr.select(hit, t, 0.0))]
+                    # Mitsuba's own hit (index and float32 t), for the geometry check.
+                    aovs = [mi.Float(dr.select(hit, mi.Float(index), -1.0)), mi.Float(dr.select(hit, t_estimate, 0.0))]
 
                 # ---- Local colour: ComputeLighting (listing 4.3) ----
                 intensity = dr.select(hit, mi.Float64(ambient), 0.0)

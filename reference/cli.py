@@ -1,0 +1,238 @@
+"""The cross-check's subcommands: ``cgfs reference``, ``cgfs compare``, ``cgfs conform``.
+
+:func:`register` adds them to the ``cgfs`` parser.  Importing this module
+loads neither Mitsuba nor Dr.Jit; each handler does, when it runs, after
+choosing a variant safely (:mod:`cgfs.reference.variants`).  Handlers return
+the exit status and raise :class:`~cgfs.errors.CgfsError` for user errors,
+which the ``cgfs`` entry point prints as one line (exit status 2).
+
+Exit status of ``cgfs conform``: 0 when every feature passes, 1 when some
+feature fails its threshold, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from pathlib import Path
+
+from cgfs.errors import CgfsError
+
+#: The shipped scenes, relative to the repository root: ``cgfs conform``'s default.
+SHIPPED_SCENES = Path("chapters/04-shadows-and-reflections/scenes")
+#: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
+#: and silhouettes to mean something, small enough for a quick run.
+CONFORM_SIDE = 200
+
+REFERENCE_EPILOG = """\
+examples:
+  cgfs reference scene.toml -o matched.png
+  cgfs reference scene.toml --mode physical --spp 256 -o physical.png
+  cgfs reference scene.toml --export-xml scene.xml --size 300x300"""
+
+CONFORM_EPILOG = """\
+Writes DIR/conformance.json (see docs/conformance.md) and the figures.
+Exit status 0: every feature passed; 1: some feature failed; 2: bad input.
+
+examples:
+  cgfs conform --out results
+  cgfs conform chapters/04-shadows-and-reflections/scenes/book-online.toml --out results --size 300x300"""
+
+
+def shipped_scenes_folder() -> Path:
+    """The shipped scenes: under the current folder if it is a checkout, else beside the package."""
+    if SHIPPED_SCENES.is_dir():
+        return SHIPPED_SCENES
+    import cgfs
+
+    return Path(cgfs.__file__).resolve().parent.parent / SHIPPED_SCENES
+
+
+def _size(text: str) -> tuple[int, int]:
+    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not match:
+        raise argparse.ArgumentTypeError(f"size must look like WIDTHxHEIGHT, e.g. 200x200, got {text!r}")
+    width, height = int(match.group(1)), int(match.group(2))
+    if not (1 <= width <= 16384 and 1 <= height <= 16384):
+        raise argparse.ArgumentTypeError(f"each side must be from 1 to 16384, got {text!r}")
+    return width, height
+
+
+def _count(low: int):
+    def parse(text: str) -> int:
+        if not re.fullmatch(r"\d+", text.strip()):
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}")
+        value = int(text)
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+        return value
+
+    return parse
+
+
+def register(subparsers) -> None:
+    """Add ``reference``, ``compare`` and ``conform`` to an ``add_subparsers()`` result."""
+    p = subparsers.add_parser(
+        "reference",
+        help="render a scene with Mitsuba 3 (matched or physical mode)",
+        description="Render a scene file with Mitsuba 3: 'matched' reproduces the chapter's light model, "
+        "'physical' uses stock plugins only.",
+        epilog=REFERENCE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scene", metavar="SCENE", type=Path, help="scene file (.toml)")
+    p.add_argument("-o", "--output", metavar="OUT.png", type=Path, help="where to write (default: <scene>-<mode>.png)")
+    p.add_argument("--mode", choices=("matched", "physical"), default="matched", help="default: matched")
+    p.add_argument("--size", metavar="WxH", type=_size, help="canvas size, e.g. 600x600")
+    p.add_argument("--recursion-depth", metavar="N", type=_count(0), help="reflection limit r")
+    p.add_argument("--spp", metavar="N", type=_count(1), help="samples per pixel (physical mode; default 64)")
+    p.add_argument("--export-xml", metavar="OUT.xml", type=Path, help="also write the Mitsuba scene as XML")
+    p.set_defaults(func=run_reference)
+
+    p = subparsers.add_parser(
+        "compare",
+        help="SSIM and a difference heatmap of two PNG images",
+        description="Compare two images of the same size: SSIM (scikit-image, channel_axis=2, data_range=255) "
+        "and difference statistics; optionally write a heatmap of |A - B|.",
+    )
+    p.add_argument("first", metavar="A.png", type=Path)
+    p.add_argument("second", metavar="B.png", type=Path)
+    p.add_argument("--heatmap", metavar="OUT.png", type=Path, help="write the per-pixel difference as a heat image")
+    p.set_defaults(func=run_compare)
+
+    p = subparsers.add_parser(
+        "conform",
+        help="per-feature conformance of cgfs against Mitsuba 3",
+        description="Check cgfs against Mitsuba 3 feature by feature (matched SSIM, shadows, acne, "
+        "epsilon sweep, reflections, geometry, physical differences).",
+        epilog=CONFORM_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenes", metavar="SCENE", type=Path, nargs="*", help=f"scene files (default: {SHIPPED_SCENES}/*.toml)")
+    p.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder for conformance.json and figures")
+    p.add_argument("--size", metavar="WxH", type=_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})")
+    p.set_defaults(func=run_conform)
+
+
+# ---- handlers ----
+
+
+def _check_output(path: Path, suffix: str) -> None:
+    if path.suffix.lower() != suffix:
+        raise CgfsError(f"{path}: output must be a {suffix} file")
+    if path.parent != Path("") and not path.parent.is_dir():
+        raise CgfsError(f"{path}: output folder '{path.parent}' does not exist")
+
+
+def run_reference(args) -> int:
+    """``cgfs reference``: render with Mitsuba, write the PNG (and the XML)."""
+    from cgfs.canvas import quantize, write_png
+    from cgfs.options import resolve_options
+    from cgfs.scenefile import load_scene
+
+    scene = load_scene(args.scene)
+    width, height = args.size if args.size else (None, None)
+    options = resolve_options(scene, width=width, height=height, recursion_depth=args.recursion_depth)
+    output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
+    _check_output(output, ".png")
+    if args.export_xml is not None:
+        _check_output(args.export_xml, ".xml")
+    if args.spp is not None and args.mode != "physical":
+        raise CgfsError("--spp applies to --mode physical only (the matched mode traces one ray per pixel)")
+    from . import translate
+
+    translate.check_square_pixels(scene, options)
+
+    from .variants import activate
+
+    variant = activate()
+    start = time.perf_counter()
+    if args.mode == "matched":
+        from .matched import integrator_dict, render_matched
+
+        canvas = render_matched(scene, options).canvas
+        mitsuba_dict = translate.scene_dict(scene, options, integrator_dict(scene, options))
+        spp = 1
+    else:
+        from .physical import DEFAULT_SPP, physical_scene_dict, render_physical
+
+        spp = args.spp or DEFAULT_SPP
+        canvas, _ = render_physical(scene, options, spp=spp)
+        mitsuba_dict = physical_scene_dict(scene, options, spp=spp)
+    seconds = time.perf_counter() - start
+    path = write_png(output, quantize(canvas))
+    if args.export_xml is not None:
+        translate.export_xml(mitsuba_dict, args.export_xml)
+    xml_note = f", scene XML {args.export_xml}" if args.export_xml is not None else ""
+    print(
+        f"wrote {path} ({options.width}x{options.height}, {args.mode} mode, {variant}, "
+        f"r={options.recursion_depth}, {spp} spp, {seconds:.2f} s{xml_note})"
+    )
+    return 0
+
+
+def run_compare(args) -> int:
+    """``cgfs compare``: SSIM and difference statistics; optional heatmap."""
+    from cgfs.canvas import read_png, write_png
+
+    from . import compare
+
+    if args.heatmap is not None:
+        _check_output(args.heatmap, ".png")
+    first, second = read_png(args.first), read_png(args.second)
+    result = compare.compare_images(first, second, (str(args.first), str(args.second)))
+    if args.heatmap is not None:
+        write_png(args.heatmap, compare.difference_heatmap(first, second))
+    print(
+        f"SSIM {result.ssim:.6f}; max |A-B| {result.max_abs_difference}, mean {result.mean_abs_difference:.4f}, "
+        f"{100 * result.share_differing:.3f}% of pixels differ"
+        + (f"; heatmap {args.heatmap}" if args.heatmap is not None else "")
+    )
+    return 0
+
+
+def run_conform(args) -> int:
+    """``cgfs conform``: every feature of every scene; 0 all pass, 1 some fail."""
+    from cgfs.options import resolve_options
+    from cgfs.scenefile import load_scene
+
+    paths = list(args.scenes) or sorted(shipped_scenes_folder().glob("*.toml"))
+    if not paths:
+        raise CgfsError(f"no scenes given and none found in {SHIPPED_SCENES} (run from the repository root)")
+    scenes = [(str(path), load_scene(path)) for path in paths]  # all validated before anything is written
+    names = [scene.name for _, scene in scenes]
+    duplicate = next((n for n in names if names.count(n) > 1), None)
+    if duplicate:
+        raise CgfsError(f"two scenes are named {duplicate!r}; their figures would overwrite each other")
+    width, height = args.size if args.size else (CONFORM_SIDE, CONFORM_SIDE)
+
+    def options_for(scene):
+        return resolve_options(scene, width=width, height=height)
+
+    from . import translate
+
+    for _, scene in scenes:
+        translate.check_square_pixels(scene, options_for(scene))
+    out = args.out
+    if out.exists() and not out.is_dir():
+        raise CgfsError(f"{out}: exists and is not a folder")
+    if not out.parent.is_dir():
+        raise CgfsError(f"{out}: parent folder '{out.parent}' does not exist")
+
+    from .variants import activate
+
+    activate()
+    from .conformance import run_conformance
+
+    out.mkdir(exist_ok=True)
+    document = run_conformance(scenes, options_for, out)
+    failed = [
+        f"{scene}/{feature}"
+        for scene, entry in document["scenes"].items()
+        for feature, result in entry["features"].items()
+        if not result["pass"]
+    ]
+    verdict = "all features pass" if not failed else f"{len(failed)} failed: {', '.join(failed)}"
+    print(f"wrote {out / 'conformance.json'} ({len(scenes)} scenes, {document['variant']}, {document['seconds']:.1f} s): {verdict}")
+    return 0 if not failed else 1
