@@ -1,0 +1,198 @@
+"""Per-feature conformance and the conform/compare commands, on good and bad input."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cgfs
+from cgfs.cli import main
+from cgfs.reference import chapter_queries
+
+SCENES = sorted((Path(__file__).resolve().parent.parent / "chapters/04-shadows-and-reflections/scenes").glob("*.toml"))
+SHADOWS = next(p for p in SCENES if p.stem == "official-shadows-demo")
+REFLECTIONS = next(p for p in SCENES if p.stem == "official-reflections-demo")
+SIZE = 80
+
+
+@pytest.fixture(scope="module")
+def conformance():
+    from cgfs.reference.variants import activate
+
+    activate()
+    from cgfs.reference import conformance as module
+
+    return module
+
+
+def _setup(path, **overrides):
+    scene = cgfs.load_scene(path)
+    return scene, cgfs.resolve_options(scene, width=SIZE, height=SIZE, **overrides)
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_shadow_masks_agree_with_mitsuba_visibility(conformance, path):
+    scene, options = _setup(path)
+    result = conformance.check_shadows(scene, options)
+    assert result.passed, result.details
+    assert result.value >= 0.999
+    assert set(result.details["per_light"]) == {"1", "2"}
+
+
+def test_acne_is_detected_at_t_min_zero_for_both_conventions(conformance):
+    scene, options = _setup(SHADOWS)
+    result = conformance.check_shadow_acne(scene, options)
+    assert result.passed
+    for convention in ("closed", "open"):
+        assert result.details[convention]["max_disagreement"] >= 0.01
+        # acne only ever adds shadow: cgfs never sees a light Mitsuba does not
+        assert all(e["cgfs_lit_mitsuba_blocked"] == 0 for e in result.details[convention]["per_light"].values())
+    assert result.details["image_pixels_differing_open_vs_closed"] > 0.01
+
+
+def test_acne_masks_really_differ_from_the_epsilon_masks():
+    """The cgfs side alone: at t_min = 0 the ground shadows itself, at 0.001 it does not."""
+    scene, options = _setup(SHADOWS)
+    queries = chapter_queries.ChapterQueries(scene, options)
+    ids, _ = queries.primary_hits()
+    acne = queries.light_visibility(0.0)
+    clean = queries.light_visibility(0.001)
+    lost = np.mean(clean[2][ids == 3] & ~acne[2][ids == 3])
+    assert lost > 0.05
+
+
+def test_epsilon_sweep_shows_both_failure_modes(conformance):
+    scene, options = _setup(SHADOWS)
+    result = conformance.check_epsilon_sweep(scene, options)
+    table = {row["epsilon"]: row for row in result.details["table"]}
+    assert table[0.0]["false_shadow"] > 0.01
+    assert table[0.5]["false_light"] > table[0.001]["false_light"]
+    assert table[0.1]["false_light"] > table[0.01]["false_light"]
+    assert result.passed
+
+
+def test_reflections_converge_and_match(conformance):
+    scene, options = _setup(REFLECTIONS)
+    result = conformance.check_reflections(scene, options)
+    assert result.passed, result.details["ssim_per_recursion_depth"]
+    changes = [row["mean_abs_difference"] for row in result.details["convergence"]]
+    assert len(changes) == 5
+    assert all(later < earlier for earlier, later in zip(changes, changes[1:]))
+    assert changes[0] > 1.0 and changes[-1] < 0.1
+
+
+def test_geometry_ids_and_depths_agree_off_silhouettes(conformance):
+    scene, options = _setup(REFLECTIONS)
+    result = conformance.check_geometry(scene, options)
+    assert result.passed, result.details
+    assert result.details["max_relative_depth_error"] < 1e-3
+
+
+def test_physical_differences_are_each_demonstrated(conformance):
+    scene, options = _setup(REFLECTIONS, recursion_depth=1)
+    result = conformance.check_physical(scene, options, spp=16)
+    studies = result.details["differences"]
+    assert set(studies) == {"falloff", "one_over_pi", "phong_lobe", "ambient_occlusion", "indirect_light"}
+    assert all(study["holds"] for study in studies.values()), studies
+    assert result.details["ssim_vs_cgfs"] < 0.9  # the chapter's model is not physics
+    assert set(result.figures) >= {"falloff", "one_over_pi", "phong_lobe", "ambient_occlusion", "indirect_light"}
+
+
+# ---- the commands ----
+
+
+def test_conform_writes_json_and_figures(conformance, tmp_path, capsys):
+    out = tmp_path / "results"
+    status = main(["conform", str(SHADOWS), "--out", str(out), "--size", "48x48"])
+    captured = capsys.readouterr()
+    document = json.loads((out / "conformance.json").read_text())
+    assert document["schema"] == "cgfs-conformance/1"
+    entry = document["scenes"]["official-shadows-demo"]
+    assert set(entry["features"]) == set(conformance.FEATURES)
+    for feature in entry["features"].values():
+        assert {"metric", "value", "threshold", "comparison", "pass", "seconds", "variant", "images"} <= set(feature)
+        for image in feature["images"]:
+            assert (out / image).is_file()
+    expected = 0 if document["passed"] else 1
+    assert status == expected
+    assert "conformance.json" in captured.out
+
+
+def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monkeypatch):
+    monkeypatch.setattr(conformance, "MATCHED_SSIM_MIN", 1.01)  # no image can reach it
+    status = main(["conform", str(SHADOWS), "--out", str(tmp_path / "r"), "--size", "32x32"])
+    assert status == 1
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["conform", "missing.toml", "--out", "{tmp}/o"], "no such scene file"),
+        (["conform", "{bad_scene}", "--out", "{tmp}/o"], "not valid TOML"),
+        (["conform", str(SHADOWS), "--out", "{tmp}/no/such/o"], "does not exist"),
+        (["conform", str(SHADOWS), "--out", "{tmp}/o", "--size", "40x20"], "square pixels"),
+    ],
+)
+def test_conform_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv, message):
+    bad_scene = tmp_path / "bad.toml"
+    bad_scene.write_text("[[sphere]\ncenter = ")
+    argv = [a.format(tmp=tmp_path, bad_scene=bad_scene) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_conform_rejects_a_bad_flag(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["conform", "--out", "x", "--size", "big"])
+    assert stop.value.code == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_compare_good_input_and_heatmap(tmp_path, capsys):
+    scene = cgfs.load_scene(SHADOWS)
+    options = cgfs.resolve_options(scene, width=32, height=32)
+    pixels = cgfs.quantize(cgfs.render_canvas(scene, options))
+    changed = pixels.copy()
+    changed[5:9, 5:9] = 0
+    cgfs.write_png(tmp_path / "a.png", pixels)
+    cgfs.write_png(tmp_path / "b.png", changed)
+    assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "a.png")]) == 0
+    assert "SSIM 1.000000" in capsys.readouterr().out
+    assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "b.png"), "--heatmap", str(tmp_path / "h.png")]) == 0
+    out = capsys.readouterr().out
+    assert "SSIM 1.000000" not in out
+    heat = cgfs.read_png(tmp_path / "h.png")
+    assert heat.shape == pixels.shape and heat[6, 6].sum() > 0 and heat[20, 20].sum() == 0
+
+
+@pytest.mark.parametrize("case", ["missing", "malformed", "wrong_size", "heatmap_folder", "heatmap_suffix"])
+def test_compare_bad_input(tmp_path, capsys, case):
+    pixels = np.zeros((16, 16, 3), dtype=np.uint8)
+    cgfs.write_png(tmp_path / "a.png", pixels)
+    cgfs.write_png(tmp_path / "small.png", pixels[:10, :10])
+    (tmp_path / "broken.png").write_bytes(b"\x89PNG\r\n\x1a\nnot really")
+    a = str(tmp_path / "a.png")
+    argv = {
+        "missing": ["compare", a, str(tmp_path / "nope.png")],
+        "malformed": ["compare", a, str(tmp_path / "broken.png")],
+        "wrong_size": ["compare", a, str(tmp_path / "small.png")],
+        "heatmap_folder": ["compare", a, a, "--heatmap", str(tmp_path / "no" / "h.png")],
+        "heatmap_suffix": ["compare", a, a, "--heatmap", str(tmp_path / "h.jpg")],
+    }[case]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("cgfs: error:")
+    assert not (tmp_path / "h.jpg").exists()
+
+
+def test_reference_command_writes_png_and_loadable_xml(tmp_path, capsys):
+    out, xml = tmp_path / "m.png", tmp_path / "m.xml"
+    assert main(["reference", str(SHADOWS), "-o", str(out), "--size", "32x32", "--export-xml", str(xml)]) == 0
+    assert cgfs.read_png(out).shape == (32, 32, 3)
+    assert "<integrator type=\"cgfs_matched\"" in xml.read_text()
+    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "p.png"), "--mode", "physical", "--spp", "4", "--size", "32x32"]) == 0
+    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "x.txt")]) == 2
+    assert "must be a .png" in capsys.readouterr().err
