@@ -338,7 +338,8 @@ def _define_integrator() -> type:
             """Whether anything blocks the shadow ray (``Scene.ray_test``), same rule."""
             blocked = mi.Bool(False)
             for query_scene, mask in self._query_scenes(scene, origin_index, outgoing, active):
-                blocked |= query_scene.ray_test(ray, mask)
+                # ``& mask``: the scalar variants answer the query whatever the mask says.
+                blocked |= query_scene.ray_test(ray, mask) & mask
             return blocked
 
         def _refine(self, O, D, t_estimate, index, active):

@@ -40,7 +40,8 @@ def test_find_libllvm_ignores_versions_below_16(tmp_path):
 
 
 @pytest.mark.skipif(not os.path.exists(LIBLLVM_15), reason="libLLVM 15 not installed here")
-def test_probe_survives_the_libllvm_15_abort():
+def test_probe_survives_the_libllvm_15_abort(monkeypatch):
+    monkeypatch.delenv("CGFS_PROBE_FAIL", raising=False)
     works, reason = variants.probe_variant("llvm_ad_rgb", LIBLLVM_15)
     assert not works
     assert "signal" in reason or "LLVM" in reason
