@@ -93,6 +93,21 @@ class ChapterQueries:
         return visible
 
 
+def canvas_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
+    """CanvasToViewport for every pixel at once, ``(H, W, 3)`` float64, row 0 at the top.
+
+    The same products as :func:`cgfs.listing.canvas_to_viewport`, so the same bits.
+    """
+    width, height = options.width, options.height
+    x = np.arange(width) - width / 2
+    y = height / 2 - np.arange(height) - 1
+    D = np.empty((height, width, 3))
+    D[:, :, 0] = (x * scene.viewport_width / width)[None, :]
+    D[:, :, 1] = (y * scene.viewport_height / height)[:, None]
+    D[:, :, 2] = scene.projection_distance
+    return D
+
+
 def silhouette_pixels(index: np.ndarray) -> np.ndarray:
     """Pixels whose 8-neighbourhood holds more than one sphere index (counting "none")."""
     padded = np.pad(index, 1, mode="edge")

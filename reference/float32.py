@@ -67,13 +67,7 @@ def hit_errors(scene: Scene, options: RenderOptions, sphere: int | None = None) 
         sphere = max(range(len(scene.spheres)), key=lambda k: scene.spheres[k].radius)
     s = scene.spheres[sphere]
     ids, t_exact = chapter_queries.ChapterQueries(scene, options).primary_hits()
-    width, height = options.width, options.height
-    x = np.arange(width) - width / 2
-    y = height / 2 - np.arange(height) - 1
-    D = np.empty((height, width, 3))
-    D[:, :, 0] = (x * scene.viewport_width / width)[None, :]
-    D[:, :, 1] = (y * scene.viewport_height / height)[:, None]
-    D[:, :, 2] = scene.projection_distance
+    D = chapter_queries.canvas_directions(scene, options)
     mask = ids == sphere
     Dm = D[mask]
     length = np.linalg.norm(Dm, axis=1)

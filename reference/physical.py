@@ -253,12 +253,8 @@ def difference_studies(scene: Scene, options: RenderOptions, spp: int = DEFAULT_
 
 def _primary_points(scene: Scene, options: RenderOptions, depth: np.ndarray) -> np.ndarray:
     """Primary hit points ``O + t D`` (float64), ``(H, W, 3)``, from CanvasToViewport and ``t``."""
-    width, height = options.width, options.height
-    x = np.arange(width) - width / 2
-    y = height / 2 - np.arange(height) - 1
-    D = np.empty((height, width, 3))
-    D[:, :, 0] = (x * scene.viewport_width / width)[None, :]
-    D[:, :, 1] = (y * scene.viewport_height / height)[:, None]
-    D[:, :, 2] = scene.projection_distance
+    from .chapter_queries import canvas_directions
+
+    D = canvas_directions(scene, options)
     t = np.where(np.isfinite(depth), depth, 0.0)
     return np.asarray(scene.camera_position) + t[:, :, None] * D
