@@ -63,7 +63,9 @@ class FeatureResult:
 
     ``comparison`` says how ``value`` meets ``threshold``: ``">="`` or
     ``"<="``.  ``requires`` names further conditions that must all hold for
-    a pass.  ``figures`` maps a file stem to an 8-bit RGB image; the runner
+    a pass.  A feature the scene cannot exercise (shadows without a point or
+    directional light) is not ``applicable`` and counts as passed, with the
+    reason in ``details``.  ``figures`` maps a file stem to an 8-bit RGB image; the runner
     writes them and records their paths.
     """
 
@@ -76,9 +78,12 @@ class FeatureResult:
     details: dict = field(default_factory=dict)
     figures: dict = field(default_factory=dict)
     requires: dict = field(default_factory=dict)
+    applicable: bool = True
 
     @property
     def passed(self) -> bool:
+        if not self.applicable:
+            return True
         if not math.isfinite(self.value) or not all(self.requires.values()):
             return False
         return self.value >= self.threshold if self.comparison == ">=" else self.value <= self.threshold
@@ -88,6 +93,18 @@ def _variant() -> str:
     import mitsuba as mi
 
     return mi.variant()
+
+
+def _without_shadow_rays(scene: Scene, metric: str, threshold: float, comparison: str, start: float):
+    """The result of a shadow feature on a scene that casts no shadow rays, or ``None``."""
+    from cgfs.scene import AmbientLight
+
+    if any(not isinstance(light, AmbientLight) for light in scene.lights) and scene.spheres:
+        return None
+    reason = "the scene has no point or directional light (or no sphere): no shadow rays to compare"
+    return FeatureResult(
+        metric, math.nan, threshold, comparison, time.perf_counter() - start, _variant(), {"not_applicable": reason}, applicable=False
+    )
 
 
 def _cgfs_pixels(scene: Scene, options: RenderOptions) -> np.ndarray:
@@ -169,6 +186,9 @@ def check_shadows(scene: Scene, options: RenderOptions, queries=None) -> Feature
     from .matched import render_matched
 
     start = time.perf_counter()
+    skipped = _without_shadow_rays(scene, "min per-light mask agreement", MASK_AGREEMENT_MIN, ">=", start)
+    if skipped:
+        return skipped
     queries = queries or chapter_queries.ChapterQueries(scene, options)
     opts = replace(options, recursion_depth=0, shadow_epsilon=CHAPTER_EPSILON)
     reference = render_matched(scene, opts)
@@ -195,6 +215,9 @@ def check_shadow_acne(scene: Scene, options: RenderOptions, queries=None) -> Fea
     from .matched import render_matched
 
     start = time.perf_counter()
+    skipped = _without_shadow_rays(scene, "mask disagreement at t_min = 0", ACNE_DISAGREEMENT_MIN, ">=", start)
+    if skipped:
+        return skipped
     queries = queries or chapter_queries.ChapterQueries(scene, options)
     opts = replace(options, recursion_depth=0, shadow_epsilon=CHAPTER_EPSILON)
     reference = render_matched(scene, opts)
@@ -241,6 +264,9 @@ def check_epsilon_sweep(scene: Scene, options: RenderOptions, epsilons=EPSILON_S
     from .matched import render_matched
 
     start = time.perf_counter()
+    skipped = _without_shadow_rays(scene, "false shadow + false light share at 0.001", SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX, "<=", start)
+    if skipped:
+        return skipped
     queries = queries or chapter_queries.ChapterQueries(scene, options)
     opts = replace(options, recursion_depth=0)
     truth = render_matched(scene, replace(opts, shadow_epsilon=0.0))
@@ -476,6 +502,7 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
                 "threshold": result.threshold,
                 "comparison": result.comparison,
                 "requires": {k: bool(v) for k, v in result.requires.items()},
+                "applicable": result.applicable,
                 "pass": result.passed,
                 "seconds": round(result.seconds, 4),
                 "variant": result.variant,

@@ -246,7 +246,7 @@ def _define_integrator() -> type:
         """Per-sphere values indexed by a (per-lane) sphere index."""
 
         def __init__(self, values, dtype):
-            self.values = list(values)
+            self.values = list(values) or [0.0]  # a scene without spheres still gathers (masked off)
             self.array = dtype(self.values) if jit else None
             self.dtype = dtype
 
@@ -308,7 +308,7 @@ def _define_integrator() -> type:
             for s in scenes:
                 ids = dr.reinterpret_array(mi.UInt32, s.shapes_dr()).numpy()
                 pairs += [(int(i), translate.sphere_index_of(shape.id())) for i, shape in zip(ids, s.shapes())]
-            table = np.full(max(i for i, _ in pairs) + 1, -1, dtype=np.int32)
+            table = np.full(max((i for i, _ in pairs), default=0) + 1, -1, dtype=np.int32)
             for i, k in pairs:
                 table[i] = k
             self._shape_lookup = mi.Int32(table)

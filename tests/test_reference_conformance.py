@@ -196,3 +196,16 @@ def test_reference_command_writes_png_and_loadable_xml(tmp_path, capsys):
     assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "p.png"), "--mode", "physical", "--spp", "4", "--size", "32x32"]) == 0
     assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "x.txt")]) == 2
     assert "must be a .png" in capsys.readouterr().err
+
+
+def test_shadow_features_do_not_apply_without_shadow_rays(conformance):
+    from dataclasses import replace
+
+    from cgfs.scene import AmbientLight
+
+    scene, options = _setup(SHADOWS)
+    ambient_only = replace(scene, lights=(AmbientLight(0.5),))
+    for check in (conformance.check_shadows, conformance.check_shadow_acne, conformance.check_epsilon_sweep):
+        result = check(ambient_only, options)
+        assert not result.applicable and result.passed
+        assert "not_applicable" in result.details

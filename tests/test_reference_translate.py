@@ -149,3 +149,27 @@ def test_matched_xml_loads_once_the_plugin_is_registered(mi, tmp_path):
     loaded = mi.load_file(str(path))
     image = np.array(mi.render(loaded, spp=1))[:, :, :3]
     assert np.allclose(image, matched.render_matched(scene, options).canvas, atol=1e-3)
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        dict(camera_position=(0.5, 0.3, -1.0), viewport_width=2.0, viewport_height=2.0, projection_distance=1.5),
+        dict(spheres=()),
+        dict(lights=()),
+    ],
+    ids=["moved-camera-wide-viewport", "no-spheres", "no-lights"],
+)
+def test_translation_follows_camera_viewport_and_empty_scenes(mi, changes):
+    from cgfs.reference import compare
+    from cgfs.reference.matched import render_matched
+
+    base = cgfs.load_scene(
+        __import__("pathlib").Path(__file__).resolve().parent.parent
+        / "chapters/04-shadows-and-reflections/scenes/book-online.toml"
+    )
+    scene = replace(base, **changes)
+    options = cgfs.resolve_options(scene, width=48, height=48, recursion_depth=1)
+    ours = cgfs.quantize(cgfs.render_canvas(scene, options))
+    theirs = cgfs.quantize(render_matched(scene, options).canvas)
+    assert compare.ssim(ours, theirs) >= 0.99
