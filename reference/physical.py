@@ -212,7 +212,11 @@ def difference_studies(scene: Scene, options: RenderOptions, spp: int = DEFAULT_
 
     # ---- Ambient: added everywhere vs occlusion-weighted ----
     if any(isinstance(light, AmbientLight) for light in scene.lights):
-        reduced = replace(_only(scene, AmbientLight), background=(0.0, 0.0, 0.0))
+        # The sky: escaping rays see the environment in Mitsuba, so let the
+        # matched render's background be that radiance too; the figure then
+        # shows occlusion alone.
+        sky = min(255.0, 255.0 * sum(light.intensity for light in scene.lights if isinstance(light, AmbientLight)))
+        reduced = replace(_only(scene, AmbientLight), background=(sky, sky, sky))
         matched = render_matched(reduced, opts0)
         physical, _ = render_physical(reduced, opts0, spp=spp, max_depth=2)
         hit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 1.0)
