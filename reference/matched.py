@@ -238,6 +238,17 @@ def _define_integrator() -> type:
         # Masked-off lanes may hold zeros; Python floats (scalar variant) raise on them.
         return a / dr.select(b != 0.0, b, 1.0)
 
+    def phong_power(cosine, exponent):
+        # ``cosine ** exponent`` for the Phong lobe.  Dr.Jit's float64 ``exp2``
+        # (inside ``dr.power``) returns -inf near 2^-1024 instead of a tiny
+        # number, so results below 2^-1000 (1e-301, far below one 8-bit
+        # level) are flushed to 0 before it can.
+        exponent = dr.select(exponent == -1.0, 1.0, exponent)
+        if not jit:
+            return cosine**exponent if cosine > 0.0 else 0.0
+        log2_value = exponent * dr.log2(dr.maximum(cosine, 1e-300))
+        return dr.select((cosine > 0.0) & (log2_value > -1000.0), dr.exp2(log2_value), 0.0)
+
     def logical_not(mask):
         # ``~`` on a Python bool is an integer (-2), so the scalar variant needs ``not``.
         return ~mask if jit else not mask
@@ -418,7 +429,7 @@ def _define_integrator() -> type:
                     R = 2.0 * N * n_dot_l - L
                     r_dot_v = dr.dot(R, V)
                     cosine = dr.maximum(safe_divide(r_dot_v, dr.norm(R) * dr.norm(V)), 0.0)
-                    specular = dr.select(lit & (s != -1.0) & (r_dot_v > 0.0), i * dr.power(cosine, dr.select(s == -1.0, 1.0, s)), 0.0)
+                    specular = dr.select(lit & (s != -1.0) & (r_dot_v > 0.0), i * phong_power(cosine, s), 0.0)
                     intensity += diffuse + specular
                     if len(aovs) < len(self._aov_names):
                         aovs.append(mi.Float(dr.select(lit, 1.0, 0.0)))
