@@ -70,3 +70,17 @@ def test_without_the_float32_measures_the_ground_speckles(matched):
     no_ground = replace(scene, spheres=tuple(s for s in scene.spheres if s.radius < 100))
     ours = cgfs.quantize(cgfs.render_canvas(no_ground, options))
     assert compare.ssim(ours, cgfs.quantize(matched.render_matched(no_ground, options, naive).canvas)) >= 0.99
+
+
+def test_no_black_holes_from_tiny_phong_powers(matched):
+    """cos^500 near 2^-1024 must come out as 0, not as -inf (and then a NaN-black pixel)."""
+    from cgfs.reference import chapter_queries
+
+    scene = cgfs.load_scene(next(p for p in SCENES if p.stem == "official-reflections-demo"))
+    options = cgfs.resolve_options(scene, width=600, height=600, recursion_depth=0)
+    ours = cgfs.quantize(cgfs.render_canvas(scene, options))
+    render = matched.render_matched(scene, options)
+    assert np.isfinite(render.canvas).all()
+    off_edges = ~chapter_queries.silhouette_pixels(render.sphere_index)
+    black = (cgfs.quantize(render.canvas).max(axis=2) == 0) & (ours.max(axis=2) > 30) & off_edges
+    assert black.sum() == 0
