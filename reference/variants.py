@@ -150,29 +150,31 @@ def probe_variant(variant: str, libllvm: str | None = None, timeout_s: float = P
     return False, last[:160]
 
 
-def choose_variant(preferred=PREFERRED_VARIANTS) -> VariantChoice:
+def choose_variant(preferred=PREFERRED_VARIANTS, search_libllvm: bool = True) -> VariantChoice:
     """Pick the best variant that works here, without risking this process.
 
     ``CGFS_MITSUBA_VARIANT`` narrows the choice to one variant (then
     ``scalar_rgb`` is still the fallback).  The LLVM probe uses
-    ``DRJIT_LIBLLVM_PATH`` when set, else :func:`find_libllvm`.
+    ``DRJIT_LIBLLVM_PATH`` when set, else (with ``search_libllvm``)
+    :func:`find_libllvm`; without either it probes Dr.Jit's own search.
     """
     forced = os.environ.get("CGFS_MITSUBA_VARIANT")
     order = (forced,) if forced else tuple(preferred)
-    libllvm = os.environ.get("DRJIT_LIBLLVM_PATH") or find_libllvm()
+    libllvm = os.environ.get("DRJIT_LIBLLVM_PATH") or (find_libllvm() if search_libllvm else None)
     failures = []
     for variant in order:
         if variant == "scalar_rgb":
             break
-        if variant.startswith("llvm") and not libllvm:
+        is_llvm = variant.startswith("llvm")
+        if is_llvm and search_libllvm and not libllvm:
             failures.append(f"{variant}: no libLLVM >= {MIN_LLVM_MAJOR} found (set DRJIT_LIBLLVM_PATH)")
             continue
-        if variant.startswith("llvm") and (llvm_major(libllvm) or MIN_LLVM_MAJOR) < MIN_LLVM_MAJOR:
+        if is_llvm and libllvm and (llvm_major(libllvm) or MIN_LLVM_MAJOR) < MIN_LLVM_MAJOR:
             failures.append(f"{variant}: {libllvm} is older than LLVM {MIN_LLVM_MAJOR}")
             continue
-        works, reason = probe_variant(variant, libllvm if variant.startswith("llvm") else None)
+        works, reason = probe_variant(variant, libllvm if is_llvm else None)
         if works:
-            return VariantChoice(variant, None, libllvm if variant.startswith("llvm") else None)
+            return VariantChoice(variant, None, libllvm if is_llvm else None)
         failures.append(f"{variant}: {reason}")
     llvm_failure = next((f for f in failures if f.startswith("llvm")), failures[0] if failures else "")
     notice = f"cgfs reference: falling back to scalar_rgb (slow) because {llvm_failure}"
@@ -182,18 +184,24 @@ def choose_variant(preferred=PREFERRED_VARIANTS) -> VariantChoice:
 def activate(choice: VariantChoice | None = None, announce=True) -> str:
     """Choose (unless given), set the Mitsuba variant in this process, return its name.
 
-    The fallback notice goes to stderr as one line.  Calling it again with
-    the variant already set is cheap: the probe is skipped.
+    Dr.Jit reads ``DRJIT_LIBLLVM_PATH`` once, when it is imported; so the
+    choice is made, and the variable set, *before* Mitsuba is imported.  If
+    Mitsuba is already loaded, the probe runs with the environment as it is
+    (the child then loads the same libLLVM this process did) and a variant
+    already set is kept.  The fallback notice goes to stderr as one line.
     """
+    loaded = "drjit" in sys.modules
+    if loaded:
+        import mitsuba as mi
+
+        if choice is None and mi.variant() is not None:
+            return mi.variant()
+    if choice is None:
+        choice = choose_variant(search_libllvm=not loaded)
+    if choice.libllvm and not loaded and not os.environ.get("DRJIT_LIBLLVM_PATH"):
+        os.environ["DRJIT_LIBLLVM_PATH"] = choice.libllvm
     import mitsuba as mi
 
-    current = mi.variant()
-    if choice is None and current is not None:
-        return current
-    if choice is None:
-        choice = choose_variant()
-    if choice.libllvm and not os.environ.get("DRJIT_LIBLLVM_PATH"):
-        os.environ["DRJIT_LIBLLVM_PATH"] = choice.libllvm
     if announce and choice.notice:
         print(choice.notice, file=sys.stderr)
     mi.set_variant(choice.variant)

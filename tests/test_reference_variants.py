@@ -79,3 +79,24 @@ def test_reference_command_runs_on_the_fallback(tmp_path):
     notice = [line for line in done.stderr.splitlines() if line.strip()]
     assert len(notice) == 1 and "falling back to scalar_rgb" in notice[0]
     assert "scalar_rgb" in done.stdout
+
+
+@pytest.mark.skipif(not os.path.exists(LIBLLVM_15), reason="libLLVM 15 not installed here")
+def test_the_libllvm_the_probe_approved_is_the_one_loaded(tmp_path):
+    """Dr.Jit reads DRJIT_LIBLLVM_PATH at import: activate() must set it before importing Mitsuba."""
+    program = (
+        "import sys\n"
+        "from cgfs.reference.variants import activate\n"
+        "variant = activate()\n"
+        "import drjit as dr, mitsuba as mi\n"
+        "if variant.startswith('llvm'):\n"
+        "    dr.eval(dr.arange(mi.Float, 4) * 2)\n"
+        "loaded = [line.split()[-1] for line in open('/proc/self/maps') if 'libLLVM' in line]\n"
+        "print(variant, loaded[0] if loaded else '-')\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("DRJIT_LIBLLVM_PATH", "CGFS_PROBE_FAIL")}
+    done = subprocess.run([sys.executable, "-c", program], env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    variant, library = done.stdout.split()
+    if variant.startswith("llvm"):
+        assert variants.llvm_major(library) >= variants.MIN_LLVM_MAJOR
