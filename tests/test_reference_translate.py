@@ -62,9 +62,10 @@ def _canvas_to_viewport_directions(scene, options):
     return directions
 
 
-def test_sensor_rays_pass_through_the_pixel_corners(mi):
+@pytest.mark.parametrize("side", [12, 13], ids=["even", "odd"])
+def test_sensor_rays_pass_through_the_pixel_corners(mi, side):
     scene = asymmetric_scene()
-    options = cgfs.RenderOptions(width=12, height=12)
+    options = cgfs.RenderOptions(width=side, height=side)
     pixel = scene.viewport_width / options.width
 
     def on_plane(directions):  # where each ray meets the projection plane z = d
