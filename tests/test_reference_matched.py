@@ -74,7 +74,12 @@ def test_without_the_float32_measures_the_ground_speckles(matched):
 
 def test_no_black_holes_from_tiny_phong_powers(matched):
     """cos^500 near 2^-1024 must come out as 0, not as -inf (and then a NaN-black pixel)."""
+    import mitsuba as mi
+
     from cgfs.reference import chapter_queries
+
+    if mi.variant().startswith("scalar"):
+        pytest.skip("the -inf comes from Dr.Jit's vectorized float64 exp2; scalar variants use Python's power")
 
     scene = cgfs.load_scene(next(p for p in SCENES if p.stem == "official-reflections-demo"))
     options = cgfs.resolve_options(scene, width=600, height=600, recursion_depth=0)
