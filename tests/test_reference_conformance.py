@@ -114,9 +114,9 @@ def test_conform_writes_json_and_figures(conformance, tmp_path, capsys):
         assert {"metric", "value", "threshold", "comparison", "pass", "seconds", "variant", "images"} <= set(feature)
         for image in feature["images"]:
             assert (out / image).is_file()
-    expected = 0 if document["passed"] else 1
-    assert status == expected
-    assert "conformance.json" in captured.out
+    assert document["passed"] and status == 0
+    assert all(feature["pass"] for feature in entry["features"].values())
+    assert "all features pass" in captured.out
 
 
 def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monkeypatch):
