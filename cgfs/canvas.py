@@ -8,13 +8,13 @@ above it are allowed.  :func:`quantize` is the only way that becomes bytes.
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from pathlib import Path
 
 import numpy as np
 
 from .errors import CgfsError
+from .files import check_output, write_atomically
 
 
 def new_canvas(width: int, height: int) -> np.ndarray:
@@ -35,38 +35,16 @@ def quantize(image: np.ndarray) -> np.ndarray:
 
 
 def write_png(path: str | Path, pixels: np.ndarray) -> Path:
-    """Write 8-bit RGB ``pixels`` to ``path`` atomically.
-
-    The file appears complete or not at all: it is written beside the target
-    and renamed into place, so a failure never leaves half an image behind.
-    """
+    """Write 8-bit RGB ``pixels`` to ``path`` as PNG, atomically (see :mod:`cgfs.files`)."""
     from PIL import Image as PILImage
 
-    path = Path(path)
     pixels = np.asarray(pixels)
     if pixels.dtype != np.uint8 or pixels.ndim != 3 or pixels.shape[2] != 3:
         raise ValueError(f"write_png needs an (H, W, 3) uint8 array, got {pixels.dtype} {pixels.shape}")
-    if path.suffix.lower() != ".png":
-        raise CgfsError(f"{path}: output must be a .png file")
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise CgfsError(f"{path}: output folder {str(directory)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            PILImage.fromarray(pixels).save(f, format="PNG")
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it a normal file's mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    path = check_output(path, ".png")
+    buffer = io.BytesIO()
+    PILImage.fromarray(pixels).save(buffer, format="PNG")
+    return write_atomically(path, buffer.getvalue())
 
 
 def read_png(path: str | Path) -> np.ndarray:

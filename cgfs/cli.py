@@ -9,11 +9,13 @@ Every user error ends as one line on standard error and exit status 2.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
 from . import __version__
 from .errors import CgfsError
+from .files import check_output
 from .interval import Interval
 from .options import MAX_CANVAS_SIDE, resolve_options
 from .progress import ProgressBar
@@ -42,24 +44,29 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _size(text: str) -> tuple[int, int]:
-    parts = text.lower().split("x")
-    if len(parts) != 2 or not all(p.isdigit() for p in parts):
+def parse_size(text: str) -> tuple[int, int]:
+    """``--size`` values: ``WIDTHxHEIGHT``, each side 1..MAX_CANVAS_SIDE."""
+    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not match:
         raise argparse.ArgumentTypeError(f"size must look like WIDTHxHEIGHT, e.g. 600x600, got {text!r}")
-    width, height = int(parts[0]), int(parts[1])
+    width, height = int(match.group(1)), int(match.group(2))
     if not (1 <= width <= MAX_CANVAS_SIDE and 1 <= height <= MAX_CANVAS_SIDE):
         raise argparse.ArgumentTypeError(f"each side must be from 1 to {MAX_CANVAS_SIDE}, got {text!r}")
     return width, height
 
 
-def _depth(text: str) -> int:
-    try:
+def parse_count(low: int):
+    """An argument type for whole numbers >= ``low`` (``--recursion-depth``, ``--spp``)."""
+
+    def parse(text: str) -> int:
+        if not re.fullmatch(r"\s*-?\d+\s*", text):
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}")
         value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+        return value
+
+    return parse
 
 
 def _epsilon(text: str) -> float:
@@ -91,8 +98,8 @@ def _add_render(commands) -> None:
     )
     p.add_argument("scene", metavar="SCENE", type=Path, help="scene file (.toml); see docs/scene-format.md")
     p.add_argument("-o", "--output", metavar="OUT.png", type=Path, help="where to write (default: <scene name>.png here)")
-    p.add_argument("--size", metavar="WxH", type=_size, help="canvas size in pixels, e.g. 600x600")
-    p.add_argument("--recursion-depth", metavar="N", type=_depth, help="reflection recursion limit r (0: none)")
+    p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size in pixels, e.g. 600x600")
+    p.add_argument("--recursion-depth", metavar="N", type=parse_count(0), help="reflection recursion limit r (0: none)")
     p.add_argument("--shadow-epsilon", metavar="E", type=_epsilon, help="t_min of shadow rays (0 shows acne)")
     p.add_argument("--reflection-epsilon", metavar="E", type=_epsilon, help="t_min of reflection rays")
     p.add_argument(
@@ -127,11 +134,7 @@ def _run_render(args) -> int:
         reflection_epsilon=args.reflection_epsilon,
         interval=args.interval,
     )
-    output = args.output if args.output is not None else Path(f"{scene.name}.png")
-    if output.suffix.lower() != ".png":
-        raise CgfsError(f"{output}: output must be a .png file")
-    if output.parent != Path("") and not output.parent.is_dir():
-        raise CgfsError(f"{output}: output folder '{output.parent}' does not exist")
+    output = check_output(args.output if args.output is not None else Path(f"{scene.name}.png"), ".png")
 
     bar = ProgressBar(f"rendering {scene.name}") if not args.quiet else None
     try:

@@ -13,11 +13,12 @@ feature fails its threshold, 2 for bad input.
 from __future__ import annotations
 
 import argparse
-import re
 import time
 from pathlib import Path
 
+from cgfs.cli import parse_count, parse_size
 from cgfs.errors import CgfsError
+from cgfs.files import check_output
 
 #: The shipped scenes, relative to the repository root: ``cgfs conform``'s default.
 SHIPPED_SCENES = Path("chapters/04-shadows-and-reflections/scenes")
@@ -49,28 +50,6 @@ def shipped_scenes_folder() -> Path:
     return Path(cgfs.__file__).resolve().parent.parent / SHIPPED_SCENES
 
 
-def _size(text: str) -> tuple[int, int]:
-    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
-    if not match:
-        raise argparse.ArgumentTypeError(f"size must look like WIDTHxHEIGHT, e.g. 200x200, got {text!r}")
-    width, height = int(match.group(1)), int(match.group(2))
-    if not (1 <= width <= 16384 and 1 <= height <= 16384):
-        raise argparse.ArgumentTypeError(f"each side must be from 1 to 16384, got {text!r}")
-    return width, height
-
-
-def _count(low: int):
-    def parse(text: str) -> int:
-        if not re.fullmatch(r"\d+", text.strip()):
-            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}")
-        value = int(text)
-        if value < low:
-            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
-        return value
-
-    return parse
-
-
 def register(subparsers) -> None:
     """Add ``reference``, ``compare`` and ``conform`` to an ``add_subparsers()`` result."""
     p = subparsers.add_parser(
@@ -84,9 +63,9 @@ def register(subparsers) -> None:
     p.add_argument("scene", metavar="SCENE", type=Path, help="scene file (.toml)")
     p.add_argument("-o", "--output", metavar="OUT.png", type=Path, help="where to write (default: <scene>-<mode>.png)")
     p.add_argument("--mode", choices=("matched", "physical"), default="matched", help="default: matched")
-    p.add_argument("--size", metavar="WxH", type=_size, help="canvas size, e.g. 600x600")
-    p.add_argument("--recursion-depth", metavar="N", type=_count(0), help="reflection limit r")
-    p.add_argument("--spp", metavar="N", type=_count(1), help="samples per pixel (physical mode; default 64)")
+    p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size, e.g. 600x600")
+    p.add_argument("--recursion-depth", metavar="N", type=parse_count(0), help="reflection limit r")
+    p.add_argument("--spp", metavar="N", type=parse_count(1), help="samples per pixel (physical mode; default 64)")
     p.add_argument("--export-xml", metavar="OUT.xml", type=Path, help="also write the Mitsuba scene as XML")
     p.set_defaults(func=run_reference)
 
@@ -111,18 +90,11 @@ def register(subparsers) -> None:
     )
     p.add_argument("scenes", metavar="SCENE", type=Path, nargs="*", help=f"scene files (default: {SHIPPED_SCENES}/*.toml)")
     p.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder for conformance.json and figures")
-    p.add_argument("--size", metavar="WxH", type=_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})")
+    p.add_argument("--size", metavar="WxH", type=parse_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})")
     p.set_defaults(func=run_conform)
 
 
 # ---- handlers ----
-
-
-def _check_output(path: Path, suffix: str) -> None:
-    if path.suffix.lower() != suffix:
-        raise CgfsError(f"{path}: output must be a {suffix} file")
-    if path.parent != Path("") and not path.parent.is_dir():
-        raise CgfsError(f"{path}: output folder '{path.parent}' does not exist")
 
 
 def run_reference(args) -> int:
@@ -135,9 +107,9 @@ def run_reference(args) -> int:
     width, height = args.size if args.size else (None, None)
     options = resolve_options(scene, width=width, height=height, recursion_depth=args.recursion_depth)
     output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
-    _check_output(output, ".png")
+    check_output(output, ".png")
     if args.export_xml is not None:
-        _check_output(args.export_xml, ".xml")
+        check_output(args.export_xml, ".xml")
     if args.spp is not None and args.mode != "physical":
         raise CgfsError("--spp applies to --mode physical only (the matched mode traces one ray per pixel)")
     from . import translate
@@ -179,7 +151,7 @@ def run_compare(args) -> int:
     from . import compare
 
     if args.heatmap is not None:
-        _check_output(args.heatmap, ".png")
+        check_output(args.heatmap, ".png")
     first, second = read_png(args.first), read_png(args.second)
     result = compare.compare_images(first, second, (str(args.first), str(args.second)))
     if args.heatmap is not None:

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from cgfs.canvas import quantize
+from cgfs.files import write_atomically
 from cgfs.interval import Interval
 from cgfs.options import RenderOptions
 from cgfs.rendering import render_canvas
@@ -535,15 +536,4 @@ def _json_ready(value):
 
 
 def _write_json(path: Path, document: dict) -> None:
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(document, f, indent=2)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomically(path, (json.dumps(document, indent=2) + "\n").encode("utf-8"))

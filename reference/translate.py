@@ -37,6 +37,7 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from cgfs.errors import CgfsError
+from cgfs.files import write_atomically
 from cgfs.options import RenderOptions
 from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene
 
@@ -260,19 +261,4 @@ def to_xml(mitsuba_scene: dict) -> str:
 
 def export_xml(mitsuba_scene: dict, path: str | Path) -> Path:
     """Write :func:`to_xml` of ``mitsuba_scene`` to ``path`` atomically."""
-    import os
-    import tempfile
-
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise CgfsError(f"{path}: output folder {str(directory)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(to_xml(mitsuba_scene))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomically(path, to_xml(mitsuba_scene).encode("utf-8"))

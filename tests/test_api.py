@@ -121,3 +121,14 @@ def test_saved_png_has_an_ordinary_file_mode(tmp_path):
     finally:
         os.umask(old)
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
+
+
+def test_write_atomically_leaves_nothing_behind_on_failure(tmp_path):
+    from cgfs.files import write_atomically
+
+    target = tmp_path / "report.json"
+    with pytest.raises(TypeError):
+        write_atomically(target, object())  # cannot be written: the temporary file must go too
+    assert list(tmp_path.iterdir()) == []
+    write_atomically(target, b"{}\n")
+    assert target.read_bytes() == b"{}\n"
