@@ -254,8 +254,11 @@ def _trace_rays(O, D, recursion_depth: int, sa: _SceneArrays, options: RenderOpt
     return reflected
 
 
-def _primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
-    """CanvasToViewport for every pixel, ``(3, H*W)`` in screen order (row 0 at the top)."""
+def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
+    """CanvasToViewport for every pixel, ``(3, H*W)`` in screen order (row 0 at the top).
+
+    The same products as :func:`cgfs.listing.canvas_to_viewport`, so the same bits.
+    """
     width, height = options.width, options.height
     x = np.arange(width) - width / 2  # canvas x of each screen column
     y = height / 2 - np.arange(height) - 1  # canvas y of each screen row (PutPixel inverted)
@@ -269,7 +272,7 @@ def _primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
 def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:
     """Render ``scene``: the float canvas ``(H, W, 3)``, as :func:`cgfs.listing.render` gives."""
     sa = _SceneArrays(scene)
-    D = _primary_directions(scene, options)
+    D = primary_directions(scene, options)
     O = _column(scene.camera_position)
     out = np.empty_like(D)
 

@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from cgfs import listing
+from cgfs import fast, listing
 from cgfs.interval import Interval
 from cgfs.options import RenderOptions
 from cgfs.scene import AmbientLight, PointLight, Scene
@@ -96,16 +96,11 @@ class ChapterQueries:
 def canvas_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
     """CanvasToViewport for every pixel at once, ``(H, W, 3)`` float64, row 0 at the top.
 
-    The same products as :func:`cgfs.listing.canvas_to_viewport`, so the same bits.
+    The fast backend's primary rays, laid out as an image: the same bits as
+    :func:`cgfs.listing.canvas_to_viewport`.
     """
-    width, height = options.width, options.height
-    x = np.arange(width) - width / 2
-    y = height / 2 - np.arange(height) - 1
-    D = np.empty((height, width, 3))
-    D[:, :, 0] = (x * scene.viewport_width / width)[None, :]
-    D[:, :, 1] = (y * scene.viewport_height / height)[:, None]
-    D[:, :, 2] = scene.projection_distance
-    return D
+    D = fast.primary_directions(scene, options)
+    return D.reshape(3, options.height, options.width).transpose(1, 2, 0)
 
 
 def silhouette_pixels(index: np.ndarray) -> np.ndarray:
