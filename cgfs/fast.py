@@ -42,7 +42,11 @@ CHUNK_RAYS = 65536
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    # (a0 b0 + a1 b1) + a2 b2, accumulated in place to spare temporaries
+    result = a[0] * b[0]
+    result += a[1] * b[1]
+    result += a[2] * b[2]
+    return result
 
 
 def _length(v: np.ndarray) -> np.ndarray:
@@ -79,7 +83,9 @@ def _origin_terms(O: np.ndarray, sa: _SceneArrays) -> list[tuple[np.ndarray, np.
     terms = []
     for k, sphere in enumerate(sa.spheres):
         CO = O - sa.centers[:, k : k + 1]
-        terms.append((CO, _dot(CO, CO) - sphere.radius * sphere.radius))
+        c = _dot(CO, CO)
+        c -= sphere.radius * sphere.radius
+        terms.append((CO, c))
     return terms
 
 
@@ -105,8 +111,10 @@ def _roots(CO: np.ndarray, c: np.ndarray, rays: _Directions):
     not negative (and whose direction is not zero), and their two roots.  Every other ray's roots are
     ``(inf, inf)``, which no interval test accepts as better than infinity.
     """
-    b = 2 * _dot(CO, rays.D)
-    discriminant = b * b - rays.four_a * c
+    b = _dot(CO, rays.D)
+    b *= 2
+    discriminant = b * b
+    discriminant -= rays.four_a * c
     meets = discriminant >= 0
     if rays.has_zero:
         meets &= rays.a != 0
