@@ -33,8 +33,8 @@ from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
 INF = math.inf
 
-#: Rays per chunk: large enough to amortize numpy's per-call cost, small
-#: enough for a chunk's working set to stay in cache.
+#: Rays per chunk. Measured on two cores with two threads: smaller chunks
+#: lose more to the GIL between numpy calls, larger ones fall out of cache.
 CHUNK_RAYS = 65536
 
 
@@ -286,15 +286,17 @@ def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> 
 
     def work(start: int) -> None:
         stop = min(start + CHUNK_RAYS, D.shape[1])
-        out[:, start:stop] = _trace_rays(O, D[:, start:stop], options.recursion_depth, sa, options)
+        # inf and NaN behave as in the listing (no hit, clamped later); numpy need not warn.
+        # The error state is per thread, so it is set here, in the thread that computes.
+        with np.errstate(all="ignore"):
+            out[:, start:stop] = _trace_rays(O, D[:, start:stop], options.recursion_depth, sa, options)
 
     starts = range(0, D.shape[1], CHUNK_RAYS)
     workers = threads or min(len(starts), os.cpu_count() or 1)
-    with np.errstate(all="ignore"):
-        if workers <= 1:
-            for start in starts:
-                work(start)
-        else:
-            with ThreadPoolExecutor(max_workers=workers) as pool:
-                list(pool.map(work, starts))
+    if workers <= 1:
+        for start in starts:
+            work(start)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(work, starts))
     return out.reshape(3, options.height, options.width).transpose(1, 2, 0).copy()

@@ -30,6 +30,10 @@ from .scene import (
     Sphere,
 )
 
+#: Largest Phong exponent accepted: far beyond any visible difference, and
+#: small enough that pow() of a cosine rounded just above 1 cannot overflow.
+MAX_SPECULAR = 1e6
+
 _TOP_KEYS = ("background", "canvas", "viewport", "camera", "render", "sphere", "light")
 _SPHERE_KEYS = ("center", "radius", "color", "specular", "reflective")
 _LIGHT_KEYS = {
@@ -101,8 +105,8 @@ def scene_from_dict(data: dict[str, Any], source: str = "<dict>", name: str = "s
 def _sphere(t: "_Table") -> Sphere:
     t.check_keys(_SPHERE_KEYS)
     specular = t.number("specular", default=NO_SPECULAR)
-    if specular != NO_SPECULAR and specular < 0:
-        t.fail("specular", f"must be -1 (no highlight) or >= 0, got {specular!r}")
+    if specular != NO_SPECULAR and not 0 <= specular <= MAX_SPECULAR:
+        t.fail("specular", f"must be -1 (no highlight) or from 0 to {MAX_SPECULAR:g}, got {_num(specular)}")
     return Sphere(
         center=t.vector("center"),
         radius=t.positive("radius"),

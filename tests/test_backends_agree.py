@@ -94,3 +94,18 @@ def test_degenerate_lights_agree():
     )
     fast, listing = both(scene, RenderOptions(width=10, height=10))  # the centre ray hits (0, 0, 2)
     assert np.array_equal(fast.canvas, listing.canvas)
+
+
+def test_overflowing_values_agree_without_warnings():
+    """Intensities near the float limit overflow to inf in both backends; numpy stays quiet in every thread."""
+    import warnings
+
+    ball = Sphere(center=(0.0, 0.0, 3.0), radius=1.0, color=(255.0, 255.0, 255.0), specular=1e6, reflective=0.5)
+    lights = (DirectionalLight(1e308, (0.0, 0.0, -1.0)), DirectionalLight(1e308, (0.3, 0.0, -1.0)))
+    scene = Scene(spheres=(ball,), lights=lights)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fast = cgfs.render(scene, RenderOptions(300, 300), backend="fast")  # several chunks, two threads
+    assert np.isinf(fast.canvas).any()
+    small = RenderOptions(12, 12)
+    assert np.array_equal(cgfs.render(scene, small, backend="fast").canvas, cgfs.render(scene, small, backend="listing").canvas)
