@@ -8,7 +8,7 @@ flags or keyword arguments).  :func:`resolve_options` applies it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 
 from .errors import OptionsError
 from .interval import Interval
@@ -92,11 +92,6 @@ def resolve_options(scene: Scene, **overrides) -> RenderOptions:
             layers[f.name] = value
     layers.update({k: v for k, v in overrides.items() if v is not None})
     return RenderOptions(**layers)
-
-
-def with_options(options: RenderOptions, **changes) -> RenderOptions:
-    """A copy of ``options`` with some fields changed (validated again)."""
-    return replace(options, **changes)
 
 
 def _is_int(value) -> bool:

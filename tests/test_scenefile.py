@@ -138,3 +138,12 @@ def test_missing_file_and_binary_file(tmp_path):
         cgfs.load_scene(binary)
     with pytest.raises(SceneError, match="is a directory"):
         cgfs.load_scene(tmp_path)
+
+
+def test_scenes_from_text_and_from_dicts_are_validated_too():
+    scene = cgfs.loads_scene(SPHERE, name="inline")
+    assert scene.name == "inline" and scene.spheres[0].radius == 1.0
+    with pytest.raises(SceneError, match=r"^<string>: not valid TOML"):
+        cgfs.loads_scene("radius = = 1")
+    with pytest.raises(SceneError, match=r"^<dict>: \[\[sphere\]\] 1, key 'radius': must be > 0, got 0"):
+        cgfs.scene_from_dict({"sphere": [{"center": [0, 0, 3], "radius": 0, "color": [1, 2, 3]}]})
