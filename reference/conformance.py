@@ -122,6 +122,10 @@ def check_matched(scene: Scene, options: RenderOptions, depths=MATCHED_DEPTHS, q
     start = time.perf_counter()
     queries = queries or chapter_queries.ChapterQueries(scene, options)
     per_depth, figures = {}, {}
+    # Where residuals are expected: the same for every recursion depth
+    ids, _ = queries.primary_hits()
+    edges = chapter_queries.silhouette_pixels(ids)
+    shadow_edges = _shadow_edges(queries.light_visibility(CHAPTER_EPSILON), ids.shape)
     for r in depths:
         opts = replace(options, recursion_depth=r, shadow_epsilon=CHAPTER_EPSILON, reflection_epsilon=CHAPTER_EPSILON)
         ours = _cgfs_pixels(scene, opts)
@@ -129,9 +133,6 @@ def check_matched(scene: Scene, options: RenderOptions, depths=MATCHED_DEPTHS, q
         theirs = quantize(reference.canvas)
         result = compare.compare_images(ours, theirs, ("cgfs", "matched"))
         differing = np.abs(ours.astype(int) - theirs.astype(int)).max(axis=2) > 0
-        ids, _ = queries.primary_hits()
-        edges = chapter_queries.silhouette_pixels(ids)
-        shadow_edges = _shadow_edges(queries.light_visibility(CHAPTER_EPSILON), ids.shape)
         per_depth[str(r)] = {
             **result.summary(),
             "differing_pixels": int(differing.sum()),
