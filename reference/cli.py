@@ -20,8 +20,6 @@ from cgfs.cli import parse_count, parse_size
 from cgfs.errors import CgfsError
 from cgfs.files import check_output
 
-#: The shipped scenes, relative to the repository root: ``cgfs conform``'s default.
-SHIPPED_SCENES = Path("chapters/04-shadows-and-reflections/scenes")
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
 #: and silhouettes to mean something, small enough for a quick run.
 CONFORM_SIDE = 200
@@ -39,15 +37,6 @@ Exit status 0: every feature passed; 1: some feature failed; 2: bad input.
 examples:
   cgfs conform --out results
   cgfs conform chapters/04-shadows-and-reflections/scenes/book-online.toml --out results --size 300x300"""
-
-
-def shipped_scenes_folder() -> Path:
-    """The shipped scenes: under the current folder if it is a checkout, else beside the package."""
-    if SHIPPED_SCENES.is_dir():
-        return SHIPPED_SCENES
-    import cgfs
-
-    return Path(cgfs.__file__).resolve().parent.parent / SHIPPED_SCENES
 
 
 def register(subparsers) -> None:
@@ -88,7 +77,7 @@ def register(subparsers) -> None:
         epilog=CONFORM_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenes", metavar="SCENE", type=Path, nargs="*", help=f"scene files (default: {SHIPPED_SCENES}/*.toml)")
+    p.add_argument("scenes", metavar="SCENE", type=Path, nargs="*", help="scene files (default: the chapter's shipped scenes)")
     p.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder for conformance.json and figures")
     p.add_argument("--size", metavar="WxH", type=parse_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})")
     p.set_defaults(func=run_conform)
@@ -169,9 +158,11 @@ def run_conform(args) -> int:
     from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene
 
-    paths = list(args.scenes) or sorted(shipped_scenes_folder().glob("*.toml"))
+    from cgfs.chapters import scenes_dir, shipped_scenes
+
+    paths = list(args.scenes) or shipped_scenes()
     if not paths:
-        raise CgfsError(f"no scenes given and none found in {SHIPPED_SCENES} (run from the repository root)")
+        raise CgfsError(f"no scenes given and none found in {scenes_dir()} (is the cgfs install complete?)")
     scenes = [(str(path), load_scene(path)) for path in paths]  # all validated before anything is written
     names = [scene.name for _, scene in scenes]
     duplicate = next((n for n in names if names.count(n) > 1), None)
