@@ -30,8 +30,17 @@ def render_canvas(
     options: RenderOptions,
     backend: str = "fast",
     progress: Callable[[int, int], None] | None = None,
+    listings=None,
 ) -> np.ndarray:
-    """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``."""
+    """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``.
+
+    ``listings`` (from :func:`cgfs.teaching.load_submission`) renders with a
+    submission's functions in place; it needs the listing backend.
+    """
+    if listings is not None:
+        if backend != "listing":
+            raise OptionsError(f"a submission's functions render with the listing backend, not {backend!r}")
+        return listings.render(scene, options, progress=progress)
     if backend == "listing":
         from . import listing
 
@@ -82,8 +91,9 @@ def render(
     scene: Scene,
     options: RenderOptions | None = None,
     *,
-    backend: str = "fast",
+    backend: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    listings=None,
     **overrides,
 ) -> Rendering:
     """Render a scene.
@@ -95,10 +105,14 @@ def render(
     options : RenderOptions, optional
         Complete options; if omitted they are resolved from the scene file's
         defaults and ``overrides`` (e.g. ``recursion_depth=1``).
-    backend : {"fast", "listing"}
-        Which renderer to use; both give the same 8-bit image.
+    backend : {"fast", "listing"}, optional
+        Which renderer to use; both give the same 8-bit image.  Default
+        ``"fast"``, or ``"listing"`` when ``listings`` is given.
     progress : callable, optional
         ``progress(done, total)``; the listing backend reports per column.
+    listings : Listings, optional
+        A submission's functions in place of the reference's
+        (:func:`cgfs.teaching.load_submission`); implies the listing backend.
 
     Returns
     -------
@@ -108,6 +122,8 @@ def render(
         options = resolve_options(scene, **overrides)
     elif overrides:
         raise OptionsError("pass either complete options or keyword overrides, not both")
+    if backend is None:
+        backend = "listing" if listings is not None else "fast"
     start = time.perf_counter()
-    canvas = render_canvas(scene, options, backend, progress)
+    canvas = render_canvas(scene, options, backend, progress, listings)
     return Rendering(scene, options, backend, canvas, time.perf_counter() - start)

@@ -1,0 +1,107 @@
+"""The child process that runs a submission: ``python -I -m cgfs.teaching.child``.
+
+It reads one pickled request from standard input (written by the trusted
+side; nothing the submission wrote can reach it), runs the submission's
+functions on the tasks it holds, and writes one JSON line per task to the
+reply pipe whose descriptor is in ``CGFS_REPLY_FD``.  Standard output and
+standard error belong to the student's ``print`` and are never read as
+answers.
+
+Each task gets a time limit of its own (an interval timer raising a
+``BaseException`` that ordinary ``except Exception`` does not swallow); the
+runner's process limits stand behind it for code that defeats the timer.
+Lines are written as tasks finish, so when the process dies the runner knows
+which task killed it and can carry on with the rest in a new child.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import signal
+import sys
+import time
+import traceback
+
+from .submission import SOURCE_NAME, SubmissionError, bind_source
+from .tasks import AnswerError, encode, evaluate
+
+
+class TaskTimeout(BaseException):
+    """Raised in the student's code when a task runs past its time."""
+
+
+def main() -> int:
+    reply = os.fdopen(int(os.environ["CGFS_REPLY_FD"]), "w", encoding="utf-8", closefd=True)
+    request = pickle.load(sys.stdin.buffer)
+    sys.stdin.close()
+    write = _writer(reply)
+    signal.signal(signal.SIGALRM, _on_alarm)
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), 3000))
+
+    by_target: dict = {}
+    for task in request["tasks"]:
+        by_target.setdefault(task.target, []).append(task)
+    for target, tasks in by_target.items():
+        try:
+            listings = bind_source(request["source"], only=None if target is None else [target])
+        except BaseException as exc:  # SubmissionError, or SystemExit and friends while loading
+            text = str(exc) if isinstance(exc, SubmissionError) else _exception_text(exc)
+            for task in tasks:
+                write({"id": task.id, "ok": False, "status": "error", "error": f"the file does not load: {text}"})
+            continue
+        write({"id": f"loaded:{target}", "defined": list(listings.defined), "problems": dict(listings.problems)})
+        for task in tasks:
+            write(_run(listings, task, request["task_seconds"]))
+    return 0
+
+
+def _run(listings, task, seconds: float) -> dict:
+    start = time.perf_counter()
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        value = encode(task, evaluate(listings, task))
+        answer = {"id": task.id, "ok": True, "value": value}
+    except TaskTimeout:
+        answer = {"id": task.id, "ok": False, "status": "timeout", "error": f"did not finish within {seconds:g} s"}
+    except AnswerError as exc:
+        answer = {"id": task.id, "ok": False, "status": "error", "error": str(exc)}
+    except NotImplementedError:
+        answer = {"id": task.id, "ok": False, "status": "not-implemented", "error": "raises NotImplementedError"}
+    except RecursionError:
+        answer = {"id": task.id, "ok": False, "status": "error", "error": "RecursionError: the recursion never ended"}
+    except BaseException as exc:
+        answer = {"id": task.id, "ok": False, "status": "error", "error": _exception_text(exc)}
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+    answer["seconds"] = time.perf_counter() - start
+    return answer
+
+
+def _on_alarm(signum, frame):
+    raise TaskTimeout
+
+
+def _exception_text(exc: BaseException) -> str:
+    """``ZeroDivisionError at line 12: float division by zero``, naming the student's line."""
+    if isinstance(exc, SystemExit):
+        return f"called sys.exit({exc.code!r})"
+    line = ""
+    for frame, lineno in traceback.walk_tb(exc.__traceback__):
+        if frame.f_code.co_filename == SOURCE_NAME:
+            line = f" at line {lineno} (in {frame.f_code.co_name})"
+    message = str(exc)
+    return f"{exc.__class__.__name__}{line}" + (f": {message[:300]}" if message else "")
+
+
+def _writer(reply):
+    def write(obj: dict) -> None:
+        reply.write(json.dumps(obj) + "\n")
+        reply.flush()
+
+    return write
+
+
+if __name__ == "__main__":
+    sys.exit(main())

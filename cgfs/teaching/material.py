@@ -1,0 +1,310 @@
+"""A chapter's teaching material: exercises and their manifests, probes, the mistake catalogue.
+
+Everything here is data shipped in :mod:`cgfs.chapters` (TOML, Markdown, a
+starter file) plus the chapter's ``probes.py``.  Instructors change points
+and visibility in the manifests without touching code; :func:`load_chapter`
+validates them and reports a problem as one line naming the file and key.
+
+Layout of a chapter folder::
+
+    exercises/README.md          the chapter's overview for students
+    exercises/starter.py         every graded function, raising NotImplementedError
+    exercises/<folder>/README.md one exercise: goal, function, image, common mistakes
+    exercises/<folder>/manifest.toml
+    probes.py                    direct-call inputs (cgfs.teaching.probes.ProbeLibrary)
+    mistakes.toml                the catalogue: id, function, symptom, hint, how to make it
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import listing
+from ..chapters import CHAPTER, chapter_dir
+from ..errors import CgfsError
+from .submission import CONTRACT, Listings, bind_listings
+
+#: Who sees a check's result on Gradescope (its ``visibility`` values).
+VISIBILITIES = ("visible", "hidden", "after_due_date", "after_published")
+
+
+class MaterialError(CgfsError):
+    """A chapter's manifests or catalogue are malformed."""
+
+
+@dataclass(frozen=True)
+class ImageSetup:
+    """A small render a check compares with the reference's."""
+
+    scene: str
+    size: int = 64
+    recursion_depth: int = 0
+    shadow_epsilon: float = 0.001
+    reflection_epsilon: float = 0.001
+    max_differing: float = 0.005  #: share of pixels allowed to differ by more than one level
+
+
+@dataclass(frozen=True)
+class CheckSpec:
+    """One check of an exercise, as its manifest gives it."""
+
+    name: str
+    function: str
+    points: float
+    exercise: str
+    listing: str
+    probe: str | None = None
+    image: ImageSetup | None = None
+    visibility: str = "visible"
+    description: str = ""
+
+    @property
+    def title(self) -> str:
+        """``4.3 compute_lighting: a blocked point light``: unique within a chapter."""
+        return f"{self.exercise} {self.function}: {self.name}"
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """One exercise: the functions it grades and its checks."""
+
+    id: str
+    title: str
+    listing: str
+    order: int
+    functions: tuple[str, ...]
+    checks: tuple[CheckSpec, ...]
+    folder: Path
+
+    @property
+    def max_points(self) -> float:
+        return sum(c.points for c in self.checks)
+
+    @property
+    def readme(self) -> Path:
+        return self.folder / "README.md"
+
+
+@dataclass(frozen=True)
+class Mistake:
+    """One catalogued mistake and how to make it in the reference."""
+
+    id: str
+    function: str
+    title: str
+    symptom: str
+    hint: str
+    replace: tuple[tuple[str, str], ...]
+
+    def source(self) -> str:
+        """The reference's function with this mistake made: the text of one ``def``."""
+        text = inspect.getsource(getattr(listing, self.function))
+        for old, new in self.replace:
+            if old not in text:
+                raise MaterialError(f"mistake {self.id}: {old!r} does not occur in cgfs.listing.{self.function}")
+            text = text.replace(old, new)
+        return text
+
+    def listings(self) -> Listings:
+        """The reference with this mistake in its one function."""
+        namespace = dict(vars(listing))
+        exec(compile(self.source(), f"<mistake {self.id}>", "exec"), namespace)
+        return bind_listings({self.function: namespace[self.function]}, source=f"mistake {self.id}")
+
+    def submission_text(self) -> str:
+        """A stand-alone submission file that makes this mistake (for corpora and demonstrations)."""
+        return (
+            f'"""A submission with the catalogued mistake {self.id}: {self.title}."""\n\n'
+            "from __future__ import annotations\n\n"
+            "import math\n\n"
+            "from cgfs.scene import NO_SPECULAR, AmbientLight, PointLight\n"
+            "from cgfs.vector import add, dot, length, scale, subtract\n\n"
+            "INF = math.inf\n\n\n" + self.source()
+        )
+
+
+@dataclass(frozen=True)
+class Chapter:
+    """Everything the harness reads for one chapter."""
+
+    name: str
+    folder: Path
+    exercises: tuple[Exercise, ...]
+    mistakes: tuple[Mistake, ...]
+    probes: object = field(repr=False)  #: the chapter's ProbeLibrary
+
+    @property
+    def exercises_dir(self) -> Path:
+        return self.folder / "exercises"
+
+    @property
+    def starter(self) -> Path:
+        return self.exercises_dir / "starter.py"
+
+    def mistakes_of(self, function: str) -> list[Mistake]:
+        return [m for m in self.mistakes if m.function == function]
+
+    def mistake(self, mistake_id: str) -> Mistake:
+        return next(m for m in self.mistakes if m.id == mistake_id)
+
+    def select(self, ids: list[str] | None) -> list[Exercise]:
+        """The exercises named by ``ids`` (listing numbers, function names or folder names); all if empty."""
+        if not ids:
+            return list(self.exercises)
+        chosen = []
+        for given in ids:
+            matches = [e for e in self.exercises if given in (e.id, e.listing, e.folder.name) or given in e.functions]
+            if not matches:
+                known = ", ".join(e.id for e in self.exercises)
+                raise CgfsError(f"no exercise {given!r}; choose a listing ({known}) or a function ({', '.join(CONTRACT)})")
+            chosen += [e for e in matches if e not in chosen]
+        return sorted(chosen, key=lambda e: e.order)
+
+
+def load_chapter(chapter: str = CHAPTER, folder: Path | None = None) -> Chapter:
+    """Read and validate a chapter's material (from the installed package by default)."""
+    folder = Path(folder) if folder is not None else chapter_dir(chapter)
+    probes = _load_probes(folder / "probes.py")
+    mistakes = _load_mistakes(folder / "mistakes.toml")
+    manifests = sorted((folder / "exercises").glob("*/manifest.toml"))
+    if not manifests:
+        raise MaterialError(f"{folder / 'exercises'}: no exercise manifests found (is the cgfs install complete?)")
+    exercises = sorted((_load_exercise(path, probes) for path in manifests), key=lambda e: e.order)
+    ids = [e.id for e in exercises]
+    duplicate = next((i for i in ids if ids.count(i) > 1), None)
+    if duplicate:
+        raise MaterialError(f"{folder / 'exercises'}: two exercises have the id {duplicate!r}")
+    return Chapter(chapter, folder, tuple(exercises), tuple(mistakes), probes)
+
+
+def _load_probes(path: Path):
+    spec = importlib.util.spec_from_file_location(f"cgfs_chapter_probes_{abs(hash(path))}", path)
+    if spec is None or not path.is_file():
+        raise MaterialError(f"{path}: the chapter's probes are missing")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.library
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise MaterialError(f"{path}: missing") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise MaterialError(f"{path}: not valid TOML: {exc}") from None
+
+
+class _Fields:
+    """One manifest table, with errors that name the file, table and key."""
+
+    def __init__(self, data, path: Path, where: str, allowed: tuple[str, ...]):
+        self.path, self.where = path, where
+        if not isinstance(data, dict):
+            self.fail(None, "must be a table")
+        unknown = sorted(set(data) - set(allowed))
+        if unknown:
+            self.fail(unknown[0], f"unknown key; known: {', '.join(allowed)}")
+        self.data = data
+
+    def fail(self, key, message):
+        at = f", key {key!r}" if key else ""
+        raise MaterialError(f"{self.path}: {self.where}{at}: {message}")
+
+    def get(self, key, kind, default=...):
+        if key not in self.data:
+            if default is ...:
+                self.fail(key, "missing")
+            return default
+        value = self.data[key]
+        if kind is float and type(value) is int:
+            value = float(value)
+        if type(value) is not kind:
+            self.fail(key, f"must be a {kind.__name__}, got {value!r}")
+        return value
+
+
+def _load_exercise(path: Path, probes) -> Exercise:
+    data = _read_toml(path)
+    top = _Fields(data, path, "manifest", ("id", "title", "listing", "order", "functions", "check"))
+    functions = top.get("functions", list)
+    for f in functions:
+        if f not in CONTRACT:
+            top.fail("functions", f"{f!r} is not a contract function ({', '.join(CONTRACT)})")
+    exercise_id = top.get("id", str)
+    listing_name = top.get("listing", str)
+    checks = []
+    for k, raw in enumerate(top.get("check", list), start=1):
+        c = _Fields(raw, path, f"[[check]] {k}", ("name", "function", "probe", "image", "points", "visibility",
+                                                    "description"))
+        function = c.get("function", str)
+        if function not in functions:
+            c.fail("function", f"{function!r} is not one of this exercise's functions {functions}")
+        points = c.get("points", float)
+        if not points >= 0:
+            c.fail("points", f"must be >= 0, got {points}")
+        visibility = c.get("visibility", str, "visible")
+        if visibility not in VISIBILITIES:
+            c.fail("visibility", f"must be one of {', '.join(VISIBILITIES)}, got {visibility!r}")
+        probe = c.get("probe", str, None)
+        image = c.get("image", dict, None)
+        if (probe is None) == (image is None):
+            c.fail(None, "needs exactly one of 'probe' and 'image'")
+        if probe is not None and (function, probe) not in probes.names():
+            known = ", ".join(n for _, n in probes.names(function))
+            c.fail("probe", f"no probe {probe!r} for {function}; known: {known}")
+        checks.append(CheckSpec(
+            name=c.get("name", str), function=function, points=points, exercise=exercise_id, listing=listing_name,
+            probe=probe, image=_image(image, path, k) if image is not None else None, visibility=visibility,
+            description=c.get("description", str, ""),
+        ))
+    keys = [(c.function, c.name) for c in checks]
+    duplicate = next((k for k in keys if keys.count(k) > 1), None)
+    if duplicate:
+        top.fail("check", f"two checks of {duplicate[0]} are named {duplicate[1]!r}")
+    return Exercise(exercise_id, top.get("title", str), listing_name, top.get("order", int), tuple(functions),
+                    tuple(checks), path.parent)
+
+
+def _image(raw: dict, path: Path, k: int) -> ImageSetup:
+    t = _Fields(raw, path, f"[[check]] {k} image", ("scene", "size", "recursion_depth", "shadow_epsilon",
+                                                     "reflection_epsilon", "max_differing"))
+    setup = ImageSetup(
+        scene=t.get("scene", str),
+        size=t.get("size", int, 64),
+        recursion_depth=t.get("recursion_depth", int, 0),
+        shadow_epsilon=t.get("shadow_epsilon", float, 0.001),
+        reflection_epsilon=t.get("reflection_epsilon", float, 0.001),
+        max_differing=t.get("max_differing", float, 0.005),
+    )
+    if not 8 <= setup.size <= 256:
+        t.fail("size", f"must be from 8 to 256 pixels, got {setup.size}")
+    if not 0 <= setup.max_differing < 1:
+        t.fail("max_differing", f"must be a share from 0 to 1, got {setup.max_differing}")
+    return setup
+
+
+def _load_mistakes(path: Path) -> list[Mistake]:
+    data = _read_toml(path)
+    top = _Fields(data, path, "catalogue", ("mistake",))
+    mistakes = []
+    for k, raw in enumerate(top.get("mistake", list), start=1):
+        t = _Fields(raw, path, f"[[mistake]] {k}", ("id", "function", "title", "symptom", "hint", "replace"))
+        function = t.get("function", str)
+        if function not in CONTRACT:
+            t.fail("function", f"{function!r} is not a contract function")
+        replace = t.get("replace", list)
+        if not replace or not all(isinstance(p, list) and len(p) == 2 and all(isinstance(s, str) for s in p)
+                                  for p in replace):
+            t.fail("replace", "must be a list of [old, new] text pairs")
+        mistakes.append(Mistake(t.get("id", str), function, t.get("title", str), t.get("symptom", str),
+                                t.get("hint", str), tuple(tuple(p) for p in replace)))
+    ids = [m.id for m in mistakes]
+    duplicate = next((i for i in ids if ids.count(i) > 1), None)
+    if duplicate:
+        top.fail("mistake", f"two mistakes have the id {duplicate!r}")
+    return mistakes

@@ -1,0 +1,366 @@
+"""Chapter 4's probes: direct calls chosen to exercise each rule the chapter states.
+
+Each probe is a function registered under the contract function it calls and
+a name that the exercises' manifests use (``probe = "tangent"``).  It returns
+the cases to call, each with the scene and options it runs in and a plain
+words ``where`` for messages.  Expected answers are never written here: the
+checker computes them with the reference (under both interval conventions)
+and with every catalogued mistake, so a probe only has to choose inputs where
+the rule it tests makes a difference.
+
+Inputs that must lie on a surface (a shadow ray's start, a reflection's) are
+found by tracing a real primary ray with the reference, so they carry the
+rounding that makes shadow acne happen.
+"""
+
+from __future__ import annotations
+
+import math
+
+from cgfs import listing
+from cgfs.options import RenderOptions
+from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene, Sphere
+from cgfs.scenefile import load_scene
+from cgfs.teaching.probes import Case, ProbeLibrary
+from cgfs.teaching.tasks import SphereRef
+from cgfs.vector import add, length, scale, subtract
+
+library = ProbeLibrary()
+probe = library.probe
+
+INF = math.inf
+ORIGIN = (0.0, 0.0, 0.0)
+OPTIONS = RenderOptions(width=64, height=64)
+
+
+def _sphere(center, radius=1.0, color=(200.0, 100.0, 50.0), specular=-1.0, reflective=0.0) -> Sphere:
+    return Sphere(tuple(map(float, center)), float(radius), tuple(map(float, color)), float(specular), reflective)
+
+
+def _scene(spheres, lights=(), background=(10.0, 20.0, 30.0)) -> Scene:
+    return Scene(spheres=tuple(spheres), lights=tuple(lights), background=background)
+
+
+def _demo() -> Scene:
+    from cgfs.chapters import scenes_dir
+
+    return load_scene(scenes_dir() / "official-reflections-demo.toml")
+
+
+def _surface(scene: Scene, D, O=ORIGIN, t_min=1.0):
+    """``(P, N, V, sphere)`` where the ray ``O + t D`` first meets ``scene``, as trace_ray computes them."""
+    sphere, t = listing.closest_intersection(O, D, t_min, INF, scene, OPTIONS)
+    assert sphere is not None, f"probe ray {D} meets nothing"
+    P = add(O, scale(t, D))
+    N = subtract(P, sphere.center)
+    N = scale(1.0 / length(N), N)
+    return P, N, scale(-1.0, D), sphere
+
+
+def _acne_points(scene: Scene, count: int):
+    """Surface points of primary hits that a shadow ray from ``t_min = 0`` finds blocked by their own sphere."""
+    zero = RenderOptions(width=64, height=64, shadow_epsilon=0.0, interval="open")
+    found = []
+    for row in range(0, 64, 3):
+        for column in range(0, 64, 3):
+            D = listing.canvas_to_viewport(column - 32, 32 - row - 1, scene, OPTIONS)
+            hit, _ = listing.closest_intersection(ORIGIN, D, 1.0, INF, scene, OPTIONS)
+            if hit is None:
+                continue
+            P, N, V, sphere = _surface(scene, D)
+            args = (P, N, V, sphere.specular)
+            if listing.compute_lighting(*args, scene, zero) != listing.compute_lighting(*args, scene, OPTIONS):
+                found.append((args, f"the surface point {_v(P)} seen through pixel ({column}, {row})"))
+                if len(found) == count:
+                    return found
+    raise AssertionError("no acne-prone surface point found")
+
+
+def _v(v) -> str:
+    return "(" + ", ".join(f"{c:.4g}" for c in v) + ")"
+
+
+# ---- IntersectRaySphere (chapter 2) ----
+
+_BALL = _sphere((0, 0, 5))
+
+
+@probe("intersect_ray_sphere", "roots")
+def roots():
+    scene = _scene([_BALL, _sphere((1, 2, 10), radius=2)])
+    return [
+        Case((ORIGIN, (0.0, 0.0, 1.0), SphereRef(0)), scene, where="a ray along +z through a sphere at z = 5"),
+        Case((ORIGIN, (0.0, 0.0, 2.0), SphereRef(0)), scene,
+             where="the same ray with D = (0, 0, 2): D is not normalized, so t halves"),
+        Case(((0.5, -0.5, 0.0), (0.05, 0.25, 1.0), SphereRef(1)), scene, where="an oblique ray from (0.5, -0.5, 0)"),
+    ]
+
+
+@probe("intersect_ray_sphere", "miss")
+def miss():
+    scene = _scene([_BALL])
+    return [Case((ORIGIN, (0.0, 1.0, 1.0), SphereRef(0)), scene, where="a ray that passes above the sphere")]
+
+
+@probe("intersect_ray_sphere", "tangent")
+def tangent():
+    scene = _scene([_sphere((1, 0, 5))])
+    return [Case((ORIGIN, (0.0, 0.0, 1.0), SphereRef(0)), scene,
+                 where="a ray that grazes the sphere (discriminant exactly 0)")]
+
+
+@probe("intersect_ray_sphere", "inside_and_behind")
+def inside_and_behind():
+    scene = _scene([_BALL, _sphere((0, 0, -6), radius=2)])
+    return [
+        Case(((0.0, 0.0, 5.0), (0.0, 0.0, 1.0), SphereRef(0)), scene, where="a ray starting at the sphere's centre"),
+        Case((ORIGIN, (0.0, 0.0, 1.0), SphereRef(1)), scene, where="a sphere behind the ray's origin"),
+    ]
+
+
+@probe("intersect_ray_sphere", "ground")
+def ground():
+    scene = _demo()
+    return [Case((ORIGIN, (0.1, -0.3, 1.0), SphereRef(3)), scene, where="a camera ray down onto the radius-5000 ground")]
+
+
+# ---- ClosestIntersection (listing 4.1) ----
+
+_ROW = _scene([_sphere((0, 0, 9)), _sphere((0, 0, 5)), _sphere((0, 0, 13))])
+
+
+@probe("closest_intersection", "nearest")
+def nearest():
+    return [Case((ORIGIN, (0.0, 0.0, 1.0), 1.0, INF), _ROW,
+                 where="three spheres in a row along the ray, the nearest listed second")]
+
+
+@probe("closest_intersection", "miss")
+def closest_miss():
+    return [Case((ORIGIN, (1.0, 0.0, 0.0), 1.0, INF), _ROW, where="a ray that meets none of the spheres")]
+
+
+@probe("closest_intersection", "t_min")
+def t_min():
+    near = _scene([_sphere((0, 0, 0.6), radius=0.3), _sphere((0, 0, 5)), _sphere((0, 0, -5))])
+    return [
+        Case((ORIGIN, (0.0, 0.0, 1.0), 1.0, INF), near,
+             where="a sphere between the camera and the projection plane (t < t_min = 1)"),
+        Case((ORIGIN, (0.0, 0.0, 1.0), 0.001, INF), near,
+             where="from the origin with t_min = 0.001: the sphere behind (t < 0) must not count"),
+    ]
+
+
+@probe("closest_intersection", "inside")
+def inside():
+    scene = _scene([_sphere((0, 0, 0), radius=2), _sphere((0, 0, 6))])
+    return [Case((ORIGIN, (0.0, 0.0, 1.0), 0.001, INF), scene,
+                 where="a ray from inside a sphere (one root behind, one ahead) with another sphere further on")]
+
+
+@probe("closest_intersection", "t_max")
+def t_max():
+    scene = _scene([_sphere((0, 0, 8)), _sphere((0, 0, 2.5), radius=0.5)])
+    return [
+        Case(((0.0, 0.0, 0.0), (0.0, 0.0, 4.0), 0.001, 1.0), scene,
+             where="a shadow ray towards a light at (0, 0, 4): only the sphere before the light counts"),
+        Case(((0.0, 0.0, 0.0), (0.0, 0.0, 1.5), 0.001, 1.0), scene,
+             where="a shadow ray towards a light at (0, 0, 1.5): both spheres lie beyond it"),
+    ]
+
+
+@probe("closest_intersection", "bounds")
+def bounds():
+    return [Case((ORIGIN, (0.0, 0.0, 1.0), 4.0, INF), _ROW,
+                 where="a root exactly at t_min = 4 (either interval convention is right)")]
+
+
+# ---- ComputeLighting with shadows (listing 4.3) ----
+
+_LIT = _sphere((0, 0, 5), specular=10)
+_SHADE = [AmbientLight(0.2), PointLight(0.6, (0.0, 4.0, 3.0))]
+
+
+def _top_of_lit(scene: Scene):
+    return _surface(scene, (0.0, 0.19, 1.0))[:3]
+
+
+@probe("compute_lighting", "ambient")
+def ambient():
+    scene = _scene([_LIT], [AmbientLight(0.35)])
+    P, N, V = _top_of_lit(scene)
+    return [Case((P, N, V, 10.0), scene, where=f"only an ambient light of 0.35, at {_v(P)}")]
+
+
+@probe("compute_lighting", "diffuse")
+def diffuse():
+    scene = _scene([_LIT], _SHADE)
+    P, N, V = _top_of_lit(scene)
+    behind = _scene([], [AmbientLight(0.2), PointLight(0.6, (0.0, -4.0, 3.0))])
+    return [
+        Case((P, N, V, -1.0), scene, where=f"a matte point {_v(P)} lit by a point light above it"),
+        Case((P, N, V, -1.0), behind,
+             where=f"the point {_v(P)} with its normal facing away from the light (no sphere in the scene)"),
+    ]
+
+
+@probe("compute_lighting", "specular")
+def specular():
+    scene = _scene([_LIT], [AmbientLight(0.1), PointLight(0.6, (0.0, 2.0, 0.0)), DirectionalLight(0.3, (0.0, 1.0, 0.2))])
+    P, N, V = _top_of_lit(scene)
+    return [
+        Case((P, N, V, 10.0), scene, where=f"a shiny point {_v(P)} (s = 10) under a point and a directional light"),
+        Case((P, N, V, -1.0), scene, where=f"the same point {_v(P)} when the sphere is matte (s = -1)"),
+    ]
+
+
+@probe("compute_lighting", "blocked")
+def blocked():
+    blocker = _sphere((0.0, 2.4, 4.0), radius=0.4)
+    scene = _scene([_LIT, blocker], _SHADE)
+    P, N, V = _top_of_lit(scene)
+    return [Case((P, N, V, 10.0), scene,
+                 where=f"{_v(P)} with a sphere between it and the point light (2 units up of 3.5)")]
+
+
+@probe("compute_lighting", "beyond_light")
+def beyond_light():
+    beyond = _sphere((0.0, 6.5, 2.5), radius=1.0)
+    scene = _scene([_LIT, beyond], _SHADE)
+    P, N, V = _top_of_lit(scene)
+    return [Case((P, N, V, 10.0), scene, where=f"{_v(P)} with a sphere on the far side of the point light (t > 1)")]
+
+
+@probe("compute_lighting", "directional_far")
+def directional_far():
+    far = _sphere((0.0, 60.0, 5.0), radius=3.0)
+    scene = _scene([_LIT, far], [AmbientLight(0.2), DirectionalLight(0.5, (0.0, 1.0, 0.0))])
+    P, N, V = _top_of_lit(scene)
+    return [Case((P, N, V, 10.0), scene,
+                 where=f"{_v(P)} under a directional light blocked by a sphere 55 units away (t_max = inf)")]
+
+
+@probe("compute_lighting", "two_lights")
+def two_lights():
+    blocker = _sphere((0.0, 2.4, 4.0), radius=0.4)
+    lights = [PointLight(0.6, (0.0, 4.0, 3.0)), AmbientLight(0.2), DirectionalLight(0.3, (0.0, 1.0, -0.5))]
+    scene = _scene([_LIT, blocker], lights)
+    P, N, V = _top_of_lit(scene)
+    return [Case((P, N, V, 10.0), scene,
+                 where=f"{_v(P)}: the point light is blocked, the ambient and directional lights after it are not")]
+
+
+@probe("compute_lighting", "acne")
+def acne():
+    scene = _demo()
+    return [Case(args, scene, where=f"{where}, shadow_epsilon = 0.001") for args, where in _acne_points(scene, 3)]
+
+
+@probe("compute_lighting", "epsilon_option")
+def epsilon_option():
+    P, N, V = _top_of_lit(_scene([_LIT], _SHADE))
+    L = subtract(_SHADE[1].position, P)
+    blocker = _sphere(add(P, scale(0.1, L)), radius=0.08)  # on the shadow ray, t from about 0.08 to 0.12
+    scene = _scene([_LIT, blocker], _SHADE)
+    wide = RenderOptions(width=64, height=64, shadow_epsilon=0.25)
+    return [Case((P, N, V, 10.0), scene, wide,
+                 where=f"{_v(P)} with options.shadow_epsilon = 0.25 and a small sphere on the shadow ray at t = 0.1")]
+
+
+# ---- ReflectRay ----
+
+
+@probe("reflect_ray", "formula")
+def reflect_formula():
+    scene = _scene([])
+    s = 1 / math.sqrt(3)
+    return [
+        Case(((1.0, 2.0, 3.0), (0.0, 1.0, 0.0)), scene, where="R = (1, 2, 3) about N = (0, 1, 0)"),
+        Case(((0.3, -2.0, 0.7), (s, s, s)), scene, where="R = (0.3, -2, 0.7) about a diagonal unit normal"),
+        Case(((0.0, 0.0, 2.0), (0.0, 0.0, 1.0)), scene, where="R along N comes back unchanged"),
+    ]
+
+
+# ---- TraceRay (listings 4.2 and 4.4) ----
+
+_MIRRORS = _scene(
+    [_sphere((0, 0, 0), radius=1, color=(255, 0, 0), specular=50, reflective=0.9),
+     _sphere((0, 0, 4), radius=1, color=(0, 0, 255), specular=50, reflective=0.9)],
+    [AmbientLight(0.2), PointLight(0.6, (0.0, 3.0, 2.0))],
+)
+
+
+@probe("trace_ray", "background")
+def background():
+    scene = _demo()
+    return [Case((ORIGIN, (0.0, 0.9, 1.0), 1.0, INF, 0), scene, where="a camera ray that meets nothing")]
+
+
+@probe("trace_ray", "local")
+def local():
+    scene = _demo()
+    return [
+        Case((ORIGIN, (0.05, -0.2, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the red sphere, depth 0"),
+        Case((ORIGIN, (-0.45, 0.05, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the green sphere, depth 0"),
+    ]
+
+
+@probe("trace_ray", "ground")
+def trace_ground():
+    scene = _demo()
+    return [Case((ORIGIN, (0.45, -0.4, 1.0), 1.0, INF, 0), scene,
+                 where="a camera ray onto the radius-5000 ground, depth 0 (its normal needs normalizing)")]
+
+
+@probe("trace_ray", "highlight")
+def highlight():
+    scene = _scene([_sphere((0, 0, 4), color=(0, 0, 255), specular=50)], [AmbientLight(0.1), PointLight(0.8, (0.0, 0.0, 0.0))])
+    return [Case((ORIGIN, (0.02, 0.03, 1.0), 1.0, INF, 0), scene,
+                 where="a camera ray onto a shiny sphere lit from the camera: the highlight faces the viewer")]
+
+
+@probe("trace_ray", "depth_zero")
+def depth_zero():
+    scene = _demo()
+    return [Case((ORIGIN, (-0.6, -0.5, 1.0), 1.0, INF, 0), scene,
+                 where="a camera ray onto the reflective ground with recursion_depth = 0: no reflection")]
+
+
+@probe("trace_ray", "one_bounce")
+def one_bounce():
+    scene = _demo()
+    return [
+        Case((ORIGIN, (0.45, 0.02, 1.0), 1.0, INF, 1), scene, where="a camera ray onto the blue sphere, depth 1"),
+        Case((ORIGIN, (0.0, -0.3, 1.0), 1.0, INF, 1), scene, where="a camera ray onto the red sphere, depth 1"),
+    ]
+
+
+@probe("trace_ray", "deep")
+def deep():
+    scene = _demo()
+    return [Case((ORIGIN, (-0.1, -0.6, 1.0), 1.0, INF, 3), scene,
+                 where="a camera ray onto the ground between the spheres, depth 3")]
+
+
+@probe("trace_ray", "facing_mirrors")
+def facing_mirrors():
+    return [
+        Case(((0.0, 0.1, 2.0), (0.0, 0.0, 1.0), 0.001, INF, 5), _MIRRORS,
+             where="a ray between two facing mirrors, recursion_depth = 5 (the limit must stop it)"),
+        Case(((0.0, 0.1, 2.0), (0.0, 0.0, 1.0), 0.001, INF, 0), _MIRRORS,
+             where="the same ray between the mirrors with recursion_depth = 0"),
+    ]
+
+
+@probe("trace_ray", "reflection_start")
+def reflection_start():
+    scene = _demo()
+    cases = []
+    zero = RenderOptions(width=64, height=64, reflection_epsilon=0.0, interval="open")
+    for column in range(0, 64, 2):
+        D = listing.canvas_to_viewport(column - 32, -20.0, scene, OPTIONS)
+        if listing.trace_ray(ORIGIN, D, 1.0, INF, 1, scene, zero) != listing.trace_ray(ORIGIN, D, 1.0, INF, 1, scene, OPTIONS):
+            cases.append(Case((ORIGIN, D, 1.0, INF, 1), scene, where=f"the camera ray through pixel ({column}, 51), depth 1"))
+            if len(cases) == 2:
+                return cases
+    raise AssertionError("no pixel where reflection rays from t = 0 differ")
