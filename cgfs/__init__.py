@@ -21,6 +21,18 @@ from .scenefile import load_scene, loads_scene, scene_from_dict
 
 __version__ = "0.1.0"
 
+#: Teaching-harness names re-exported here, imported on first use.
+_TEACHING = {"load_submission": "submission", "trace": "trace", "check": "api"}
+
+
+def __getattr__(name: str):
+    if name in _TEACHING:
+        from importlib import import_module
+
+        return getattr(import_module(f".teaching.{_TEACHING[name]}", __name__), name)
+    raise AttributeError(f"module 'cgfs' has no attribute {name!r}")
+
+
 __all__ = [
     "AmbientLight",
     "BACKENDS",
@@ -44,4 +56,7 @@ __all__ = [
     "resolve_options",
     "scene_from_dict",
     "write_png",
+    "load_submission",
+    "trace",
+    "check",
 ]

@@ -84,6 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cgfs {__version__}")
     commands = parser.add_subparsers(title="commands", metavar="COMMAND", parser_class=_Parser)
     _add_render(commands)
+    _add_teaching_commands(commands)
     _add_reference_commands(commands)
     return parser
 
@@ -110,6 +111,12 @@ def _add_render(commands) -> None:
     p.add_argument("--backend", choices=BACKENDS, default="fast", help="fast (default, numpy) or listing (the pseudocode)")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_run_render)
+
+
+def _add_teaching_commands(commands) -> None:
+    from .teaching.cli import register
+
+    register(commands)
 
 
 def _add_reference_commands(commands) -> None:

@@ -31,7 +31,7 @@ import numpy as np
 from ..canvas import quantize
 from ..chapters import scenes_dir
 from ..interval import Interval
-from ..options import RenderOptions
+from ..options import RenderOptions, resolve_options
 from ..rendering import render_canvas
 from ..scenefile import load_scene
 from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
@@ -211,15 +211,17 @@ class Checker:
     def _integrated_task(self) -> Task:
         scene_name, side, depth = INTEGRATED
         scene = self._scene(scene_name)
-        options = RenderOptions(width=side, height=side, recursion_depth=depth)
+        options = resolve_options(scene, width=side, height=side, recursion_depth=depth)
         return Task("integrated", "render", scene, options, target=None)
 
     def _image_setup(self, image: ImageSetup):
-        options = RenderOptions(
-            width=image.size, height=image.size, recursion_depth=image.recursion_depth,
+        """The scene and options of an image check: the scene file's own defaults, then the manifest's."""
+        scene = self._scene(image.scene)
+        options = resolve_options(
+            scene, width=image.size, height=image.size, recursion_depth=image.recursion_depth,
             shadow_epsilon=image.shadow_epsilon, reflection_epsilon=image.reflection_epsilon,
         )
-        return self._scene(image.scene), options
+        return scene, options
 
     def _scene(self, name: str):
         if name not in self._scenes:
@@ -235,8 +237,11 @@ class Checker:
         run = run_tasks(source, tasks, self.limits, slot=slot)
         return self.judge(run, exercises, name=name, tasks=tasks)
 
+    _submission_name = "YOUR_FILE"
+
     def judge(self, run: RunResult, exercises: list[Exercise], *, name: str, tasks: list[Task]) -> CheckReport:
         """Score a run's answers; every value in the report is computed here."""
+        self._submission_name = name
         by_id = {t.id: t for t in tasks}
         specs = _checks(exercises)
         consistent = {f: self._consistent_mistakes(f, specs, run, by_id) for f in {s.function for s in specs}}
@@ -332,6 +337,11 @@ class Checker:
         if matched:
             titles = "; ".join(self.chapter.mistake(m).title.lower() for m in matched)
             message += f". Your image equals the reference's with this mistake: {titles}"
+        options = task.options
+        message += (f". Step through that pixel: cgfs trace {spec.image.scene} --pixel {column},{row} "
+                    f"--size {options.width}x{options.height} --recursion-depth {options.recursion_depth} "
+                    f"--shadow-epsilon {options.shadow_epsilon:g} --reflection-epsilon {options.reflection_epsilon:g} "
+                    f"--interval {options.interval.value} --submission {self._submission_name}")
         return CheckResult(passed=False, points=0.0, hint=self._hint(spec, matched), image=comparison,
                            mistakes=tuple(matched), where=where, message=message, **base)
 

@@ -70,10 +70,19 @@ class Listings:
     that cannot be used (with the reason), and ``source`` where it came from.
     """
 
-    namespace: Mapping[str, object] = field(repr=False)
+    namespace: dict = field(repr=False)
     defined: tuple[str, ...] = ()
     problems: Mapping[str, str] = field(default_factory=dict)
     source: str = "the reference"
+    module_globals: dict | None = field(default=None, repr=False)  #: the submission's own namespace
+
+    def rebind(self, name: str, function: Callable) -> Callable:
+        """Put ``function`` in force for contract function ``name`` everywhere; returns the one it replaces."""
+        previous = self.namespace[name]
+        self.namespace[name] = function
+        if self.module_globals is not None:
+            self.module_globals[name] = function
+        return previous
 
     def __getattr__(self, name: str):
         try:
@@ -259,7 +268,8 @@ def bind_listings(
     if module_globals is not None:
         for name in CONTRACT:
             module_globals[name] = namespace[name]
-    return Listings(namespace, tuple(n for n in CONTRACT if n in functions), dict(problems or {}), source)
+    defined = tuple(n for n in CONTRACT if n in functions)
+    return Listings(namespace, defined, dict(problems or {}), source, module_globals)
 
 
 def _reference_namespace() -> dict:

@@ -1,0 +1,23 @@
+"""The teaching harness from Python (a notebook or a script): ``cgfs.check``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def check(submission: str | Path, exercises: list[str] | str | None = None):
+    """Run the checks of ``exercises`` (ids or function names; default all) on a submission file.
+
+    The file runs in a separate process, as with ``cgfs check``.  Returns a
+    :class:`~cgfs.teaching.checks.CheckReport`, which shows itself as a table
+    in Jupyter; ``report.passed``, ``report.score`` and ``report.results``
+    hold the details.
+    """
+    from .checks import Checker
+    from .material import load_chapter
+    from .submission import read_source
+
+    source = read_source(submission)
+    chapter = load_chapter()
+    ids = [exercises] if isinstance(exercises, str) else list(exercises or [])
+    return Checker(chapter).check(source, chapter.select(ids), name=str(submission))

@@ -1,0 +1,206 @@
+"""The student's commands: ``cgfs exercise``, ``cgfs check``, ``cgfs trace``.
+
+:func:`register` adds them to the ``cgfs`` parser.  Handlers return the exit
+status; user errors are :class:`~cgfs.errors.CgfsError` (one line, exit 2).
+``cgfs check`` exits 0 when every check passes and 1 when one fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+from ..errors import CgfsError
+from .starter import STARTER_NAME
+
+CHECK_EPILOG = """\
+Runs the exercises' checks on your file in a separate process (time and memory
+limits), each function with the reference's others, and names the likely
+mistake. Exit status 0: every check passed; 1: some failed; 2: bad input.
+
+examples:
+  cgfs check chapter4.py
+  cgfs check chapter4.py --exercise 4.3 --out images/
+  cgfs check chapter4.py --exercise compute_lighting --json"""
+
+TRACE_EPILOG = """\
+X is the column and Y the row of the PNG, counted from 0 at the top left.
+
+examples:
+  cgfs trace chapters/04-shadows-and-reflections/scenes/official-shadows-demo.toml --pixel 300,420
+  cgfs trace SCENE --pixel 552,160 --shadow-epsilon 0 --submission chapter4.py
+  cgfs trace SCENE --pixel 300,420 --json --svg rays.svg"""
+
+
+
+def register(commands) -> None:
+    """Add ``exercise``, ``check`` and ``trace`` to an ``add_subparsers()`` result."""
+    from ..cli import _epsilon, parse_count, parse_size
+    from ..interval import Interval
+
+    p = commands.add_parser("exercise", help="list the chapter's exercises or start working on them",
+                            description="The chapter's exercises: list them, or write the starter and READMEs.")
+    actions = p.add_subparsers(title="actions", metavar="ACTION", parser_class=type(p))
+    q = actions.add_parser("list", help="list the exercises", description="List the chapter's exercises.")
+    q.set_defaults(func=run_exercise_list)
+    q = actions.add_parser("start", help="write the starter file and the READMEs into a folder",
+                           description=f"Write {STARTER_NAME} (every graded function, raising NotImplementedError), "
+                                       "the exercises' READMEs and the walkthrough notebook into DIR.")
+    q.add_argument("folder", metavar="DIR", nargs="?", type=Path, default=Path("chapter4"),
+                   help="where to write (default: ./chapter4); refused if it already holds a starter")
+    q.set_defaults(func=run_exercise_start)
+    p.set_defaults(func=lambda args: _missing_action(p))
+
+    p = commands.add_parser("check", help="check a submission's functions against the reference",
+                            description="Check the chapter's functions in a submission file.", epilog=CHECK_EPILOG,
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("submission", metavar="SUBMISSION", type=Path, help="your .py file")
+    p.add_argument("--exercise", metavar="ID", action="append", default=[],
+                   help="only this exercise: a listing (4.1, 4.2, 4.3, 4.4, reflect-ray) or a function name; "
+                        "repeatable")
+    p.add_argument("--json", action="store_true", help="print the results as JSON instead of text")
+    p.add_argument("--out", metavar="DIR", type=Path,
+                   help="write the images (yours | reference | difference) here (default: ./check-<name>)")
+    p.set_defaults(func=run_check)
+
+    p = commands.add_parser("trace", help="step through one pixel's ray tree",
+                            description="Record every listing call behind one pixel and print the tree.",
+                            epilog=TRACE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scene", metavar="SCENE", type=Path,
+                   help="scene file (.toml), or the name of a shipped scene, e.g. official-shadows-demo")
+    p.add_argument("--pixel", metavar="X,Y", required=True, type=_parse_pixel, help="column,row of the PNG")
+    p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size (default: the scene's)")
+    p.add_argument("--recursion-depth", metavar="N", type=parse_count(0), help="reflection recursion limit r")
+    p.add_argument("--shadow-epsilon", metavar="E", type=_epsilon, help="t_min of shadow rays")
+    p.add_argument("--reflection-epsilon", metavar="E", type=_epsilon, help="t_min of reflection rays")
+    p.add_argument("--interval", choices=[i.value for i in Interval], help="closed or open interval convention")
+    p.add_argument("--submission", metavar="FILE", type=Path,
+                   help="also trace your functions (in a separate process) and show the first divergence")
+    p.add_argument("--json", action="store_true", help="print the trace as JSON")
+    p.add_argument("--svg", metavar="OUT.svg", type=Path, help="draw the ray tree (from the camera and from above)")
+    p.set_defaults(func=run_trace)
+
+
+def _missing_action(parser) -> int:
+    parser.print_help(sys.stderr)
+    return 2
+
+
+def _parse_pixel(text: str) -> tuple[int, int]:
+    match = re.fullmatch(r"\s*(\d+)\s*,\s*(\d+)\s*", text)
+    if not match:
+        raise argparse.ArgumentTypeError(f"must look like X,Y (column,row), e.g. 300,200, got {text!r}")
+    return int(match.group(1)), int(match.group(2))
+
+
+# ---- exercise ----
+
+
+def run_exercise_list(args) -> int:
+    from .material import load_chapter
+
+    chapter = load_chapter()
+    print(f"{'id':<12} {'points':>6}  {'functions':<44} title")
+    for e in chapter.exercises:
+        print(f"{e.id:<12} {e.max_points:>6g}  {', '.join(e.functions):<44} {e.title}")
+    print(f"\nstart with: cgfs exercise start [DIR]; check with: cgfs check DIR/{STARTER_NAME} --exercise ID")
+    return 0
+
+
+def run_exercise_start(args) -> int:
+    from .material import load_chapter
+    from .starter import write_starter
+
+    chapter = load_chapter()
+    written = write_starter(chapter, args.folder)
+    print(f"wrote {len(written)} files into {args.folder}/: start with {args.folder / 'README.md'}; "
+          f"write your functions in {args.folder / STARTER_NAME}")
+    return 0
+
+
+# ---- check ----
+
+
+def run_check(args) -> int:
+    from .checks import Checker
+    from .material import load_chapter
+    from .submission import read_source
+    from .views import dumps, report_lines, write_images
+
+    source = read_source(args.submission)
+    chapter = load_chapter()
+    exercises = chapter.select(args.exercise)
+    out = args.out if args.out is not None else Path(f"check-{args.submission.stem}")
+    if out.exists() and not out.is_dir():
+        raise CgfsError(f"{out}: exists and is not a folder")
+    if not out.parent.is_dir() and str(out.parent):
+        raise CgfsError(f"{out}: its parent folder does not exist")
+    report = Checker(chapter).check(source, exercises, name=str(args.submission))
+    out.mkdir(exist_ok=True)
+    images = write_images(report, out)
+    if args.json:
+        data = report.as_dict()
+        data["images"] = [str(p) for p in images]
+        print(dumps(data))
+    else:
+        print("\n".join(report_lines(report)))
+        if images:
+            print(f"images (yours | reference | difference) in {out}/")
+    return 0 if report.passed else 1
+
+
+# ---- trace ----
+
+
+def _scene_path(given: Path) -> Path:
+    """``given``, or the shipped scene of that name when no such file exists."""
+    from ..chapters import scenes_dir
+
+    shipped = scenes_dir() / f"{given.name}.toml"
+    if not given.exists() and given.parent == Path(".") and given.suffix == "" and shipped.is_file():
+        return shipped
+    return given
+
+
+def run_trace(args) -> int:
+    from ..files import check_output, write_atomically
+    from ..options import resolve_options
+    from ..scenefile import load_scene
+    from .trace import trace
+    from .views import dumps
+
+    scene = load_scene(_scene_path(args.scene))
+    width, height = args.size if args.size else (None, None)
+    options = resolve_options(scene, width=width, height=height, recursion_depth=args.recursion_depth,
+                              shadow_epsilon=args.shadow_epsilon, reflection_epsilon=args.reflection_epsilon,
+                              interval=args.interval)
+    column, row = args.pixel
+    if column >= options.width or row >= options.height:
+        raise CgfsError(f"--pixel {column},{row}: outside the {options.width}x{options.height} canvas "
+                        f"(columns 0..{options.width - 1}, rows 0..{options.height - 1})")
+    svg = check_output(args.svg, ".svg") if args.svg is not None else None
+    if args.submission is not None:
+        from .submission import read_source
+
+        read_source(args.submission)  # a missing or unreadable file is bad input, before any work
+    result = trace(scene, column, row, options, submission=str(args.submission) if args.submission else None)
+    if svg is not None:
+        write_atomically(svg, result.svg().encode())
+    if args.json:
+        print(dumps(result.as_dict()))
+        return 0
+    print("\n".join(result.lines()))
+    print(f"rgb {result.rgb} (what cgfs render writes at this pixel with these options)")
+    if args.submission is not None:
+        if result.submission_error:
+            print(f"your functions could not be traced: {result.submission_error}")
+        elif result.divergence is None:
+            print("your functions follow the reference at this pixel")
+        else:
+            d = result.divergence
+            print(f"first divergence in {d['path']}: {d['message']}")
+    if svg is not None:
+        print(f"wrote {svg}")
+    return 0

@@ -1,0 +1,194 @@
+"""Pictures of a pixel's ray tree: an SVG from the camera and from above, and the HTML around it.
+
+The rays come from the reference's tree (:mod:`cgfs.teaching.trace`): the
+camera ray and each reflected ray up to where it hits, and each shadow ray,
+drawn to its light when it gets there and to its blocker when it does not.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+
+from ..scene import PointLight
+
+#: Colours of the ray kinds, also used in the legend.
+RAY_COLOURS = {
+    "camera ray": "#ffffff",
+    "reflection": "#22d3ee",
+    "shadow ray, reaches its light": "#facc15",
+    "shadow ray, blocked": "#ef4444",
+}
+_PANEL = 360
+
+
+def ray_segments(trace) -> list[tuple[str, tuple, tuple]]:
+    """``(kind, start, end)`` of every ray in the reference's tree."""
+    segments = []
+
+    def walk(node, kind):
+        if node["function"] == "trace_ray":
+            O, D = node["args"].get("O"), node["args"].get("D")
+            hit = next((c for c in node["calls"] if c["function"] == "closest_intersection"), None)
+            if _vec(O) and _vec(D) and hit is not None:
+                sphere, t = hit["result"] if isinstance(hit["result"], list) else (None, None)
+                reach = t if sphere is not None else 20.0 / max(_length(D), 1e-12)
+                segments.append((kind, tuple(O), _along(O, D, reach)))
+            for call in node["calls"]:
+                if call["function"] == "compute_lighting":
+                    shadows(call)
+                elif call["function"] == "trace_ray":
+                    walk(call, "reflection")
+        else:
+            for call in node["calls"]:
+                walk(call, kind)
+
+    def shadows(lighting):
+        P = lighting["args"].get("P")
+        if not _vec(P):
+            return
+        for call in lighting["calls"]:
+            if call["function"] != "closest_intersection" or not _vec(call["args"].get("D")):
+                continue
+            L, t_max = call["args"]["D"], call["args"].get("t_max")
+            sphere, t = call["result"] if isinstance(call["result"], list) else (None, None)
+            if sphere is not None:
+                segments.append(("shadow ray, blocked", tuple(P), _along(P, L, t)))
+            else:
+                reach = 1.0 if t_max == 1.0 else 4.0 / max(_length(L), 1e-12)
+                segments.append(("shadow ray, reaches its light", tuple(P), _along(P, L, reach)))
+
+    walk(trace.tree, "camera ray")
+    return segments
+
+
+def trace_svg(trace) -> str:
+    """Two panels side by side: the rendered image with the rays over it, and the scene from above."""
+    segments = ray_segments(trace)
+    camera = _camera_panel(trace, segments)
+    above = _above_panel(trace, segments)
+    legend = "".join(
+        f'<g transform="translate({12 + 190 * (k % 4)},{_PANEL + 22})"><rect width="14" height="4" y="-4" '
+        f'fill="{colour}"/><text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
+        for k, (kind, colour) in enumerate(RAY_COLOURS.items())
+    )
+    width = 2 * _PANEL + 30
+    return (
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{max(width, 780)}" height="{_PANEL + 34}" '
+        f'font-family="sans-serif">'
+        f'<text x="10" y="14" font-size="12">from the camera</text>'
+        f'<text x="{_PANEL + 30}" y="14" font-size="12">from above (x right, z into the scene)</text>'
+        f'<g transform="translate(10,18)">{camera}</g>'
+        f'<g transform="translate({_PANEL + 20},18)">{above}</g>{legend}</svg>'
+    )
+
+
+def _camera_panel(trace, segments) -> str:
+    from ..canvas import quantize
+    from ..rendering import render_canvas
+
+    options, scene = trace.options, trace.scene
+    pixels = quantize(render_canvas(scene, options, "fast"))
+    side = _PANEL
+    scale = side / max(options.width, options.height)
+    w, h = options.width * scale, options.height * scale
+    parts = [f'<image width="{w:.1f}" height="{h:.1f}" preserveAspectRatio="none" '
+             f'href="data:image/png;base64,{_png_base64(pixels)}" style="image-rendering:pixelated"/>']
+
+    def project(Q):
+        O = scene.camera_position
+        dz = Q[2] - O[2]
+        if dz <= 1e-3:
+            return None
+        x = (Q[0] - O[0]) * scene.projection_distance / dz * options.width / scene.viewport_width
+        y = (Q[1] - O[1]) * scene.projection_distance / dz * options.height / scene.viewport_height
+        return ((options.width / 2 + x) * scale, (options.height / 2 - y) * scale)
+
+    for kind, A, B in segments:
+        points = [project(tuple(A[k] + (B[k] - A[k]) * u / 24 for k in range(3))) for u in range(25)]
+        points = [p for p in points if p is not None and abs(p[0]) < 4 * side and abs(p[1]) < 4 * side]
+        if len(points) >= 2:
+            path = " ".join(f"{x:.1f},{y:.1f}" for x, y in points)
+            parts.append(f'<polyline points="{path}" fill="none" stroke="{RAY_COLOURS[kind]}" stroke-width="2"/>')
+    column, row = trace.pixel
+    parts.append(f'<rect x="{column * scale:.1f}" y="{row * scale:.1f}" width="{max(scale, 3):.1f}" '
+                 f'height="{max(scale, 3):.1f}" fill="none" stroke="#f0f" stroke-width="1.5"/>')
+    return f'<svg width="{side}" height="{side}" overflow="hidden">{"".join(parts)}</svg>'
+
+
+def _above_panel(trace, segments) -> str:
+    scene = trace.scene
+    small = [s for s in scene.spheres if s.radius < 100]
+    xs = [scene.camera_position[0]] + [p[0] for _, a, b in segments for p in (a, b)]
+    zs = [scene.camera_position[2]] + [p[2] for _, a, b in segments for p in (a, b)]
+    for s in small:
+        xs += [s.center[0] - s.radius, s.center[0] + s.radius]
+        zs += [s.center[2] - s.radius, s.center[2] + s.radius]
+    lights = [light for light in scene.lights if isinstance(light, PointLight)]
+    xs += [light.position[0] for light in lights]
+    zs += [light.position[2] for light in lights]
+    x0, x1, z0, z1 = min(xs), max(xs), min(zs), max(zs)
+    span = max(x1 - x0, z1 - z0, 1.0) * 1.1
+    cx, cz = (x0 + x1) / 2, (z0 + z1) / 2
+    k = _PANEL / span
+
+    def at(x, z):
+        return ((x - cx) * k + _PANEL / 2, _PANEL / 2 - (z - cz) * k)
+
+    parts = [f'<rect width="{_PANEL}" height="{_PANEL}" fill="#1e293b"/>']
+    for s in small:
+        x, y = at(s.center[0], s.center[2])
+        fill = "#%02x%02x%02x" % tuple(int(min(255, max(0, c))) for c in s.color)
+        parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{s.radius * k:.1f}" fill="{fill}" fill-opacity="0.55" '
+                     f'stroke="#ddd" stroke-width="0.5"/>')
+    for light in lights:
+        x, y = at(light.position[0], light.position[2])
+        parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="#facc15"/>')
+    for kind, A, B in segments:
+        (ax, ay), (bx, by) = at(A[0], A[2]), at(B[0], B[2])
+        parts.append(f'<line x1="{ax:.1f}" y1="{ay:.1f}" x2="{bx:.1f}" y2="{by:.1f}" '
+                     f'stroke="{RAY_COLOURS[kind]}" stroke-width="1.8"/>')
+    x, y = at(scene.camera_position[0], scene.camera_position[2])
+    parts.append(f'<path d="M{x - 6:.1f},{y + 8:.1f} L{x:.1f},{y - 4:.1f} L{x + 6:.1f},{y + 8:.1f} Z" fill="#fff"/>')
+    return f'<svg width="{_PANEL}" height="{_PANEL}" overflow="hidden">{"".join(parts)}</svg>'
+
+
+def trace_html(trace) -> str:
+    """The tree as text, the divergence if any, and the picture: for Jupyter."""
+    rgb = trace.rgb
+    swatch = f'<span style="display:inline-block;width:1em;height:1em;background:rgb({rgb[0]},{rgb[1]},{rgb[2]});' \
+             f'border:1px solid #888;vertical-align:middle"></span>'
+    parts = [f"<div><p><b>pixel {trace.pixel[0]}, {trace.pixel[1]}</b> of {html.escape(trace.scene.name)}: "
+             f"colour {html.escape(str([round(c, 4) for c in trace.color]))} {swatch} rgb {rgb}</p>"]
+    if trace.divergence is not None:
+        parts.append(f'<p style="color:#b91c1c"><b>first divergence</b> in {html.escape(trace.divergence["path"])}: '
+                     f'{html.escape(trace.divergence["message"])}</p>')
+    elif trace.submission_tree is not None:
+        parts.append('<p style="color:#15803d">your functions follow the reference at this pixel</p>')
+    if trace.submission_error:
+        parts.append(f'<p style="color:#b91c1c">{html.escape(trace.submission_error)}</p>')
+    parts.append(f"<pre style='font-size:12px'>{html.escape(chr(10).join(trace.lines()))}</pre>")
+    parts.append(trace_svg(trace))
+    return "".join(parts) + "</div>"
+
+
+def _png_base64(pixels) -> str:
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    Image.fromarray(pixels).save(buffer, format="PNG")
+    return base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def _vec(v) -> bool:
+    return isinstance(v, (list, tuple)) and len(v) == 3 and all(type(c) is float for c in v)
+
+
+def _length(v) -> float:
+    return math.sqrt(sum(c * c for c in v))
+
+
+def _along(O, D, t) -> tuple:
+    return tuple(O[k] + t * D[k] for k in range(3))

@@ -1,0 +1,94 @@
+"""How a check report reads: terminal lines, JSON, images on disk, HTML for a notebook."""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+import re
+from pathlib import Path
+
+from ..canvas import write_png
+from ..files import write_atomically
+
+PASS, FAIL = "\u2713", "\u2717"
+
+
+def report_lines(report) -> list[str]:
+    """One line per check (with the message and hint under a failure), then the summary."""
+    lines = []
+    for r in report.results:
+        mark = PASS if r.passed else FAIL
+        lines.append(f"{mark} {r.title}  ({_points(r.points)}/{_points(r.max_points)})")
+        if not r.passed:
+            lines.append(f"    {r.message}")
+            if r.hint:
+                lines.append(f"    hint: {r.hint}")
+    lines.append(summary_line(report))
+    return lines
+
+
+def summary_line(report) -> str:
+    failed = sum(not r.passed for r in report.results)
+    not_implemented = sum(r.not_implemented for r in report.results)
+    parts = [f"score {_points(report.score)}/{_points(report.max_score)}",
+             f"{len(report.results) - failed} of {len(report.results)} checks passed"]
+    if not_implemented:
+        parts.append(f"{not_implemented} not implemented")
+    if report.mistakes:
+        parts.append("mistakes: " + ", ".join(report.mistakes))
+    parts.append(f"sandbox {report.sandbox}")
+    return " \u00b7 ".join(parts)
+
+
+def _points(x: float) -> str:
+    return f"{x:g}"
+
+
+def json_safe(value):
+    """``value`` with infinities written as the strings ``"inf"`` / ``"-inf"`` (strict JSON has none)."""
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if isinstance(value, float) and value != value:
+        return "nan"
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value
+
+
+def dumps(value) -> str:
+    return json.dumps(json_safe(value), indent=2, allow_nan=False)
+
+
+def image_name(result) -> str:
+    """A file name for a check's side-by-side image: ``4.3-compute_lighting-image.png``."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "-", f"{result.exercise}-{result.function}-{result.name}").strip("-") + ".png"
+
+
+def write_images(report, folder: Path) -> list[Path]:
+    """Every image comparison of ``report`` as ``yours | reference | difference`` PNGs in ``folder``."""
+    written = []
+    for r in report.results:
+        if r.image is not None:
+            written.append(write_png(folder / image_name(r), r.image.side_by_side()))
+    if report.integrated is not None:
+        written.append(write_png(folder / "whole-pipeline.png", report.integrated.side_by_side()))
+    return written
+
+
+def write_json(report, path: Path) -> Path:
+    return write_atomically(path, (dumps(report.as_dict()) + "\n").encode())
+
+
+def report_html(report) -> str:
+    """The checks as an HTML table, for Jupyter."""
+    rows = []
+    for r in report.results:
+        colour = "#15803d" if r.passed else "#b91c1c"
+        detail = "" if r.passed else f"<br><small>{html.escape(r.message)}<br><i>{html.escape(r.hint)}</i></small>"
+        rows.append(f"<tr><td style='color:{colour}'>{PASS if r.passed else FAIL}</td>"
+                    f"<td>{html.escape(r.title)}{detail}</td><td>{_points(r.points)}/{_points(r.max_points)}</td></tr>")
+    return (f"<div><p><b>{html.escape(report.submission)}</b>: {html.escape(summary_line(report))}</p>"
+            f"<table>{''.join(rows)}</table></div>")
