@@ -1,0 +1,99 @@
+"""The checks: right answers in any style pass, each catalogued mistake is named, broken code fails cleanly."""
+
+import pytest
+
+from cgfs.teaching.submission import CONTRACT
+
+from .teaching import RIGHT_ANSWERS, SUBMISSIONS, chapter, check_text
+
+
+@pytest.mark.parametrize("path", RIGHT_ANSWERS, ids=lambda p: p.stem)
+def test_right_answers_in_other_styles_get_full_marks(path):
+    report = check_text(path.read_text(), integrated=True)
+    failed = [(r.title, r.message) for r in report.results if not r.passed]
+    assert failed == []
+    assert report.score == report.max_score > 0
+    assert report.mistakes == []
+    assert report.integrated is not None and report.integrated.share <= 0.005
+
+
+@pytest.mark.parametrize("mistake", chapter().mistakes, ids=lambda m: m.id)
+def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
+    report = check_text(mistake.submission_text(), mistake.function)
+    assert report.mistakes == [mistake.id]
+    failed = [r for r in report.results if not r.passed and not r.not_implemented]
+    assert failed, "a catalogued mistake must fail at least one check"
+    assert {r.function for r in failed} == {mistake.function}
+    hinted = [r for r in failed if mistake.id in r.mistakes]
+    assert hinted and all(mistake.hint in r.hint for r in hinted)
+
+
+def test_a_mistake_in_one_function_does_not_fail_another():
+    source = (SUBMISSIONS / "right_book_style.py").read_text()
+    wrong = source.replace("closest_intersection(P, L, options.shadow_epsilon, t_max,",
+                           "closest_intersection(P, L, 0, t_max,")
+    assert wrong != source
+    report = check_text(wrong)
+    failed = {r.function for r in report.results if not r.passed}
+    assert failed == {"compute_lighting"}
+    assert report.mistakes == ["cl-shadow-t-min-zero"]
+    acne = next(r for r in report.results if r.name == "no shadow acne")
+    assert "shadow acne" in acne.hint and "options.shadow_epsilon" in acne.hint
+    assert "expected" in acne.message and "got" in acne.message and "pixel" in acne.message
+
+
+def test_functions_not_written_are_failed_and_not_implemented():
+    report = check_text((SUBMISSIONS / "partial_lighting_only.py").read_text())
+    by_function = {}
+    for r in report.results:
+        by_function.setdefault(r.function, set()).add((r.passed, r.not_implemented))
+    assert by_function["compute_lighting"] == {(True, False)}
+    for name in set(CONTRACT) - {"compute_lighting"}:
+        assert by_function[name] == {(False, True)}, name
+    assert all("not implemented" in r.message for r in report.results if r.not_implemented)
+
+
+BROKEN = {
+    "an infinite loop": ("def reflect_ray(R, N):\n    while True:\n        pass\n", "did not finish"),
+    "an exception": ("def reflect_ray(R, N):\n    return R[5]\n", "IndexError at line 2"),
+    "sys.exit": ("import sys\ndef reflect_ray(R, N):\n    sys.exit(0)\n", "sys.exit(0)"),
+    "os._exit": ("import os\ndef reflect_ray(R, N):\n    os._exit(0)\n", "ended the process"),
+    "NaN": ("def reflect_ray(R, N):\n    return (float('nan'), 0.0, 0.0)\n", "NaN"),
+    "None": ("def reflect_ray(R, N):\n    return None\n", "returned None"),
+    "a wrong length": ("def reflect_ray(R, N):\n    return (1.0, 2.0)\n", "length 2"),
+    "a float subclass": ("import numpy\ndef reflect_ray(R, N):\n    return tuple(numpy.float64(c) for c in R)\n",
+                         "numpy.float64"),
+    "a string": ("def reflect_ray(R, N):\n    return 'up'\n", "a str"),
+    "exit at load": ("import sys\nsys.exit(0)\n", "does not load"),
+    "a syntax error": ("def reflect_ray(R, N)\n    return R\n", "does not load"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN), ids=str)
+def test_broken_code_gives_a_failed_check_with_a_clear_message(case):
+    source, words = BROKEN[case]
+    report = check_text(source, "reflect-ray")
+    formula = next(r for r in report.results if r.name == "the formula")
+    assert not formula.passed
+    assert words in formula.message
+    assert "Traceback" not in formula.message
+
+
+def test_a_hung_function_costs_its_own_check_only():
+    source = (SUBMISSIONS / "right_book_style.py").read_text() + (
+        "\n\ndef reflect_ray(R, N):\n    import os\n    if R == (0.0, 0.0, 2.0):\n        os._exit(1)\n"
+        "    return subtract(scale(2 * dot(N, R), N), R)\n")
+    report = check_text(source, "reflect-ray", "4.3")
+    lighting = [r for r in report.results if r.function == "compute_lighting"]
+    assert lighting and all(r.passed for r in lighting)
+    formula = next(r for r in report.results if r.name == "the formula")
+    assert not formula.passed and "ended the process" in formula.message
+
+
+def test_the_json_form_has_the_documented_keys():
+    report = check_text((SUBMISSIONS / "partial_lighting_only.py").read_text(), "4.3")
+    data = report.as_dict()
+    assert {"submission", "passed", "checks"} <= set(data)
+    for check in data["checks"]:
+        assert {"name", "function", "listing", "passed", "message", "hint", "points", "max_points"} <= set(check)
+        assert check["listing"] == "4.3"

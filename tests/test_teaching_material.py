@@ -1,0 +1,97 @@
+"""The chapter's material: manifests, the catalogue, the starter, READMEs, and shipping it in the wheel."""
+
+import ast
+import os
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from cgfs.chapters import CHAPTERS_DIR
+from cgfs.teaching.material import MaterialError, load_chapter
+from cgfs.teaching.submission import CONTRACT, contract_parameters
+
+from .teaching import check_text, chapter
+
+
+def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_functions():
+    ch = chapter()
+    assert {f for e in ch.exercises for f in e.functions} == set(CONTRACT)
+    for e in ch.exercises:
+        assert {c.function for c in e.checks} == set(e.functions), e.id
+        assert any(c.image for c in e.checks), f"{e.id} has no image check"
+
+
+@pytest.mark.parametrize("given, expected", [("4.1", ["4.1"]), ("closest_intersection", ["4.1"]),
+                                             ("trace_ray", ["4.2", "4.4"]), ("4.4", ["4.4"]),
+                                             ("reflect_ray", ["reflect-ray"]), ("3-compute-lighting", ["4.3"])])
+def test_exercise_ids_are_listings_functions_or_folders(given, expected):
+    assert [e.id for e in chapter().select([given])] == expected
+
+
+def test_each_mistake_changes_some_answer_of_its_function():
+    ch = chapter()
+    for mistake in ch.mistakes:
+        mistake.source()  # every replacement applies
+        report = check_text(mistake.submission_text(), mistake.function)
+        assert any(not r.passed for r in report.results if r.function == mistake.function), mistake.id
+
+
+def test_every_mistake_is_described_in_an_exercise_readme():
+    ch = chapter()
+    for mistake in ch.mistakes:
+        readmes = [e.readme.read_text() for e in ch.exercises if mistake.function in e.functions]
+        assert any(f"`{mistake.id}`" in text for text in readmes), mistake.id
+
+
+def test_the_starter_defines_each_function_with_the_contract_s_parameters_raising_not_implemented():
+    tree = ast.parse(chapter().starter.read_text())
+    functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
+    assert set(functions) == set(CONTRACT)
+    for name, node in functions.items():
+        assert tuple(a.arg for a in node.args.args) == contract_parameters(name)
+        assert ast.get_docstring(node)
+        assert isinstance(node.body[-1], ast.Raise) and node.body[-1].exc.id == "NotImplementedError"
+
+
+def test_a_malformed_manifest_is_one_line_naming_the_file_and_key(tmp_path):
+    import shutil
+
+    folder = tmp_path / "ch"
+    shutil.copytree(CHAPTERS_DIR / "04-shadows-and-reflections", folder)
+    manifest = folder / "exercises" / "3-compute-lighting" / "manifest.toml"
+    manifest.write_text(manifest.read_text().replace('points = 2\n', 'points = "two"\n', 1))
+    with pytest.raises(MaterialError, match=r"manifest.toml: \[\[check\]\] 4, key 'points': must be a float"):
+        load_chapter(folder=folder)
+    manifest.write_text(manifest.read_text().replace('points = "two"\n', 'points = 2\n').replace(
+        'probe = "blocked"', 'probe = "blockd"'))
+    with pytest.raises(MaterialError, match="no probe 'blockd' for compute_lighting"):
+        load_chapter(folder=folder)
+
+
+def test_the_material_works_from_the_wheel(tmp_path):
+    """Build the wheel, unpack it, and run `cgfs exercise start` and `cgfs check` from it alone."""
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+                            "-w", str(tmp_path / "dist"), str(CHAPTERS_DIR.parent)], capture_output=True, text=True,
+                           timeout=300)
+    assert build.returncode == 0, build.stderr
+    wheel, = (tmp_path / "dist").glob("cgfs-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    for part in ["exercises/starter.py", "exercises/walkthrough.ipynb", "mistakes.toml", "probes.py",
+                 "exercises/3-compute-lighting/manifest.toml", "scenes/book-online.toml"]:
+        assert f"cgfs/chapters/04-shadows-and-reflections/{part}" in names, part
+    unpacked = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(unpacked)
+    site_packages = next(p for p in sys.path if p.endswith("site-packages"))
+    # -S: no .pth files, so the editable install of this checkout is not on the path; only the wheel is
+    env = {**os.environ, "PYTHONPATH": f"{unpacked}{os.pathsep}{site_packages}"}
+    start = subprocess.run([sys.executable, "-S", "-m", "cgfs", "exercise", "start", "work"], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, timeout=120)
+    assert start.returncode == 0, start.stderr
+    where = subprocess.run([sys.executable, "-S", "-c", "import cgfs.chapters; print(cgfs.chapters.__file__)"],
+                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert where.stdout.startswith(str(unpacked))
+    check = subprocess.run([sys.executable, "-S", "-m", "cgfs", "check", "work/chapter4.py", "--exercise", "4.1"],
+                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert check.returncode == 1 and "not implemented" in check.stdout, check.stdout + check.stderr
