@@ -21,7 +21,7 @@ from . import sandbox
 from .tasks import Answer, AnswerError, Task, decode
 
 #: Seconds one task may take inside the child (its own timer).
-TASK_SECONDS = 10.0
+TASK_SECONDS = 5.0
 #: Fresh children started after one died, per submission.
 MAX_RESTARTS = 4
 #: Largest reply read from a child, in bytes.
