@@ -35,6 +35,7 @@ from ..options import RenderOptions, resolve_options
 from ..rendering import render_canvas
 from ..scenefile import load_scene
 from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
+from .reuse import static_reuse
 from .runner import RunResult, run_tasks
 from .sandbox import Limits
 from .submission import CONTRACT, reference_listings
@@ -82,6 +83,7 @@ class CheckResult:
     max_points: float
     visibility: str = "visible"
     not_implemented: bool = False
+    reuse: bool = False  #: the function is cgfs's own code, so it earns nothing
     mistakes: tuple[str, ...] = ()
     where: str = ""
     image: ImageComparison | None = None
@@ -95,6 +97,7 @@ class CheckResult:
             "listing": self.listing,
             "passed": self.passed,
             "not_implemented": self.not_implemented,
+            "reuse": self.reuse,
             "message": self.message,
             "hint": self.hint,
             "where": self.where,
@@ -235,6 +238,7 @@ class Checker:
         """Run ``exercises``' checks on submission text ``source`` in a child process."""
         tasks = self.tasks(exercises, integrated)
         run = run_tasks(source, tasks, self.limits, slot=slot)
+        run.reuse = {**static_reuse(source), **run.reuse}
         return self.judge(run, exercises, name=name, tasks=tasks)
 
     _submission_name = "YOUR_FILE"
@@ -270,6 +274,12 @@ class Checker:
     def _judge_spec(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set) -> CheckResult:
         base = dict(name=spec.name, title=spec.title, function=spec.function, listing=spec.listing,
                     exercise=spec.exercise, max_points=spec.points, visibility=spec.visibility)
+        reuse = run.reuse.get(spec.function)
+        if reuse:
+            return CheckResult(passed=False, points=0.0, reuse=True,
+                               message=f"0 points: {spec.function} {reuse}; a graded function must be your own code",
+                               hint=f"Write {spec.function} yourself. Calling the chapter's other functions by name "
+                                    "is fine; importing or wrapping cgfs's implementation is not.", **base)
         problem = run.problems.get(spec.function)
         if problem:
             return CheckResult(passed=False, message=problem, points=0.0,

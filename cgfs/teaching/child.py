@@ -24,6 +24,7 @@ import sys
 import time
 import traceback
 
+from .reuse import runtime_reuse
 from .submission import SOURCE_NAME, SubmissionError, bind_source
 from .tasks import AnswerError, encode, evaluate
 
@@ -51,7 +52,9 @@ def main() -> int:
             for task in tasks:
                 write({"id": task.id, "ok": False, "status": "error", "error": f"the file does not load: {text}"})
             continue
-        write({"id": f"loaded:{target}", "defined": list(listings.defined), "problems": dict(listings.problems)})
+        own = {name: listings.namespace[name] for name in listings.defined}
+        write({"id": f"loaded:{target}", "defined": list(listings.defined), "problems": dict(listings.problems),
+               "reuse": runtime_reuse(own)})
         for task in tasks:
             write(_run(listings, task, request["task_seconds"]))
     return 0

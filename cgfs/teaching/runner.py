@@ -18,6 +18,7 @@ import time
 from dataclasses import dataclass, field
 
 from . import sandbox
+from .submission import CONTRACT
 from .tasks import Answer, AnswerError, Task, decode
 
 #: Seconds one task may take inside the child (its own timer).
@@ -35,6 +36,7 @@ class RunResult:
     answers: dict[str, Answer]
     defined: dict = field(default_factory=dict)  #: target -> contract functions the submission implements
     problems: dict = field(default_factory=dict)  #: function -> why it cannot be used
+    reuse: dict = field(default_factory=dict)  #: function -> why it is cgfs's own code (as the child saw it)
     sandbox: str = ""
     seconds: float = 0.0
     output: str = ""  #: the child's stdout/stderr, truncated; shown, never believed
@@ -119,8 +121,9 @@ def _read_replies(reply: bytes, by_id: dict, result: RunResult) -> set:
             defined, problems = obj.get("defined"), obj.get("problems")
             if isinstance(defined, list) and all(isinstance(d, str) for d in defined):
                 result.defined[None if target == "None" else target] = tuple(defined)
-            if isinstance(problems, dict):
-                result.problems.update({k: v[:500] for k, v in problems.items() if isinstance(v, str)})
+            for given, kept in ((problems, result.problems), (obj.get("reuse"), result.reuse)):
+                if isinstance(given, dict):
+                    kept.update({k: v[:500] for k, v in given.items() if k in CONTRACT and isinstance(v, str)})
             continue
         task = by_id.get(task_id)
         if task is None or task_id in result.answers:  # unknown or repeated: the first answer stands

@@ -46,6 +46,12 @@ MAX_SOURCE_BYTES = 1_000_000
 SOURCE_NAME = "submission.py"
 
 
+#: The listing module's globals as they were when cgfs loaded, before any submission ran: the
+#: reference is built from this copy, so a submission that rebinds ``cgfs.listing.<name>`` changes
+#: nothing of the reference's.
+_LISTING_GLOBALS = dict(vars(listing))
+
+
 class SubmissionError(CgfsError):
     """A submission cannot be used: unreadable, does not compile, or breaks the contract."""
 
@@ -274,8 +280,8 @@ def bind_listings(
 
 def _reference_namespace() -> dict:
     """A copy of :mod:`cgfs.listing`'s globals whose functions look names up in the copy."""
-    namespace = dict(vars(listing))
-    for name, value in vars(listing).items():
+    namespace = dict(_LISTING_GLOBALS)
+    for name, value in _LISTING_GLOBALS.items():
         if isinstance(value, types.FunctionType) and value.__module__ == listing.__name__:
             copy = types.FunctionType(value.__code__, namespace, name, value.__defaults__, value.__closure__)
             copy.__kwdefaults__ = value.__kwdefaults__

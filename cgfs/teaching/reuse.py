@@ -1,0 +1,132 @@
+"""Finding a submission that hands in cgfs's own functions instead of its own.
+
+A graded function that is cgfs's code earns nothing.  That covers a function
+imported or aliased from cgfs's implementation (``from cgfs.listing import
+trace_ray``), a wrapper that calls into it (``return listing.trace_ray(...)``,
+``cgfs.render(...)``, ``importlib.import_module("cgfs.fast")``), and cgfs's
+source read and run (``inspect.getsource``, reading ``listing.py``).  Code that
+merely resembles the listing is not reuse: the pseudocode is public.
+
+:func:`static_reuse` reads the source's syntax tree in the trusted process
+(nothing runs); :func:`runtime_reuse` runs in the child and catches what the
+text hides (a function object whose code is cgfs's own file).  The student
+API (``cgfs.vector``, ``cgfs.scene``, ``cgfs.interval``, ``cgfs.options``) is
+allowed.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+from .submission import CONTRACT
+
+#: Attributes of ``cgfs`` (or an alias of it) that reach its implementation.
+_FORBIDDEN_ATTRIBUTES = {
+    "listing", "fast", "rendering", "render", "render_canvas", "teaching", "reference", "kernel", "compiled",
+    "__file__", "__path__", "__loader__", "__spec__",
+}
+#: Modules whose import is cgfs's implementation (everything of cgfs but the student API).
+_ALLOWED_MODULES = {"cgfs", "cgfs.vector", "cgfs.scene", "cgfs.interval", "cgfs.options", "cgfs.errors"}
+#: Names from the package itself that are allowed (``from cgfs import Interval``).
+_ALLOWED_FROM_CGFS = {"vector", "scene", "interval", "options", "Interval", "Sphere", "Scene", "AmbientLight",
+                      "PointLight", "DirectionalLight", "RenderOptions", "errors"}
+_FORBIDDEN_TEXT = re.compile(r"cgfs[./](listing|fast|rendering|teaching|reference|kernel|compiled)|"
+                             r"\b(listing|fast)\.py\b")
+_FORBIDDEN_NAMES = {"getsource", "getsourcelines", "getsourcefile", "reload"}
+
+
+def static_reuse(source: str) -> dict[str, str]:
+    """``{function: why}`` for the contract functions whose code reaches cgfs's implementation."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return {}
+    cgfs_aliases, tainted = set(), {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                bound = alias.asname or alias.name.split(".")[0]
+                if alias.name in _ALLOWED_MODULES or not alias.name.startswith("cgfs"):
+                    if alias.name == "cgfs" or (alias.asname is None and alias.name.startswith("cgfs.")):
+                        cgfs_aliases.add(bound)
+                    continue
+                if alias.asname is None:
+                    cgfs_aliases.add(bound)  # import cgfs.listing binds cgfs; cgfs.listing... is caught below
+                else:
+                    tainted[bound] = f"imports {alias.name}"
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "cgfs":
+            for alias in node.names:
+                bound = alias.asname or alias.name
+                if node.module in _ALLOWED_MODULES - {"cgfs"} or (node.module == "cgfs" and
+                                                                    alias.name in _ALLOWED_FROM_CGFS):
+                    continue
+                if alias.name == "*":
+                    for name in CONTRACT:
+                        tainted[name] = f"imports everything from {node.module}"
+                else:
+                    tainted[bound] = f"imports {alias.name} from {node.module}"
+
+    def reason(body: ast.AST) -> str | None:
+        for node in ast.walk(body):
+            if isinstance(node, ast.Name) and node.id in tainted and node.id not in CONTRACT:
+                return tainted[node.id]  # calling another chapter function by name is not reuse
+            if isinstance(node, ast.Name) and node.id in _FORBIDDEN_NAMES:
+                return f"uses {node.id}"
+            if isinstance(node, ast.Attribute):
+                if node.attr in _FORBIDDEN_NAMES:
+                    return f"uses {node.attr}"
+                root = node
+                while isinstance(root, ast.Attribute):
+                    if isinstance(root.value, ast.Name) and root.value.id in cgfs_aliases \
+                            and root.attr in _FORBIDDEN_ATTRIBUTES:
+                        return f"calls into {root.value.id}.{root.attr}"
+                    root = root.value
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and _FORBIDDEN_TEXT.search(node.value):
+                return f"names cgfs's source ({node.value[:40]!r})"
+        return None
+
+    # Module-level names tainted by what they are bound to, to a fixed point (helpers calling helpers).
+    top = [n for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef,
+                                                  ast.Assign, ast.AnnAssign))]
+    changed = True
+    while changed:
+        changed = False
+        for node in top:
+            names = _bound_names(node)
+            if all(n in tainted for n in names):
+                continue
+            why = reason(node)
+            if why:
+                for n in names:
+                    if n not in tainted:
+                        tainted[n] = why
+                        changed = True
+    return {name: tainted[name] for name in CONTRACT if name in tainted}
+
+
+def _bound_names(node: ast.AST) -> list[str]:
+    if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+        return [node.name]
+    targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+    return [n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name)]
+
+
+def runtime_reuse(functions: dict) -> dict[str, str]:
+    """``{function: why}`` for submitted functions whose code is a file of the cgfs package."""
+    import cgfs
+
+    package = Path(cgfs.__file__).resolve().parent
+    found = {}
+    for name, f in functions.items():
+        code = getattr(f, "__code__", None)
+        if code is None:
+            continue
+        try:
+            where = Path(code.co_filename).resolve()
+        except (OSError, ValueError):
+            continue
+        if package in where.parents or where.name in ("listing.py", "fast.py"):
+            found[name] = f"is cgfs's own {getattr(f, '__module__', '?')}.{getattr(f, '__qualname__', name)}"
+    return found
