@@ -3,25 +3,55 @@
 For every pixel of the canvas: which sphere the primary ray meets first and
 at which ``t`` (listing 4.1 with ``t_min = 1``), and, per point or
 directional light, whether listing 4.3's shadow ray from that hit reaches
-the light.  The decisions are cgfs's own: the listing backend's
-:func:`~cgfs.listing.canvas_to_viewport` and
-:func:`~cgfs.listing.closest_intersection`, called per pixel, so the checks
-test the very functions students read.  A :class:`ChapterQueries` computes
-the primary hits once and each ``(epsilon, interval)`` visibility once.
+the light, for any shadow epsilon and interval convention.
+
+The decisions are the listing's, computed for all pixels at once: the
+roots of IntersectRaySphere with the same operations in the same order
+(the :mod:`cgfs.vector` functions, applied to ``(3, n)`` arrays), then
+ClosestIntersection's choices.  ``tests/test_reference_queries.py`` holds
+them to :func:`cgfs.listing.closest_intersection`, pixel by pixel.
+
+A shadow ray is blocked exactly when some finite root lies in the interval
+(ClosestIntersection keeps a root that lies in the interval and below the
+best so far, which starts at infinity).  So the roots of every shadow ray
+are computed once per light, and each ``(epsilon, interval)`` is a
+comparison of those roots: the epsilon sweep costs next to nothing.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
-from cgfs import fast, listing
+from cgfs import fast
 from cgfs.interval import Interval
 from cgfs.options import RenderOptions
-from cgfs.scene import AmbientLight, PointLight, Scene
-from cgfs.vector import add, scale, subtract
+from cgfs.scene import AmbientLight, Scene, Sphere, shadow_ray
+from cgfs.vector import add, dot, scale, subtract
+
+INF = math.inf
+
+
+def sphere_roots(O, D: np.ndarray, sphere: Sphere) -> tuple[np.ndarray, np.ndarray]:
+    """IntersectRaySphere (chapter 2) for many rays: ``(t1, t2)``, ``inf`` where a ray misses.
+
+    ``O`` is a 3-tuple or a ``(3, n)`` array, ``D`` a ``(3, n)`` array; the
+    arithmetic is :func:`cgfs.listing.intersect_ray_sphere`'s, operation by
+    operation.
+    """
+    r = sphere.radius
+    CO = subtract(O, sphere.center)
+    a = dot(D, D)
+    b = 2 * dot(CO, D)
+    c = dot(CO, CO) - r * r
+    discriminant = b * b - 4 * a * c
+    misses = (discriminant < 0) | (a == 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.sqrt(np.where(misses, 0.0, discriminant))
+        t1 = np.where(misses, INF, (-b + root) / (2 * a))
+        t2 = np.where(misses, INF, (-b - root) / (2 * a))
+    return t1, t2
 
 
 class ChapterQueries:
@@ -38,27 +68,45 @@ class ChapterQueries:
         self.scene = scene
         self.options = options
         self._hits = None
+        self._shadow_roots = None
         self._visibility = {}
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.options.height, self.options.width
 
     def primary_hits(self) -> tuple[np.ndarray, np.ndarray]:
         """``(index, t)``, ``(H, W)`` each: the sphere hit first (-1 none) and its ``t`` (inf none)."""
         if self._hits is None:
-            scene, options = self.scene, self.options
-            width, height = options.width, options.height
-            index = np.full((height, width), -1, dtype=int)
-            t = np.full((height, width), math.inf)
-            O = scene.camera_position
-            spheres = {id(s): k for k, s in enumerate(scene.spheres)}
-            for row in range(height):
-                y = height / 2 - row - 1
-                for column in range(width):
-                    D = listing.canvas_to_viewport(column - width / 2, y, scene, options)
-                    sphere, closest_t = listing.closest_intersection(O, D, 1.0, math.inf, scene, options)
-                    if sphere is not None:
-                        index[row, column] = spheres[id(sphere)]
-                        t[row, column] = closest_t
-            self._hits = (index, t)
+            D = fast.primary_directions(self.scene, self.options)
+            index = np.full(D.shape[1], -1, dtype=int)
+            closest_t = np.full(D.shape[1], INF)
+            contains = self.options.interval.contains
+            for k, sphere in enumerate(self.scene.spheres):
+                # ClosestIntersection's two tests, t1 then t2, in its order
+                for t in sphere_roots(self.scene.camera_position, D, sphere):
+                    better = contains(t, 1.0, INF) & (t < closest_t)
+                    closest_t = np.where(better, t, closest_t)
+                    index = np.where(better, k, index)
+            self._hits = (index.reshape(self.shape), closest_t.reshape(self.shape))
         return self._hits
+
+    def _roots_towards_lights(self) -> dict:
+        """Per point/directional light: the hit pixels, each sphere's two shadow-ray roots and ``t_max``."""
+        if self._shadow_roots is None:
+            index, t = self.primary_hits()
+            hit = np.flatnonzero(index.ravel() >= 0)
+            D = fast.primary_directions(self.scene, self.options)[:, hit]
+            P = np.array(add(self.scene.camera_position, scale(t.ravel()[hit], D)))
+            self._shadow_roots = {}
+            for j, light in enumerate(self.scene.lights):
+                if isinstance(light, AmbientLight):
+                    continue
+                L, t_max = shadow_ray(light, P)
+                L = np.array(np.broadcast_arrays(*L))
+                roots = [root for sphere in self.scene.spheres for root in sphere_roots(P, L, sphere)]
+                self._shadow_roots[j] = (hit, roots, t_max)
+        return self._shadow_roots
 
     def light_visibility(self, shadow_epsilon: float, interval: Interval | None = None) -> dict:
         """Per point/directional light ``j``: ``(H, W)`` bool, the hit's shadow ray is not blocked.
@@ -69,28 +117,16 @@ class ChapterQueries:
         interval = Interval(interval or self.options.interval)
         key = (float(shadow_epsilon), interval)
         if key not in self._visibility:
-            self._visibility[key] = self._compute_visibility(shadow_epsilon, interval)
+            visible = {}
+            for j, (hit, roots, t_max) in self._roots_towards_lights().items():
+                blocked = np.zeros(hit.size, dtype=bool)
+                for root in roots:
+                    blocked |= interval.contains(root, shadow_epsilon, t_max) & (root < INF)
+                mask = np.zeros(self.shape[0] * self.shape[1], dtype=bool)
+                mask[hit] = ~blocked
+                visible[j] = mask.reshape(self.shape)
+            self._visibility[key] = visible
         return self._visibility[key]
-
-    def _compute_visibility(self, shadow_epsilon: float, interval: Interval) -> dict:
-        scene = self.scene
-        options = replace(self.options, shadow_epsilon=shadow_epsilon, interval=interval)
-        index, t = self.primary_hits()
-        width, height = options.width, options.height
-        O = scene.camera_position
-        lights = [(j, light) for j, light in enumerate(scene.lights) if not isinstance(light, AmbientLight)]
-        visible = {j: np.zeros((height, width), dtype=bool) for j, _ in lights}
-        for row, column in zip(*np.nonzero(index >= 0)):
-            D = listing.canvas_to_viewport(column - width / 2, height / 2 - row - 1, scene, options)
-            P = add(O, scale(float(t[row, column]), D))
-            for j, light in lights:
-                if isinstance(light, PointLight):
-                    L, t_max = subtract(light.position, P), 1.0
-                else:
-                    L, t_max = light.direction, math.inf
-                blocker, _ = listing.closest_intersection(P, L, options.shadow_epsilon, t_max, scene, options)
-                visible[j][row, column] = blocker is None
-        return visible
 
 
 def canvas_directions(scene: Scene, options: RenderOptions) -> np.ndarray:

@@ -26,7 +26,7 @@ import numpy as np
 from cgfs.canvas import quantize
 from cgfs.options import RenderOptions, resolve_options
 from cgfs.rendering import render_canvas
-from cgfs.scene import PointLight, Scene
+from cgfs.scene import AmbientLight, Scene, shadow_ray
 from cgfs.scenefile import load_scene
 
 from . import chapter_queries, compare, translate
@@ -87,12 +87,10 @@ def hit_errors(scene: Scene, options: RenderOptions, sphere: int | None = None) 
     spawn = (1.0 + np.abs(p_m).max(axis=1)) * float(mi.math.RayEpsilon)
     shadow_heights = []
     for light in scene.lights:
-        if isinstance(light, PointLight):
-            L = np.asarray(light.position) - P
-        elif hasattr(light, "direction"):
-            L = np.broadcast_to(np.asarray(light.direction, dtype=np.float64), P.shape)
-        else:
+        if isinstance(light, AmbientLight):
             continue
+        L, _ = shadow_ray(light, P.T)
+        L = np.array(np.broadcast_arrays(*L)).T
         n_dot_l = np.sum(N * L, axis=1)
         if np.any(n_dot_l > 0):
             shadow_heights.append((options.shadow_epsilon * n_dot_l[n_dot_l > 0]).min())
