@@ -1,4 +1,4 @@
-"""The cross-check's subcommands: ``cgfs reference``, ``cgfs compare``, ``cgfs conform``.
+"""The cross-check's subcommands: ``cgfs reference``, ``compare``, ``conform`` and ``report``.
 
 :func:`register` adds them to the ``cgfs`` parser.  Importing this module
 loads neither Mitsuba nor Dr.Jit; each handler does, when it runs, after
@@ -13,11 +13,12 @@ feature fails its threshold, 2 for bad input.
 from __future__ import annotations
 
 import argparse
-import time
+import sys
 from pathlib import Path
 
-from cgfs.cli import parse_count, parse_size
+from cgfs.cli import _epsilon as parse_epsilon, parse_count, parse_size
 from cgfs.errors import CgfsError
+from cgfs.interval import Interval
 from cgfs.files import check_output
 
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
@@ -31,7 +32,8 @@ examples:
   cgfs reference scene.toml --export-xml scene.xml --size 300x300"""
 
 CONFORM_EPILOG = """\
-Writes DIR/conformance.json (see docs/conformance.md) and the figures.
+Writes DIR/conformance.json (see docs/conformance.md), the figures, and
+DIR/report.html, the same results as a page to read in a browser.
 Exit status 0: every feature passed; 1: some feature failed; 2: bad input.
 
 examples:
@@ -39,8 +41,20 @@ examples:
   cgfs conform chapters/04-shadows-and-reflections/scenes/book-online.toml --out results --size 300x300"""
 
 
+REPORT_EPILOG = """\
+examples:
+  cgfs report results/conformance.json
+  cgfs report results/conformance.json -o ~/conformance-report.html   # elsewhere: figures embedded"""
+
+#: What ``cgfs reference`` says when asked for an interval convention.
+INTERVAL_NOTE = (
+    "cgfs reference: note: --interval {interval} cannot change the Mitsuba image: Mitsuba decides in float32 "
+    "whether a root on a ray's bound counts (the conventions differ only for roots exactly on t_min or t_max)"
+)
+
+
 def register(subparsers) -> None:
-    """Add ``reference``, ``compare`` and ``conform`` to an ``add_subparsers()`` result."""
+    """Add ``reference``, ``compare``, ``conform`` and ``report`` to an ``add_subparsers()`` result."""
     p = subparsers.add_parser(
         "reference",
         help="render a scene with Mitsuba 3 (matched or physical mode)",
@@ -54,6 +68,13 @@ def register(subparsers) -> None:
     p.add_argument("--mode", choices=("matched", "physical"), default="matched", help="default: matched")
     p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size, e.g. 600x600")
     p.add_argument("--recursion-depth", metavar="N", type=parse_count(0), help="reflection limit r")
+    p.add_argument("--shadow-epsilon", metavar="E", type=parse_epsilon, help="t_min of shadow rays (0 shows acne)")
+    p.add_argument("--reflection-epsilon", metavar="E", type=parse_epsilon, help="t_min of reflection rays")
+    p.add_argument(
+        "--interval",
+        choices=[i.value for i in Interval],
+        help="accepted as by 'cgfs render', but Mitsuba's queries cannot honour it (a note says so)",
+    )
     p.add_argument("--spp", metavar="N", type=parse_count(1), help="samples per pixel (physical mode; default 64)")
     p.add_argument("--export-xml", metavar="OUT.xml", type=Path, help="also write the Mitsuba scene as XML")
     p.set_defaults(func=run_reference)
@@ -82,19 +103,31 @@ def register(subparsers) -> None:
     p.add_argument("--size", metavar="WxH", type=parse_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})")
     p.set_defaults(func=run_conform)
 
+    p = subparsers.add_parser(
+        "report",
+        help="rebuild the HTML page of a conformance run",
+        description="Build report.html from the conformance.json that 'cgfs conform' wrote: summary table, "
+        "figures with captions, plots.",
+        epilog=REPORT_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("document", metavar="conformance.json", type=Path)
+    p.add_argument("-o", "--output", metavar="OUT.html", type=Path, help="default: report.html beside the JSON")
+    p.set_defaults(func=run_report)
+
 
 # ---- handlers ----
 
 
 def run_reference(args) -> int:
     """``cgfs reference``: render with Mitsuba, write the PNG (and the XML)."""
-    from cgfs.canvas import quantize, write_png
     from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene
 
     scene = load_scene(args.scene)
     width, height = args.size if args.size else (None, None)
-    options = resolve_options(scene, width=width, height=height, recursion_depth=args.recursion_depth)
+    flags = {name: getattr(args, name) for name in ("recursion_depth", "shadow_epsilon", "reflection_epsilon", "interval")}
+    options = resolve_options(scene, width=width, height=height, **flags)
     output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
     check_output(output, ".png")
     if args.export_xml is not None:
@@ -102,33 +135,30 @@ def run_reference(args) -> int:
     if args.spp is not None and args.mode != "physical":
         raise CgfsError("--spp applies to --mode physical only (the matched mode traces one ray per pixel)")
     from . import translate
-
-    translate.check_square_pixels(scene, options)
-
     from .variants import activate
 
     variant = activate()
-    start = time.perf_counter()
+    if args.interval is not None:
+        print(INTERVAL_NOTE.format(interval=args.interval), file=sys.stderr)
     if args.mode == "matched":
         from .matched import integrator_dict, render_matched
 
-        canvas = render_matched(scene, options).canvas
+        rendering = render_matched(scene, options)
         mitsuba_dict = translate.scene_dict(scene, options, integrator_dict(scene, options))
         spp = 1
     else:
         from .physical import DEFAULT_SPP, physical_scene_dict, render_physical
 
         spp = args.spp or DEFAULT_SPP
-        canvas, _ = render_physical(scene, options, spp=spp)
+        rendering = render_physical(scene, options, spp=spp)
         mitsuba_dict = physical_scene_dict(scene, options, spp=spp)
-    seconds = time.perf_counter() - start
-    path = write_png(output, quantize(canvas))
+    path = rendering.save(output)
     if args.export_xml is not None:
         translate.export_xml(mitsuba_dict, args.export_xml)
     xml_note = f", scene XML {args.export_xml}" if args.export_xml is not None else ""
     print(
         f"wrote {path} ({options.width}x{options.height}, {args.mode} mode, {variant}, "
-        f"r={options.recursion_depth}, {spp} spp, {seconds:.2f} s{xml_note})"
+        f"r={options.recursion_depth}, {spp} spp, {rendering.seconds:.2f} s{xml_note})"
     )
     return 0
 
@@ -173,10 +203,6 @@ def run_conform(args) -> int:
     def options_for(scene):
         return resolve_options(scene, width=width, height=height)
 
-    from . import translate
-
-    for _, scene in scenes:
-        translate.check_square_pixels(scene, options_for(scene))
     out = args.out
     if out.exists() and not out.is_dir():
         raise CgfsError(f"{out}: exists and is not a folder")
@@ -197,5 +223,19 @@ def run_conform(args) -> int:
         if not result["pass"]
     ]
     verdict = "all features pass" if not failed else f"{len(failed)} failed: {', '.join(failed)}"
-    print(f"wrote {out / 'conformance.json'} ({len(scenes)} scenes, {document['variant']}, {document['seconds']:.1f} s): {verdict}")
+    print(
+        f"wrote {out / 'conformance.json'} and {out / 'report.html'} "
+        f"({len(scenes)} scenes, {document['variant']}, {document['seconds']:.1f} s): {verdict}"
+    )
     return 0 if not failed else 1
+
+
+def run_report(args) -> int:
+    """``cgfs report``: the HTML page of a conformance run, from its JSON."""
+    from .report import default_page_path, load_document, write_report
+
+    output = check_output(args.output if args.output is not None else default_page_path(args.document), ".html")
+    document = load_document(args.document)
+    path = write_report(document, output, figures_dir=args.document.parent)
+    print(f"wrote {path}")
+    return 0

@@ -1,20 +1,28 @@
-"""Per-feature conformance of cgfs against Mitsuba 3, each with a figure and a verdict.
+"""Per-feature conformance of cgfs against Mitsuba 3, each with figures and a verdict.
 
-One function per feature; each returns a :class:`FeatureResult` (metric,
-value, threshold, pass, timings, figures).  :func:`run_conformance` runs them
-all over a list of scenes and writes ``conformance.json`` plus the figures;
-``docs/conformance.md`` documents that file.
+A feature is a :class:`Feature`: its metric, threshold and a ``measure``
+function from the scene's :class:`Renders` to a :class:`Measurement`.
+:func:`check` is the one skeleton around them (timer, not-applicable
+scenes, result); :func:`run_conformance` runs every feature over a list of
+scenes and writes ``conformance.json``, the figures and ``report.html``.
+``docs/conformance.md`` documents that folder.
+
+Every image a scene's checks need is rendered once: :class:`Renders` keeps
+each cgfs, matched and physical render by its scene and options, so the
+shadows, acne, geometry and matched features share the matched r = 0 image,
+and the reflections feature reuses the matched r = 0..3 images.
 
 Features
 --------
-``matched``     SSIM of the matched reference against cgfs for r = 0..3.
-``shadows``     per light, the primary hits that see it: cgfs's shadow rays
-                against Mitsuba's visibility queries, at epsilon 0.001.
-``shadow_acne`` the same masks at ``t_min = 0`` (both interval conventions).
+``matched``       SSIM of the matched reference against cgfs for r = 0..3.
+``shadows``       per light, the primary hits that see it: cgfs's shadow rays
+                  against Mitsuba's visibility queries, at epsilon 0.001.
+``shadow_acne``   the same masks at ``t_min = 0`` (both interval conventions).
 ``epsilon_sweep`` both failure modes of the shadow epsilon, quantified.
-``reflections`` r = 0..5 against the matched reference; convergence table.
-``geometry``    primary-hit sphere ids and depths against Mitsuba's.
-``physical``    stock Mitsuba: SSIM, and each modelling difference shown.
+``reflections``   r = 0..5 against the matched reference; convergence table.
+``geometry``      primary-hit sphere ids and depths against Mitsuba's.
+``physical``      stock Mitsuba: SSIM, and each modelling difference shown
+                  (:func:`difference_studies`).
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -32,7 +41,7 @@ from cgfs.files import write_atomically
 from cgfs.interval import Interval
 from cgfs.options import RenderOptions
 from cgfs.rendering import render_canvas
-from cgfs.scene import Scene
+from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene
 
 from . import chapter_queries, compare
 
@@ -56,6 +65,33 @@ DEPTH_RELATIVE_TOLERANCE = 1e-3
 #: Recursion depths of the matched and reflections features.
 MATCHED_DEPTHS = (0, 1, 2, 3)
 REFLECTION_DEPTHS = (0, 1, 2, 3, 4, 5)
+#: Full scale (white) of the reflection-change heatmaps, in 8-bit levels.
+CHANGE_HEAT_FULL_SCALE = 32
+#: Samples per pixel of the physical feature.
+PHYSICAL_SPP = 64
+
+#: Colours of the mask figures, and the words the captions use for them.
+MASK_LEGEND = "white: both see the light; grey: both blocked; red: only cgfs sees it; cyan: only Mitsuba sees it"
+SWEEP_LEGEND = "grey: agrees with exact visibility; red: acne (cgfs shadowed, truly lit); cyan: lost shadow (cgfs lit, truly shadowed)"
+HEAT_LEGEND = "heat: black no difference, through red and yellow to white"
+
+
+@dataclass(frozen=True)
+class Figure:
+    """An 8-bit RGB image of a check, and the caption that says how to read it."""
+
+    image: np.ndarray
+    caption: str
+
+
+@dataclass
+class Measurement:
+    """What a feature's ``measure`` returns: the value, its evidence and any further conditions."""
+
+    value: float
+    details: dict
+    figures: dict = field(default_factory=dict)  #: file stem -> :class:`Figure`
+    requires: dict = field(default_factory=dict)  #: condition -> bool, all must hold
 
 
 @dataclass
@@ -66,8 +102,8 @@ class FeatureResult:
     ``"<="``.  ``requires`` names further conditions that must all hold for
     a pass.  A feature the scene cannot exercise (shadows without a point or
     directional light) is not ``applicable`` and counts as passed, with the
-    reason in ``details``.  ``figures`` maps a file stem to an 8-bit RGB image; the runner
-    writes them and records their paths.
+    reason in ``details``.  ``figures`` maps a file stem to a
+    :class:`Figure`; the runner writes them and records their paths.
     """
 
     metric: str
@@ -96,62 +132,136 @@ def _variant() -> str:
     return mi.variant()
 
 
-def _without_shadow_rays(scene: Scene, metric: str, threshold: float, comparison: str, start: float):
-    """The result of a shadow feature on a scene that casts no shadow rays, or ``None``."""
-    from cgfs.scene import AmbientLight
+# ---- Every render of one scene, made once ----
 
-    if any(not isinstance(light, AmbientLight) for light in scene.lights) and scene.spheres:
-        return None
-    reason = "the scene has no point or directional light (or no sphere): no shadow rays to compare"
+
+class Renders:
+    """The images and per-pixel answers the checks of one scene need, each computed once.
+
+    ``cgfs(options)`` is the fast backend's 8-bit image, ``matched(options)``
+    the matched reference, ``physical(options, ...)`` the stock render; each
+    is kept by its scene and options.  ``queries`` holds cgfs's per-pixel
+    decisions (:class:`~cgfs.reference.chapter_queries.ChapterQueries`).
+    """
+
+    def __init__(self, scene: Scene, options: RenderOptions):
+        self.scene = scene
+        self.options = options
+        self.queries = chapter_queries.ChapterQueries(scene, options)
+        self._kept = {}
+
+    def at(self, recursion_depth: int, **changes) -> RenderOptions:
+        """The scene's options at the chapter's epsilon and recursion depth ``r``, with ``changes``."""
+        values = {"shadow_epsilon": CHAPTER_EPSILON, "reflection_epsilon": CHAPTER_EPSILON, **changes}
+        return replace(self.options, recursion_depth=recursion_depth, **values)
+
+    def _keep(self, key, make):
+        if key not in self._kept:
+            self._kept[key] = make()
+        return self._kept[key]
+
+    def cgfs(self, options: RenderOptions, scene: Scene | None = None) -> np.ndarray:
+        scene = scene or self.scene
+        return self._keep(("cgfs", scene, options), lambda: quantize(render_canvas(scene, options, backend="fast")))
+
+    def matched(self, options: RenderOptions, scene: Scene | None = None):
+        from .matched import render_matched
+
+        scene = scene or self.scene
+        return self._keep(("matched", scene, options), lambda: render_matched(scene, options))
+
+    def physical(self, options: RenderOptions, scene: Scene | None = None, spp: int = PHYSICAL_SPP,
+                 max_depth: int | None = None, jitter: bool = True):
+        from .physical import render_physical
+
+        scene = scene or self.scene
+        key = ("physical", scene, options, spp, max_depth, jitter)
+        return self._keep(key, lambda: render_physical(scene, options, spp=spp, max_depth=max_depth, jitter=jitter))
+
+
+# ---- The features ----
+
+
+@dataclass(frozen=True)
+class Feature:
+    """One checked feature: what is measured, how it must compare, and the measurement."""
+
+    name: str
+    metric: str
+    threshold: float
+    comparison: str
+    measure: Callable[..., Measurement]
+    needs_shadow_rays: bool = False  #: not applicable to scenes without point/directional lights or spheres
+
+
+def _casts_shadow_rays(scene: Scene) -> bool:
+    return bool(scene.spheres) and any(not isinstance(light, AmbientLight) for light in scene.lights)
+
+
+def check(name: str, scene: Scene, options: RenderOptions, renders: Renders | None = None, **params) -> FeatureResult:
+    """Check feature ``name`` on ``scene``: the one skeleton around every feature's measurement.
+
+    ``renders`` shares images between the features of one scene; ``params``
+    go to the feature's ``measure`` (for example ``spp`` for ``physical``).
+    """
+    feature = FEATURES[name]
+    start = time.perf_counter()
+    if feature.needs_shadow_rays and not _casts_shadow_rays(scene):
+        reason = "the scene has no point or directional light (or no sphere): no shadow rays to compare"
+        measurement, applicable = Measurement(math.nan, {"not_applicable": reason}), False
+    else:
+        measurement, applicable = feature.measure(renders or Renders(scene, options), **params), True
     return FeatureResult(
-        metric, math.nan, threshold, comparison, time.perf_counter() - start, _variant(), {"not_applicable": reason}, applicable=False
+        feature.metric,
+        measurement.value,
+        feature.threshold,
+        feature.comparison,
+        time.perf_counter() - start,
+        _variant(),
+        measurement.details,
+        measurement.figures,
+        measurement.requires,
+        applicable,
     )
 
 
-def _cgfs_pixels(scene: Scene, options: RenderOptions) -> np.ndarray:
-    return quantize(render_canvas(scene, options, backend="fast"))
+def _share(mask: np.ndarray, where: np.ndarray, empty: float) -> float:
+    """The share of ``where``'s pixels in ``mask`` (``empty`` when ``where`` holds none)."""
+    return float(mask[where].mean()) if where.any() else empty
 
 
 # ---- matched: SSIM for r = 0..3 ----
 
 
-def check_matched(scene: Scene, options: RenderOptions, depths=MATCHED_DEPTHS, queries=None) -> FeatureResult:
+def measure_matched(renders: Renders) -> Measurement:
     """Matched-mode SSIM against cgfs at epsilon 0.001, per recursion depth; the residual located."""
-    from .matched import render_matched
-
-    start = time.perf_counter()
-    queries = queries or chapter_queries.ChapterQueries(scene, options)
-    per_depth, figures = {}, {}
-    # Where residuals are expected: the same for every recursion depth
+    queries = renders.queries
     ids, _ = queries.primary_hits()
-    edges = chapter_queries.silhouette_pixels(ids)
-    shadow_edges = _shadow_edges(queries.light_visibility(CHAPTER_EPSILON), ids.shape)
-    for r in depths:
-        opts = replace(options, recursion_depth=r, shadow_epsilon=CHAPTER_EPSILON, reflection_epsilon=CHAPTER_EPSILON)
-        ours = _cgfs_pixels(scene, opts)
-        reference = render_matched(scene, opts)
-        theirs = quantize(reference.canvas)
+    edges = chapter_queries.silhouette_pixels(ids)  # where residuals are expected, the same for every r
+    shadow_edges = _shadow_edges(queries.light_visibility(CHAPTER_EPSILON), ids.shape) & ~edges
+    per_depth, figures = {}, {}
+    for r in MATCHED_DEPTHS:
+        ours = renders.cgfs(renders.at(r))
+        reference = renders.matched(renders.at(r))
+        theirs = reference.pixels
         result = compare.compare_images(ours, theirs, ("cgfs", "matched"))
         differing = np.abs(ours.astype(int) - theirs.astype(int)).max(axis=2) > 0
         per_depth[str(r)] = {
             **result.summary(),
             "differing_pixels": int(differing.sum()),
-            "differing_on_silhouettes": float(edges[differing].mean()) if differing.any() else 1.0,
-            "differing_on_shadow_edges_elsewhere": float((shadow_edges & ~edges)[differing].mean()) if differing.any() else 0.0,
+            "differing_on_silhouettes": _share(edges, differing, 1.0),
+            "differing_on_shadow_edges_elsewhere": _share(shadow_edges, differing, 0.0),
             "render_seconds": reference.seconds,
         }
-        figures[f"r{r}"] = compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)])
+        figures[f"r{r}"] = Figure(
+            compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
+            f"r = {r}: cgfs (left), the matched Mitsuba reference (middle), and |difference| (right; "
+            f"{HEAT_LEGEND} = the largest difference, {result.max_abs_difference} levels). "
+            f"SSIM {result.ssim:.4f}; {result.share_differing:.2%} of the pixels differ, mostly on silhouettes.",
+        )
     value = min(entry["ssim"] for entry in per_depth.values())
-    return FeatureResult(
-        "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, depths)),
-        value,
-        MATCHED_SSIM_MIN,
-        ">=",
-        time.perf_counter() - start,
-        _variant(),
-        {"per_recursion_depth": per_depth, "figure_panels": "cgfs | matched | |difference| heat (white = max)"},
-        figures,
-    )
+    return Measurement(value, {"per_recursion_depth": per_depth, "figure_panels": "cgfs | matched | |difference| heat"},
+                       figures)
 
 
 def _shadow_edges(visibility: dict, shape) -> np.ndarray:
@@ -165,7 +275,7 @@ def _shadow_edges(visibility: dict, shape) -> np.ndarray:
 # ---- shadows: per light, cgfs shadow rays against Mitsuba visibility ----
 
 
-def _mask_agreement(queries, cgfs_visible: dict, reference) -> tuple[dict, dict]:
+def _mask_agreement(queries, cgfs_visible: dict, reference, what: str) -> tuple[dict, dict]:
     """Per light: agreement share over pixels where both hit the same sphere, and a figure."""
     ids, _ = queries.primary_hits()
     same = (ids >= 0) & (ids == reference.sphere_index)
@@ -179,82 +289,52 @@ def _mask_agreement(queries, cgfs_visible: dict, reference) -> tuple[dict, dict]
             "cgfs_lit_mitsuba_blocked": int((ours & ~theirs & same).sum()),
             "cgfs_blocked_mitsuba_lit": int((~ours & theirs & same).sum()),
         }
-        figures[f"light_{j}"] = compare.mask_agreement_image(ours, theirs, same)
+        figures[f"light_{j}"] = Figure(
+            compare.mask_agreement_image(ours, theirs, same),
+            f"Light {j}, {what}: which primary hits see the light ({MASK_LEGEND}; black: no common hit). "
+            f"Agreement {table[str(j)]['agreement']:.4%}.",
+        )
     return table, figures
 
 
-def check_shadows(scene: Scene, options: RenderOptions, queries=None) -> FeatureResult:
+def measure_shadows(renders: Renders) -> Measurement:
     """Per light, the mask of primary hits that see it: cgfs against Mitsuba, at epsilon 0.001."""
-    from .matched import render_matched
-
-    start = time.perf_counter()
-    skipped = _without_shadow_rays(scene, "min per-light mask agreement", MASK_AGREEMENT_MIN, ">=", start)
-    if skipped:
-        return skipped
-    queries = queries or chapter_queries.ChapterQueries(scene, options)
-    opts = replace(options, recursion_depth=0, shadow_epsilon=CHAPTER_EPSILON)
-    reference = render_matched(scene, opts)
-    ours = queries.light_visibility(CHAPTER_EPSILON)
-    table, figures = _mask_agreement(queries, ours, reference)
+    reference = renders.matched(renders.at(0))
+    ours = renders.queries.light_visibility(CHAPTER_EPSILON)
+    table, figures = _mask_agreement(renders.queries, ours, reference, "cgfs at epsilon 0.001 against Mitsuba")
     value = min((entry["agreement"] for entry in table.values()), default=1.0)
-    return FeatureResult(
-        "min over lights of the share of hit pixels where cgfs and Mitsuba agree on seeing the light",
-        value,
-        MASK_AGREEMENT_MIN,
-        ">=",
-        time.perf_counter() - start,
-        _variant(),
-        {"per_light": table, "figure_colours": "white both lit, grey both blocked, red only cgfs lit, cyan only Mitsuba lit"},
-        figures,
-    )
+    return Measurement(value, {"per_light": table, "figure_colours": MASK_LEGEND}, figures)
 
 
 # ---- shadow acne at t_min = 0 ----
 
 
-def check_shadow_acne(scene: Scene, options: RenderOptions, queries=None) -> FeatureResult:
+def measure_shadow_acne(renders: Renders) -> Measurement:
     """At ``t_min = 0`` cgfs's masks must disagree with Mitsuba's on a large share: acne, detected."""
-    from .matched import render_matched
-
-    start = time.perf_counter()
-    skipped = _without_shadow_rays(scene, "mask disagreement at t_min = 0", ACNE_DISAGREEMENT_MIN, ">=", start)
-    if skipped:
-        return skipped
-    queries = queries or chapter_queries.ChapterQueries(scene, options)
-    opts = replace(options, recursion_depth=0, shadow_epsilon=CHAPTER_EPSILON)
-    reference = render_matched(scene, opts)
-    details, figures = {}, {}
-    shares = []
-    images = {}
+    reference = renders.matched(renders.at(0))
+    details, figures, shares, images = {}, {}, [], {}
     for interval in (Interval.CLOSED, Interval.OPEN):
-        acne_opts = replace(opts, shadow_epsilon=0.0, interval=interval)
-        ours = queries.light_visibility(0.0, interval)
-        table, masks = _mask_agreement(queries, ours, reference)
+        ours = renders.queries.light_visibility(0.0, interval)
+        table, masks = _mask_agreement(renders.queries, ours, reference, f"cgfs at t_min = 0, {interval.value} interval")
         worst = max((1.0 - entry["agreement"] for entry in table.values()), default=0.0)
         shares.append(worst)
-        images[interval.value] = _cgfs_pixels(scene, acne_opts)
+        images[interval.value] = renders.cgfs(renders.at(0, shadow_epsilon=0.0, interval=interval))
         details[interval.value] = {"per_light": table, "max_disagreement": worst}
-        for name, image in masks.items():
-            figures[f"{interval.value}_{name}"] = image
+        figures.update({f"{interval.value}_{name}": figure for name, figure in masks.items()})
     differ = np.any(images["open"] != images["closed"], axis=2)
     details["image_pixels_differing_open_vs_closed"] = float(differ.mean())
-    figures["renders_closed_open"] = compare.panels([images["closed"], images["open"], compare.mask_image(differ)])
-    return FeatureResult(
-        "min over interval conventions of the largest per-light mask disagreement at t_min = 0",
-        min(shares),
-        ACNE_DISAGREEMENT_MIN,
-        ">=",
-        time.perf_counter() - start,
-        _variant(),
-        details,
-        figures,
+    figures["renders_closed_open"] = Figure(
+        compare.panels([images["closed"], images["open"], compare.mask_image(differ)]),
+        "cgfs at t_min = 0: the closed interval t_min <= t (left), the open one t_min < t (middle), and in white "
+        f"the pixels where they differ ({differ.mean():.1%}). The speckle is acne: points that shadow themselves.",
     )
+    return Measurement(min(shares), details, figures)
 
 
 # ---- epsilon sweep: acne at the small end, detached shadows at the large end ----
 
 
-def check_epsilon_sweep(scene: Scene, options: RenderOptions, epsilons=EPSILON_SWEEP, queries=None) -> FeatureResult:
+def measure_epsilon_sweep(renders: Renders) -> Measurement:
     """cgfs's masks for each shadow epsilon against exact visibility (Mitsuba, own sphere excluded, t_min = 0).
 
     ``false_shadow`` (cgfs blocked, truly lit) is acne; ``false_light``
@@ -263,116 +343,84 @@ def check_epsilon_sweep(scene: Scene, options: RenderOptions, epsilons=EPSILON_S
     below :data:`SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX`, while the ends of the
     sweep show each failure.
     """
-    from .matched import render_matched
-
-    start = time.perf_counter()
-    skipped = _without_shadow_rays(scene, "false shadow + false light share at 0.001", SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX, "<=", start)
-    if skipped:
-        return skipped
-    queries = queries or chapter_queries.ChapterQueries(scene, options)
-    opts = replace(options, recursion_depth=0)
-    truth = render_matched(scene, replace(opts, shadow_epsilon=0.0))
-    ids, _ = queries.primary_hits()
+    truth = renders.matched(renders.at(0, shadow_epsilon=0.0))
+    ids, _ = renders.queries.primary_hits()
     same = (ids >= 0) & (ids == truth.sphere_index)
-    rows, panels = [], []
-    for eps in epsilons:
-        ours = queries.light_visibility(eps)
+    total = max(int(same.sum()), 1)
+    rows, figures = [], {}
+    for i, eps in enumerate(EPSILON_SWEEP):
+        ours = renders.queries.light_visibility(eps)
         false_shadow = np.zeros(ids.shape, dtype=bool)
         false_light = np.zeros(ids.shape, dtype=bool)
         for j, mask in ours.items():
             false_shadow |= same & ~mask & truth.sees_light[j]
             false_light |= same & mask & ~truth.sees_light[j]
-        total = max(int(same.sum()), 1)
-        rows.append({"epsilon": eps, "false_shadow": float(false_shadow.sum() / total), "false_light": float(false_light.sum() / total)})
+        row = {"epsilon": eps, "false_shadow": float(false_shadow.sum() / total), "false_light": float(false_light.sum() / total)}
+        rows.append(row)
         panel = np.zeros(ids.shape + (3,), dtype=np.uint8)
         panel[same] = (60, 60, 60)
         panel[false_shadow] = (255, 0, 0)
         panel[false_light] = (0, 255, 255)
-        panels.append(panel)
+        figures[f"eps{i}"] = Figure(
+            panel, f"epsilon = {eps:g}: acne {row['false_shadow']:.2%}, lost shadows {row['false_light']:.2%} of the hit pixels."
+        )
     at_chapter = next(row for row in rows if row["epsilon"] == CHAPTER_EPSILON)
-    value = at_chapter["false_shadow"] + at_chapter["false_light"]
     details = {
         "table": rows,
         "acne_at_small_end": rows[0]["false_shadow"] > ACNE_DISAGREEMENT_MIN,
         "detached_at_large_end": rows[-1]["false_light"] > at_chapter["false_light"],
-        "figure_panels": "one per epsilon, in table order; red acne (false shadow), cyan lost shadow (false light)",
+        "figure_panels": f"one per epsilon, in table order; {SWEEP_LEGEND}",
     }
-    return FeatureResult(
-        "false shadow + false light share at epsilon 0.001 (the sweep must show acne at 0 and lost shadows at 0.5)",
-        value,
-        SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX,
-        "<=",
-        time.perf_counter() - start,
-        _variant(),
-        details,
-        {"sweep": compare.panels(panels)},
-        {key: details[key] for key in ("acne_at_small_end", "detached_at_large_end")},
-    )
+    requires = {key: details[key] for key in ("acne_at_small_end", "detached_at_large_end")}
+    return Measurement(at_chapter["false_shadow"] + at_chapter["false_light"], details, figures, requires)
 
 
 # ---- reflections: r = 0..5 and the convergence table ----
 
 
-def check_reflections(scene: Scene, options: RenderOptions, depths=REFLECTION_DEPTHS, queries=None) -> FeatureResult:
+def measure_reflections(renders: Renders) -> Measurement:
     """SSIM per r against the matched reference, and how much each extra level changes the cgfs image."""
-    from .matched import render_matched
-
-    start = time.perf_counter()
-    queries = queries or chapter_queries.ChapterQueries(scene, options)
     ssims, ours_by_r, figures = {}, {}, {}
-    for r in depths:
-        opts = replace(options, recursion_depth=r)
-        ours = _cgfs_pixels(scene, opts)
-        theirs = quantize(render_matched(scene, opts).canvas)
-        ssims[str(r)] = compare.ssim(ours, theirs)
-        ours_by_r[r] = ours
+    for r in REFLECTION_DEPTHS:
+        ours_by_r[r] = renders.cgfs(renders.at(r))
+        ssims[str(r)] = compare.ssim(ours_by_r[r], renders.matched(renders.at(r)).pixels)
+        figures[f"cgfs_r{r}"] = Figure(ours_by_r[r], f"cgfs at r = {r} (SSIM against matched {ssims[str(r)]:.4f}).")
     convergence = []
-    for r in depths[:-1]:
-        a, b = ours_by_r[r].astype(int), ours_by_r[r + 1].astype(int)
-        difference = np.abs(a - b)
-        convergence.append(
-            {
-                "from": r,
-                "to": r + 1,
-                "mean_abs_difference": float(difference.mean()),
-                "max_abs_difference": int(difference.max()),
-                "share_pixels_changed": float(np.mean(difference.max(axis=2) > 0)),
-                "ssim": compare.ssim(ours_by_r[r], ours_by_r[r + 1]),
-            }
+    for r in REFLECTION_DEPTHS[:-1]:
+        a, b = ours_by_r[r], ours_by_r[r + 1]
+        difference = np.abs(a.astype(int) - b.astype(int))
+        row = {
+            "from": r,
+            "to": r + 1,
+            "mean_abs_difference": float(difference.mean()),
+            "max_abs_difference": int(difference.max()),
+            "share_pixels_changed": float(np.mean(difference.max(axis=2) > 0)),
+            "ssim": compare.ssim(a, b),
+        }
+        convergence.append(row)
+        figures[f"change_r{r}_r{r + 1}"] = Figure(
+            compare.difference_heatmap(a, b, full_scale=CHANGE_HEAT_FULL_SCALE),
+            f"What r = {r + 1} changes over r = {r}: {HEAT_LEGEND} = {CHANGE_HEAT_FULL_SCALE} levels or more. "
+            f"{row['share_pixels_changed']:.1%} of the pixels change, by at most {row['max_abs_difference']} levels.",
         )
-        figures[f"change_r{r}_r{r + 1}"] = compare.difference_heatmap(ours_by_r[r], ours_by_r[r + 1], full_scale=32)
-    figures["cgfs_r0_to_r5"] = compare.panels([ours_by_r[r] for r in depths])
     beyond_three = [row for row in convergence if row["from"] >= 3]
-    return FeatureResult(
-        "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, depths)),
-        min(ssims.values()),
-        MATCHED_SSIM_MIN,
-        ">=",
-        time.perf_counter() - start,
-        _variant(),
-        {
-            "ssim_per_recursion_depth": ssims,
-            "convergence": convergence,
-            "beyond_r3_max_abs_difference": max((row["max_abs_difference"] for row in beyond_three), default=0),
-            "beyond_r3_mean_abs_difference": max((row["mean_abs_difference"] for row in beyond_three), default=0.0),
-            "heatmap_full_scale": 32,
-        },
-        figures,
-    )
+    details = {
+        "ssim_per_recursion_depth": ssims,
+        "convergence": convergence,
+        "beyond_r3_max_abs_difference": max((row["max_abs_difference"] for row in beyond_three), default=0),
+        "beyond_r3_mean_abs_difference": max((row["mean_abs_difference"] for row in beyond_three), default=0.0),
+        "heatmap_full_scale": CHANGE_HEAT_FULL_SCALE,
+    }
+    return Measurement(min(ssims.values()), details, figures)
 
 
 # ---- geometry: primary-hit ids and depths ----
 
 
-def check_geometry(scene: Scene, options: RenderOptions, queries=None) -> FeatureResult:
+def measure_geometry(renders: Renders) -> Measurement:
     """Primary-hit sphere ids and ``t`` against Mitsuba's own (float32) hits; differences on silhouettes only."""
-    from .matched import render_matched
-
-    start = time.perf_counter()
-    queries = queries or chapter_queries.ChapterQueries(scene, options)
-    opts = replace(options, recursion_depth=0)
-    reference = render_matched(scene, opts)
-    ids, t = queries.primary_hits()
+    reference = renders.matched(renders.at(0))
+    ids, t = renders.queries.primary_hits()
     same_id = ids == reference.sphere_index
     both = same_id & (ids >= 0)
     relative = np.zeros(ids.shape)
@@ -380,84 +428,254 @@ def check_geometry(scene: Scene, options: RenderOptions, queries=None) -> Featur
     depth_ok = same_id & (~both | (relative <= DEPTH_RELATIVE_TOLERANCE))
     disagree = ~depth_ok
     edges = chapter_queries.silhouette_pixels(ids)
-    on_silhouettes = float(edges[disagree].mean()) if disagree.any() else 1.0
-    value = float(depth_ok.mean())
-    id_figure = np.zeros(ids.shape + (3,), dtype=np.uint8)
-    id_figure[~same_id] = (255, 0, 0)
-    id_figure[same_id & ~depth_ok] = (255, 255, 0)
-    id_figure[edges & ~disagree] = (50, 50, 90)
-    return FeatureResult(
-        "share of pixels with the same sphere id and depth within 1e-3 (every difference must lie on a silhouette)",
-        value,
-        GEOMETRY_AGREEMENT_MIN,
-        ">=",
-        time.perf_counter() - start,
-        _variant(),
-        {
-            "id_agreement": float(same_id.mean()),
-            "depth_agreement_where_same_hit": float((relative[both] <= DEPTH_RELATIVE_TOLERANCE).mean()) if both.any() else 1.0,
-            "max_relative_depth_error": float(relative[both].max()) if both.any() else 0.0,
-            "differences_on_silhouettes": on_silhouettes,
-            "figure_colours": "red id differs, yellow depth differs, blue silhouettes that agree",
-        },
-        {"differences": id_figure},
-        {"differences_only_on_silhouettes": on_silhouettes == 1.0},
+    on_silhouettes = _share(edges, disagree, 1.0)
+    image = np.zeros(ids.shape + (3,), dtype=np.uint8)
+    image[~same_id] = (255, 0, 0)
+    image[same_id & ~depth_ok] = (255, 255, 0)
+    image[edges & ~disagree] = (50, 50, 90)
+    details = {
+        "id_agreement": float(same_id.mean()),
+        "depth_agreement_where_same_hit": _share(relative <= DEPTH_RELATIVE_TOLERANCE, both, 1.0),
+        "max_relative_depth_error": float(relative[both].max()) if both.any() else 0.0,
+        "differences_on_silhouettes": on_silhouettes,
+        "figure_colours": "red id differs, yellow depth differs, blue silhouettes that agree",
+    }
+    figure = Figure(
+        image,
+        "Primary hits, cgfs against Mitsuba: red where the sphere differs, yellow where the depth differs by more "
+        f"than {DEPTH_RELATIVE_TOLERANCE:g} (relative), dark blue the silhouettes where both agree. "
+        f"{1 - depth_ok.mean():.3%} of the pixels differ, {on_silhouettes:.0%} of those on silhouettes.",
     )
+    return Measurement(float(depth_ok.mean()), details, {"differences": figure},
+                       {"differences_only_on_silhouettes": on_silhouettes == 1.0})
 
 
-# ---- physical: stock Mitsuba ----
+# ---- physical: stock Mitsuba, and each difference isolated ----
 
 
-def check_physical(scene: Scene, options: RenderOptions, spp: int = 64, queries=None) -> FeatureResult:
+@dataclass(frozen=True)
+class DifferenceStudy:
+    """One way the chapter's model departs from light transport, shown.
+
+    Attributes
+    ----------
+    name : str
+        Short identifier (``falloff``, ``one_over_pi``, ``phong_lobe``,
+        ``ambient_occlusion``, ``indirect_light``).
+    claim : str
+        What the study demonstrates, in one sentence.
+    metric : str
+        What ``value`` measures.
+    value : float
+        The measurement.
+    expected : str
+        What the value should be if the claim holds.
+    holds : bool
+        Whether it does.
+    left, right : ndarray
+        The two float canvases compared (cgfs units); ``left`` is the
+        chapter's model (matched mode) or the simpler physical render,
+        ``right`` the physical one.
+    panels : str
+        What ``left`` and ``right`` are, for the figure's caption.
+    """
+
+    name: str
+    claim: str
+    metric: str
+    value: float
+    expected: str
+    holds: bool
+    left: np.ndarray
+    right: np.ndarray
+    panels: str = ""
+
+
+def _only(scene: Scene, *kinds, specular: bool = False, reflective: bool = False) -> Scene:
+    """``scene`` with only lights of ``kinds``, and optionally no highlights or mirrors."""
+    spheres = tuple(
+        replace(s, specular=s.specular if specular else -1.0, reflective=s.reflective if reflective else 0.0)
+        for s in scene.spheres
+    )
+    lights = tuple(light for light in scene.lights if isinstance(light, kinds))
+    return replace(scene, spheres=spheres, lights=lights)
+
+
+def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[DifferenceStudy]:
+    """Isolate each difference between the chapter's model and the physical render.
+
+    Every study renders a reduced version of the scene twice, so that exactly
+    one difference separates the two images, and measures it:
+
+    ``falloff``
+        Point light only, matte, no mirrors.  Physical / matched must equal
+        ``1 / d^2`` (``d`` the distance to the light), pixel by pixel.
+    ``one_over_pi``
+        Directional light only, matte.  With ``E = pi i`` the physical
+        render equals the chapter's; with ``E = i`` it is ``1/pi`` of it.
+    ``phong_lobe``
+        Directional light only, with highlights in the matched mode: inside
+        the highlights the difference is the Phong term, which no stock BSDF
+        has.
+    ``ambient_occlusion``
+        Ambient only, matte.  The chapter adds it everywhere; the constant
+        environment reaches a point only through the unoccluded part of its
+        hemisphere, so the ratio is below 1 near contacts and under spheres.
+    ``indirect_light``
+        All lights, matte, physical with ``max_depth = 2`` (direct light
+        only) against ``max_depth = 5``: the difference is interreflection.
+    """
+    scene = renders.scene
+    opts0 = replace(renders.options, recursion_depth=0)
+    studies = []
+
+    def exact_physical(reduced):
+        return renders.physical(opts0, reduced, spp=1, max_depth=2, jitter=False).canvas
+
+    # ---- Falloff: the point light's 1 / d^2 ----
+    point_lights = [light for light in scene.lights if isinstance(light, PointLight)]
+    if point_lights:
+        reduced = replace(_only(scene, PointLight), lights=(point_lights[0],), background=(0.0, 0.0, 0.0))
+        matched = renders.matched(opts0, reduced)
+        physical = exact_physical(reduced)
+        P = _primary_points(scene, opts0, matched.depth)
+        d2 = np.sum((P - np.asarray(point_lights[0].position)) ** 2, axis=2)
+        lit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 20.0)
+        ratio = physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit]
+        error = float(np.median(np.abs(ratio * d2[lit] - 1.0))) if lit.any() else float("nan")
+        studies.append(DifferenceStudy(
+            "falloff",
+            "a Mitsuba point light dims as 1/d^2; the chapter's does not dim at all",
+            "median |physical/matched * d^2 - 1| over lit pixels",
+            error, "< 1e-3", bool(error < 1e-3), matched.canvas, physical,
+            "the first point light alone, matte: the chapter's model (matched) | stock Mitsuba",
+        ))
+
+    if any(isinstance(light, DirectionalLight) for light in scene.lights):
+        # ---- 1/pi: E = pi i cancels the Lambertian 1/pi ----
+        reduced = replace(_only(scene, DirectionalLight), background=(0.0, 0.0, 0.0))
+        matched = renders.matched(opts0, reduced)
+        physical = exact_physical(reduced)
+        lit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 20.0)
+        ratio_pi = float(np.median(physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit])) if lit.any() else float("nan")
+        studies.append(DifferenceStudy(
+            "one_over_pi",
+            "a diffuse BSDF returns rho/pi; with irradiance E = pi i the physical render equals the chapter's",
+            "median physical/matched over lit pixels (E = pi i)",
+            ratio_pi, "1 +- 1e-3 (E = i would give 1/pi = 0.318)", bool(abs(ratio_pi - 1.0) < 1e-3),
+            physical / np.pi, physical,  # what E = i (no pi) would give: linear in E
+            "directional light alone, matte: stock Mitsuba with E = i | with E = pi i",
+        ))
+
+        # ---- Phong lobe: no stock counterpart ----
+        with_phong = replace(_only(scene, DirectionalLight, specular=True), background=(0.0, 0.0, 0.0))
+        matched_phong = renders.matched(opts0, with_phong)
+        phong_term = (matched_phong.canvas - matched.canvas).max(axis=2)
+        unexplained = (matched_phong.canvas - physical).max(axis=2) - phong_term
+        highlight = phong_term > 8.0
+        residual = float(np.median(np.abs(unexplained[highlight]) / phong_term[highlight])) if highlight.any() else float("nan")
+        studies.append(DifferenceStudy(
+            "phong_lobe",
+            "the chapter's highlight has no stock BSDF: in the highlights, matched minus physical is the Phong term",
+            "median |(matched - physical) - Phong term| / Phong term over highlight pixels",
+            residual, "< 1e-3", bool(residual < 1e-3), matched_phong.canvas, physical,
+            "directional light alone: the chapter's model with highlights | stock Mitsuba (no highlight)",
+        ))
+
+    # ---- Ambient: added everywhere vs occlusion-weighted ----
+    if any(isinstance(light, AmbientLight) for light in scene.lights):
+        # The sky: escaping rays see the environment in Mitsuba, so let the
+        # matched render's background be that radiance too; the figure then
+        # shows occlusion alone.
+        sky = min(255.0, 255.0 * sum(light.intensity for light in scene.lights if isinstance(light, AmbientLight)))
+        reduced = replace(_only(scene, AmbientLight), background=(sky, sky, sky))
+        matched = renders.matched(opts0, reduced)
+        physical = renders.physical(opts0, reduced, spp=spp, max_depth=2).canvas
+        hit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 1.0)
+        ratio = physical.max(axis=2)[hit] / matched.canvas.max(axis=2)[hit]
+        low, high = (np.percentile(ratio, [5, 99]) if hit.any() else (float("nan"), float("nan")))
+        studies.append(DifferenceStudy(
+            "ambient_occlusion",
+            "a constant environment lights a point only through its unoccluded hemisphere",
+            "5th percentile of physical/matched over hit pixels (99th in the expectation)",
+            float(low), f"< 0.7 (contacts, undersides), never above 1 (99th percentile {high:.3f} < 1.1)",
+            bool(low < 0.7 and high < 1.1), matched.canvas, physical,
+            "ambient light alone: the chapter's model (everywhere) | stock Mitsuba (occluded)",
+        ))
+
+    # ---- Indirect light: interreflection between matte spheres ----
+    reduced = _only(scene, AmbientLight, PointLight, DirectionalLight)
+    direct = renders.physical(opts0, reduced, spp=spp, max_depth=2).canvas
+    bounced = renders.physical(opts0, reduced, spp=spp, max_depth=5).canvas
+    gain = float(np.mean(bounced) / max(np.mean(direct), 1e-9) - 1.0)
+    studies.append(DifferenceStudy(
+        "indirect_light",
+        "light bounces between surfaces; the chapter counts only direct light (and ambient for the rest)",
+        "mean brightness gain from max_depth 2 to 5",
+        gain, "> 0.01", bool(gain > 0.01), direct, bounced,
+        "all lights, matte, stock Mitsuba: direct light only (max_depth 2) | with interreflection (max_depth 5)",
+    ))
+    return studies
+
+
+def _primary_points(scene: Scene, options: RenderOptions, depth: np.ndarray) -> np.ndarray:
+    """Primary hit points ``O + t D`` (float64), ``(H, W, 3)``, from CanvasToViewport and ``t``."""
+    D = chapter_queries.canvas_directions(scene, options)
+    t = np.where(np.isfinite(depth), depth, 0.0)
+    return np.asarray(scene.camera_position) + t[:, :, None] * D
+
+
+def measure_physical(renders: Renders, spp: int = PHYSICAL_SPP) -> Measurement:
     """Stock-plugin SSIM (reported) and the modelling differences, each demonstrated and measured."""
-    from .physical import difference_studies, render_physical
-
-    start = time.perf_counter()
-    queries = queries or chapter_queries.ChapterQueries(scene, options)
-    ours = _cgfs_pixels(scene, options)
-    image, seconds = render_physical(scene, options, spp=spp)
-    theirs = quantize(image)
-    studies = difference_studies(scene, options, spp=spp)
-    figures = {"cgfs_physical": compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)])}
+    options = renders.options
+    ours = renders.cgfs(options)
+    physical = renders.physical(options, spp=spp)
+    theirs = physical.pixels
+    studies = difference_studies(renders, spp=spp)
+    ssim_vs_cgfs = compare.ssim(ours, theirs)
+    figures = {"cgfs_physical": Figure(
+        compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
+        f"cgfs (left) and stock Mitsuba, path tracing with max_depth {options.recursion_depth + 2} at {spp} spp "
+        f"(middle), and |difference| (right). SSIM {ssim_vs_cgfs:.3f}: the chapter's model is not physics.",
+    )}
     table = {}
     for study in studies:
         left, right = quantize(study.left), quantize(study.right)
-        figures[study.name] = compare.panels([left, right, compare.difference_heatmap(left, right)])
-        table[study.name] = {
-            "claim": study.claim,
-            "metric": study.metric,
-            "value": study.value,
-            "expected": study.expected,
-            "holds": study.holds,
-        }
-    holding = sum(study.holds for study in studies)
-    return FeatureResult(
-        "share of the modelling differences whose demonstration holds",
-        holding / max(len(studies), 1),
-        1.0,
-        ">=",
-        time.perf_counter() - start,
-        _variant(),
-        {
-            "ssim_vs_cgfs": compare.ssim(ours, theirs),
-            "spp": spp,
-            "max_depth": options.recursion_depth + 2,
-            "render_seconds": seconds,
-            "ambient": "constant environment (escaping rays see it, not the scene background)",
-            "differences": table,
-        },
-        figures,
-    )
+        figures[study.name] = Figure(
+            compare.panels([left, right, compare.difference_heatmap(left, right)]),
+            f"{study.panels}, and |difference|. {study.claim[0].upper()}{study.claim[1:]}.",
+        )
+        table[study.name] = {key: getattr(study, key) for key in ("claim", "metric", "value", "expected", "holds")}
+    details = {
+        "ssim_vs_cgfs": ssim_vs_cgfs,
+        "spp": spp,
+        "max_depth": options.recursion_depth + 2,
+        "render_seconds": physical.seconds,
+        "ambient": "constant environment (escaping rays see it, not the scene background)",
+        "differences": table,
+    }
+    return Measurement(sum(study.holds for study in studies) / max(len(studies), 1), details, figures)
 
 
 FEATURES = {
-    "matched": check_matched,
-    "shadows": check_shadows,
-    "shadow_acne": check_shadow_acne,
-    "epsilon_sweep": check_epsilon_sweep,
-    "reflections": check_reflections,
-    "geometry": check_geometry,
-    "physical": check_physical,
+    feature.name: feature
+    for feature in (
+        Feature("matched", "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, MATCHED_DEPTHS)),
+                MATCHED_SSIM_MIN, ">=", measure_matched),
+        Feature("shadows", "min over lights of the share of hit pixels where cgfs and Mitsuba agree on seeing the light",
+                MASK_AGREEMENT_MIN, ">=", measure_shadows, needs_shadow_rays=True),
+        Feature("shadow_acne", "min over interval conventions of the largest per-light mask disagreement at t_min = 0",
+                ACNE_DISAGREEMENT_MIN, ">=", measure_shadow_acne, needs_shadow_rays=True),
+        Feature("epsilon_sweep", "false shadow + false light share at epsilon 0.001 "
+                "(the sweep must show acne at 0 and lost shadows at 0.5)",
+                SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX, "<=", measure_epsilon_sweep, needs_shadow_rays=True),
+        Feature("reflections", "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, REFLECTION_DEPTHS)),
+                MATCHED_SSIM_MIN, ">=", measure_reflections),
+        Feature("geometry", "share of pixels with the same sphere id and depth within 1e-3 "
+                "(every difference must lie on a silhouette)", GEOMETRY_AGREEMENT_MIN, ">=", measure_geometry),
+        Feature("physical", "share of the modelling differences whose demonstration holds", 1.0, ">=",
+                measure_physical),
+    )
 }
 
 
@@ -469,10 +687,14 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
 
     ``options_for(scene)`` gives each scene's options.  Figures go to
     ``out_dir/<scene>/<feature>_<name>.png``; ``conformance.json`` is
-    written last, atomically.  Returns the JSON document.
+    written after them, atomically, and ``report.html`` (with its plots)
+    last.  Returns the JSON document.
     """
     import mitsuba as mi
+
     from cgfs.canvas import write_png
+
+    from .report import write_report
 
     features = list(features or FEATURES)
     document = {
@@ -487,17 +709,17 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
     run_start = time.perf_counter()
     for source, scene in scenes:
         options = options_for(scene)
-        queries = chapter_queries.ChapterQueries(scene, options)
+        renders = Renders(scene, options)
         scene_dir = out_dir / scene.name
         scene_dir.mkdir(parents=True, exist_ok=True)
         entry = {"file": source, "size": [options.width, options.height], "interval": options.interval.value, "features": {}}
         for name in features:
-            result = FEATURES[name](scene, options, queries=queries)
-            images = []
-            for stem, image in result.figures.items():
+            result = check(name, scene, options, renders)
+            figures = []
+            for stem, figure in result.figures.items():
                 path = scene_dir / f"{name}_{stem}.png"
-                write_png(path, image)
-                images.append(str(path.relative_to(out_dir)))
+                write_png(path, figure.image)
+                figures.append({"path": path.relative_to(out_dir).as_posix(), "caption": figure.caption})
             entry["features"][name] = {
                 "metric": result.metric,
                 "value": _json_number(result.value),
@@ -508,13 +730,15 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
                 "pass": result.passed,
                 "seconds": round(result.seconds, 4),
                 "variant": result.variant,
-                "images": images,
+                "images": [figure["path"] for figure in figures],
+                "figures": figures,
                 "details": _json_ready(result.details),
             }
             document["passed"] = document["passed"] and result.passed
         document["scenes"][scene.name] = entry
     document["seconds"] = round(time.perf_counter() - run_start, 3)
     _write_json(out_dir / "conformance.json", document)
+    write_report(document, out_dir / "report.html")
     return document
 
 

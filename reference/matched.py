@@ -18,8 +18,21 @@ the Phong lobe tinted by the sphere colour, ambient everywhere, the
 background colour for escaping rays, ``local (1 - r) + reflected r`` and the
 recursion limit.  Its film holds cgfs units (0..255 colour x intensity),
 computed in float64 and stored as float32: a value such as ``0.3 x 255 =
-76.5`` then survives exactly, so ties round the same way as in cgfs.  It is deterministic: one ray per pixel (through the pixel
-corner, see :mod:`cgfs.reference.translate`), no random numbers.
+76.5`` then survives exactly, so ties round the same way as in cgfs.  It is
+deterministic: one ray per pixel (through the pixel corner, see
+:mod:`cgfs.reference.translate`; stretched for non-square pixels, see
+:mod:`cgfs.reference.pixels`), no random numbers.
+
+The scene goes to the integrator as data (:class:`ChapterFacts`: the
+float64 sphere table, light lengths, background, camera), with the occluder
+scenes, when :func:`load_matched_scene` builds it.  It traces in one of two
+ways: on the JIT variants all rays at once, one masked level per recursion
+step (:meth:`ChapterIntegrator.trace_wavefront`); on the scalar variants one
+ray at a time, stopping as soon as it escapes
+(:meth:`ChapterIntegrator.trace_scalar`).  Importing this module registers
+the plugin for the active variant, as Mitsuba's own Python integrators do
+(:func:`cgfs.reference.variants.activate` re-imports it when the variant
+changes).
 
 Single precision
 ----------------
@@ -45,56 +58,26 @@ Mitsuba's own ``spawn_ray`` / ``spawn_ray_to`` offsets, for comparison.
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
-import mitsuba as mi
 import drjit as dr
+import mitsuba as mi
 import numpy as np
 
 from cgfs.options import RenderOptions
-from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene
+from cgfs.rendering import Rendering
+from cgfs.scene import AmbientLight, DirectionalLight, Scene
 
 from . import translate
+from .pixels import canvas_direction, ray_through
+
+if mi.variant() is None:
+    raise ImportError("cgfs.reference.matched defines a Mitsuba plugin: set a variant first (cgfs.reference.variants)")
 
 #: Mitsuba plugin name of :class:`ChapterIntegrator`.
 PLUGIN_NAME = "cgfs_matched"
-
-
-def chapter_tables(scene: Scene) -> str:
-    """The scene facts the integrator needs beyond Mitsuba's own, as JSON.
-
-    Per sphere: centre and radius in float64 (for the hit refinement),
-    colour, Phong exponent, ``reflective``.  Per point/directional light:
-    its index and ``|L|`` for directional lights (the shadow ray's
-    ``t_min = epsilon`` is measured in units of the unnormalized ``L``).
-    Also the background colour, the camera and the projection distance.
-    """
-    lights = []
-    for j, light in enumerate(scene.lights):
-        if isinstance(light, DirectionalLight):
-            lights.append({"index": j, "direction_length": math.sqrt(sum(c * c for c in light.direction))})
-        elif isinstance(light, PointLight):
-            lights.append({"index": j})
-    return json.dumps(
-        {
-            "spheres": [
-                {
-                    "center": list(s.center),
-                    "radius": s.radius,
-                    "color": list(s.color),
-                    "specular": s.specular,
-                    "reflective": s.reflective,
-                }
-                for s in scene.spheres
-            ],
-            "lights": lights,
-            "background": list(scene.background),
-            "camera": list(scene.camera_position),
-            "projection_distance": scene.projection_distance,
-        }
-    )
 
 
 @dataclass(frozen=True)
@@ -109,18 +92,119 @@ class PrecisionMeasures:
     continuation: str = "chapter"  #: ``"chapter"`` epsilon or ``"mitsuba"`` spawn offsets
 
 
-def integrator_dict(scene: Scene, options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()) -> dict:
-    """The ``integrator`` entry of the Mitsuba scene dictionary for this mode."""
+@dataclass(frozen=True)
+class ChapterFacts:
+    """The scene facts the integrator needs beyond Mitsuba's own.
+
+    Per sphere (scene order, float64): centre and radius for the hit
+    refinement, colour, Phong exponent, ``reflective``.  ``lights`` maps each
+    point or directional light's index to ``|L|`` for a directional light
+    (the shadow ray's ``t_min = epsilon`` is measured in units of the
+    unnormalized ``L``) and ``None`` for a point light.  Also the background
+    colour, the camera, the projection distance, viewport and canvas size.
+    """
+
+    centers: tuple
+    radii: tuple
+    colors: tuple
+    speculars: tuple
+    reflectives: tuple
+    lights: dict = field(default_factory=dict)
+    background: tuple = (0.0, 0.0, 0.0)
+    camera: tuple = (0.0, 0.0, 0.0)
+    projection_distance: float = 1.0
+    viewport: tuple = (1.0, 1.0)  #: ``(Vw, Vh)``
+    canvas: tuple = (600, 600)  #: ``(Cw, Ch)``
+
+    @classmethod
+    def of(cls, scene: Scene, options: RenderOptions) -> "ChapterFacts":
+        lights = {}
+        for j, light in enumerate(scene.lights):
+            if isinstance(light, DirectionalLight):
+                lights[j] = math.sqrt(sum(c * c for c in light.direction))
+            elif not isinstance(light, AmbientLight):
+                lights[j] = None
+        spheres = scene.spheres
+        return cls(
+            centers=tuple(s.center for s in spheres),
+            radii=tuple(s.radius for s in spheres),
+            colors=tuple(s.color for s in spheres),
+            speculars=tuple(s.specular for s in spheres),
+            reflectives=tuple(s.reflective for s in spheres),
+            lights=lights,
+            background=tuple(scene.background),
+            camera=tuple(scene.camera_position),
+            projection_distance=scene.projection_distance,
+            viewport=(scene.viewport_width, scene.viewport_height),
+            canvas=(options.width, options.height),
+        )
+
+    def properties(self) -> dict:
+        """The facts as plain plugin properties (numbers only), so an exported XML scene carries them."""
+        values = {"sphere_count": len(self.radii)}
+        for k in range(len(self.radii)):
+            for axis, c, rgb in zip("xyz", self.centers[k], self.colors[k]):
+                values[f"sphere_{k}_center_{axis}"] = float(c)
+                values[f"sphere_{k}_color_{axis}"] = float(rgb)
+            values[f"sphere_{k}_radius"] = float(self.radii[k])
+            values[f"sphere_{k}_specular"] = float(self.speculars[k])
+            values[f"sphere_{k}_reflective"] = float(self.reflectives[k])
+        for j, length in self.lights.items():
+            values[f"light_{j}_direction_length"] = -1.0 if length is None else float(length)
+        for name, triple in (("background", self.background), ("camera", self.camera)):
+            values.update({f"{name}_{axis}": float(c) for axis, c in zip("xyz", triple)})
+        values.update(projection_distance=float(self.projection_distance), viewport_width=float(self.viewport[0]),
+                      viewport_height=float(self.viewport[1]), width=int(self.canvas[0]), height=int(self.canvas[1]))
+        return values
+
+    @classmethod
+    def from_properties(cls, props) -> "ChapterFacts":
+        """The inverse of :meth:`properties`, from a plugin's ``Properties`` (a scene loaded from XML)."""
+        count = props.get("sphere_count")
+
+        def triple(name):
+            return tuple(props.get(f"{name}_{axis}") for axis in "xyz")
+
+        lights = {}
+        for key in props.keys():
+            if key.startswith("light_") and key.endswith("_direction_length"):
+                length = props.get(key)
+                lights[int(key.split("_")[1])] = None if length < 0 else length
+        return cls(
+            centers=tuple(triple(f"sphere_{k}_center") for k in range(count)),
+            radii=tuple(props.get(f"sphere_{k}_radius") for k in range(count)),
+            colors=tuple(triple(f"sphere_{k}_color") for k in range(count)),
+            speculars=tuple(props.get(f"sphere_{k}_specular") for k in range(count)),
+            reflectives=tuple(props.get(f"sphere_{k}_reflective") for k in range(count)),
+            lights=lights,
+            background=triple("background"),
+            camera=triple("camera"),
+            projection_distance=props.get("projection_distance"),
+            viewport=(props.get("viewport_width"), props.get("viewport_height")),
+            canvas=(props.get("width"), props.get("height")),
+        )
+
+
+def integrator_properties(options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()) -> dict:
+    """The integrator's plain properties: recursion limit, epsilons, precision measures."""
     return {
-        "type": PLUGIN_NAME,
         "recursion_depth": int(options.recursion_depth),
         "shadow_epsilon": float(options.shadow_epsilon),
         "reflection_epsilon": float(options.reflection_epsilon),
         "hit_refinement": measures.hit_refinement,
         "exclude_origin": bool(measures.exclude_origin),
         "continuation": measures.continuation,
-        "chapter_tables": chapter_tables(scene),
     }
+
+
+def integrator_dict(scene: Scene, options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()) -> dict:
+    """The ``integrator`` entry as plain properties, for the XML export.
+
+    The scene facts travel as numbered number properties
+    (:meth:`ChapterFacts.properties`); in this process
+    :func:`load_matched_scene` hands them over as the object itself.
+    """
+    return {"type": PLUGIN_NAME, **integrator_properties(options, measures), **ChapterFacts.of(scene, options).properties()}
 
 
 def aov_names_for(scene: Scene) -> list[str]:
@@ -131,13 +215,15 @@ def aov_names_for(scene: Scene) -> list[str]:
 
 
 @dataclass(frozen=True)
-class MatchedRender:
-    """What :func:`render_matched` returns.
+class MatchedRender(Rendering):
+    """A matched-mode :class:`~cgfs.rendering.Rendering`, with Mitsuba's answers per pixel.
+
+    ``canvas`` is ``(H, W, 3)`` float64 in cgfs units (0..255 colour x
+    intensity); ``seconds`` the wall time of ``mi.render`` (and the
+    evaluation of its result).
 
     Attributes
     ----------
-    canvas : ndarray
-        ``(H, W, 3)`` float64 in cgfs units (0..255 colour x intensity).
     sphere_index : ndarray
         ``(H, W)`` int, the sphere the primary ray hit, -1 for none.
     depth : ndarray
@@ -149,16 +235,24 @@ class MatchedRender:
         (Mitsuba's visibility query); False where nothing is hit.
     variant : str
         The Mitsuba variant used.
-    seconds : float
-        Wall time of ``mi.render`` (and the evaluation of its result).
     """
 
-    canvas: np.ndarray
-    sphere_index: np.ndarray
-    depth: np.ndarray
-    sees_light: dict
-    variant: str
-    seconds: float
+    sphere_index: np.ndarray = field(repr=False, default=None)
+    depth: np.ndarray = field(repr=False, default=None)
+    sees_light: dict = field(repr=False, default_factory=dict)
+    variant: str = ""
+
+
+def load_matched_scene(scene: Scene, options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()):
+    """The Mitsuba scene of the matched mode: its integrator built with the scene's facts and occluders."""
+    occluders = []
+    if measures.exclude_origin:
+        occluders = [mi.load_dict(translate.occluder_dict(scene, skip=k)) for k in range(len(scene.spheres))]
+    props = mi.Properties()
+    for key, value in integrator_properties(options, measures).items():
+        props[key] = value
+    integrator = ChapterIntegrator(props, ChapterFacts.of(scene, options), occluders)
+    return mi.load_dict(translate.scene_dict(scene, options, integrator))
 
 
 def render_matched(
@@ -169,350 +263,379 @@ def render_matched(
 ) -> MatchedRender:
     """Render ``scene`` in the matched mode on the active Mitsuba variant.
 
-    ``mitsuba_scene`` may pass a scene already loaded from the same
-    dictionary (the benchmark does, to time the render alone).
+    ``mitsuba_scene`` may pass a scene already loaded by
+    :func:`load_matched_scene` with the same arguments (the benchmark does,
+    to time the render alone).
     """
-    import time
-
-    register()
     if mitsuba_scene is None:
         mitsuba_scene = load_matched_scene(scene, options, measures)
     start = time.perf_counter()
-    result = mi.render(mitsuba_scene, spp=1, seed=0)
-    channels = np.array(result, dtype=np.float64)
+    channels = np.array(mi.render(mitsuba_scene, spp=1, seed=0), dtype=np.float64)
     seconds = time.perf_counter() - start
-    names = aov_names_for(scene)
-    aov = {name: channels[:, :, 3 + i] for i, name in enumerate(names)}
+    aov = {name: channels[:, :, 3 + i] for i, name in enumerate(aov_names_for(scene))}
     sphere_index = np.rint(aov["sphere"]).astype(int)
-    depth = np.where(sphere_index >= 0, aov["depth"], np.inf)
-    sees = {}
-    for j, light in enumerate(scene.lights):
-        if not isinstance(light, AmbientLight):
-            sees[j] = aov[f"sees_{translate.light_key(j)}"] > 0.5
+    sees = {
+        j: aov[f"sees_{translate.light_key(j)}"] > 0.5
+        for j, light in enumerate(scene.lights)
+        if not isinstance(light, AmbientLight)
+    }
     return MatchedRender(
+        scene=scene,
+        options=options,
+        backend="mitsuba-matched",
         canvas=channels[:, :, :3],
+        seconds=seconds,
         sphere_index=sphere_index,
-        depth=depth,
+        depth=np.where(sphere_index >= 0, aov["depth"], np.inf),
         sees_light=sees,
         variant=mi.variant(),
-        seconds=seconds,
     )
 
 
-def load_matched_scene(scene: Scene, options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()):
-    """Load the Mitsuba scene of the matched mode, with its occluder scenes attached."""
-    register()
-    integrator = integrator_dict(scene, options, measures)
-    mitsuba_scene = mi.load_dict(translate.scene_dict(scene, options, integrator))
-    if measures.exclude_origin:
-        occluders = [mi.load_dict(translate.occluder_dict(scene, skip=k)) for k in range(len(scene.spheres))]
-        mitsuba_scene.integrator().set_occluders(occluders)
-    return mitsuba_scene
+# ---- Arithmetic shared by both kinds of variant ----
 
 
-# ---- The integrator (defined per variant: Mitsuba's base classes are) ----
+def safe_divide(a, b):
+    """``a / b`` where ``b`` may be 0 in masked-off lanes (a Python float would raise)."""
+    return a / dr.select(b != 0.0, b, 1.0)
 
 
-def register() -> type:
-    """Define :class:`ChapterIntegrator` for the active variant and register it.
+def refine_root(O, D, center, radius, t_estimate):
+    """The root of ``|O + t D - c|^2 = r^2`` nearest ``t_estimate``, in float64 (``t_estimate`` on a miss)."""
+    CO = O - center
+    a = dr.dot(D, D)
+    b = 2.0 * dr.dot(CO, D)
+    cc = dr.dot(CO, CO) - radius * radius
+    disc = b * b - 4.0 * a * cc
+    root = dr.sqrt(dr.maximum(disc, 0.0))
+    # The stable pair of roots: q / a and cc / q.
+    q = -0.5 * (b + dr.copysign(root, b))
+    t_a = safe_divide(q, a)
+    t_b = dr.select(q != 0.0, safe_divide(cc, q), t_a)
+    nearest = dr.select(dr.abs(t_a - t_estimate) < dr.abs(t_b - t_estimate), t_a, t_b)
+    return dr.select(disc >= 0.0, nearest, t_estimate)
 
-    Idempotent per variant; returns the class.
+
+def phong_power(cosine, exponent):
+    """``cosine ** exponent`` for the Phong lobe, on JIT arrays.
+
+    Dr.Jit's float64 ``exp2`` (inside ``dr.power``) returns -inf near
+    2^-1024 instead of a tiny number, so results below 2^-1000 (1e-301, far
+    below one 8-bit level) are flushed to 0 before it can.
     """
-    variant = mi.variant()
-    cls = _REGISTERED.get(variant)
-    if cls is None:
-        cls = _define_integrator()
-        mi.register_integrator(PLUGIN_NAME, lambda props: cls(props))
-        _REGISTERED[variant] = cls
-    return cls
+    log2_value = exponent * dr.log2(dr.maximum(cosine, 1e-300))
+    return dr.select((cosine > 0.0) & (log2_value > -1000.0), dr.exp2(log2_value), 0.0)
 
 
-#: Plugin registration, one class per variant (Mitsuba's own registry is per variant too).
-_REGISTERED: dict = {}
+class ChapterIntegrator(mi.SamplingIntegrator):
+    """Listing 4.4's TraceRay on Mitsuba's intersection, emitters and mirror BSDF.
 
+    Parameters
+    ----------
+    props : mitsuba.Properties
+        ``recursion_depth``, ``shadow_epsilon``, ``reflection_epsilon``,
+        ``hit_refinement``, ``exclude_origin``, ``continuation``
+        (:func:`integrator_properties`).
+    facts : ChapterFacts
+        The scene as data.
+    occluders : list of mitsuba.Scene
+        ``occluders[k]``: the spheres without sphere ``k`` (for ``exclude_origin``).
+        Without them (a scene loaded from XML), every ray asks the full scene.
+    """
 
-def _define_integrator() -> type:
-    jit = dr.is_jit_v(mi.Float)
+    def __init__(self, props, facts: ChapterFacts | None = None, occluders=()):
+        super().__init__(props)
+        if facts is None:  # loaded from a file: the facts are among the properties
+            if "sphere_count" not in props:
+                raise ValueError(f"{PLUGIN_NAME} needs the chapter's scene facts: build it with load_matched_scene()")
+            facts = ChapterFacts.from_properties(props)
+        self.recursion_depth = props.get("recursion_depth", 3)
+        self.shadow_epsilon = props.get("shadow_epsilon", 1e-3)
+        self.reflection_epsilon = props.get("reflection_epsilon", 1e-3)
+        self.hit_refinement = props.get("hit_refinement", "float64")
+        self.exclude_origin = props.get("exclude_origin", True)
+        self.continuation = props.get("continuation", "chapter")
+        self.facts = facts
+        self.occluders = list(occluders) if self.exclude_origin else []
+        self.jit = dr.is_jit_v(mi.Float)
+        # On the JIT variants the scene's numbers enter the kernels as opaque
+        # values, not literals: scenes of the same shape then share compiled
+        # kernels (the shipped scenes compile once for all four).
+        number = self._opaque
+        self.shadow_epsilon, self.reflection_epsilon = number(self.shadow_epsilon), number(self.reflection_epsilon)
+        self.background = mi.Vector3d(*map(number, facts.background))
+        self.camera = mi.Point3d(*map(number, facts.camera))
+        self.geometry = tuple(map(number, (*facts.viewport, *facts.canvas, facts.projection_distance)))
+        self.direction_lengths = {j: number(n) for j, n in facts.lights.items() if n is not None}
+        self._aov_names = ["sphere", "depth"] + [f"sees_{translate.light_key(j)}" for j in sorted(facts.lights)]
+        if self.jit:
+            self._tables = _gather_tables(facts)
+            self._shape_lookup = None
 
-    def safe_divide(a, b):
-        # Masked-off lanes may hold zeros; Python floats (scalar variant) raise on them.
-        return a / dr.select(b != 0.0, b, 1.0)
+    def _opaque(self, value: float):
+        return dr.opaque(mi.Float64, value) if self.jit else value
 
-    def phong_power(cosine, exponent):
-        # ``cosine ** exponent`` for the Phong lobe.  Dr.Jit's float64 ``exp2``
-        # (inside ``dr.power``) returns -inf near 2^-1024 instead of a tiny
-        # number, so results below 2^-1000 (1e-301, far below one 8-bit
-        # level) are flushed to 0 before it can.
-        exponent = dr.select(exponent == -1.0, 1.0, exponent)
-        if not jit:
-            return cosine**exponent if cosine > 0.0 else 0.0
-        log2_value = exponent * dr.log2(dr.maximum(cosine, 1e-300))
-        return dr.select((cosine > 0.0) & (log2_value > -1000.0), dr.exp2(log2_value), 0.0)
+    def aov_names(self):
+        return self._aov_names
 
-    def logical_not(mask):
-        # ``~`` on a Python bool is an integer (-2), so the scalar variant needs ``not``.
-        return ~mask if jit else not mask
+    def to_string(self):
+        return f"ChapterIntegrator[recursion_depth={self.recursion_depth}, hit_refinement={self.hit_refinement}]"
 
-    class _Lookup:
-        """Per-sphere values indexed by a (per-lane) sphere index."""
+    def sample(self, scene, sampler, ray, medium=None, active=True):
+        lights = self._lights(scene)
+        ambient = self._ambient(scene)
+        # ---- Primary ray in the chapter's terms: O + t D, t >= 1 ----
+        D = canvas_direction(ray.d, *self.geometry)
+        trace = self.trace_wavefront if self.jit else self.trace_scalar
+        rgb, aovs = trace(scene, D, lights, ambient, mi.Bool(active))
+        return mi.Color3f(mi.Float(rgb.x), mi.Float(rgb.y), mi.Float(rgb.z)), mi.Bool(active), aovs
 
-        def __init__(self, values, dtype):
-            self.values = list(values) or [0.0]  # a scene without spheres still gathers (masked off)
-            self.array = dtype(self.values) if jit else None
-            self.dtype = dtype
+    # ---- Lights: where (Mitsuba's emitters), how strong, and the shadow ray ----
 
-        def __call__(self, index, active):
-            if jit:
-                return dr.gather(self.dtype, self.array, mi.UInt32(dr.maximum(index, 0)), active)
-            return self.dtype(self.values[index]) if active and index >= 0 else self.dtype(0)
+    def _lights(self, scene):
+        """``(j, emitter, is_point, i)`` per point/directional light, in scene order.
 
-    class ChapterIntegrator(mi.SamplingIntegrator):
-        """Listing 4.4's TraceRay on Mitsuba's intersection, emitters and mirror BSDF."""
+        ``i`` is the chapter's intensity: the emitter's strength over ``pi``.
+        """
+        found = []
+        for emitter in scene.emitters():
+            j = translate.light_index_of(emitter.id())
+            if j is None or j not in self.facts.lights:
+                continue
+            params = mi.traverse(emitter)
+            is_point = mi.has_flag(emitter.flags(), mi.EmitterFlags.DeltaPosition)
+            strength = params["intensity.value" if is_point else "irradiance.value"]
+            found.append((j, emitter, is_point, self._opaque(float(np.array(strength).ravel()[0]) / math.pi)))
+        return sorted(found, key=lambda entry: entry[0])
 
-        def __init__(self, props):
-            super().__init__(props)
-            self.recursion_depth = props.get("recursion_depth", 3)
-            self.shadow_epsilon = props.get("shadow_epsilon", 1e-3)
-            self.reflection_epsilon = props.get("reflection_epsilon", 1e-3)
-            self.hit_refinement = props.get("hit_refinement", "float64")
-            self.exclude_origin = props.get("exclude_origin", True)
-            self.continuation = props.get("continuation", "chapter")
-            tables = json.loads(props.get("chapter_tables", "{}"))
-            spheres = tables.get("spheres", [])
-            self.sphere_count = len(spheres)
-            self.center = [_Lookup([s["center"][i] for s in spheres], mi.Float64) for i in range(3)]
-            self.radius = _Lookup([s["radius"] for s in spheres], mi.Float64)
-            self.color = [_Lookup([s["color"][i] for s in spheres], mi.Float64) for i in range(3)]
-            self.specular = _Lookup([s["specular"] for s in spheres], mi.Float64)
-            self.reflective = _Lookup([s["reflective"] for s in spheres], mi.Float64)
-            self.light_tables = {entry["index"]: entry for entry in tables.get("lights", [])}
-            self.background = mi.Vector3d(*tables.get("background", [0, 0, 0]))
-            self.camera = mi.Point3d(*tables.get("camera", [0, 0, 0]))
-            self.projection_distance = tables.get("projection_distance", 1.0)
-            self.occluders = None
-            self._aov_names = ["sphere", "depth"] + [f"sees_{translate.light_key(j)}" for j in sorted(self.light_tables)]
+    def _ambient(self, scene):
+        environment = scene.environment()
+        if environment is None:
+            return self._opaque(0.0)
+        return self._opaque(float(np.array(mi.traverse(environment)["radiance.value"]).ravel()[0]))
 
-        def set_occluders(self, occluders):
-            """The Mitsuba scenes without sphere ``k``, ``occluders[k]``, for ``exclude_origin``."""
-            self.occluders = list(occluders)
+    def _shadow_ray(self, emitter, j, is_point, si, P, active):
+        """``L`` and the Mitsuba shadow ray for one light (listing 4.3's shadow check)."""
+        ds, _ = emitter.sample_direction(si, mi.Point2f(0.5, 0.5), active)
+        if is_point:
+            L = mi.Point3d(ds.p) - P  # point light: L = position - P, blocked only for t < 1
+        else:
+            L = mi.Vector3d(ds.d) * self.direction_lengths[j]
+        if self.continuation == "mitsuba":
+            return L, (si.spawn_ray_to(ds.p) if is_point else si.spawn_ray(ds.d))
+        eps = self.shadow_epsilon
+        length_L = dr.norm(L)
+        shadow_ray = mi.Ray3f(mi.Point3f(P + eps * L), mi.Vector3f(safe_divide(L, length_L)))
+        # set by name: a third positional argument is taken as the time
+        shadow_ray.maxt = mi.Float((1.0 - eps) * length_L) if is_point else mi.Float(math.inf)
+        return L, shadow_ray
 
-        def aov_names(self):
-            return self._aov_names
+    def _hit_point(self, si, O, D, t_offset, center, radius):
+        """``(t_estimate, P)``: Mitsuba's ``t`` in the chapter's units, and the hit point used."""
+        t_estimate = t_offset + safe_divide(mi.Float64(si.t), dr.norm(D))
+        if self.hit_refinement != "float64":
+            return t_estimate, mi.Point3d(si.p)
+        return t_estimate, O + refine_root(O, D, center, radius, t_estimate) * D
 
-        # ---- Mitsuba's answers, one query per question ----
+    def _reflected_ray(self, si, mitsuba_ray, P, D, active):
+        """``(R, ray, t_offset, origin)``: the mirror direction of the conductor lobe, ``|R| = |D|``,
+        and the continuation ray."""
+        bs, _ = si.bsdf(mitsuba_ray).sample(mi.BSDFContext(), si, 0.0, mi.Point2f(0.5, 0.5), active)
+        mirror_direction = mi.Vector3d(si.to_world(bs.wo))
+        R = mirror_direction * dr.norm(D)  # ReflectRay keeps |D|
+        if self.continuation == "mitsuba":
+            origin = mi.Point3d(si.p) if self.hit_refinement != "float64" else P
+            return R, si.spawn_ray(mi.Vector3f(mirror_direction)), mi.Float64(0.0), origin
+        ray = mi.Ray3f(mi.Point3f(P + self.reflection_epsilon * R), mi.Vector3f(mirror_direction))
+        return R, ray, mi.Float64(self.reflection_epsilon), P
 
-        def _sphere_index(self, si, active):
-            """Which of the scene's spheres ``si`` lies on (-1 for none)."""
-            if jit:
-                lookup = self._shape_lookup
-                index = dr.gather(mi.Int32, lookup, dr.reinterpret_array(mi.UInt32, si.shape), active)
-                return dr.select(active & si.is_valid(), index, -1)
-            if not (active and si.is_valid()):
-                return -1
-            return translate.sphere_index_of(si.shape.id())
+    # ---- TraceRay (listing 4.4), one ray at a time: the scalar variants ----
 
-        def _prepare_lookups(self, scene):
-            if not jit:
-                return
-            scenes = [scene] + list(self.occluders or [])
+    def trace_scalar(self, scene, D, lights, ambient, active):
+        """Listing 4.4 for one ray: a loop over the recursion levels that stops when the ray escapes."""
+        facts = self.facts
+        O = self.camera
+        mitsuba_ray, t_offset = ray_through(self.camera, D), mi.Float64(1.0)
+        result, weight = mi.Vector3d(0.0), 1.0
+        origin, outgoing = -1, False
+        aovs = None
+        for depth_left in range(self.recursion_depth, -1, -1):
+            # ---- Closest intersection (Mitsuba), under the exclusion rule ----
+            si = self._scalar_scene(scene, origin, outgoing).ray_intersect(mitsuba_ray)
+            index = translate.sphere_index_of(si.shape.id()) if si.is_valid() else None
+            if index is None:
+                result += weight * self.background  # escaping rays see the background
+                break
+            center, radius = mi.Point3d(*facts.centers[index]), facts.radii[index]
+            t_estimate, P = self._hit_point(si, O, D, t_offset, center, radius)
+            N, V = mi.Vector3d(si.n), -D
+            seen = []
+
+            # ---- Local colour: ComputeLighting (listing 4.3) ----
+            intensity, s = ambient, facts.speculars[index]
+            for j, emitter, is_point, i in lights:
+                L, shadow_ray = self._shadow_ray(emitter, j, is_point, si, P, True)
+                n_dot_l = dr.dot(N, L)
+                blocked = self._scalar_scene(scene, index, n_dot_l > 0.0).ray_test(shadow_ray)
+                seen.append(0.0 if blocked else 1.0)
+                if blocked:
+                    continue
+                if n_dot_l > 0.0:
+                    intensity += i * n_dot_l / (dr.norm(N) * dr.norm(L))
+                R = 2.0 * N * n_dot_l - L
+                r_dot_v = dr.dot(R, V)
+                if s != -1.0 and r_dot_v > 0.0:
+                    intensity += i * math.pow(r_dot_v / (dr.norm(R) * dr.norm(V)), s)
+            if aovs is None:
+                aovs = [float(index), float(t_estimate)] + seen  # Mitsuba's own primary hit
+            local = intensity * mi.Vector3d(*facts.colors[index])
+
+            # ---- Reflection: local (1 - r) + reflected r, up to the recursion limit ----
+            r = facts.reflectives[index]
+            if r <= 0.0 or depth_left == 0:
+                result += weight * local
+                break
+            result += weight * (1.0 - r) * local
+            weight *= r
+            R, mitsuba_ray, t_offset, O = self._reflected_ray(si, mitsuba_ray, P, D, True)
+            origin, outgoing = index, dr.dot(N, R) > 0.0
+            D = R
+        aovs = aovs or [-1.0, 0.0]
+        return result, [mi.Float(a) for a in aovs + [0.0] * (len(self._aov_names) - len(aovs))]
+
+    def _scalar_scene(self, scene, origin: int, outgoing: bool):
+        """The scene that answers a query from sphere ``origin``: without it if the ray leaves it outwards."""
+        if self.occluders and origin >= 0 and outgoing:
+            return self.occluders[origin]
+        return scene
+
+    # ---- TraceRay (listing 4.4), all rays at once: the JIT variants ----
+
+    def trace_wavefront(self, scene, D, lights, ambient, active):
+        """Listing 4.4 for every ray: the recursion unrolled into masked levels."""
+        O = mi.Point3d(self.camera)
+        mitsuba_ray, t_offset = ray_through(self.camera, D), mi.Float64(1.0)
+        result, weight = mi.Vector3d(0.0), mi.Float64(1.0)
+        alive = mi.Bool(active)
+        origin_index, outgoing = mi.Int32(-1), mi.Bool(False)
+        aovs = None
+        for depth_left in range(self.recursion_depth, -1, -1):
+            # ---- Closest intersection (Mitsuba) ----
+            si = self._intersect(scene, mitsuba_ray, origin_index, outgoing, alive)
+            index = self._sphere_index(scene, si, alive)
+            hit = alive & (index >= 0)
+
+            # ---- Escaping rays see the background ----
+            result += dr.select(alive & ~hit, weight, 0.0) * self.background
+
+            # ---- Hit point: Mitsuba's, or re-solved in float64 on Mitsuba's sphere ----
+            center = mi.Point3d(*self._gather("center", index, hit))
+            t_estimate, P = self._hit_point(si, O, D, t_offset, center, self._gather("radius", index, hit))
+            N, V = mi.Vector3d(si.n), -D
+            if aovs is None:
+                # Mitsuba's own hit (index and float32 t), for the geometry check.
+                aovs = [mi.Float(dr.select(hit, mi.Float(index), -1.0)), mi.Float(dr.select(hit, t_estimate, 0.0))]
+
+            # ---- Local colour: ComputeLighting (listing 4.3) ----
+            intensity = dr.select(hit, mi.Float64(ambient), 0.0)
+            s = self._gather("specular", index, hit)
+            for j, emitter, is_point, i in lights:
+                L, shadow_ray = self._shadow_ray(emitter, j, is_point, si, P, hit)
+                n_dot_l = dr.dot(N, L)
+                lit = hit & ~self._blocked(scene, shadow_ray, index, n_dot_l > 0.0, hit)
+                diffuse = dr.select(lit & (n_dot_l > 0.0), i * safe_divide(n_dot_l, dr.norm(N) * dr.norm(L)), 0.0)
+                R = 2.0 * N * n_dot_l - L
+                r_dot_v = dr.dot(R, V)
+                cosine = dr.maximum(safe_divide(r_dot_v, dr.norm(R) * dr.norm(V)), 0.0)
+                exponent = dr.select(s == -1.0, 1.0, s)
+                specular = dr.select(lit & (s != -1.0) & (r_dot_v > 0.0), i * phong_power(cosine, exponent), 0.0)
+                intensity += diffuse + specular
+                if len(aovs) < len(self._aov_names):
+                    aovs.append(mi.Float(dr.select(lit, 1.0, 0.0)))
+            local = intensity * mi.Vector3d(*self._gather("color", index, hit))
+
+            # ---- Reflection: local (1 - r) + reflected r, up to the recursion limit ----
+            r = self._gather("reflective", index, hit)
+            reflects = hit & (r > 0.0) & (depth_left > 0)
+            result += dr.select(hit & ~reflects, weight, 0.0) * local
+            result += dr.select(reflects, weight * (1.0 - r), 0.0) * local
+            weight = dr.select(reflects, weight * r, weight)
+            alive = reflects
+            if depth_left == 0:
+                break
+
+            # ---- The reflected ray: direction from the conductor lobe ----
+            R, mitsuba_ray, t_offset, O = self._reflected_ray(si, mitsuba_ray, P, D, reflects)
+            origin_index, outgoing = index, dr.dot(N, R) > 0.0
+            D = R
+        while len(aovs) < len(self._aov_names):
+            aovs.append(mi.Float(0.0))
+        return result, aovs
+
+    def _gather(self, name, index, active):
+        """The per-sphere value ``name`` of each lane's sphere (a list of three for vectors)."""
+        table = self._tables[name]
+        at = mi.UInt32(dr.maximum(index, 0))
+        if isinstance(table, list):
+            return [dr.gather(mi.Float64, column, at, active) for column in table]
+        return dr.gather(mi.Float64, table, at, active)
+
+    def _sphere_index(self, scene, si, active):
+        """Which of the scene's spheres ``si`` lies on (-1 for none), through a shape-pointer table."""
+        if self._shape_lookup is None:
             pairs = []
-            for s in scenes:
+            for s in [scene] + self.occluders:
                 ids = dr.reinterpret_array(mi.UInt32, s.shapes_dr()).numpy()
                 pairs += [(int(i), translate.sphere_index_of(shape.id())) for i, shape in zip(ids, s.shapes())]
             table = np.full(max((i for i, _ in pairs), default=0) + 1, -1, dtype=np.int32)
             for i, k in pairs:
                 table[i] = k
             self._shape_lookup = mi.Int32(table)
+        index = dr.gather(mi.Int32, self._shape_lookup, dr.reinterpret_array(mi.UInt32, si.shape), active)
+        return dr.select(active & si.is_valid(), index, -1)
 
-        def _query_scenes(self, scene, origin_index, outgoing, active):
-            """``(mitsuba_scene, mask)`` pairs that together answer a query for the ``active`` lanes.
+    def _query_scenes(self, scene, origin_index, outgoing, active):
+        """``(mitsuba_scene, mask)`` pairs that together answer a query for the ``active`` lanes.
 
-            A lane whose ray leaves sphere ``k`` outwards asks the scene without
-            sphere ``k``; every other lane asks the full scene.
-            """
-            if not (self.exclude_origin and self.occluders):
-                return [(scene, active)]
-            leaving = active & outgoing & (origin_index >= 0)
-            pairs = [(scene, active & logical_not(leaving))]
-            pairs += [(occluder, leaving & (origin_index == k)) for k, occluder in enumerate(self.occluders)]
-            return pairs
+        A lane whose ray leaves sphere ``k`` outwards asks the scene without
+        sphere ``k``; every other lane asks the full scene.
+        """
+        if not self.occluders:
+            return [(scene, active)]
+        leaving = active & outgoing & (origin_index >= 0)
+        pairs = [(scene, active & ~leaving)]
+        pairs += [(occluder, leaving & (origin_index == k)) for k, occluder in enumerate(self.occluders)]
+        return pairs
 
-        def _intersect(self, scene, ray, origin_index, outgoing, active):
-            """Closest hit (``Scene.ray_intersect``) under the exclusion rule."""
-            pairs = self._query_scenes(scene, origin_index, outgoing, active)
-            si = pairs[0][0].ray_intersect(ray, pairs[0][1])
-            for occluder, mask in pairs[1:]:
-                si = dr.select(mask, occluder.ray_intersect(ray, mask), si)
-            return si
+    def _intersect(self, scene, ray, origin_index, outgoing, active):
+        """Closest hit (``Scene.ray_intersect``) under the exclusion rule."""
+        pairs = self._query_scenes(scene, origin_index, outgoing, active)
+        si = pairs[0][0].ray_intersect(ray, pairs[0][1])
+        for occluder, mask in pairs[1:]:
+            si = dr.select(mask, occluder.ray_intersect(ray, mask), si)
+        return si
 
-        def _blocked(self, scene, ray, origin_index, outgoing, active):
-            """Whether anything blocks the shadow ray (``Scene.ray_test``), same rule."""
-            blocked = mi.Bool(False)
-            for query_scene, mask in self._query_scenes(scene, origin_index, outgoing, active):
-                # ``& mask``: the scalar variants answer the query whatever the mask says.
-                blocked |= query_scene.ray_test(ray, mask) & mask
-            return blocked
+    def _blocked(self, scene, ray, origin_index, outgoing, active):
+        """Whether anything blocks the shadow ray (``Scene.ray_test``), same rule."""
+        blocked = mi.Bool(False)
+        for query_scene, mask in self._query_scenes(scene, origin_index, outgoing, active):
+            blocked |= query_scene.ray_test(ray, mask) & mask
+        return blocked
 
-        def _refine(self, O, D, t_estimate, index, active):
-            """The root of ``|O + t D - c|^2 = r^2`` nearest ``t_estimate``, in float64."""
-            c = mi.Point3d(self.center[0](index, active), self.center[1](index, active), self.center[2](index, active))
-            r = self.radius(index, active)
-            CO = O - c
-            a = dr.dot(D, D)
-            b = 2.0 * dr.dot(CO, D)
-            cc = dr.dot(CO, CO) - r * r
-            disc = b * b - 4.0 * a * cc
-            root = dr.sqrt(dr.maximum(disc, 0.0))
-            # The stable pair of roots: q / a and cc / q.
-            q = -0.5 * (b + dr.copysign(root, b))
-            t_a = safe_divide(q, a)
-            t_b = dr.select(q != 0.0, safe_divide(cc, q), t_a)
-            nearest = dr.select(dr.abs(t_a - t_estimate) < dr.abs(t_b - t_estimate), t_a, t_b)
-            return dr.select(disc >= 0.0, nearest, t_estimate)
 
-        # ---- TraceRay (listing 4.4), unrolled over the recursion depth ----
+def _gather_tables(facts: ChapterFacts) -> dict:
+    """The per-sphere values as Dr.Jit arrays, to gather by each lane's sphere index."""
 
-        def sample(self, scene, sampler, ray, medium=None, active=True):
-            if jit and not hasattr(self, "_shape_lookup"):
-                self._prepare_lookups(scene)
-            lights = self._lights(scene)
-            ambient = self._ambient(scene)
+    def array(values):
+        return mi.Float64(list(values) or [0.0])  # a scene without spheres still gathers (masked off)
 
-            # ---- Primary ray in the chapter's terms: O + t D, t >= 1 ----
-            d = mi.Vector3d(ray.d)
-            D = d * safe_divide(self.projection_distance, d.z)
-            O = mi.Point3d(self.camera)
-            t_offset = mi.Float64(1.0)  # Mitsuba's ray starts at t = 1 (near_clip = d)
-            mitsuba_ray = mi.Ray3f(ray)
+    return {
+        "center": [array(c[i] for c in facts.centers) for i in range(3)],
+        "radius": array(facts.radii),
+        "color": [array(c[i] for c in facts.colors) for i in range(3)],
+        "specular": array(facts.speculars),
+        "reflective": array(facts.reflectives),
+    }
 
-            result = mi.Vector3d(0.0)
-            weight = mi.Float64(1.0)
-            alive = mi.Bool(active)
-            origin_index = mi.Int32(-1)
-            outgoing = mi.Bool(False)
-            aovs = None
 
-            for depth_left in range(self.recursion_depth, -1, -1):
-                # ---- Closest intersection (Mitsuba) ----
-                si = self._intersect(scene, mitsuba_ray, origin_index, outgoing, alive)
-                index = self._sphere_index(si, alive)
-                hit = alive & (index >= 0)
-
-                # ---- Escaping rays see the background ----
-                result += dr.select(alive & logical_not(hit), weight, 0.0) * self.background
-
-                # ---- Hit point: Mitsuba's, or re-solved in float64 on Mitsuba's sphere ----
-                length_D = dr.norm(D)
-                t_estimate = t_offset + safe_divide(mi.Float64(si.t), length_D)
-                if self.hit_refinement == "float64":
-                    t = self._refine(O, D, t_estimate, index, hit)
-                    P = O + t * D
-                else:
-                    t = t_estimate
-                    P = mi.Point3d(si.p)
-                N = mi.Vector3d(si.n)
-                V = -D
-
-                if aovs is None:
-                    # Mitsuba's own hit (index and float32 t), for the geometry check.
-                    aovs = [mi.Float(dr.select(hit, mi.Float(index), -1.0)), mi.Float(dr.select(hit, t_estimate, 0.0))]
-
-                # ---- Local colour: ComputeLighting (listing 4.3) ----
-                intensity = dr.select(hit, mi.Float64(ambient), 0.0)
-                s = self.specular(index, hit)
-                for j, emitter, is_point, i in lights:
-                    L, shadow_ray = self._shadow_ray(emitter, j, is_point, si, P, hit)
-                    blocked = self._blocked(scene, shadow_ray, index, dr.dot(N, L) > 0.0, hit)
-                    lit = hit & logical_not(blocked)
-                    n_dot_l = dr.dot(N, L)
-                    diffuse = dr.select(lit & (n_dot_l > 0.0), i * safe_divide(n_dot_l, dr.norm(N) * dr.norm(L)), 0.0)
-                    R = 2.0 * N * n_dot_l - L
-                    r_dot_v = dr.dot(R, V)
-                    cosine = dr.maximum(safe_divide(r_dot_v, dr.norm(R) * dr.norm(V)), 0.0)
-                    specular = dr.select(lit & (s != -1.0) & (r_dot_v > 0.0), i * phong_power(cosine, s), 0.0)
-                    intensity += diffuse + specular
-                    if len(aovs) < len(self._aov_names):
-                        aovs.append(mi.Float(dr.select(lit, 1.0, 0.0)))
-                color = mi.Vector3d(self.color[0](index, hit), self.color[1](index, hit), self.color[2](index, hit))
-                local = intensity * color
-
-                # ---- Reflection: local (1 - r) + reflected r, up to the recursion limit ----
-                r = self.reflective(index, hit)
-                reflects = hit & (r > 0.0) & (depth_left > 0)
-                result += dr.select(hit & logical_not(reflects), weight, 0.0) * local
-                result += dr.select(reflects, weight * (1.0 - r), 0.0) * local
-                weight = dr.select(reflects, weight * r, weight)
-                alive = reflects
-                if depth_left == 0 or (not jit and not reflects):
-                    break  # (the scalar variant also stops at once: it has no BSDF to ask on a miss)
-
-                # ---- The reflected ray: direction from the conductor lobe ----
-                ctx = mi.BSDFContext()
-                bsdf = si.bsdf(mitsuba_ray)
-                bs, _ = bsdf.sample(ctx, si, 0.0, mi.Point2f(0.5, 0.5), reflects)
-                mirror_direction = mi.Vector3d(si.to_world(bs.wo))
-                R = mirror_direction * length_D  # ReflectRay keeps |D|
-                origin_index = index
-                outgoing = dr.dot(N, R) > 0.0
-                if self.continuation == "mitsuba":
-                    mitsuba_ray = si.spawn_ray(mi.Vector3f(mirror_direction))
-                    t_offset = mi.Float64(0.0)
-                    O = mi.Point3d(si.p) if self.hit_refinement != "float64" else P
-                else:
-                    start = P + self.reflection_epsilon * R
-                    mitsuba_ray = mi.Ray3f(mi.Point3f(start), mi.Vector3f(mirror_direction))
-                    t_offset = mi.Float64(self.reflection_epsilon)
-                    O = P
-                D = R
-
-            rgb = mi.Color3f(mi.Float(result.x), mi.Float(result.y), mi.Float(result.z))
-            while len(aovs) < len(self._aov_names):
-                aovs.append(mi.Float(0.0))
-            return rgb, mi.Bool(active), aovs
-
-        # ---- Lights: where (Mitsuba's emitters), how strong, and the shadow ray ----
-
-        def _lights(self, scene):
-            """``(j, emitter, is_point, i)`` per point/directional light, in scene order.
-
-            ``i`` is the chapter's intensity: the emitter's strength over ``pi``.
-            """
-            found = []
-            for emitter in scene.emitters():
-                j = translate.light_index_of(emitter.id())
-                if j is None or j not in self.light_tables:
-                    continue
-                params = mi.traverse(emitter)
-                is_point = mi.has_flag(emitter.flags(), mi.EmitterFlags.DeltaPosition)
-                strength = params["intensity.value" if is_point else "irradiance.value"]
-                found.append((j, emitter, is_point, float(np.array(strength).ravel()[0]) / math.pi))
-            return sorted(found, key=lambda entry: entry[0])
-
-        def _ambient(self, scene):
-            environment = scene.environment()
-            if environment is None:
-                return 0.0
-            value = mi.traverse(environment)["radiance.value"]
-            return float(np.array(value).ravel()[0])
-
-        def _shadow_ray(self, emitter, j, is_point, si, P, active):
-            """``L`` and the Mitsuba shadow ray for one light (listing 4.3's shadow check)."""
-            ds, _ = emitter.sample_direction(si, mi.Point2f(0.5, 0.5), active)
-            if is_point:
-                L = mi.Point3d(ds.p) - P  # point light: L = position - P, blocked only for t < 1
-            else:
-                L = mi.Vector3d(ds.d) * self.light_tables[j]["direction_length"]
-            if self.continuation == "mitsuba":
-                return L, (si.spawn_ray_to(ds.p) if is_point else si.spawn_ray(ds.d))
-            eps = self.shadow_epsilon
-            start = P + eps * L
-            length_L = dr.norm(L)
-            maxt = (1.0 - eps) * length_L if is_point else mi.Float64(math.inf)
-            shadow_ray = mi.Ray3f(mi.Point3f(start), mi.Vector3f(safe_divide(L, length_L)))
-            shadow_ray.maxt = mi.Float(maxt)  # set by name: a third positional argument is taken as the time
-            return L, shadow_ray
-
-        def to_string(self):
-            return f"ChapterIntegrator[recursion_depth={self.recursion_depth}, hit_refinement={self.hit_refinement}]"
-
-    return ChapterIntegrator
+mi.register_integrator(PLUGIN_NAME, lambda props: ChapterIntegrator(props))

@@ -36,7 +36,6 @@ import math
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from cgfs.errors import CgfsError
 from cgfs.files import write_atomically
 from cgfs.options import RenderOptions
 from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene
@@ -71,21 +70,18 @@ def light_index_of(key: str) -> int | None:
     return None
 
 
-def check_square_pixels(scene: Scene, options: RenderOptions) -> None:
-    """Raise :class:`CgfsError` unless canvas pixels are square in the viewport.
+def pixel_aspect(scene: Scene, options: RenderOptions) -> float:
+    """Height over width of one canvas pixel in the viewport: ``(Vh / Ch) / (Vw / Cw)``.
 
-    Mitsuba's perspective camera derives the vertical field of view from the
-    film's aspect ratio; CanvasToViewport scales ``x`` and ``y`` separately.
-    They agree exactly when ``Vw / Cw == Vh / Ch``.
+    1 for square pixels.  Mitsuba's perspective camera derives the vertical
+    extent from the film's aspect ratio (and refuses a scaled camera
+    transform); CanvasToViewport scales ``x`` and ``y`` separately, so a
+    canvas whose aspect ratio differs from the viewport's renders stretched.
+    The sensor here keeps Mitsuba's square pixels, and the integrators
+    stretch each primary ray's ``y`` by this factor (see
+    :mod:`cgfs.reference.pixels`).
     """
-    pixel_w = scene.viewport_width / options.width
-    pixel_h = scene.viewport_height / options.height
-    if not math.isclose(pixel_w, pixel_h, rel_tol=1e-12):
-        raise CgfsError(
-            f"the Mitsuba reference needs square pixels: viewport {scene.viewport_width:g} x "
-            f"{scene.viewport_height:g} on a {options.width} x {options.height} canvas gives "
-            f"{pixel_w:g} x {pixel_h:g}; choose a size with the viewport's aspect ratio"
-        )
+    return (scene.viewport_height / options.height) / (scene.viewport_width / options.width)
 
 
 def field_of_view_degrees(scene: Scene) -> float:
@@ -97,7 +93,6 @@ def sensor_dict(scene: Scene, options: RenderOptions, spp: int = 1, jitter: bool
     """The perspective sensor, film and sampler for ``scene`` at ``options``' size."""
     import mitsuba as mi
 
-    check_square_pixels(scene, options)
     width, height = options.width, options.height
     return {
         "type": "perspective",

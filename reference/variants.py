@@ -26,6 +26,7 @@ Environment variables (all optional):
 from __future__ import annotations
 
 import glob
+import importlib
 import os
 import re
 import subprocess
@@ -46,6 +47,8 @@ LIBRARY_DIRS = (
     "/opt/homebrew/opt/llvm/lib",
     "/usr/local/opt/llvm/lib",
 )
+#: Modules that define and register Mitsuba plugins when imported.
+PLUGIN_MODULES = ("cgfs.reference.pixels", "cgfs.reference.matched")
 #: Seconds a probe may take (the first LLVM kernel compiles in well under one).
 PROBE_TIMEOUT_S = 60
 
@@ -204,7 +207,15 @@ def activate(choice: VariantChoice | None = None, announce=True) -> str:
 
     if announce and choice.notice:
         print(choice.notice, file=sys.stderr)
+    previous = mi.variant()
     mi.set_variant(choice.variant)
+    if previous is not None and previous != choice.variant:
+        # The modules that define Mitsuba plugins register them on import,
+        # for the variant active then; as Mitsuba does with its own, import
+        # them again for the new one.
+        for name in PLUGIN_MODULES:
+            if name in sys.modules:
+                importlib.reload(sys.modules[name])
     if choice.variant.startswith("scalar"):
         # Mitsuba warns on every render that Python integrators are slow in
         # scalar variants; the fallback notice above has said so once.

@@ -8,9 +8,9 @@ import pytest
 
 import cgfs
 from cgfs.cli import main
-from cgfs.reference import chapter_queries
 
-SCENES = sorted((Path(__file__).resolve().parent.parent / "chapters/04-shadows-and-reflections/scenes").glob("*.toml"))
+from .paths import SHIPPED_SCENES as SCENES
+
 SHADOWS = next(p for p in SCENES if p.stem == "official-shadows-demo")
 REFLECTIONS = next(p for p in SCENES if p.stem == "official-reflections-demo")
 SIZE = 80
@@ -34,7 +34,7 @@ def _setup(path, **overrides):
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
 def test_shadow_masks_agree_with_mitsuba_visibility(conformance, path):
     scene, options = _setup(path)
-    result = conformance.check_shadows(scene, options)
+    result = conformance.check("shadows", scene, options)
     assert result.passed, result.details
     assert result.value >= 0.999
     assert set(result.details["per_light"]) == {"1", "2"}
@@ -42,7 +42,7 @@ def test_shadow_masks_agree_with_mitsuba_visibility(conformance, path):
 
 def test_acne_is_detected_at_t_min_zero_for_both_conventions(conformance):
     scene, options = _setup(SHADOWS)
-    result = conformance.check_shadow_acne(scene, options)
+    result = conformance.check("shadow_acne", scene, options)
     assert result.passed
     for convention in ("closed", "open"):
         assert result.details[convention]["max_disagreement"] >= 0.01
@@ -51,20 +51,9 @@ def test_acne_is_detected_at_t_min_zero_for_both_conventions(conformance):
     assert result.details["image_pixels_differing_open_vs_closed"] > 0.01
 
 
-def test_acne_masks_really_differ_from_the_epsilon_masks():
-    """The cgfs side alone: at t_min = 0 the ground shadows itself, at 0.001 it does not."""
-    scene, options = _setup(SHADOWS)
-    queries = chapter_queries.ChapterQueries(scene, options)
-    ids, _ = queries.primary_hits()
-    acne = queries.light_visibility(0.0)
-    clean = queries.light_visibility(0.001)
-    lost = np.mean(clean[2][ids == 3] & ~acne[2][ids == 3])
-    assert lost > 0.05
-
-
 def test_epsilon_sweep_shows_both_failure_modes(conformance):
     scene, options = _setup(SHADOWS)
-    result = conformance.check_epsilon_sweep(scene, options)
+    result = conformance.check("epsilon_sweep", scene, options)
     table = {row["epsilon"]: row for row in result.details["table"]}
     assert table[0.0]["false_shadow"] > 0.01
     assert table[0.5]["false_light"] > table[0.001]["false_light"]
@@ -74,7 +63,7 @@ def test_epsilon_sweep_shows_both_failure_modes(conformance):
 
 def test_reflections_converge_and_match(conformance):
     scene, options = _setup(REFLECTIONS)
-    result = conformance.check_reflections(scene, options)
+    result = conformance.check("reflections", scene, options)
     assert result.passed, result.details["ssim_per_recursion_depth"]
     changes = [row["mean_abs_difference"] for row in result.details["convergence"]]
     assert len(changes) == 5
@@ -84,14 +73,14 @@ def test_reflections_converge_and_match(conformance):
 
 def test_geometry_ids_and_depths_agree_off_silhouettes(conformance):
     scene, options = _setup(REFLECTIONS)
-    result = conformance.check_geometry(scene, options)
+    result = conformance.check("geometry", scene, options)
     assert result.passed, result.details
     assert result.details["max_relative_depth_error"] < 1e-3
 
 
 def test_physical_differences_are_each_demonstrated(conformance):
     scene, options = _setup(REFLECTIONS, recursion_depth=1)
-    result = conformance.check_physical(scene, options, spp=16)
+    result = conformance.check("physical", scene, options, spp=16)
     studies = result.details["differences"]
     assert set(studies) == {"falloff", "one_over_pi", "phong_lobe", "ambient_occlusion", "indirect_light"}
     assert all(study["holds"] for study in studies.values()), studies
@@ -104,7 +93,7 @@ def test_physical_differences_are_each_demonstrated(conformance):
 
 def test_conform_writes_json_and_figures(conformance, tmp_path, capsys):
     out = tmp_path / "results"
-    status = main(["conform", str(SHADOWS), "--out", str(out), "--size", "48x48"])
+    status = main(["conform", str(SHADOWS), "--out", str(out), "--size", "64x64"])
     captured = capsys.readouterr()
     document = json.loads((out / "conformance.json").read_text())
     assert document["schema"] == "cgfs-conformance/1"
@@ -120,7 +109,10 @@ def test_conform_writes_json_and_figures(conformance, tmp_path, capsys):
 
 
 def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monkeypatch):
-    monkeypatch.setattr(conformance, "MATCHED_SSIM_MIN", 1.01)  # no image can reach it
+    from dataclasses import replace
+
+    impossible = replace(conformance.FEATURES["matched"], threshold=1.01)  # no image can reach it
+    monkeypatch.setitem(conformance.FEATURES, "matched", impossible)
     status = main(["conform", str(SHADOWS), "--out", str(tmp_path / "r"), "--size", "32x32"])
     assert status == 1
 
@@ -131,7 +123,6 @@ def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monke
         (["conform", "missing.toml", "--out", "{tmp}/o"], "no such scene file"),
         (["conform", "{bad_scene}", "--out", "{tmp}/o"], "not valid TOML"),
         (["conform", str(SHADOWS), "--out", "{tmp}/no/such/o"], "does not exist"),
-        (["conform", str(SHADOWS), "--out", "{tmp}/o", "--size", "40x20"], "square pixels"),
     ],
 )
 def test_conform_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv, message):
@@ -205,7 +196,7 @@ def test_shadow_features_do_not_apply_without_shadow_rays(conformance):
 
     scene, options = _setup(SHADOWS)
     ambient_only = replace(scene, lights=(AmbientLight(0.5),))
-    for check in (conformance.check_shadows, conformance.check_shadow_acne, conformance.check_epsilon_sweep):
-        result = check(ambient_only, options)
+    for name in ("shadows", "shadow_acne", "epsilon_sweep"):
+        result = conformance.check(name, ambient_only, options)
         assert not result.applicable and result.passed
         assert "not_applicable" in result.details

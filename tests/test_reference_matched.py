@@ -89,3 +89,48 @@ def test_no_black_holes_from_tiny_phong_powers(matched):
     off_edges = ~chapter_queries.silhouette_pixels(render.sphere_index)
     black = (cgfs.quantize(render.canvas).max(axis=2) == 0) & (ours.max(axis=2) > 30) & off_edges
     assert black.sum() == 0
+
+
+@pytest.mark.parametrize("size", [(72, 48), (40, 64)], ids=["wide", "tall"])
+def test_non_square_pixels_match_like_square_ones(matched, size):
+    """A canvas whose aspect differs from the viewport's is drawn stretched, by cgfs and the reference alike."""
+    width, height = size
+    for path in SCENES:
+        scene = cgfs.load_scene(path)
+        for r in (0, 3):
+            options = cgfs.resolve_options(scene, width=width, height=height, recursion_depth=r)
+            ours = cgfs.quantize(cgfs.render_canvas(scene, options))
+            theirs = cgfs.quantize(matched.render_matched(scene, options).canvas)
+            assert theirs.shape == (height, width, 3)
+            value = compare.ssim(ours, theirs)
+            assert value >= 0.99, f"{path.stem} {width}x{height} r={r}: SSIM {value:.4f}"
+
+
+def test_a_stretched_viewport_matches_too(matched):
+    from dataclasses import replace
+
+    scene = replace(cgfs.load_scene(SCENES[0]), viewport_width=2.0, viewport_height=1.0)
+    options = cgfs.resolve_options(scene, width=64, height=64, recursion_depth=2)
+    ours = cgfs.quantize(cgfs.render_canvas(scene, options))
+    assert compare.ssim(ours, cgfs.quantize(matched.render_matched(scene, options).canvas)) >= 0.99
+
+
+def test_physical_mode_sees_the_same_stretched_canvas(matched):
+    """Directional light alone on matte spheres: stock Mitsuba with E = pi i is the chapter's image, non-square too."""
+    from dataclasses import replace
+
+    from cgfs.reference.physical import render_physical
+    from cgfs.scene import DirectionalLight
+
+    base = cgfs.load_scene(next(p for p in SCENES if p.stem == "official-reflections-demo"))
+    scene = replace(
+        base,
+        spheres=tuple(replace(s, specular=-1.0, reflective=0.0) for s in base.spheres),
+        lights=tuple(light for light in base.lights if isinstance(light, DirectionalLight)),
+        background=(0.0, 0.0, 0.0),
+    )
+    options = cgfs.resolve_options(scene, width=72, height=48, recursion_depth=0)
+    ours = cgfs.quantize(cgfs.render_canvas(scene, options))
+    physical = render_physical(scene, options, spp=1, max_depth=2, jitter=False)
+    assert physical.pixels.shape == ours.shape
+    assert compare.ssim(ours, physical.pixels) >= 0.99

@@ -101,9 +101,9 @@ def test_fov_is_two_atan_half_viewport_over_distance():
     assert translate.field_of_view_degrees(asymmetric_scene()) == pytest.approx(math.degrees(2 * math.atan(0.5)))
 
 
-def test_non_square_pixels_are_refused():
-    with pytest.raises(cgfs.CgfsError, match="square pixels"):
-        translate.check_square_pixels(asymmetric_scene(), cgfs.RenderOptions(width=40, height=20))
+def test_pixel_aspect_is_one_for_square_pixels():
+    assert translate.pixel_aspect(asymmetric_scene(), cgfs.RenderOptions(width=40, height=40)) == 1.0
+    assert translate.pixel_aspect(asymmetric_scene(), cgfs.RenderOptions(width=40, height=20)) == 2.0
 
 
 def test_strengths_are_pi_times_the_chapter_intensity():
@@ -143,7 +143,6 @@ def test_matched_xml_loads_once_the_plugin_is_registered(mi, tmp_path):
 
     scene = asymmetric_scene()
     options = cgfs.RenderOptions(width=16, height=16, recursion_depth=0)
-    matched.register()
     path = translate.export_xml(
         translate.scene_dict(scene, options, matched.integrator_dict(scene, options)), tmp_path / "matched.xml"
     )
