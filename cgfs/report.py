@@ -302,6 +302,7 @@ def plot(path: str | Path, draw: Callable, size: tuple[float, float] = (6.4, 3.6
     global ``pyplot`` state), and the file holds no date, so the same data
     gives the same bytes.
     """
+    from matplotlib import rc_context
     from matplotlib.figure import Figure
 
     path = Path(path)
@@ -312,7 +313,8 @@ def plot(path: str | Path, draw: Callable, size: tuple[float, float] = (6.4, 3.6
     draw(fig)
     buffer = io.BytesIO()
     metadata = {"Date": None} if suffix == ".svg" else {"Software": None}
-    fig.savefig(buffer, format=suffix[1:], metadata=metadata)
+    with rc_context({"svg.hashsalt": "cgfs"}):  # the SVG's element ids, otherwise random
+        fig.savefig(buffer, format=suffix[1:], metadata=metadata)
     return write_atomically(path, buffer.getvalue())
 
 
@@ -342,6 +344,7 @@ th, td { border: 1px solid var(--line); padding: .3rem .55rem; text-align: left;
 th { background: #f5f7fa; font-weight: 600; }
 table.compact th, table.compact td { padding: .15rem .45rem; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+td .num { white-space: nowrap; }
 td.pass { background: var(--pass-bg); }
 td.fail { background: var(--fail-bg); }
 .num { font-variant-numeric: tabular-nums; }

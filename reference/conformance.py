@@ -255,13 +255,13 @@ def measure_matched(renders: Renders) -> Measurement:
         }
         figures[f"r{r}"] = Figure(
             compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
-            f"r = {r}: cgfs (left), the matched Mitsuba reference (middle), and |difference| (right; "
-            f"{HEAT_LEGEND} = the largest difference, {result.max_abs_difference} levels). "
-            f"SSIM {result.ssim:.4f}; {result.share_differing:.2%} of the pixels differ, mostly on silhouettes.",
+            f"r = {r}: SSIM {result.ssim:.4f}; {per_depth[str(r)]['differing_pixels']} pixels differ "
+            f"({result.share_differing:.3g} of all), {per_depth[str(r)]['differing_on_silhouettes']:.0%} of them on "
+            f"silhouettes; white in the heat map = {result.max_abs_difference} levels.",
         )
     value = min(entry["ssim"] for entry in per_depth.values())
-    return Measurement(value, {"per_recursion_depth": per_depth, "figure_panels": "cgfs | matched | |difference| heat"},
-                       figures)
+    panels = f"cgfs (left), the matched reference (middle), |difference| (right; {HEAT_LEGEND} = the largest)"
+    return Measurement(value, {"per_recursion_depth": per_depth, "figure_panels": panels}, figures)
 
 
 def _shadow_edges(visibility: dict, shape) -> np.ndarray:
@@ -291,8 +291,7 @@ def _mask_agreement(queries, cgfs_visible: dict, reference, what: str) -> tuple[
         }
         figures[f"light_{j}"] = Figure(
             compare.mask_agreement_image(ours, theirs, same),
-            f"Light {j}, {what}: which primary hits see the light ({MASK_LEGEND}; black: no common hit). "
-            f"Agreement {table[str(j)]['agreement']:.4%}.",
+            f"Light {j}, {what}: agreement {100 * table[str(j)]['agreement']:.4g} %.",
         )
     return table, figures
 
@@ -301,7 +300,7 @@ def measure_shadows(renders: Renders) -> Measurement:
     """Per light, the mask of primary hits that see it: cgfs against Mitsuba, at epsilon 0.001."""
     reference = renders.matched(renders.at(0))
     ours = renders.queries.light_visibility(CHAPTER_EPSILON)
-    table, figures = _mask_agreement(renders.queries, ours, reference, "cgfs at epsilon 0.001 against Mitsuba")
+    table, figures = _mask_agreement(renders.queries, ours, reference, "epsilon 0.001")
     value = min((entry["agreement"] for entry in table.values()), default=1.0)
     return Measurement(value, {"per_light": table, "figure_colours": MASK_LEGEND}, figures)
 
@@ -315,7 +314,7 @@ def measure_shadow_acne(renders: Renders) -> Measurement:
     details, figures, shares, images = {}, {}, [], {}
     for interval in (Interval.CLOSED, Interval.OPEN):
         ours = renders.queries.light_visibility(0.0, interval)
-        table, masks = _mask_agreement(renders.queries, ours, reference, f"cgfs at t_min = 0, {interval.value} interval")
+        table, masks = _mask_agreement(renders.queries, ours, reference, f"t_min = 0, {interval.value} interval")
         worst = max((1.0 - entry["agreement"] for entry in table.values()), default=0.0)
         shares.append(worst)
         images[interval.value] = renders.cgfs(renders.at(0, shadow_epsilon=0.0, interval=interval))
@@ -323,10 +322,12 @@ def measure_shadow_acne(renders: Renders) -> Measurement:
         figures.update({f"{interval.value}_{name}": figure for name, figure in masks.items()})
     differ = np.any(images["open"] != images["closed"], axis=2)
     details["image_pixels_differing_open_vs_closed"] = float(differ.mean())
+    details["figure_colours"] = MASK_LEGEND
     figures["renders_closed_open"] = Figure(
         compare.panels([images["closed"], images["open"], compare.mask_image(differ)]),
-        "cgfs at t_min = 0: the closed interval t_min <= t (left), the open one t_min < t (middle), and in white "
-        f"the pixels where they differ ({differ.mean():.1%}). The speckle is acne: points that shadow themselves.",
+        "cgfs rendered at t_min = 0: the closed interval t_min <= t (left), the open one t_min < t (middle), and in "
+        f"white the pixels where they differ ({100 * differ.mean():.3g} %). The speckle is acne: points that shadow "
+        "themselves.",
     )
     return Measurement(min(shares), details, figures)
 
@@ -362,7 +363,7 @@ def measure_epsilon_sweep(renders: Renders) -> Measurement:
         panel[false_shadow] = (255, 0, 0)
         panel[false_light] = (0, 255, 255)
         figures[f"eps{i}"] = Figure(
-            panel, f"epsilon = {eps:g}: acne {row['false_shadow']:.2%}, lost shadows {row['false_light']:.2%} of the hit pixels."
+            panel, f"epsilon = {eps:g}: acne {100 * row['false_shadow']:.3g} %, lost shadows {100 * row['false_light']:.3g} %."
         )
     at_chapter = next(row for row in rows if row["epsilon"] == CHAPTER_EPSILON)
     details = {
@@ -400,8 +401,8 @@ def measure_reflections(renders: Renders) -> Measurement:
         convergence.append(row)
         figures[f"change_r{r}_r{r + 1}"] = Figure(
             compare.difference_heatmap(a, b, full_scale=CHANGE_HEAT_FULL_SCALE),
-            f"What r = {r + 1} changes over r = {r}: {HEAT_LEGEND} = {CHANGE_HEAT_FULL_SCALE} levels or more. "
-            f"{row['share_pixels_changed']:.1%} of the pixels change, by at most {row['max_abs_difference']} levels.",
+            f"r = {r} to {r + 1}: {100 * row['share_pixels_changed']:.3g} % of the pixels change, by at most "
+            f"{row['max_abs_difference']} levels.",
         )
     beyond_three = [row for row in convergence if row["from"] >= 3]
     details = {
@@ -410,6 +411,8 @@ def measure_reflections(renders: Renders) -> Measurement:
         "beyond_r3_max_abs_difference": max((row["max_abs_difference"] for row in beyond_three), default=0),
         "beyond_r3_mean_abs_difference": max((row["mean_abs_difference"] for row in beyond_three), default=0.0),
         "heatmap_full_scale": CHANGE_HEAT_FULL_SCALE,
+        "figure_panels": f"cgfs at each r, then what each further level changes ({HEAT_LEGEND} = "
+        f"{CHANGE_HEAT_FULL_SCALE} levels or more)",
     }
     return Measurement(min(ssims.values()), details, figures)
 
@@ -444,7 +447,7 @@ def measure_geometry(renders: Renders) -> Measurement:
         image,
         "Primary hits, cgfs against Mitsuba: red where the sphere differs, yellow where the depth differs by more "
         f"than {DEPTH_RELATIVE_TOLERANCE:g} (relative), dark blue the silhouettes where both agree. "
-        f"{1 - depth_ok.mean():.3%} of the pixels differ, {on_silhouettes:.0%} of those on silhouettes.",
+        f"Pixels that differ: {int(disagree.sum())}, {on_silhouettes:.0%} of them on silhouettes.",
     )
     return Measurement(float(depth_ok.mean()), details, {"differences": figure},
                        {"differences_only_on_silhouettes": on_silhouettes == 1.0})

@@ -88,13 +88,13 @@ class _Builder:
             return html.figure(source, entry.get("caption", ""), embed=True, width=width)
         return html.figure(relative, entry.get("caption", ""), width=width)
 
-    def _figures(self, feature: dict) -> dict:
+    def _figures(self, name: str, feature: dict) -> dict:
         """The feature's figures by stem (``geometry_differences.png`` -> ``differences``)."""
         entries = feature.get("figures") or [{"path": p, "caption": ""} for p in feature.get("images", [])]
         found = {}
         for entry in entries:
             stem = Path(entry["path"]).stem
-            found[stem.split("_", 1)[1] if "_" in stem else stem] = entry
+            found[stem[len(name) + 1:] if stem.startswith(name + "_") else stem] = entry
         return found
 
     def _plot(self, name: str, draw, caption: str):
@@ -129,7 +129,7 @@ class _Builder:
                 if result is None:
                     row.append("\u2013")
                     continue
-                row.append(html.Cell(html.Markup(f"{_badge(result)} {_value_against_threshold(result)}"),
+                row.append(html.Cell(html.Markup(f"{_badge(result)}<br>{_value_against_threshold(result)}"),
                                      passed=result["pass"] if result.get("applicable", True) else None))
             rows.append(row)
         header = ["scene"] + [FEATURE_TITLES.get(f, (f,))[0] for f in features]
@@ -140,7 +140,7 @@ class _Builder:
         nav = html.Markup(
             "<nav><ul>"
             + "".join(f'<li><a href="#{html.escape(_anchor(n))}">{html.escape(n)}</a> '
-                      f"({html.escape(e.get('file', ''))})</li>" for n, e in scenes.items())
+                      f"({html.escape(Path(e.get('file', '')).name)})</li>" for n, e in scenes.items())
             + "</ul></nav>"
         )
         return html.section("Summary", [html.table(header, rows), explain, nav])
@@ -170,7 +170,7 @@ class _Builder:
                 f"{html.escape(k.replace('_', ' '))} {html.status(bool(v), 'yes' if v else 'no')}"
                 for k, v in result["requires"].items()))))
         details = result.get("details", {})
-        figures = self._figures(result)
+        figures = self._figures(feature, result)
         body = getattr(self, f"_{feature}", None)
         parts += body(scene, details, figures) if body else self._gallery(figures.values())
         heading = html.Markup(f"{html.escape(title)} {html.status(result['pass'])}")
@@ -191,10 +191,12 @@ class _Builder:
         ]
         header = ["r", "SSIM", "max |\u0394| (levels)", "mean |\u0394|", "pixels differing",
                   "of those on silhouettes", "Mitsuba render"]
-        return [html.table(header, rows, compact=True)] + [self._figure(e) for e in figures.values()]
+        legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
+        return [html.table(header, rows, compact=True), legend] + self._gallery(figures.values(), columns=2)
 
     def _shadows(self, scene, details, figures):
-        return [_light_table(details.get("per_light", {}))] + self._gallery(figures.values())
+        legend = html.note("Masks: ", details.get("figure_colours", ""), "; black: no common hit.")
+        return [_light_table(details.get("per_light", {})), legend] + self._gallery(figures.values(), columns=4)
 
     def _shadow_acne(self, scene, details, figures):
         parts = []
@@ -206,7 +208,8 @@ class _Builder:
             "The closed and open acne images differ on ",
             html.number(100 * details.get("image_pixels_differing_open_vs_closed", 0.0), "%", 3), " of the pixels."))
         renders = figures.pop("renders_closed_open", None)
-        return parts + ([self._figure(renders)] if renders else []) + self._gallery(figures.values())
+        legend = html.note("Masks: ", details.get("figure_colours", ""), "; black: no common hit.")
+        return parts + ([self._figure(renders)] if renders else []) + [legend] + self._gallery(figures.values(), columns=4)
 
     def _plots(self):
         """The two plots, every scene in each: the epsilon sweep and reflection convergence."""
@@ -220,8 +223,8 @@ class _Builder:
             parts.append(self._plot("epsilon_sweep", lambda fig: _draw_sweep(fig, sweeps), (
                 "The epsilon sweep, every scene. Left: acne, the share of hit pixels that cgfs shadows although "
                 "they see the light (points shadowing themselves). Right: lost shadows, the share cgfs lights "
-                "although something blocks the light within epsilon |L| of the point. Log axes; the leftmost "
-                "point of each line is epsilon = 0, the dotted line the chapter's 0.001."
+                "although something blocks the light within epsilon |L| of the point. Log axes: the leftmost "
+                "tick is epsilon = 0, the dotted line the chapter's 0.001, and a line stops where its share is 0."
             )))
         if convergence:
             parts.append(self._plot("reflections_convergence", lambda fig: _draw_convergence(fig, convergence), (
@@ -236,7 +239,7 @@ class _Builder:
         rows = [[html.number(row["epsilon"]), html.number(100 * row["false_shadow"], "%", 3),
                  html.number(100 * row["false_light"], "%", 3)] for row in table]
         panels = [figures[k] for k in sorted((k for k in figures if k.startswith("eps")), key=lambda k: int(k[3:]))]
-        legend = html.note("Panels, one per epsilon: ", details.get("figure_panels", ""),
+        legend = html.note("Panels: ", details.get("figure_panels", ""),
                            ". The plot of all scenes is under ", html.Markup('<a href="#plots">Across the scenes</a>.'))
         table = html.table(["shadow epsilon", "acne (false shadow)", "lost shadow (false light)"], rows, compact=True)
         return [table, legend] + self._gallery(panels, columns=4)
@@ -255,7 +258,8 @@ class _Builder:
         )
         renders = [figures[k] for k in figures if k.startswith("cgfs_r")]
         changes = [figures[k] for k in figures if k.startswith("change_")]
-        return [ssim_table, convergence] + self._gallery(renders, columns=3) + self._gallery(changes, columns=3)
+        legend = html.note("Figures: ", details.get("figure_panels", ""), ".")
+        return [ssim_table, convergence, legend] + self._gallery(renders, columns=3) + self._gallery(changes, columns=3)
 
     def _geometry(self, scene, details, figures):
         rows = [
@@ -269,7 +273,7 @@ class _Builder:
     def _physical(self, scene, details, figures):
         rows = [
             [name, study["claim"], study["metric"], html.number(study["value"]), study["expected"],
-             html.Cell(html.status(study["holds"]), passed=study["holds"])]
+             html.Cell(html.status(study["holds"], "holds" if study["holds"] else "fails"), passed=study["holds"])]
             for name, study in details.get("differences", {}).items()
         ]
         intro = html.paragraph(
@@ -277,7 +281,7 @@ class _Builder:
             f" (reported, no threshold), path tracing with max_depth {details.get('max_depth', '?')} at "
             f"{details.get('spp', '?')} samples per pixel. Ambient light: {details.get('ambient', '?')}.")
         table = html.table(["difference", "claim", "metric", "value", "expected", "holds"], rows)
-        return [intro, table] + [self._figure(e) for e in figures.values()]
+        return [intro, table] + self._gallery(figures.values(), columns=2)
 
 
 _LINE_STYLES = ("o-", "s--", "^-.", "D:", "v-", "P--")
@@ -323,6 +327,7 @@ def _draw_convergence(fig, convergence: dict) -> None:
     mean.set_ylabel("mean |\u0394| (8-bit levels)")
     share.set_ylabel("pixels changed (%)")
     for ax in (mean, share):
+        ax.set_xticks(sorted({row["to"] for rows in convergence.values() for row in rows}))
         ax.set_xlabel("recursion limit r (change from r \u2212 1)")
         ax.grid(True, alpha=0.3)
     share.legend(frameon=False, fontsize=8)

@@ -106,6 +106,38 @@ def test_conform_writes_json_and_figures(conformance, tmp_path, capsys):
     assert document["passed"] and status == 0
     assert all(feature["pass"] for feature in entry["features"].values())
     assert "all features pass" in captured.out
+    _check_report(out / "report.html", document)
+
+    # rebuilt from the JSON, beside it and elsewhere (where the figures are embedded)
+    (out / "report.html").unlink()
+    assert main(["report", str(out / "conformance.json")]) == 0
+    _check_report(out / "report.html", document)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert main(["report", str(out / "conformance.json"), "-o", str(elsewhere / "page.html")]) == 0
+    page = (elsewhere / "page.html").read_text()
+    assert "data:image/png;base64," in page
+    _check_report(elsewhere / "page.html", document, linked=False)
+
+
+def _check_report(path, document, linked=True):
+    """The page names every scene and feature, shows every figure with its caption, and loads nothing external."""
+    from cgfs import report
+
+    page = path.read_text(encoding="utf-8")
+    addresses = report.referenced_files(page)
+    for address in addresses:
+        assert not report.is_external(address), address
+        if not address.startswith(("data:", "#")):
+            assert (path.parent / address).is_file(), address
+    for name, entry in document["scenes"].items():
+        assert f'id="{name}"' in page
+        for feature in entry["features"].values():
+            for figure in feature["figures"]:
+                if linked:
+                    assert f'src="{figure["path"]}"' in page
+                assert report.escape(figure["caption"]) in page
+    assert 'src="plots/epsilon_sweep.svg"' in page and 'src="plots/reflections_convergence.svg"' in page
 
 
 def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monkeypatch):
@@ -133,6 +165,19 @@ def test_conform_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("case", ["missing", "not_json", "other_schema"])
+def test_report_bad_input_is_one_line(tmp_path, capsys, case):
+    path = tmp_path / "conformance.json"
+    if case == "not_json":
+        path.write_text("{not json")
+    elif case == "other_schema":
+        path.write_text(json.dumps({"schema": "something-else/9", "scenes": {}}))
+    assert main(["report", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("cgfs: error:") and str(path) in err
+    assert not (tmp_path / "report.html").exists()
 
 
 def test_conform_rejects_a_bad_flag(capsys):
@@ -200,3 +245,35 @@ def test_shadow_features_do_not_apply_without_shadow_rays(conformance):
         result = conformance.check(name, ambient_only, options)
         assert not result.applicable and result.passed
         assert "not_applicable" in result.details
+
+
+def test_reference_takes_the_render_flags(tmp_path, capsys):
+    """--shadow-epsilon 0.5 detaches shadows in the Mitsuba image as in cgfs's; --interval is noted."""
+    default, zero = tmp_path / "d.png", tmp_path / "z.png"
+    assert main(["reference", str(SHADOWS), "-o", str(default), "--size", "32x32", "--recursion-depth", "0"]) == 0
+    assert main(["reference", str(SHADOWS), "-o", str(zero), "--size", "32x32", "--recursion-depth", "0",
+                 "--shadow-epsilon", "0.5", "--reflection-epsilon", "0.01"]) == 0
+    assert not np.array_equal(cgfs.read_png(default), cgfs.read_png(zero))
+    from cgfs.reference import compare
+
+    scene = cgfs.load_scene(SHADOWS)
+    detached = cgfs.resolve_options(scene, width=32, height=32, recursion_depth=0, shadow_epsilon=0.5)
+    ours = cgfs.quantize(cgfs.render_canvas(scene, detached))
+    assert compare.ssim(ours, cgfs.read_png(zero)) > compare.ssim(ours, cgfs.read_png(default))
+    capsys.readouterr()
+    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "i.png"), "--size", "32x32", "--interval", "open"]) == 0
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--interval open cannot change the Mitsuba image" in err
+    with pytest.raises(SystemExit) as stop:
+        main(["reference", str(SHADOWS), "-o", str(tmp_path / "x.png"), "--shadow-epsilon", "-1"])
+    assert stop.value.code == 2 and not (tmp_path / "x.png").exists()
+
+
+def test_reference_renders_non_square_canvases(tmp_path):
+    out = tmp_path / "wide.png"
+    assert main(["reference", str(REFLECTIONS), "-o", str(out), "--size", "60x30"]) == 0
+    ours = cgfs.quantize(cgfs.render_canvas(cgfs.load_scene(REFLECTIONS), cgfs.resolve_options(
+        cgfs.load_scene(REFLECTIONS), width=60, height=30)))
+    from cgfs.reference import compare
+
+    assert compare.ssim(ours, cgfs.read_png(out)) >= 0.99
