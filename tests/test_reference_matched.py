@@ -134,3 +134,39 @@ def test_physical_mode_sees_the_same_stretched_canvas(matched):
     physical = render_physical(scene, options, spp=1, max_depth=2, jitter=False)
     assert physical.pixels.shape == ours.shape
     assert compare.ssim(ours, physical.pixels) >= 0.99
+
+
+SCALAR_CHECK = """
+import sys
+import numpy as np
+import cgfs
+from cgfs.reference import compare, variants
+
+variants.activate()  # the best variant here (scalar_rgb when the child is told so)
+scene = cgfs.load_scene(sys.argv[1])
+options = cgfs.resolve_options(scene, width=30, height=20, recursion_depth=3)
+ours = cgfs.quantize(cgfs.render_canvas(scene, options))
+if sys.argv[2] == "switch":  # the plugin modules follow a change of variant
+    variants.activate(variants.VariantChoice("scalar_rgb", None, None))
+from cgfs.reference import matched
+import mitsuba as mi
+assert mi.variant() == "scalar_rgb" and not matched.ChapterIntegrator.__init__.__globals__["dr"].is_jit_v(mi.Float)
+render = matched.render_matched(scene, options)
+print(compare.ssim(ours, render.pixels), (render.sphere_index >= 0).mean())
+"""
+
+
+@pytest.mark.parametrize("how", ["fresh", "switch"])
+def test_the_scalar_path_matches_too(how):
+    """The one-ray-at-a-time path of the scalar variants, in a child (set from the start, or switched to)."""
+    import os
+    import subprocess
+    import sys
+
+    path = next(p for p in SCENES if p.stem == "official-reflections-demo")
+    env = dict(os.environ, CGFS_MITSUBA_VARIANT="scalar_rgb") if how == "fresh" else dict(os.environ)
+    done = subprocess.run([sys.executable, "-c", SCALAR_CHECK, str(path), how], capture_output=True, text=True, env=env,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    ssim, hit_share = map(float, done.stdout.split())
+    assert ssim >= 0.99 and hit_share > 0.5
