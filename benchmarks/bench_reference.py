@@ -1,17 +1,24 @@
 """Benchmarks of the Mitsuba cross-check; prints its figures.
 
-    python benchmarks/bench_reference.py [--repeat N] [--skip-conform]
+    python benchmarks/bench_reference.py [--repeat N] [--skip-conform] [--skip-cold]
 
 1. The matched mode at 600 x 600, r = 3, once Mitsuba is warm: the scene is
    loaded and rendered once (JIT compilation, kernel cache), then the render
    alone is timed ``--repeat`` times.  Target: under 1 s on llvm_ad_rgb.
-2. The whole ``cgfs conform`` over the shipped scenes (a fresh process, so
-   Mitsuba's start-up and variant probe count).  Target: under 60 s.
+2. The whole ``cgfs conform`` over the four shipped scenes at its default
+   200 x 200, as a user runs it: a fresh process, so Python's and Mitsuba's
+   start-up, the variant probe and writing the report all count.  Twice:
+   with Dr.Jit's on-disk kernel cache as it is after one run (``warm``, what
+   every run after the first sees), and with an empty one (``cold``, the
+   first run after installing or changing the integrator), each with the
+   process's peak resident memory.  Target: at most 12 s warm.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import statistics
 import subprocess
 import sys
@@ -21,6 +28,15 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"
+
+# The child: ``cgfs conform --out DIR``, then its own peak memory on stderr.
+_CONFORM_CHILD = """
+import resource, sys
+from cgfs.cli import main
+status = main(["conform", "--out", sys.argv[1]])
+print("peak_kib", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)
+sys.exit(status)
+"""
 
 
 def bench_matched(repeat: int) -> dict:
@@ -50,30 +66,50 @@ def bench_matched(repeat: int) -> dict:
     }
 
 
-def bench_conform() -> dict:
+def bench_conform(kernel_cache_home: str | None = None) -> dict:
+    """One ``cgfs conform`` in a fresh process; ``kernel_cache_home`` gives Dr.Jit an empty cache there."""
+    env = dict(os.environ)
+    if kernel_cache_home is not None:
+        # Dr.Jit keeps compiled kernels in $HOME/.drjit; matplotlib keeps its font cache where it was.
+        env.setdefault("MPLCONFIGDIR", str(Path.home() / ".config" / "matplotlib"))
+        env["HOME"] = kernel_cache_home
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        done = subprocess.run(
-            [sys.executable, "-m", "cgfs", "conform", "--out", out], cwd=ROOT, capture_output=True, text=True
-        )
+        done = subprocess.run([sys.executable, "-c", _CONFORM_CHILD, out], cwd=ROOT, capture_output=True, text=True,
+                              env=env)
         seconds = time.perf_counter() - start
-    return {"exit_status": done.returncode, "seconds": seconds, "summary": done.stdout.strip() or done.stderr.strip()}
+    peak = re.search(r"peak_kib (\d+)", done.stderr)
+    return {
+        "exit_status": done.returncode,
+        "seconds": seconds,
+        "peak_mib": int(peak.group(1)) / 1024 if peak else float("nan"),
+        "summary": done.stdout.strip().splitlines()[-1] if done.stdout.strip() else done.stderr.strip()[-300:],
+    }
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--skip-conform", action="store_true")
+    parser.add_argument("--skip-cold", action="store_true", help="do not time a run with an empty kernel cache")
     args = parser.parse_args()
     matched = bench_matched(args.repeat)
     print(f"matched 600x600 r=3 on {matched['variant']}:")
     print(f"  load {matched['load_s']:.3f} s, first render (compiles) {matched['first_render_s']:.3f} s")
     print(f"  warm render: median {matched['warm_median_s']:.3f} s, best {matched['warm_min_s']:.3f} s (target < 1 s)")
     print(f"  for scale, cgfs fast backend: {matched['cgfs_fast_s']:.3f} s")
-    if not args.skip_conform:
-        conform = bench_conform()
-        print(f"cgfs conform over the shipped scenes: {conform['seconds']:.1f} s (target < 60 s), exit {conform['exit_status']}")
-        print(f"  {conform['summary']}")
+    if args.skip_conform:
+        return 0
+    runs = []
+    if not args.skip_cold:
+        with tempfile.TemporaryDirectory() as home:
+            runs.append(("cold (empty kernel cache)", bench_conform(kernel_cache_home=home)))
+    bench_conform()  # fills the kernel cache if it was empty
+    runs.append(("warm (kernel cache filled)", bench_conform()))
+    print("cgfs conform, the four shipped scenes at 200x200, whole process:")
+    for name, run in runs:
+        print(f"  {name}: {run['seconds']:.1f} s, peak memory {run['peak_mib']:.0f} MiB, exit {run['exit_status']}")
+    print(f"  (target: warm at most 12 s) {runs[-1][1]['summary']}")
     return 0
 
 

@@ -359,7 +359,7 @@ img.pixelated { image-rendering: pixelated; }
 figcaption { color: var(--muted); font-size: .86rem; margin-top: .3rem; max-width: 90ch; }
 .gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(210px, 1fr)); gap: 0 16px; }
 .gallery figure img { width: 100%; }
-header .meta { color: var(--muted); font-size: .9rem; }
+header .meta { color: var(--muted); font-size: .9rem; max-width: none; }
 @media print { main { max-width: none; } h2 { break-before: auto; } figure, table { break-inside: avoid; } }
 """
 
@@ -407,5 +407,5 @@ def is_external(address: str) -> bool:
     """Whether ``address`` (from :func:`referenced_files`) would load something from outside the page's folder."""
     if address.startswith("#") or address.startswith("data:"):
         return False
-    return bool(re.match(r"^[a-zA-Z][a-zA-Z0-9+.-]*:", address)) or address.startswith("//") or address.startswith("/") \
-        or ".." in Path(address).parts
+    has_scheme = re.match(r"^[a-zA-Z][a-zA-Z0-9+.-]*:", address) is not None
+    return has_scheme or address.startswith("/") or ".." in Path(address).parts

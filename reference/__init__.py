@@ -6,8 +6,13 @@ dict and XML), :mod:`~cgfs.reference.matched` (the chapter's model as a
 Mitsuba integrator), :mod:`~cgfs.reference.physical` (stock plugins and the
 differences), :mod:`~cgfs.reference.float32` (the single-precision study),
 :mod:`~cgfs.reference.chapter_queries` (cgfs's per-pixel decisions),
-:mod:`~cgfs.reference.compare` (SSIM, heatmaps), :mod:`~cgfs.reference.conformance`
-(per-feature checks) and :mod:`~cgfs.reference.cli` (the subcommands).
+:mod:`~cgfs.reference.pixels` (primary rays through the canvas, square pixels or
+not), :mod:`~cgfs.reference.compare` (SSIM, heatmaps),
+:mod:`~cgfs.reference.conformance` (per-feature checks),
+:mod:`~cgfs.reference.report` (the conformance report page) and
+:mod:`~cgfs.reference.cli` (the subcommands).
 
-Importing this package loads neither Mitsuba nor Dr.Jit.
+Importing this package loads neither Mitsuba nor Dr.Jit.  The modules that
+define Mitsuba plugins (``matched``, ``pixels``) register them when imported
+and so need a variant first (:func:`cgfs.reference.variants.activate`).
 """
