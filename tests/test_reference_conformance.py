@@ -8,9 +8,9 @@ import pytest
 
 import cgfs
 from cgfs.cli import main
-from cgfs.reference import chapter_queries
 
-SCENES = sorted((Path(__file__).resolve().parent.parent / "chapters/04-shadows-and-reflections/scenes").glob("*.toml"))
+from .paths import SHIPPED_SCENES as SCENES
+
 SHADOWS = next(p for p in SCENES if p.stem == "official-shadows-demo")
 REFLECTIONS = next(p for p in SCENES if p.stem == "official-reflections-demo")
 SIZE = 80
@@ -34,7 +34,7 @@ def _setup(path, **overrides):
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
 def test_shadow_masks_agree_with_mitsuba_visibility(conformance, path):
     scene, options = _setup(path)
-    result = conformance.check_shadows(scene, options)
+    result = conformance.check("shadows", scene, options)
     assert result.passed, result.details
     assert result.value >= 0.999
     assert set(result.details["per_light"]) == {"1", "2"}
@@ -42,7 +42,7 @@ def test_shadow_masks_agree_with_mitsuba_visibility(conformance, path):
 
 def test_acne_is_detected_at_t_min_zero_for_both_conventions(conformance):
     scene, options = _setup(SHADOWS)
-    result = conformance.check_shadow_acne(scene, options)
+    result = conformance.check("shadow_acne", scene, options)
     assert result.passed
     for convention in ("closed", "open"):
         assert result.details[convention]["max_disagreement"] >= 0.01
@@ -51,20 +51,9 @@ def test_acne_is_detected_at_t_min_zero_for_both_conventions(conformance):
     assert result.details["image_pixels_differing_open_vs_closed"] > 0.01
 
 
-def test_acne_masks_really_differ_from_the_epsilon_masks():
-    """The cgfs side alone: at t_min = 0 the ground shadows itself, at 0.001 it does not."""
-    scene, options = _setup(SHADOWS)
-    queries = chapter_queries.ChapterQueries(scene, options)
-    ids, _ = queries.primary_hits()
-    acne = queries.light_visibility(0.0)
-    clean = queries.light_visibility(0.001)
-    lost = np.mean(clean[2][ids == 3] & ~acne[2][ids == 3])
-    assert lost > 0.05
-
-
 def test_epsilon_sweep_shows_both_failure_modes(conformance):
     scene, options = _setup(SHADOWS)
-    result = conformance.check_epsilon_sweep(scene, options)
+    result = conformance.check("epsilon_sweep", scene, options)
     table = {row["epsilon"]: row for row in result.details["table"]}
     assert table[0.0]["false_shadow"] > 0.01
     assert table[0.5]["false_light"] > table[0.001]["false_light"]
@@ -74,7 +63,7 @@ def test_epsilon_sweep_shows_both_failure_modes(conformance):
 
 def test_reflections_converge_and_match(conformance):
     scene, options = _setup(REFLECTIONS)
-    result = conformance.check_reflections(scene, options)
+    result = conformance.check("reflections", scene, options)
     assert result.passed, result.details["ssim_per_recursion_depth"]
     changes = [row["mean_abs_difference"] for row in result.details["convergence"]]
     assert len(changes) == 5
@@ -84,14 +73,14 @@ def test_reflections_converge_and_match(conformance):
 
 def test_geometry_ids_and_depths_agree_off_silhouettes(conformance):
     scene, options = _setup(REFLECTIONS)
-    result = conformance.check_geometry(scene, options)
+    result = conformance.check("geometry", scene, options)
     assert result.passed, result.details
     assert result.details["max_relative_depth_error"] < 1e-3
 
 
 def test_physical_differences_are_each_demonstrated(conformance):
     scene, options = _setup(REFLECTIONS, recursion_depth=1)
-    result = conformance.check_physical(scene, options, spp=16)
+    result = conformance.check("physical", scene, options, spp=16)
     studies = result.details["differences"]
     assert set(studies) == {"falloff", "one_over_pi", "phong_lobe", "ambient_occlusion", "indirect_light"}
     assert all(study["holds"] for study in studies.values()), studies
@@ -104,7 +93,7 @@ def test_physical_differences_are_each_demonstrated(conformance):
 
 def test_conform_writes_json_and_figures(conformance, tmp_path, capsys):
     out = tmp_path / "results"
-    status = main(["conform", str(SHADOWS), "--out", str(out), "--size", "48x48"])
+    status = main(["conform", str(SHADOWS), "--out", str(out), "--size", "64x64"])
     captured = capsys.readouterr()
     document = json.loads((out / "conformance.json").read_text())
     assert document["schema"] == "cgfs-conformance/1"
@@ -117,10 +106,45 @@ def test_conform_writes_json_and_figures(conformance, tmp_path, capsys):
     assert document["passed"] and status == 0
     assert all(feature["pass"] for feature in entry["features"].values())
     assert "all features pass" in captured.out
+    _check_report(out / "report.html", document)
+
+    # rebuilt from the JSON, beside it and elsewhere (where the figures are embedded)
+    (out / "report.html").unlink()
+    assert main(["report", str(out / "conformance.json")]) == 0
+    _check_report(out / "report.html", document)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert main(["report", str(out / "conformance.json"), "-o", str(elsewhere / "page.html")]) == 0
+    page = (elsewhere / "page.html").read_text()
+    assert "data:image/png;base64," in page
+    _check_report(elsewhere / "page.html", document, linked=False)
+
+
+def _check_report(path, document, linked=True):
+    """The page names every scene and feature, shows every figure with its caption, and loads nothing external."""
+    from cgfs import report
+
+    page = path.read_text(encoding="utf-8")
+    addresses = report.referenced_files(page)
+    for address in addresses:
+        assert not report.is_external(address), address
+        if not address.startswith(("data:", "#")):
+            assert (path.parent / address).is_file(), address
+    for name, entry in document["scenes"].items():
+        assert f'id="{name}"' in page
+        for feature in entry["features"].values():
+            for figure in feature["figures"]:
+                if linked:
+                    assert f'src="{figure["path"]}"' in page
+                assert report.escape(figure["caption"]) in page
+    assert 'src="plots/epsilon_sweep.svg"' in page and 'src="plots/reflections_convergence.svg"' in page
 
 
 def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monkeypatch):
-    monkeypatch.setattr(conformance, "MATCHED_SSIM_MIN", 1.01)  # no image can reach it
+    from dataclasses import replace
+
+    impossible = replace(conformance.FEATURES["matched"], threshold=1.01)  # no image can reach it
+    monkeypatch.setitem(conformance.FEATURES, "matched", impossible)
     status = main(["conform", str(SHADOWS), "--out", str(tmp_path / "r"), "--size", "32x32"])
     assert status == 1
 
@@ -131,7 +155,6 @@ def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monke
         (["conform", "missing.toml", "--out", "{tmp}/o"], "no such scene file"),
         (["conform", "{bad_scene}", "--out", "{tmp}/o"], "not valid TOML"),
         (["conform", str(SHADOWS), "--out", "{tmp}/no/such/o"], "does not exist"),
-        (["conform", str(SHADOWS), "--out", "{tmp}/o", "--size", "40x20"], "square pixels"),
     ],
 )
 def test_conform_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv, message):
@@ -142,6 +165,19 @@ def test_conform_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("case", ["missing", "not_json", "other_schema"])
+def test_report_bad_input_is_one_line(tmp_path, capsys, case):
+    path = tmp_path / "conformance.json"
+    if case == "not_json":
+        path.write_text("{not json")
+    elif case == "other_schema":
+        path.write_text(json.dumps({"schema": "something-else/9", "scenes": {}}))
+    assert main(["report", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("cgfs: error:") and str(path) in err
+    assert not (tmp_path / "report.html").exists()
 
 
 def test_conform_rejects_a_bad_flag(capsys):
@@ -205,7 +241,39 @@ def test_shadow_features_do_not_apply_without_shadow_rays(conformance):
 
     scene, options = _setup(SHADOWS)
     ambient_only = replace(scene, lights=(AmbientLight(0.5),))
-    for check in (conformance.check_shadows, conformance.check_shadow_acne, conformance.check_epsilon_sweep):
-        result = check(ambient_only, options)
+    for name in ("shadows", "shadow_acne", "epsilon_sweep"):
+        result = conformance.check(name, ambient_only, options)
         assert not result.applicable and result.passed
         assert "not_applicable" in result.details
+
+
+def test_reference_takes_the_render_flags(tmp_path, capsys):
+    """--shadow-epsilon 0.5 detaches shadows in the Mitsuba image as in cgfs's; --interval is noted."""
+    default, zero = tmp_path / "d.png", tmp_path / "z.png"
+    assert main(["reference", str(SHADOWS), "-o", str(default), "--size", "32x32", "--recursion-depth", "0"]) == 0
+    assert main(["reference", str(SHADOWS), "-o", str(zero), "--size", "32x32", "--recursion-depth", "0",
+                 "--shadow-epsilon", "0.5", "--reflection-epsilon", "0.01"]) == 0
+    assert not np.array_equal(cgfs.read_png(default), cgfs.read_png(zero))
+    from cgfs.reference import compare
+
+    scene = cgfs.load_scene(SHADOWS)
+    detached = cgfs.resolve_options(scene, width=32, height=32, recursion_depth=0, shadow_epsilon=0.5)
+    ours = cgfs.quantize(cgfs.render_canvas(scene, detached))
+    assert compare.ssim(ours, cgfs.read_png(zero)) > compare.ssim(ours, cgfs.read_png(default))
+    capsys.readouterr()
+    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "i.png"), "--size", "32x32", "--interval", "open"]) == 0
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--interval open cannot change the Mitsuba image" in err
+    with pytest.raises(SystemExit) as stop:
+        main(["reference", str(SHADOWS), "-o", str(tmp_path / "x.png"), "--shadow-epsilon", "-1"])
+    assert stop.value.code == 2 and not (tmp_path / "x.png").exists()
+
+
+def test_reference_renders_non_square_canvases(tmp_path):
+    out = tmp_path / "wide.png"
+    assert main(["reference", str(REFLECTIONS), "-o", str(out), "--size", "60x30"]) == 0
+    ours = cgfs.quantize(cgfs.render_canvas(cgfs.load_scene(REFLECTIONS), cgfs.resolve_options(
+        cgfs.load_scene(REFLECTIONS), width=60, height=30)))
+    from cgfs.reference import compare
+
+    assert compare.ssim(ours, cgfs.read_png(out)) >= 0.99
