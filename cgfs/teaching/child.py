@@ -29,6 +29,10 @@ from .submission import SOURCE_NAME, SubmissionError, bind_source
 from .tasks import AnswerError, encode, evaluate
 
 
+#: Tasks of one function that may run out of time before the rest of its tasks are skipped.
+MAX_TIMEOUTS = 2
+
+
 class TaskTimeout(BaseException):
     """Raised in the student's code when a task runs past its time."""
 
@@ -52,11 +56,18 @@ def main() -> int:
             for task in tasks:
                 write({"id": task.id, "ok": False, "status": "error", "error": f"the file does not load: {text}"})
             continue
+        timeouts = 0
         own = {name: listings.namespace[name] for name in listings.defined}
         write({"id": f"loaded:{target}", "defined": list(listings.defined), "problems": dict(listings.problems),
                "reuse": runtime_reuse(own)})
         for task in tasks:
-            write(_run(listings, task, request["task_seconds"]))
+            if timeouts >= MAX_TIMEOUTS:
+                write({"id": task.id, "ok": False, "status": "timeout",
+                       "error": f"not run: {MAX_TIMEOUTS} earlier checks of this function ran out of time"})
+                continue
+            answer = _run(listings, task, request["task_seconds"])
+            timeouts += answer.get("status") == "timeout"
+            write(answer)
     return 0
 
 

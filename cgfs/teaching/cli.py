@@ -25,6 +25,15 @@ examples:
   cgfs check chapter4.py --exercise 4.3 --out images/
   cgfs check chapter4.py --exercise compute_lighting --json"""
 
+GRADE_EPILOG = """\
+Exit status 0: every submission got a row (whatever its score); 1: the batch could
+not finish; 2: bad input. Run it again with the same --out to resume: what is already
+graded and unchanged is kept.
+
+examples:
+  cgfs grade submissions/ --out grades/
+  cgfs grade lms-export/ --out grades/ --exercise 4.3 --jobs 2 --timeout 30"""
+
 TRACE_EPILOG = """\
 X is the column and Y the row of the PNG, counted from 0 at the top left.
 
@@ -82,10 +91,48 @@ def register(commands) -> None:
     p.add_argument("--svg", metavar="OUT.svg", type=Path, help="draw the ray tree (from the camera and from above)")
     p.set_defaults(func=run_trace)
 
+    p = commands.add_parser("grade", help="grade a batch of submissions into a gradebook",
+                            description="Grade submissions (each .py file, or each .py file, folder and .zip inside a "
+                                        "folder) into DIR: grades.csv, a Gradescope results.json and feedback.html per "
+                                        "submission, and summary.html.", epilog=GRADE_EPILOG,
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("submissions", metavar="SUBMISSION", type=Path, nargs="+",
+                   help="a .py file, a .zip, or a folder of submissions")
+    p.add_argument("--out", metavar="DIR", type=Path, required=True, help="where the gradebook goes (resumable)")
+    p.add_argument("--exercise", metavar="ID", action="append", default=[], help="grade only this exercise; repeatable")
+    p.add_argument("--jobs", metavar="N", type=parse_count(1), default=2, help="submissions graded at once (default 2)")
+    p.add_argument("--timeout", metavar="S", type=_seconds, default=60.0,
+                   help="wall-clock seconds one submission may take in all (default 60)")
+    p.add_argument("--memory", metavar="MB", type=parse_count(64), default=768,
+                   help="memory limit of a submission's process, MB (default 768, Gradescope's)")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=run_grade)
+
+    p = commands.add_parser("autograder", help="build a Gradescope autograder",
+                            description="Build a Gradescope autograder zip that grades with cgfs.")
+    actions = p.add_subparsers(title="actions", metavar="ACTION", parser_class=type(p))
+    q = actions.add_parser("build", help="write the autograder zip",
+                           description="Write OUT.zip: setup.sh installs cgfs from a wheel inside it; run_autograder "
+                                       "grades /autograder/submission into /autograder/results/results.json.")
+    q.add_argument("output", metavar="OUT.zip", type=Path)
+    q.add_argument("--exercise", metavar="ID", action="append", default=[], help="grade only this exercise; repeatable")
+    q.set_defaults(func=run_autograder_build)
+    p.set_defaults(func=lambda args: _missing_action(p))
+
 
 def _missing_action(parser) -> int:
     parser.print_help(sys.stderr)
     return 2
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
+    if not 1 <= value <= 3600:
+        raise argparse.ArgumentTypeError(f"must be from 1 to 3600 seconds, got {text!r}")
+    return value
 
 
 def _parse_pixel(text: str) -> tuple[int, int]:
@@ -203,4 +250,57 @@ def run_trace(args) -> int:
             print(f"first divergence in {d['path']}: {d['message']}")
     if svg is not None:
         print(f"wrote {svg}")
+    return 0
+
+
+# ---- grade ----
+
+
+def run_grade(args) -> int:
+    from ..progress import ProgressBar
+    from .checks import Checker
+    from .grade import check_out_folder, grade_batch
+    from .material import load_chapter
+    from .sandbox import Limits
+    from .submissions import discover
+
+    out = check_out_folder(args.out)
+    submissions = discover(args.submissions)
+    if not submissions:
+        raise CgfsError("no submissions found (.py files, folders or .zip files)")
+    chapter = load_chapter()
+    exercises = chapter.select(args.exercise)
+    limits = Limits(timeout_s=args.timeout, memory_mb=args.memory)
+    checker = Checker(chapter, limits)
+    bar = None if args.quiet else ProgressBar(f"grading {len(submissions)} submissions")
+    try:
+        result = grade_batch(submissions, out, exercises, checker=checker, jobs=args.jobs, progress=bar)
+    except CgfsError:
+        raise
+    except Exception as exc:  # the batch itself failed: what is graded so far is kept
+        print(f"cgfs: the batch could not finish ({exc.__class__.__name__}: {exc}); graded submissions are kept "
+              f"in {out}/ and a new run resumes there", file=sys.stderr)
+        return 1
+    finally:
+        if bar is not None:
+            bar.close()
+    if not args.quiet:
+        counts = {}
+        for r in result.records:
+            counts[r.status] = counts.get(r.status, 0) + 1
+        print(f"wrote {out / 'grades.csv'} ({len(result.records)} submissions: "
+              + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+              + f"; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
+              f"{result.sandbox or 'none'}) and {out / 'summary.html'}")
+    return 0
+
+
+def run_autograder_build(args) -> int:
+    from .autograder import build_autograder
+    from .material import load_chapter
+
+    chapter = load_chapter()
+    exercises = chapter.select(args.exercise)
+    path = build_autograder(args.output, [e.id for e in exercises] if args.exercise else [])
+    print(f"wrote {path}: upload it as the autograder of a Gradescope programming assignment")
     return 0

@@ -24,7 +24,9 @@ from .tasks import Answer, AnswerError, Task, decode
 #: Seconds one task may take inside the child (its own timer).
 TASK_SECONDS = 5.0
 #: Fresh children started after one died, per submission.
-MAX_RESTARTS = 4
+MAX_RESTARTS = 12
+#: Deaths of the child while running one function's tasks after which the rest of them are not run.
+MAX_DEATHS_PER_FUNCTION = 2
 #: Largest reply read from a child, in bytes.
 MAX_REPLY_BYTES = 64_000_000
 
@@ -63,7 +65,9 @@ def run_tasks(
     result = RunResult(answers={})
     deadline = time.monotonic() + limits.timeout_s
     pending = list(order)
-    for _attempt in range(MAX_RESTARTS + 1):
+    deaths: dict = {}
+    exhausted = "not run: the submission's time ran out"
+    for attempt in range(MAX_RESTARTS + 1):
         remaining = deadline - time.monotonic()
         if not pending or remaining <= 0.5:
             break
@@ -82,17 +86,26 @@ def run_tasks(
         result.status = _worse(result.status, status)
         first = by_id[pending[0]]
         message = _death_message(outcome, status)
+        deaths[first.target] = deaths.get(first.target, 0) + 1
+        same_target = [i for i in pending if by_id[i].target == first.target]
         if first.target not in loaded:
-            doomed = [i for i in pending if by_id[i].target == first.target]
-            message = f"the file {message} while it was being loaded"
+            doomed, message = same_target, f"the file {message} while it was being loaded"
         else:
             doomed = [pending[0]]
         for task_id in doomed:
             result.answers[task_id] = Answer(False, error=message, status=status)
-        pending = [i for i in pending if i not in doomed]
+        if deaths[first.target] >= MAX_DEATHS_PER_FUNCTION:
+            for task_id in same_target:
+                result.answers.setdefault(task_id, Answer(
+                    False, error=f"not run: the process ended {deaths[first.target]} times in this function's "
+                                 f"checks (last: it {message})", status=status))
+        pending = [i for i in pending if i not in result.answers]
+        if attempt == MAX_RESTARTS:
+            exhausted = "not run: the submission's process ended too many times"
     for task_id in pending:
-        result.answers[task_id] = Answer(False, error="not run: the submission's time ran out", status="timeout")
-        result.status = _worse(result.status, "timeout")
+        timed_out = exhausted.endswith("time ran out")
+        result.answers[task_id] = Answer(False, error=exhausted, status="timeout" if timed_out else "crash")
+        result.status = _worse(result.status, "timeout" if timed_out else "crash")
     return result
 
 
