@@ -28,6 +28,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .canvas import row_to_canvas_y
+from .memory import rays_per_chunk
 from .options import RenderOptions
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
@@ -269,7 +271,7 @@ def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
     """
     width, height = options.width, options.height
     x = np.arange(width) - width / 2  # canvas x of each screen column
-    y = height / 2 - np.arange(height) - 1  # canvas y of each screen row (PutPixel inverted)
+    y = row_to_canvas_y(np.arange(height), height)  # canvas y of each screen row
     D = np.empty((3, height, width))
     D[0] = (x * scene.viewport_width / width)[None, :]
     D[1] = (y * scene.viewport_height / height)[:, None]
@@ -283,15 +285,16 @@ def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> 
     D = primary_directions(scene, options)
     O = _column(scene.camera_position)
     out = np.empty_like(D)
+    chunk = rays_per_chunk(len(scene.spheres), D.shape[1], CHUNK_RAYS)  # fewer rays when spheres are many
 
     def work(start: int) -> None:
-        stop = min(start + CHUNK_RAYS, D.shape[1])
+        stop = min(start + chunk, D.shape[1])
         # inf and NaN behave as in the listing (no hit, clamped later); numpy need not warn.
         # The error state is per thread, so it is set here, in the thread that computes.
         with np.errstate(all="ignore"):
             out[:, start:stop] = _trace_rays(O, D[:, start:stop], options.recursion_depth, sa, options)
 
-    starts = range(0, D.shape[1], CHUNK_RAYS)
+    starts = range(0, D.shape[1], chunk)
     workers = threads or min(len(starts), os.cpu_count() or 1)
     if workers <= 1:
         for start in starts:

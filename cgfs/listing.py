@@ -27,7 +27,7 @@ from typing import Callable
 
 import numpy as np
 
-from .canvas import new_canvas
+from .canvas import new_canvas, row_to_canvas_y
 from .options import RenderOptions
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene, Sphere
 from .vector import Vec3, add, dot, length, scale, subtract
@@ -206,7 +206,7 @@ def put_pixel(canvas: np.ndarray, x: float, y: float, color: Vec3) -> None:
     """
     height, width = canvas.shape[:2]
     column = int(width / 2 + x)
-    row = int(height / 2 - y - 1)
+    row = int(row_to_canvas_y(y, height))  # Ch/2 - y - 1
     if 0 <= column < width and 0 <= row < height:
         canvas[row, column] = color
 

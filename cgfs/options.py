@@ -8,6 +8,7 @@ flags or keyword arguments).  :func:`resolve_options` applies it.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 
 from .errors import OptionsError
@@ -18,6 +19,55 @@ from .scene import Scene
 MAX_CANVAS_SIDE = 16384
 #: Deepest reflection recursion accepted (the chapter suggests 3).
 MAX_RECURSION_DEPTH = 100
+
+
+@dataclass(frozen=True)
+class Limit:
+    """The values a numeric setting accepts: the one rule the scene file, the API and the CLI apply.
+
+    ``whole`` settings take integers only; the others take any finite real.
+    Both bounds are inclusive.  numpy scalars count as numbers; booleans do not.
+    """
+
+    low: float
+    high: float = math.inf
+    whole: bool = False
+
+    def describe(self) -> str:
+        kind = "a whole number" if self.whole else "a finite number"
+        if self.high == math.inf:
+            return f"{kind} >= {_plain(self.low)}"
+        return f"{kind} from {_plain(self.low)} to {_plain(self.high)}"
+
+    def problem(self, value) -> str | None:
+        """``None`` when ``value`` is accepted, else what is wrong: ``"must be ..., got ..."``."""
+        wanted = numbers.Integral if self.whole else numbers.Real
+        ok = isinstance(value, wanted) and not isinstance(value, bool)
+        if ok and not self.whole:
+            try:
+                ok = math.isfinite(value)
+            except OverflowError:  # an integer beyond the float range
+                ok = False
+        if ok and self.low <= value <= self.high:
+            return None
+        return f"must be {self.describe()}, got {_shown(value)}"
+
+    def convert(self, value, where: str, error=OptionsError):
+        """``value`` as ``int`` or ``float`` if accepted; else ``error("where: must be ...")``."""
+        problem = self.problem(value)
+        if problem:
+            raise error(f"{where}: {problem}")
+        return int(value) if self.whole else float(value)
+
+
+#: The accepted range of every numeric render option, by field name.
+LIMITS = {
+    "width": Limit(1, MAX_CANVAS_SIDE, whole=True),
+    "height": Limit(1, MAX_CANVAS_SIDE, whole=True),
+    "recursion_depth": Limit(0, MAX_RECURSION_DEPTH, whole=True),
+    "shadow_epsilon": Limit(0.0),
+    "reflection_epsilon": Limit(0.0),
+}
 
 
 @dataclass(frozen=True)
@@ -37,6 +87,8 @@ class RenderOptions:
     interval : Interval or str
         ``"closed"`` (the listing's ``[t_min, t_max]``) or ``"open"`` (the
         demos' strict comparisons).
+
+    Every numeric field must lie in its :data:`LIMITS` range.
     """
 
     width: int = 600
@@ -47,22 +99,8 @@ class RenderOptions:
     interval: Interval = Interval.CLOSED
 
     def __post_init__(self):
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if not _is_int(value) or not 1 <= value <= MAX_CANVAS_SIDE:
-                raise OptionsError(
-                    f"option {name}: must be a whole number from 1 to {MAX_CANVAS_SIDE}, got {value!r}"
-                )
-        depth = self.recursion_depth
-        if not _is_int(depth) or not 0 <= depth <= MAX_RECURSION_DEPTH:
-            raise OptionsError(
-                f"option recursion_depth: must be a whole number from 0 to {MAX_RECURSION_DEPTH}, got {depth!r}"
-            )
-        for name in ("shadow_epsilon", "reflection_epsilon"):
-            value = getattr(self, name)
-            if not _is_real(value) or not math.isfinite(value) or value < 0:
-                raise OptionsError(f"option {name}: must be a finite number >= 0, got {value!r}")
-            object.__setattr__(self, name, float(value))
+        for name, limit in LIMITS.items():
+            object.__setattr__(self, name, limit.convert(getattr(self, name), f"option {name}"))
         object.__setattr__(self, "interval", parse_interval(self.interval, "option interval"))
 
 
@@ -81,6 +119,8 @@ def resolve_options(scene: Scene, **overrides) -> RenderOptions:
     ``overrides`` takes any :class:`RenderOptions` field; a value of ``None``
     means "not given" and leaves the lower layer in force.
     """
+    if not isinstance(scene, Scene):
+        raise OptionsError(f"resolve_options needs a cgfs Scene, got {type(scene).__name__}")
     known = {f.name for f in fields(RenderOptions)}
     unknown = sorted(set(overrides) - known)
     if unknown:
@@ -94,9 +134,12 @@ def resolve_options(scene: Scene, **overrides) -> RenderOptions:
     return RenderOptions(**layers)
 
 
-def _is_int(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
+def _plain(x) -> str:
+    """A bound as a person writes it: 0 rather than 0.0."""
+    return str(int(x)) if float(x).is_integer() else repr(x)
 
 
-def _is_real(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+def _shown(value) -> str:
+    """A rejected value for a message, short even when it is a huge integer or a long string."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."

@@ -17,8 +17,10 @@ import numpy as np
 
 from .canvas import quantize, write_png
 from .errors import OptionsError
+from .memory import check_render_memory
 from .options import RenderOptions, resolve_options
 from .scene import Scene
+from .scenefile import check_scene
 
 #: The renderers cgfs ships: ``listing`` is the chapter transcribed,
 #: ``fast`` its vectorized twin with bit-identical 8-bit output.
@@ -31,7 +33,16 @@ def render_canvas(
     backend: str = "fast",
     progress: Callable[[int, int], None] | None = None,
 ) -> np.ndarray:
-    """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``."""
+    """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``.
+
+    The scene is checked by the scene file's rules and the memory the render
+    needs against the budget (:mod:`cgfs.memory`) before anything is allocated.
+    """
+    check_scene(scene)
+    if not isinstance(options, RenderOptions):
+        raise OptionsError(f"options must be a cgfs RenderOptions, got {type(options).__name__}")
+    if backend in BACKENDS:
+        check_render_memory(options.width, options.height, len(scene.spheres), backend)
     if backend == "listing":
         from . import listing
 
@@ -104,6 +115,7 @@ def render(
     -------
     Rendering
     """
+    check_scene(scene)
     if options is None:
         options = resolve_options(scene, **overrides)
     elif overrides:

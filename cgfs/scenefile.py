@@ -12,13 +12,17 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
+import os
+import stat
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from .errors import SceneError
 from .interval import Interval
-from .options import MAX_CANVAS_SIDE, MAX_RECURSION_DEPTH
+from .options import LIMITS
 from .scene import (
     NO_SPECULAR,
     AmbientLight,
@@ -33,7 +37,19 @@ from .scene import (
 #: Largest Phong exponent accepted: far beyond any visible difference, and
 #: small enough that pow() of a cosine rounded just above 1 cannot overflow.
 MAX_SPECULAR = 1e6
+#: Largest scene file read.  The chapter's scenes are under 2 KB; a file of
+#: thousands of spheres is still far below this.
+MAX_SCENE_BYTES = 16 * 1024 * 1024
+#: Smallest radius accepted, absolutely: its square must not underflow, or
+#: the normal ``P - C`` of a hit can come out as the zero vector.
+MIN_RADIUS = 1e-100
+#: Smallest radius accepted relative to the scene's extent (the farthest
+#: sphere surface or the camera from the origin).  float64 places a point to
+#: about 1e-16 of its magnitude; a sphere far smaller than that is hit at its
+#: centre, where the normal has no direction.
+MIN_RADIUS_SHARE = 1e-9
 
+_UTF8_BOM = b"\xef\xbb\xbf"
 _TOP_KEYS = ("background", "canvas", "viewport", "camera", "render", "sphere", "light")
 _SPHERE_KEYS = ("center", "radius", "color", "specular", "reflective")
 _LIGHT_KEYS = {
@@ -44,36 +60,79 @@ _LIGHT_KEYS = {
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Read and validate the scene file at ``path``."""
+    """Read and validate the scene file at ``path``.
+
+    Only regular files are read (not devices or FIFOs), and at most
+    :data:`MAX_SCENE_BYTES` of them.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise SceneError(f"load_scene needs a file path, got {_kind(path)}")
     path = Path(path)
+    raw = _read_scene_bytes(path)
+    return scene_from_dict(_parse_toml(raw, str(path)), source=str(path), name=path.stem)
+
+
+def loads_scene(text: str | bytes, name: str = "scene") -> Scene:
+    """Validate a scene given as TOML text (``source`` in errors is ``<string>``).
+
+    ``bytes`` are read as UTF-8.
+    """
+    if not isinstance(text, (str, bytes)):
+        raise SceneError(f"<string>: loads_scene needs TOML text (a str), got {_kind(text)}")
+    raw = text if isinstance(text, bytes) else text.encode("utf-8", "surrogatepass")
+    return scene_from_dict(_parse_toml(raw, "<string>"), source="<string>", name=name)
+
+
+def _read_scene_bytes(path: Path) -> bytes:
     try:
-        raw = path.read_bytes()
+        info = path.stat()
+        if stat.S_ISDIR(info.st_mode):
+            raise SceneError(f"{path}: is a directory, not a scene file")
+        if not stat.S_ISREG(info.st_mode):
+            raise SceneError(f"{path}: is {_file_kind(info.st_mode)}, not a scene file (a regular .toml file)")
+        if info.st_size > MAX_SCENE_BYTES:
+            raise SceneError(f"{path}: is {info.st_size:,} bytes; a scene file may have at most {MAX_SCENE_BYTES:,}")
+        with path.open("rb") as f:
+            raw = f.read(MAX_SCENE_BYTES + 1)
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
-    except IsADirectoryError:
-        raise SceneError(f"{path}: is a directory, not a scene file") from None
     except OSError as exc:
-        raise SceneError(f"{path}: cannot read: {exc.strerror}") from None
+        raise SceneError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_SCENE_BYTES:  # it grew while being read
+        raise SceneError(f"{path}: a scene file may have at most {MAX_SCENE_BYTES:,} bytes")
+    return raw
+
+
+def _parse_toml(raw: bytes, source: str) -> dict:
+    """TOML bytes (UTF-8, with or without a byte order mark) as a dict, or a one-line error."""
+    if raw.startswith(_UTF8_BOM):
+        raw = raw[len(_UTF8_BOM):]
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise SceneError(f"{path}: not a TOML scene file (not UTF-8 text)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{path}: not valid TOML: {exc}") from None
-    return scene_from_dict(data, source=str(path), name=path.stem)
-
-
-def loads_scene(text: str, name: str = "scene") -> Scene:
-    """Validate a scene given as TOML text (``source`` in errors is ``<string>``)."""
+        raise SceneError(f"{source}: not a TOML scene file (not UTF-8 text)") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"<string>: not valid TOML: {exc}") from None
-    return scene_from_dict(data, source="<string>", name=name)
+        raise SceneError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError(f"{source}: not a scene: arrays or tables nested too deeply") from None
 
 
-def scene_from_dict(data: dict[str, Any], source: str = "<dict>", name: str = "scene") -> Scene:
+def _file_kind(mode: int) -> str:
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def scene_from_dict(data: Mapping[str, Any], source: str = "<dict>", name: str = "scene") -> Scene:
     """Validate a parsed scene table and build the :class:`Scene`."""
+    if not isinstance(data, Mapping):
+        raise SceneError(f"{source}: a scene must be a table (a dict of its keys), got {_kind(data)}")
     top = _Table(data, source, None)
     top.check_keys(_TOP_KEYS)
 
@@ -82,24 +141,73 @@ def scene_from_dict(data: dict[str, Any], source: str = "<dict>", name: str = "s
     camera = top.subtable("camera", ("position",))
     render = top.subtable("render", ("recursion_depth", "shadow_epsilon", "reflection_epsilon", "interval"))
 
-    return Scene(
+    scene = Scene(
         spheres=tuple(_sphere(t) for t in top.array_of_tables("sphere")),
         lights=tuple(_light(t) for t in top.array_of_tables("light")),
         background=top.color("background", default=(255.0, 255.0, 255.0)),
-        canvas_width=canvas.integer("width", 1, MAX_CANVAS_SIDE, default=600),
-        canvas_height=canvas.integer("height", 1, MAX_CANVAS_SIDE, default=600),
+        canvas_width=canvas.option("width", "width", default=600),
+        canvas_height=canvas.option("height", "height", default=600),
         viewport_width=viewport.positive("width", default=1.0),
         viewport_height=viewport.positive("height", default=1.0),
         projection_distance=viewport.positive("distance", default=1.0),
         camera_position=camera.vector("position", default=(0.0, 0.0, 0.0)),
         render=RenderDefaults(
-            recursion_depth=render.integer("recursion_depth", 0, MAX_RECURSION_DEPTH, default=None),
-            shadow_epsilon=render.non_negative("shadow_epsilon", default=None),
-            reflection_epsilon=render.non_negative("reflection_epsilon", default=None),
+            recursion_depth=render.option("recursion_depth", "recursion_depth", default=None),
+            shadow_epsilon=render.option("shadow_epsilon", "shadow_epsilon", default=None),
+            reflection_epsilon=render.option("reflection_epsilon", "reflection_epsilon", default=None),
             interval=render.choice("interval", [i.value for i in Interval], default=None),
         ),
         name=name,
     )
+    _check_radii(top, scene)
+    return scene
+
+
+def check_scene(scene: Scene) -> Scene:
+    """Apply the scene file's rules to a :class:`Scene` built in Python; returns it unchanged.
+
+    Errors name the source ``<Scene>`` and the table as a scene file would,
+    e.g. ``<Scene>: [[sphere]] 1, key 'radius': must be > 0, got 0``.
+    """
+    if not isinstance(scene, Scene):
+        hint = f"; read a scene file with cgfs.load_scene({str(scene)!r})" if isinstance(scene, (str, Path)) else ""
+        raise SceneError(f"expected a cgfs Scene (from cgfs.load_scene or cgfs.Scene), got {_kind(scene)}{hint}")
+    try:
+        data = _scene_as_dict(scene)
+    except (TypeError, AttributeError, KeyError) as exc:
+        raise SceneError(f"<Scene>: malformed scene object ({exc})") from None
+    scene_from_dict(data, source="<Scene>", name=scene.name)
+    return scene
+
+
+def _scene_as_dict(scene: Scene) -> dict:
+    """A :class:`Scene` as the dict a scene file would parse to (for :func:`check_scene`)."""
+    kinds = {AmbientLight: "ambient", PointLight: "point", DirectionalLight: "directional"}
+    fields = {"point": "position", "directional": "direction"}
+    lights = []
+    for light in scene.lights:
+        kind = kinds.get(type(light))
+        if kind is None:
+            lights.append({"type": type(light).__name__})
+            continue
+        entry = {"type": kind, "intensity": light.intensity}
+        if kind in fields:
+            entry[fields[kind]] = getattr(light, fields[kind])
+        lights.append(entry)
+    render = {k: v for k, v in vars(scene.render).items() if v is not None}
+    return {
+        "background": scene.background,
+        "canvas": {"width": scene.canvas_width, "height": scene.canvas_height},
+        "viewport": {
+            "width": scene.viewport_width,
+            "height": scene.viewport_height,
+            "distance": scene.projection_distance,
+        },
+        "camera": {"position": scene.camera_position},
+        "render": render,
+        "sphere": [vars(s) if isinstance(s, Sphere) else s for s in scene.spheres],
+        "light": lights,
+    }
 
 
 def _sphere(t: "_Table") -> Sphere:
@@ -130,6 +238,20 @@ def _light(t: "_Table") -> Light:
     return DirectionalLight(intensity, direction)
 
 
+def _check_radii(top: "_Table", scene: Scene) -> None:
+    """Refuse spheres too small for float64 to hit anywhere but at their centre."""
+    extent = max([math.hypot(*scene.camera_position)] + [math.hypot(*s.center) + s.radius for s in scene.spheres])
+    smallest = max(MIN_RADIUS, MIN_RADIUS_SHARE * extent)
+    for i, sphere in enumerate(scene.spheres, start=1):
+        if sphere.radius < smallest:
+            where = _Table({}, top.source, f"[[sphere]] {i}")
+            where.fail(
+                "radius",
+                f"{sphere.radius:g} is too small to render in float64 for a scene that reaches {extent:g} "
+                f"from the origin (at least {smallest:g})",
+            )
+
+
 _MISSING = object()
 
 
@@ -155,13 +277,13 @@ class _Table:
     def check_keys(self, allowed) -> None:
         for key in self.data:
             if key not in allowed:
-                hint = difflib.get_close_matches(key, list(allowed), n=1)
+                hint = difflib.get_close_matches(key, list(allowed), n=1) if isinstance(key, str) else []
                 suggestion = f" (did you mean {hint[0]!r}?)" if hint else f"; allowed: {', '.join(allowed)}"
                 raise SceneError(f"{self._prefix()}: unknown key {key!r}{suggestion}")
 
     def subtable(self, key: str, allowed) -> "_Table":
         value = self.data.get(key, {})
-        if not isinstance(value, dict):
+        if not isinstance(value, Mapping):
             self.fail(key, f"must be a table [{key}], got {_kind(value)}")
         table = _Table(value, self.source, f"[{key}]")
         table.check_keys(allowed)
@@ -169,7 +291,7 @@ class _Table:
 
     def array_of_tables(self, key: str) -> list["_Table"]:
         value = self.data.get(key, [])
-        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, Mapping) for v in value):
             self.fail(key, f"must be written as [[{key}]] tables, got {_kind(value)}")
         return [_Table(v, self.source, f"[[{key}]] {i}") for i, v in enumerate(value, start=1)]
 
@@ -183,15 +305,23 @@ class _Table:
 
     # ---- scalars ----
 
+    def _finite(self, key: str, value, wrong_kind: str, not_finite: str) -> float:
+        """``value`` as a finite float, or a one-line error about ``key``."""
+        if not _is_number(value):
+            self.fail(key, f"{wrong_kind}, got {_kind(value)}")
+        try:
+            number = float(value)
+        except OverflowError:  # an integer literal beyond the float range, e.g. 1 followed by 400 zeros
+            self.fail(key, f"{not_finite}, got {_kind(value)}, too large for a float")
+        if not math.isfinite(number):
+            self.fail(key, f"{not_finite}, got {value!r}")
+        return number
+
     def number(self, key: str, default=_MISSING) -> float:
         value = self._get(key, default)
         if value is _MISSING:
             return default
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(key, f"must be a number, got {_kind(value)}")
-        if not math.isfinite(value):
-            self.fail(key, f"must be a finite number, got {value!r}")
-        return float(value)
+        return self._finite(key, value, "must be a number", "must be a finite number")
 
     def positive(self, key: str, default=_MISSING) -> float:
         value = self.number(key, default)
@@ -211,23 +341,23 @@ class _Table:
             self.fail(key, f"must be in [{_num(low)}, {_num(high)}], got {_num(value)}")
         return value
 
-    def integer(self, key: str, low: int, high: int, default=_MISSING):
+    def option(self, key: str, option: str, default=_MISSING):
+        """A value that sets the render option ``option``, checked by that option's :data:`LIMITS` rule."""
         value = self._get(key, default)
         if value is _MISSING:
             return default
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(key, f"must be a whole number, got {_kind(value)}")
-        if not low <= value <= high:
-            self.fail(key, f"must be from {low} to {high}, got {value}")
-        return value
+        problem = LIMITS[option].problem(value)
+        if problem:
+            self.fail(key, problem)
+        return int(value) if LIMITS[option].whole else float(value)
 
     def choice(self, key: str, choices, default=_MISSING):
         value = self._get(key, default)
         if value is _MISSING:
             return default
-        if value not in choices or not isinstance(value, str):
+        if not isinstance(value, str) or value not in choices:
             options = ", ".join(repr(c) for c in choices)
-            self.fail(key, f"must be one of {options}, got {value!r}")
+            self.fail(key, f"must be one of {options}, got {_kind(value)}")
         return value
 
     # ---- vectors ----
@@ -236,14 +366,15 @@ class _Table:
         value = self._get(key, default)
         if value is _MISSING:
             return default
-        if not isinstance(value, list) or len(value) != 3:
+        if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") or len(value) != 3:
             self.fail(key, f"must be a list of 3 numbers, got {_kind(value)}")
+        components = []
         for v in value:
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                self.fail(key, f"must be a list of 3 numbers, got an element that is {_kind(v)}")
-            if not math.isfinite(v):
-                self.fail(key, f"must hold finite numbers, got {v!r}")
-        return (float(value[0]), float(value[1]), float(value[2]))
+            wrong_kind = f"must be a list of 3 numbers, got an element that is {_kind(v)}"
+            if not _is_number(v):
+                self.fail(key, wrong_kind)
+            components.append(self._finite(key, v, "must be a list of 3 numbers", "must hold finite numbers"))
+        return tuple(components)
 
     def color(self, key: str, default=_MISSING) -> tuple[float, float, float]:
         value = self.vector(key, default)
@@ -252,17 +383,28 @@ class _Table:
         return value
 
 
+def _is_number(value) -> bool:
+    """Python and numpy integers and reals count; booleans do not."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def _kind(value) -> str:
     """A short description of a TOML value, for 'got ...' in messages."""
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, (int, float)):
+        return f"the string {value!r}" if len(value) <= 40 else f"a string of {len(value)} characters"
+    if isinstance(value, bytes):
+        return "bytes"
+    if value is None:
+        return "None"
+    if isinstance(value, numbers.Integral) and not -(10**20) < value < 10**20:
+        return f"a whole number of {len(str(abs(int(value))))} digits"
+    if _is_number(value):
         return f"the number {_num(value)}"
-    if isinstance(value, list):
+    if isinstance(value, (list, tuple)):
         return f"a list of {len(value)}"
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         return "a table"
     return type(value).__name__
 

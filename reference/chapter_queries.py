@@ -18,6 +18,7 @@ from dataclasses import replace
 import numpy as np
 
 from cgfs import fast, listing
+from cgfs.canvas import row_to_canvas_y
 from cgfs.interval import Interval
 from cgfs.options import RenderOptions
 from cgfs.scene import AmbientLight, PointLight, Scene
@@ -50,7 +51,7 @@ class ChapterQueries:
             O = scene.camera_position
             spheres = {id(s): k for k, s in enumerate(scene.spheres)}
             for row in range(height):
-                y = height / 2 - row - 1
+                y = row_to_canvas_y(row, height)
                 for column in range(width):
                     D = listing.canvas_to_viewport(column - width / 2, y, scene, options)
                     sphere, closest_t = listing.closest_intersection(O, D, 1.0, math.inf, scene, options)
@@ -81,7 +82,7 @@ class ChapterQueries:
         lights = [(j, light) for j, light in enumerate(scene.lights) if not isinstance(light, AmbientLight)]
         visible = {j: np.zeros((height, width), dtype=bool) for j, _ in lights}
         for row, column in zip(*np.nonzero(index >= 0)):
-            D = listing.canvas_to_viewport(column - width / 2, height / 2 - row - 1, scene, options)
+            D = listing.canvas_to_viewport(column - width / 2, row_to_canvas_y(row, height), scene, options)
             P = add(O, scale(float(t[row, column]), D))
             for j, light in lights:
                 if isinstance(light, PointLight):
