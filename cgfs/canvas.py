@@ -57,15 +57,59 @@ def write_png(path: str | Path, pixels: np.ndarray) -> Path:
     return write_atomically(path, buffer.getvalue())
 
 
-def read_png(path: str | Path) -> np.ndarray:
-    """Read a PNG (or any image Pillow knows) as an ``(H, W, 3)`` uint8 array."""
-    from PIL import Image as PILImage, UnidentifiedImageError
+def read_png(path: str | Path, max_pixels: int | None = None) -> np.ndarray:
+    """Read a PNG (or any image Pillow knows) as an ``(H, W, 3)`` uint8 array.
+
+    Grey and palette images become RGB; 16-bit channels are scaled to 8 bits
+    (``round(v * 255 / 65535)``), not clipped.  An alpha channel is accepted
+    only where every pixel is opaque: dropping real transparency would change
+    what the image shows.  ``max_pixels`` refuses larger images before their
+    pixels are decoded.  Every problem is a one-line :class:`CgfsError`.
+    """
+    import warnings
+
+    from PIL import Image as PILImage
+    from PIL import UnidentifiedImageError
 
     path = Path(path)
     try:
-        with PILImage.open(path) as im:
-            return np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", PILImage.DecompressionBombWarning)
+            with PILImage.open(path) as im:
+                width, height = im.size
+                if max_pixels is not None and width * height > max_pixels:
+                    raise CgfsError(
+                        f"{path}: {width} x {height} pixels is more than the {max_pixels:,} "
+                        "that fit the memory budget (CGFS_MEMORY_BUDGET)"
+                    )
+                return _rgb8(im, path)
     except FileNotFoundError:
         raise CgfsError(f"{path}: no such image file") from None
-    except (UnidentifiedImageError, OSError) as exc:
+    except IsADirectoryError:
+        raise CgfsError(f"{path}: is a folder, not an image file") from None
+    except (PILImage.DecompressionBombError, PILImage.DecompressionBombWarning):
+        raise CgfsError(f"{path}: too many pixels to read safely (Pillow's decompression-bomb limit)") from None
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
         raise CgfsError(f"{path}: not a readable image ({exc.__class__.__name__})") from None
+
+
+def _rgb8(im, path: Path) -> np.ndarray:
+    """An open Pillow image as 8-bit RGB, scaling 16-bit grey and refusing real transparency."""
+    if im.mode.startswith("I;16") or im.mode == "I":
+        values = np.asarray(im).astype(np.int64)
+        if values.size and (values.min() < 0 or values.max() > 65535):
+            raise CgfsError(f"{path}: {im.mode} pixels outside 0..65535; only 8- and 16-bit images are read")
+        grey = np.rint(values * (255 / 65535)).astype(np.uint8)
+        return np.repeat(grey[:, :, None], 3, axis=2)
+    if im.mode not in ("1", "L", "P", "RGB", "RGBA", "LA", "PA", "RGBX", "CMYK", "YCbCr"):
+        raise CgfsError(f"{path}: pixel format {im.mode} is not read; save it as 8- or 16-bit RGB or grey")
+    if im.mode in ("RGBA", "LA", "PA") or "transparency" in im.info:
+        rgba = np.asarray(im.convert("RGBA"))
+        transparent = int(np.count_nonzero(rgba[:, :, 3] != 255))
+        if transparent:
+            raise CgfsError(
+                f"{path}: {transparent:,} pixels are not opaque; cgfs compares opaque RGB images "
+                "(flatten the alpha channel first)"
+            )
+        return np.ascontiguousarray(rgba[:, :, :3])
+    return np.asarray(im.convert("RGB"), dtype=np.uint8).copy()

@@ -37,9 +37,6 @@ PIXEL_BYTES = 112
 SPHERE_RAY_BYTES = 72
 #: Bytes per ray of a chunk that do not depend on the sphere count.
 RAY_BYTES = 1024
-#: Largest share of the budget one chunk may take, so that a few threads
-#: fit beside the canvas.
-CHUNK_SHARE = 1 / 16
 #: Fewest rays per chunk worth tracing; a scene that needs fewer is refused.
 MIN_CHUNK_RAYS = 64
 
@@ -71,12 +68,11 @@ def rays_per_chunk(n_spheres: int, n_pixels: int, preferred: int, budget: int | 
     """How many rays the fast backend traces at once: ``preferred``, or fewer for many spheres.
 
     Each of :func:`workers` threads may hold one chunk; together they stay
-    within what the budget leaves beside the canvas, and one chunk within
-    :data:`CHUNK_SHARE` of the budget.
+    within what the budget leaves beside the canvas.
     """
     budget = memory_budget() if budget is None else budget
     room = max(budget - PIXEL_BYTES * n_pixels, 0)
-    per_chunk = min(room // workers(), int(budget * CHUNK_SHARE))
+    per_chunk = room // workers()
     return max(1, min(preferred, per_chunk // chunk_ray_bytes(n_spheres)))
 
 

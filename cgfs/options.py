@@ -134,6 +134,13 @@ def resolve_options(scene: Scene, **overrides) -> RenderOptions:
     return RenderOptions(**layers)
 
 
+def huge_integer(value) -> str | None:
+    """``"a whole number of N digits"`` for an integer too long to show, else ``None``."""
+    if isinstance(value, numbers.Integral) and not -(10**20) < value < 10**20:
+        return f"a whole number of {len(str(abs(int(value))))} digits"
+    return None
+
+
 def _plain(x) -> str:
     """A bound as a person writes it: 0 rather than 0.0."""
     return str(int(x)) if float(x).is_integer() else repr(x)
@@ -141,5 +148,8 @@ def _plain(x) -> str:
 
 def _shown(value) -> str:
     """A rejected value for a message, short even when it is a huge integer or a long string."""
+    huge = huge_integer(value)
+    if huge:
+        return huge
     text = repr(value)
     return text if len(text) <= 40 else text[:37] + "..."

@@ -22,7 +22,7 @@ from typing import Any
 
 from .errors import SceneError
 from .interval import Interval
-from .options import LIMITS
+from .options import LIMITS, huge_integer
 from .scene import (
     NO_SPECULAR,
     AmbientLight,
@@ -210,7 +210,7 @@ def _scene_as_dict(scene: Scene) -> dict:
     }
 
 
-def _sphere(t: "_Table") -> Sphere:
+def _sphere(t: _Table) -> Sphere:
     t.check_keys(_SPHERE_KEYS)
     specular = t.number("specular", default=NO_SPECULAR)
     if specular != NO_SPECULAR and not 0 <= specular <= MAX_SPECULAR:
@@ -224,7 +224,7 @@ def _sphere(t: "_Table") -> Sphere:
     )
 
 
-def _light(t: "_Table") -> Light:
+def _light(t: _Table) -> Light:
     kind = t.choice("type", list(_LIGHT_KEYS))
     t.check_keys(_LIGHT_KEYS[kind])
     intensity = t.non_negative("intensity")
@@ -238,7 +238,7 @@ def _light(t: "_Table") -> Light:
     return DirectionalLight(intensity, direction)
 
 
-def _check_radii(top: "_Table", scene: Scene) -> None:
+def _check_radii(top: _Table, scene: Scene) -> None:
     """Refuse spheres too small for float64 to hit anywhere but at their centre."""
     extent = max([math.hypot(*scene.camera_position)] + [math.hypot(*s.center) + s.radius for s in scene.spheres])
     smallest = max(MIN_RADIUS, MIN_RADIUS_SHARE * extent)
@@ -281,7 +281,7 @@ class _Table:
                 suggestion = f" (did you mean {hint[0]!r}?)" if hint else f"; allowed: {', '.join(allowed)}"
                 raise SceneError(f"{self._prefix()}: unknown key {key!r}{suggestion}")
 
-    def subtable(self, key: str, allowed) -> "_Table":
+    def subtable(self, key: str, allowed) -> _Table:
         value = self.data.get(key, {})
         if not isinstance(value, Mapping):
             self.fail(key, f"must be a table [{key}], got {_kind(value)}")
@@ -289,7 +289,7 @@ class _Table:
         table.check_keys(allowed)
         return table
 
-    def array_of_tables(self, key: str) -> list["_Table"]:
+    def array_of_tables(self, key: str) -> list[_Table]:
         value = self.data.get(key, [])
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, Mapping) for v in value):
             self.fail(key, f"must be written as [[{key}]] tables, got {_kind(value)}")
@@ -398,8 +398,8 @@ def _kind(value) -> str:
         return "bytes"
     if value is None:
         return "None"
-    if isinstance(value, numbers.Integral) and not -(10**20) < value < 10**20:
-        return f"a whole number of {len(str(abs(int(value))))} digits"
+    if huge_integer(value):
+        return huge_integer(value)
     if _is_number(value):
         return f"the number {_num(value)}"
     if isinstance(value, (list, tuple)):

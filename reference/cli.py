@@ -16,13 +16,20 @@ import argparse
 import time
 from pathlib import Path
 
-from cgfs.cli import parse_count, parse_size
+from cgfs.cliargs import Limit, limited, option_value, parse_size, size_at_least
 from cgfs.errors import CgfsError
-from cgfs.files import check_output
+from cgfs.files import check_output, staged_folder
 
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
 #: and silhouettes to mean something, small enough for a quick run.
 CONFORM_SIDE = 200
+#: Smallest canvas side SSIM's 7 x 7 window accepts (``compare.MIN_SSIM_SIDE``;
+#: not imported from there, which would load scikit-image for ``--help``).
+MIN_CONFORM_SIDE = 7
+#: Samples per pixel accepted by ``--spp``: Mitsuba counts them in 32 bits.
+SPP = Limit(1, 1 << 20, whole=True)
+#: Samples Mitsuba takes in one pass at most (width x height x spp).
+MAX_SAMPLES = (1 << 32) - 1
 
 REFERENCE_EPILOG = """\
 examples:
@@ -53,8 +60,8 @@ def register(subparsers) -> None:
     p.add_argument("-o", "--output", metavar="OUT.png", type=Path, help="where to write (default: <scene>-<mode>.png)")
     p.add_argument("--mode", choices=("matched", "physical"), default="matched", help="default: matched")
     p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size, e.g. 600x600")
-    p.add_argument("--recursion-depth", metavar="N", type=parse_count(0), help="reflection limit r")
-    p.add_argument("--spp", metavar="N", type=parse_count(1), help="samples per pixel (physical mode; default 64)")
+    p.add_argument("--recursion-depth", metavar="N", type=option_value("recursion_depth"), help="reflection limit r")
+    p.add_argument("--spp", metavar="N", type=limited(SPP), help="samples per pixel (physical mode; default 64)")
     p.add_argument("--export-xml", metavar="OUT.xml", type=Path, help="also write the Mitsuba scene as XML")
     p.set_defaults(func=run_reference)
 
@@ -77,9 +84,16 @@ def register(subparsers) -> None:
         epilog=CONFORM_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenes", metavar="SCENE", type=Path, nargs="*", help="scene files (default: the chapter's shipped scenes)")
+    p.add_argument(
+        "scenes", metavar="SCENE", type=Path, nargs="*", help="scene files (default: the chapter's shipped scenes)"
+    )
     p.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder for conformance.json and figures")
-    p.add_argument("--size", metavar="WxH", type=parse_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})")
+    p.add_argument(
+        "--size",
+        metavar="WxH",
+        type=size_at_least(MIN_CONFORM_SIDE),
+        help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE}; each side at least {MIN_CONFORM_SIDE})",
+    )
     p.set_defaults(func=run_conform)
 
 
@@ -89,6 +103,7 @@ def register(subparsers) -> None:
 def run_reference(args) -> int:
     """``cgfs reference``: render with Mitsuba, write the PNG (and the XML)."""
     from cgfs.canvas import quantize, write_png
+    from cgfs.memory import check_render_memory
     from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene
 
@@ -96,11 +111,15 @@ def run_reference(args) -> int:
     width, height = args.size if args.size else (None, None)
     options = resolve_options(scene, width=width, height=height, recursion_depth=args.recursion_depth)
     output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
-    check_output(output, ".png")
+    check_output(output, ".png", inputs=[args.scene])
     if args.export_xml is not None:
-        check_output(args.export_xml, ".xml")
+        check_output(args.export_xml, ".xml", inputs=[args.scene, output])
     if args.spp is not None and args.mode != "physical":
         raise CgfsError("--spp applies to --mode physical only (the matched mode traces one ray per pixel)")
+    from .physical import DEFAULT_SPP  # no Mitsuba import yet
+
+    _check_samples(options.width, options.height, (args.spp or DEFAULT_SPP) if args.mode == "physical" else 1)
+    check_render_memory(options.width, options.height, len(scene.spheres), args.mode)  # the canvas, at least
     from . import translate
 
     translate.check_square_pixels(scene, options)
@@ -133,15 +152,24 @@ def run_reference(args) -> int:
     return 0
 
 
+def _check_samples(width: int, height: int, spp: int) -> None:
+    """Refuse up front a render Mitsuba cannot take in one pass."""
+    if width * height * spp > MAX_SAMPLES:
+        raise CgfsError(
+            f"{width}x{height} at {spp} spp is {width * height * spp:,} samples, more than Mitsuba's "
+            f"{MAX_SAMPLES:,} in one pass; lower --spp or --size"
+        )
+
+
 def run_compare(args) -> int:
     """``cgfs compare``: SSIM and difference statistics; optional heatmap."""
-    from cgfs.canvas import read_png, write_png
+    from cgfs.canvas import write_png
 
     from . import compare
 
     if args.heatmap is not None:
-        check_output(args.heatmap, ".png")
-    first, second = read_png(args.first), read_png(args.second)
+        check_output(args.heatmap, ".png", inputs=[args.first, args.second])
+    first, second = compare.read_image(args.first), compare.read_image(args.second)
     result = compare.compare_images(first, second, (str(args.first), str(args.second)))
     if args.heatmap is not None:
         write_png(args.heatmap, compare.difference_heatmap(first, second))
@@ -155,10 +183,9 @@ def run_compare(args) -> int:
 
 def run_conform(args) -> int:
     """``cgfs conform``: every feature of every scene; 0 all pass, 1 some fail."""
+    from cgfs.chapters import scenes_dir, shipped_scenes
     from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene
-
-    from cgfs.chapters import scenes_dir, shipped_scenes
 
     paths = list(args.scenes) or shipped_scenes()
     if not paths:
@@ -188,8 +215,8 @@ def run_conform(args) -> int:
     activate()
     from .conformance import run_conformance
 
-    out.mkdir(exist_ok=True)
-    document = run_conformance(scenes, options_for, out)
+    with staged_folder(out, last="conformance.json") as staging:  # an interruption leaves the old report whole
+        document = run_conformance(scenes, options_for, staging)
     failed = [
         f"{scene}/{feature}"
         for scene, entry in document["scenes"].items()
@@ -197,5 +224,8 @@ def run_conform(args) -> int:
         if not result["pass"]
     ]
     verdict = "all features pass" if not failed else f"{len(failed)} failed: {', '.join(failed)}"
-    print(f"wrote {out / 'conformance.json'} ({len(scenes)} scenes, {document['variant']}, {document['seconds']:.1f} s): {verdict}")
+    print(
+        f"wrote {out / 'conformance.json'} ({len(scenes)} scenes, {document['variant']}, "
+        f"{document['seconds']:.1f} s): {verdict}"
+    )
     return 0 if not failed else 1

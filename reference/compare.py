@@ -18,6 +18,9 @@ from cgfs.errors import CgfsError
 SSIM_SETTINGS = {"channel_axis": 2, "data_range": 255}
 #: Smallest side SSIM's default 7 x 7 window accepts.
 MIN_SSIM_SIDE = 7
+#: Bytes per pixel that comparing two images and drawing their heatmap needs
+#: (measured with tracemalloc: 174 at 1000 x 1000).
+COMPARE_PIXEL_BYTES = 200
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,15 @@ class Comparison:
         }
 
 
+def read_image(path) -> np.ndarray:
+    """An image file as ``(H, W, 3)`` uint8 for comparison; refused up front if comparing it would
+    need more than the memory budget (:func:`cgfs.memory.memory_budget`)."""
+    from cgfs.canvas import read_png
+    from cgfs.memory import memory_budget
+
+    return read_png(path, max_pixels=memory_budget() // COMPARE_PIXEL_BYTES)
+
+
 def check_pair(a: np.ndarray, b: np.ndarray, names=("first image", "second image")) -> None:
     """Raise :class:`CgfsError` unless ``a`` and ``b`` are comparable 8-bit RGB images."""
     for image, name in zip((a, b), names):
@@ -61,7 +73,8 @@ def check_pair(a: np.ndarray, b: np.ndarray, names=("first image", "second image
             raise CgfsError(f"{name}: needs 8-bit RGB pixels, got {image.dtype} {image.shape}")
         if min(image.shape[:2]) < MIN_SSIM_SIDE:
             raise CgfsError(
-                f"{name}: {image.shape[1]} x {image.shape[0]} is too small for SSIM (at least {MIN_SSIM_SIDE} x {MIN_SSIM_SIDE})"
+                f"{name}: {image.shape[1]} x {image.shape[0]} is too small for SSIM "
+                f"(at least {MIN_SSIM_SIDE} x {MIN_SSIM_SIDE})"
             )
     if a.shape != b.shape:
         raise CgfsError(

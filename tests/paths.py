@@ -1,8 +1,17 @@
-"""Where the test suite finds the repository's files."""
+"""Where the test suite finds the project's files: the shipped scenes come from ``cgfs.chapters``."""
 
 from pathlib import Path
 
+from cgfs.chapters import scenes_dir, shipped_scenes
+
 ROOT = Path(__file__).resolve().parent.parent
-SCENES_DIR = ROOT / "chapters" / "04-shadows-and-reflections" / "scenes"
 GOLDEN_DIR = Path(__file__).resolve().parent / "golden"
-SHIPPED_SCENES = sorted(SCENES_DIR.glob("*.toml"))
+SCENES_DIR = scenes_dir()
+SHIPPED_SCENES = shipped_scenes()
+
+
+def scene_path(stem: str) -> Path:
+    """The shipped scene file named ``stem`` (e.g. ``"book-online"``)."""
+    path = SCENES_DIR / f"{stem}.toml"
+    assert path.is_file(), f"no shipped scene {stem!r} in {SCENES_DIR}"
+    return path

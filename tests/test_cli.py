@@ -15,19 +15,9 @@ from .paths import SCENES_DIR
 DEMO = SCENES_DIR / "official-reflections-demo.toml"
 
 
-def run(argv, capsys):
-    """Run the CLI in-process; argparse's errors exit, ours return."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exit_:
-        code = exit_.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_render_writes_png_and_says_where(tmp_path, capsys):
+def test_render_writes_png_and_says_where(tmp_path, cli):
     out_png = tmp_path / "demo.png"
-    code, out, err = run(["render", DEMO, "-o", out_png, "--size", "40x30"], capsys)
+    code, out, err = cli(["render", DEMO, "-o", out_png, "--size", "40x30"])
     assert code == 0 and err == ""
     assert f"wrote {out_png}" in out and "40x30" in out
     pixels = cgfs.read_png(out_png)
@@ -35,21 +25,39 @@ def test_render_writes_png_and_says_where(tmp_path, capsys):
     assert np.array_equal(pixels, cgfs.render(scene, width=40, height=30).pixels)
 
 
-def test_default_output_is_scene_name_in_current_folder(tmp_path, capsys, monkeypatch):
+def test_default_output_is_scene_name_in_current_folder(tmp_path, cli, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, _, _ = run(["render", DEMO, "--size", "8x8", "-q"], capsys)
+    code, _, _ = cli(["render", DEMO, "--size", "8x8", "-q"])
     assert code == 0
     assert (tmp_path / "official-reflections-demo.png").is_file()
 
 
-def test_flags_override_the_scene_file(tmp_path, capsys):
+def test_flags_override_the_scene_file(tmp_path, cli):
     out_png = tmp_path / "o.png"
-    argv = ["render", DEMO, "-o", out_png, "--size", "24x24", "--recursion-depth", "0",
-            "--shadow-epsilon", "0", "--reflection-epsilon", "0.5", "--interval", "closed", "--backend", "listing", "-q"]
-    assert run(argv, capsys)[0] == 0
+    argv = [
+        "render",
+        DEMO,
+        "-o",
+        out_png,
+        "--size",
+        "24x24",
+        "--recursion-depth",
+        "0",
+        "--shadow-epsilon",
+        "0",
+        "--reflection-epsilon",
+        "0.5",
+        "--interval",
+        "closed",
+        "--backend",
+        "listing",
+        "-q",
+    ]
+    assert cli(argv)[0] == 0
     scene = cgfs.load_scene(DEMO)
-    expected = cgfs.render(scene, width=24, height=24, recursion_depth=0, shadow_epsilon=0.0,
-                           reflection_epsilon=0.5, interval="closed").pixels
+    expected = cgfs.render(
+        scene, width=24, height=24, recursion_depth=0, shadow_epsilon=0.0, reflection_epsilon=0.5, interval="closed"
+    ).pixels
     assert np.array_equal(cgfs.read_png(out_png), expected)
     different = cgfs.render(scene, width=24, height=24).pixels
     assert not np.array_equal(expected, different)
@@ -60,10 +68,19 @@ def test_flags_override_the_scene_file(tmp_path, capsys):
     [
         (["render", "missing.toml"], "missing.toml: no such scene file"),
         (["render", DEMO, "--size", "600"], "argument --size: size must look like WIDTHxHEIGHT"),
-        (["render", DEMO, "--size", "0x10"], "argument --size: each side must be from 1 to 16384"),
-        (["render", DEMO, "--recursion-depth", "-1"], "argument --recursion-depth: must be >= 0"),
-        (["render", DEMO, "--recursion-depth", "1000"], "recursion_depth: must be a whole number from 0 to 100"),
-        (["render", DEMO, "--shadow-epsilon", "nan"], "argument --shadow-epsilon: must be a finite number >= 0"),
+        (["render", DEMO, "--size", "0x10"], "argument --size: width must be a whole number from 1 to 16384, got 0"),
+        (
+            ["render", DEMO, "--recursion-depth", "-1"],
+            "argument --recursion-depth: must be a whole number from 0 to 100, got -1",
+        ),
+        (
+            ["render", DEMO, "--recursion-depth", "1000"],
+            "argument --recursion-depth: must be a whole number from 0 to 100, got 1000",
+        ),
+        (
+            ["render", DEMO, "--shadow-epsilon", "nan"],
+            "argument --shadow-epsilon: must be a finite number >= 0, got nan",
+        ),
         (["render", DEMO, "--interval", "half"], "argument --interval: invalid choice"),
         (["render", DEMO, "--backend", "gpu"], "argument --backend: invalid choice"),
         (["render", DEMO, "--bogus"], "unrecognized arguments: --bogus"),
@@ -71,9 +88,9 @@ def test_flags_override_the_scene_file(tmp_path, capsys):
         (["render", DEMO, "-o", "x.jpg"], "x.jpg: output must be a .png file"),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(argv, message, capsys, tmp_path, monkeypatch):
+def test_bad_input_is_one_line_and_exit_2(argv, message, cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, out, err = run(argv, capsys)
+    code, out, err = cli(argv)
     assert code == 2
     assert message in err
     assert err.count("\n") == 1 and "Traceback" not in err
@@ -85,7 +102,9 @@ def test_malformed_scene_from_the_console_script_no_traceback(tmp_path):
     bad.write_text("[[sphere]]\ncenter = [0, 0, 3]\nradius = -2\ncolor = [1, 2, 3]\n")
     result = subprocess.run(
         [sys.executable, "-m", "cgfs", "render", str(bad), "-o", str(tmp_path / "bad.png")],
-        capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"},
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
     )
     assert result.returncode == 2
     assert result.stderr == f"cgfs: error: {bad}: [[sphere]] 1, key 'radius': must be > 0, got -2\n"
@@ -97,7 +116,15 @@ def test_help_reads_well(capsys):
         main(["render", "--help"])
     assert info.value.code == 0
     out = capsys.readouterr().out
-    for flag in ("--size", "--recursion-depth", "--shadow-epsilon", "--reflection-epsilon", "--interval", "--backend", "examples:"):
+    for flag in (
+        "--size",
+        "--recursion-depth",
+        "--shadow-epsilon",
+        "--reflection-epsilon",
+        "--interval",
+        "--backend",
+        "examples:",
+    ):
         assert flag in out
     assert main([]) == 2  # no command: the overview goes to stderr
     assert "render" in capsys.readouterr().err

@@ -85,7 +85,10 @@ BAD = [
     ("background = [0, 0]\n" + SPHERE, "key 'background': must be a list of 3 numbers"),
     ("backgrund = [0, 0, 0]\n", "unknown key 'backgrund' (did you mean 'background'?)"),
     ("[[sphere]]\nradius = 1\ncolor = [1, 2, 3]\n", "[[sphere]] 1: missing key 'center'"),
-    (SPHERE + "[[sphere]]\ncenter = [0, 0, 3]\nradius = -1\ncolor = [1, 2, 3]\n", "[[sphere]] 2, key 'radius': must be > 0, got -1"),
+    (
+        SPHERE + "[[sphere]]\ncenter = [0, 0, 3]\nradius = -1\ncolor = [1, 2, 3]\n",
+        "[[sphere]] 2, key 'radius': must be > 0, got -1",
+    ),
     (SPHERE.replace("radius = 1", "radius = 0"), "key 'radius': must be > 0"),
     (SPHERE.replace("radius = 1", 'radius = "1"'), "key 'radius': must be a number, got the string '1'"),
     (SPHERE.replace("radius = 1", "radius = true"), "key 'radius': must be a number, got the boolean true"),
@@ -97,10 +100,19 @@ BAD = [
     (SPHERE + "specular = -3\n", "key 'specular': must be -1 (no highlight) or from 0 to 1e+06, got -3"),
     (SPHERE + "specular = 1e9\n", "key 'specular': must be -1 (no highlight) or from 0 to 1e+06"),
     (SPHERE + "radis = 2\n", "unknown key 'radis' (did you mean 'radius'?)"),
-    ('[[light]]\ntype = "spot"\nintensity = 1\n', "[[light]] 1, key 'type': must be one of 'ambient', 'point', 'directional', got the string 'spot'"),
-    ('[[light]]\nintensity = 1\n', "[[light]] 1: missing key 'type'"),
-    ('[[light]]\ntype = "directional"\nintensity = 1\ndirection = [0, 0, 0]\n', "key 'direction': must not be the zero vector"),
-    ('[[light]]\ntype = "directional"\nintensity = 1\ndirection = [0, 0, 1e-170]\n', "key 'direction': must not be the zero vector"),
+    (
+        '[[light]]\ntype = "spot"\nintensity = 1\n',
+        "[[light]] 1, key 'type': must be one of 'ambient', 'point', 'directional', got the string 'spot'",
+    ),
+    ("[[light]]\nintensity = 1\n", "[[light]] 1: missing key 'type'"),
+    (
+        '[[light]]\ntype = "directional"\nintensity = 1\ndirection = [0, 0, 0]\n',
+        "key 'direction': must not be the zero vector",
+    ),
+    (
+        '[[light]]\ntype = "directional"\nintensity = 1\ndirection = [0, 0, 1e-170]\n',
+        "key 'direction': must not be the zero vector",
+    ),
     ('[[light]]\ntype = "point"\nintensity = 1\n', "[[light]] 1: missing key 'position'"),
     ('[[light]]\ntype = "ambient"\nintensity = 1\nposition = [0, 0, 0]\n', "unknown key 'position'"),
     ('[[light]]\ntype = "ambient"\nintensity = -1\n', "key 'intensity': must be >= 0"),
@@ -113,7 +125,10 @@ BAD = [
     ("sphere = 3\n", "key 'sphere': must be written as [[sphere]] tables"),
     ("[viewport]\ndistance = 0\n", "[viewport], key 'distance': must be > 0"),
     ('[render]\ninterval = "half-open"\n', "[render], key 'interval': must be one of 'closed', 'open'"),
-    ("[render]\nrecursion_depth = -1\n", "[render], key 'recursion_depth': must be a whole number from 0 to 100, got -1"),
+    (
+        "[render]\nrecursion_depth = -1\n",
+        "[render], key 'recursion_depth': must be a whole number from 0 to 100, got -1",
+    ),
     ("[render]\nshadow_epsilon = -0.1\n", "[render], key 'shadow_epsilon': must be a finite number >= 0, got -0.1"),
 ]
 
