@@ -72,7 +72,10 @@ def main() -> int:
     print(f"  for scale, cgfs fast backend: {matched['cgfs_fast_s']:.3f} s")
     if not args.skip_conform:
         conform = bench_conform()
-        print(f"cgfs conform over the shipped scenes: {conform['seconds']:.1f} s (target < 60 s), exit {conform['exit_status']}")
+        print(
+            f"cgfs conform over the shipped scenes: {conform['seconds']:.1f} s (target < 60 s), "
+            f"exit {conform['exit_status']}"
+        )
         print(f"  {conform['summary']}")
     return 0
 

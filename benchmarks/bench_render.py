@@ -50,7 +50,9 @@ print(json.dumps({"seconds": seconds, "rss_kib": high_water_kib(), "baseline_kib
 
 
 def child_measurement(backend: str) -> dict:
-    out = subprocess.run([sys.executable, "-c", _CHILD, backend, str(SCENE)], check=True, capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-c", _CHILD, backend, str(SCENE)], check=True, capture_output=True, text=True
+    )
     return json.loads(out.stdout)
 
 
@@ -74,8 +76,11 @@ def main() -> None:
     best, median = min(times), statistics.median(times)
 
     print(f"scene: {SCENE.name}, 600 x 600, recursion depth 3, {options.interval.value} interval")
-    print(f"fast backend:    best {best:.3f} s, median {median:.3f} s over {args.runs} runs "
-          f"({NODE_DEMO_SECONDS / median:.1f}x faster than the official demo's {NODE_DEMO_SECONDS} s in Node; target >= 3x)")
+    print(
+        f"fast backend:    best {best:.3f} s, median {median:.3f} s over {args.runs} runs "
+        f"({NODE_DEMO_SECONDS / median:.1f}x faster than the official demo's {NODE_DEMO_SECONDS} s in Node; "
+        "target >= 3x)"
+    )
     if not args.skip_listing:
         start = time.perf_counter()
         cgfs.render(scene, options, backend="listing")
@@ -83,9 +88,11 @@ def main() -> None:
 
     for backend in ("fast",) + (() if args.skip_listing else ("listing",)):
         m = child_measurement(backend)
-        print(f"peak memory, {backend:7s}: {m['rss_kib'] / 1024:.0f} MiB resident for the whole process "
-              f"({(m['rss_kib'] - m['baseline_kib']) / 1024:.0f} MiB above the loaded interpreter), "
-              f"{m['traced_peak'] / 2**20:.0f} MiB peak traced allocations (target < 1 GiB)")
+        print(
+            f"peak memory, {backend:7s}: {m['rss_kib'] / 1024:.0f} MiB resident for the whole process "
+            f"({(m['rss_kib'] - m['baseline_kib']) / 1024:.0f} MiB above the loaded interpreter), "
+            f"{m['traced_peak'] / 2**20:.0f} MiB peak traced allocations (target < 1 GiB)"
+        )
 
 
 if __name__ == "__main__":

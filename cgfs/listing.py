@@ -23,7 +23,7 @@ the demos bit for bit: the normal is scaled by ``1 / |N|``, roots are tested
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -183,7 +183,9 @@ def trace_ray(
     P = add(O, scale(closest_t, D))
     N = subtract(P, closest_sphere.center)
     N = scale(1.0 / length(N), N)
-    local_color = scale(compute_lighting(P, N, scale(-1.0, D), closest_sphere.specular, scene, options), closest_sphere.color)
+    local_color = scale(
+        compute_lighting(P, N, scale(-1.0, D), closest_sphere.specular, scene, options), closest_sphere.color
+    )
 
     # If we hit the recursion limit or the object is not reflective, we're done
     r = closest_sphere.reflective
@@ -211,9 +213,7 @@ def put_pixel(canvas: np.ndarray, x: float, y: float, color: Vec3) -> None:
         canvas[row, column] = color
 
 
-def render(
-    scene: Scene, options: RenderOptions, progress: Callable[[int, int], None] | None = None
-) -> np.ndarray:
+def render(scene: Scene, options: RenderOptions, progress: Callable[[int, int], None] | None = None) -> np.ndarray:
     """The main loop (chapter 4): trace one ray per pixel and paint it.
 
     Canvas ``x`` runs over ``-Cw/2 .. Cw/2 - 1`` and ``y`` over

@@ -9,7 +9,6 @@ renderers only read it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 from .vector import Vec3
 
@@ -51,7 +50,7 @@ class DirectionalLight:
     direction: Vec3
 
 
-Light = Union[AmbientLight, PointLight, DirectionalLight]
+Light = AmbientLight | PointLight | DirectionalLight
 
 
 @dataclass(frozen=True)

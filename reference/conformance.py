@@ -104,7 +104,14 @@ def _without_shadow_rays(scene: Scene, metric: str, threshold: float, comparison
         return None
     reason = "the scene has no point or directional light (or no sphere): no shadow rays to compare"
     return FeatureResult(
-        metric, math.nan, threshold, comparison, time.perf_counter() - start, _variant(), {"not_applicable": reason}, applicable=False
+        metric,
+        math.nan,
+        threshold,
+        comparison,
+        time.perf_counter() - start,
+        _variant(),
+        {"not_applicable": reason},
+        applicable=False,
     )
 
 
@@ -137,7 +144,9 @@ def check_matched(scene: Scene, options: RenderOptions, depths=MATCHED_DEPTHS, q
             **result.summary(),
             "differing_pixels": int(differing.sum()),
             "differing_on_silhouettes": float(edges[differing].mean()) if differing.any() else 1.0,
-            "differing_on_shadow_edges_elsewhere": float((shadow_edges & ~edges)[differing].mean()) if differing.any() else 0.0,
+            "differing_on_shadow_edges_elsewhere": float((shadow_edges & ~edges)[differing].mean())
+            if differing.any()
+            else 0.0,
             "render_seconds": reference.seconds,
         }
         figures[f"r{r}"] = compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)])
@@ -204,7 +213,10 @@ def check_shadows(scene: Scene, options: RenderOptions, queries=None) -> Feature
         ">=",
         time.perf_counter() - start,
         _variant(),
-        {"per_light": table, "figure_colours": "white both lit, grey both blocked, red only cgfs lit, cyan only Mitsuba lit"},
+        {
+            "per_light": table,
+            "figure_colours": "white both lit, grey both blocked, red only cgfs lit, cyan only Mitsuba lit",
+        },
         figures,
     )
 
@@ -266,7 +278,9 @@ def check_epsilon_sweep(scene: Scene, options: RenderOptions, epsilons=EPSILON_S
     from .matched import render_matched
 
     start = time.perf_counter()
-    skipped = _without_shadow_rays(scene, "false shadow + false light share at 0.001", SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX, "<=", start)
+    skipped = _without_shadow_rays(
+        scene, "false shadow + false light share at 0.001", SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX, "<=", start
+    )
     if skipped:
         return skipped
     queries = queries or chapter_queries.ChapterQueries(scene, options)
@@ -283,7 +297,13 @@ def check_epsilon_sweep(scene: Scene, options: RenderOptions, epsilons=EPSILON_S
             false_shadow |= same & ~mask & truth.sees_light[j]
             false_light |= same & mask & ~truth.sees_light[j]
         total = max(int(same.sum()), 1)
-        rows.append({"epsilon": eps, "false_shadow": float(false_shadow.sum() / total), "false_light": float(false_light.sum() / total)})
+        rows.append(
+            {
+                "epsilon": eps,
+                "false_shadow": float(false_shadow.sum() / total),
+                "false_light": float(false_light.sum() / total),
+            }
+        )
         panel = np.zeros(ids.shape + (3,), dtype=np.uint8)
         panel[same] = (60, 60, 60)
         panel[false_shadow] = (255, 0, 0)
@@ -395,7 +415,9 @@ def check_geometry(scene: Scene, options: RenderOptions, queries=None) -> Featur
         _variant(),
         {
             "id_agreement": float(same_id.mean()),
-            "depth_agreement_where_same_hit": float((relative[both] <= DEPTH_RELATIVE_TOLERANCE).mean()) if both.any() else 1.0,
+            "depth_agreement_where_same_hit": float((relative[both] <= DEPTH_RELATIVE_TOLERANCE).mean())
+            if both.any()
+            else 1.0,
             "max_relative_depth_error": float(relative[both].max()) if both.any() else 0.0,
             "differences_on_silhouettes": on_silhouettes,
             "figure_colours": "red id differs, yellow depth differs, blue silhouettes that agree",
@@ -472,6 +494,7 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
     written last, atomically.  Returns the JSON document.
     """
     import mitsuba as mi
+
     from cgfs.canvas import write_png
 
     features = list(features or FEATURES)
@@ -490,7 +513,12 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
         queries = chapter_queries.ChapterQueries(scene, options)
         scene_dir = out_dir / scene.name
         scene_dir.mkdir(parents=True, exist_ok=True)
-        entry = {"file": source, "size": [options.width, options.height], "interval": options.interval.value, "features": {}}
+        entry = {
+            "file": source,
+            "size": [options.width, options.height],
+            "interval": options.interval.value,
+            "features": {},
+        }
         for name in features:
             result = FEATURES[name](scene, options, queries=queries)
             images = []

@@ -18,8 +18,9 @@ the Phong lobe tinted by the sphere colour, ambient everywhere, the
 background colour for escaping rays, ``local (1 - r) + reflected r`` and the
 recursion limit.  Its film holds cgfs units (0..255 colour x intensity),
 computed in float64 and stored as float32: a value such as ``0.3 x 255 =
-76.5`` then survives exactly, so ties round the same way as in cgfs.  It is deterministic: one ray per pixel (through the pixel
-corner, see :mod:`cgfs.reference.translate`), no random numbers.
+76.5`` then survives exactly, so ties round the same way as in cgfs.  It is
+deterministic: one ray per pixel (through the pixel corner, see
+:mod:`cgfs.reference.translate`), no random numbers.
 
 Single precision
 ----------------
@@ -49,8 +50,8 @@ import json
 import math
 from dataclasses import dataclass
 
-import mitsuba as mi
 import drjit as dr
+import mitsuba as mi
 import numpy as np
 
 from cgfs.options import RenderOptions
@@ -126,7 +127,9 @@ def integrator_dict(scene: Scene, options: RenderOptions, measures: PrecisionMea
 def aov_names_for(scene: Scene) -> list[str]:
     """The extra film channels: primary sphere index, primary ``t``, one ``sees`` per light."""
     names = ["sphere", "depth"]
-    names += [f"sees_{translate.light_key(j)}" for j, light in enumerate(scene.lights) if not isinstance(light, AmbientLight)]
+    names += [
+        f"sees_{translate.light_key(j)}" for j, light in enumerate(scene.lights) if not isinstance(light, AmbientLight)
+    ]
     return names
 
 
@@ -290,7 +293,9 @@ def _define_integrator() -> type:
             self.camera = mi.Point3d(*tables.get("camera", [0, 0, 0]))
             self.projection_distance = tables.get("projection_distance", 1.0)
             self.occluders = None
-            self._aov_names = ["sphere", "depth"] + [f"sees_{translate.light_key(j)}" for j in sorted(self.light_tables)]
+            self._aov_names = ["sphere", "depth"] + [
+                f"sees_{translate.light_key(j)}" for j in sorted(self.light_tables)
+            ]
 
         def set_occluders(self, occluders):
             """The Mitsuba scenes without sphere ``k``, ``occluders[k]``, for ``exclude_origin``."""

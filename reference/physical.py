@@ -176,7 +176,9 @@ def difference_studies(scene: Scene, options: RenderOptions, spp: int = DEFAULT_
         physical, _ = render_physical(reduced, opts0, spp=1, max_depth=2, jitter=False)
         unscaled = physical / np.pi  # what E = i (no pi) would give: linear in E
         lit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 20.0)
-        ratio_pi = float(np.median(physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit])) if lit.any() else float("nan")
+        ratio_pi = (
+            float(np.median(physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit])) if lit.any() else float("nan")
+        )
         studies.append(
             DifferenceStudy(
                 "one_over_pi",
@@ -196,11 +198,16 @@ def difference_studies(scene: Scene, options: RenderOptions, spp: int = DEFAULT_
         phong_term = (matched_phong.canvas - matched.canvas).max(axis=2)
         unexplained = (matched_phong.canvas - physical).max(axis=2) - phong_term
         highlight = phong_term > 8.0
-        residual = float(np.median(np.abs(unexplained[highlight]) / phong_term[highlight])) if highlight.any() else float("nan")
+        residual = (
+            float(np.median(np.abs(unexplained[highlight]) / phong_term[highlight]))
+            if highlight.any()
+            else float("nan")
+        )
         studies.append(
             DifferenceStudy(
                 "phong_lobe",
-                "the chapter's highlight has no stock BSDF: in the highlights, matched minus physical is the Phong term",
+                "the chapter's highlight has no stock BSDF: "
+                "in the highlights, matched minus physical is the Phong term",
                 "median |(matched - physical) - Phong term| / Phong term over highlight pixels",
                 residual,
                 "< 1e-3",
@@ -221,7 +228,7 @@ def difference_studies(scene: Scene, options: RenderOptions, spp: int = DEFAULT_
         physical, _ = render_physical(reduced, opts0, spp=spp, max_depth=2)
         hit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 1.0)
         ratio = physical.max(axis=2)[hit] / matched.canvas.max(axis=2)[hit]
-        low, high = (np.percentile(ratio, [5, 99]) if hit.any() else (float("nan"), float("nan")))
+        low, high = np.percentile(ratio, [5, 99]) if hit.any() else (float("nan"), float("nan"))
         studies.append(
             DifferenceStudy(
                 "ambient_occlusion",

@@ -146,7 +146,7 @@ def probe_variant(variant: str, libllvm: str | None = None, timeout_s: float = P
         return True, "ok"
     if done.returncode < 0:
         return False, f"probe process killed by signal {-done.returncode}"
-    last = (done.stderr.decode(errors="replace").strip().splitlines() or ["exit status %d" % done.returncode])[-1]
+    last = (done.stderr.decode(errors="replace").strip().splitlines() or [f"exit status {done.returncode}"])[-1]
     return False, last[:160]
 
 

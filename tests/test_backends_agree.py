@@ -4,7 +4,8 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import cgfs
 from cgfs import AmbientLight, DirectionalLight, PointLight, RenderOptions, Scene, Sphere
@@ -108,4 +109,6 @@ def test_overflowing_values_agree_without_warnings():
         fast = cgfs.render(scene, RenderOptions(300, 300), backend="fast")  # several chunks, two threads
     assert np.isinf(fast.canvas).any()
     small = RenderOptions(12, 12)
-    assert np.array_equal(cgfs.render(scene, small, backend="fast").canvas, cgfs.render(scene, small, backend="listing").canvas)
+    assert np.array_equal(
+        cgfs.render(scene, small, backend="fast").canvas, cgfs.render(scene, small, backend="listing").canvas
+    )

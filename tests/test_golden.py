@@ -29,7 +29,9 @@ def render_case(scene_name, overrides, backend):
 def assert_same_canvas(got, golden_name):
     golden = cgfs.read_png(GOLDEN_DIR / f"{golden_name}.png")
     differing = (got != golden).any(axis=2)
-    assert not differing.any(), f"{differing.sum()} pixels differ from {golden_name}, first at {np.argwhere(differing)[0]}"
+    assert not differing.any(), (
+        f"{differing.sum()} pixels differ from {golden_name}, first at {np.argwhere(differing)[0]}"
+    )
 
 
 @pytest.mark.parametrize("backend", ["fast", "listing"])

@@ -1,7 +1,6 @@
 """Per-feature conformance and the conform/compare commands, on good and bad input."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,7 +9,9 @@ import cgfs
 from cgfs.cli import main
 from cgfs.reference import chapter_queries
 
-SCENES = sorted((Path(__file__).resolve().parent.parent / "chapters/04-shadows-and-reflections/scenes").glob("*.toml"))
+from .paths import SHIPPED_SCENES
+
+SCENES = SHIPPED_SCENES
 SHADOWS = next(p for p in SCENES if p.stem == "official-shadows-demo")
 REFLECTIONS = next(p for p in SCENES if p.stem == "official-reflections-demo")
 SIZE = 80
@@ -161,7 +162,8 @@ def test_compare_good_input_and_heatmap(tmp_path, capsys):
     cgfs.write_png(tmp_path / "b.png", changed)
     assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "a.png")]) == 0
     assert "SSIM 1.000000" in capsys.readouterr().out
-    assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "b.png"), "--heatmap", str(tmp_path / "h.png")]) == 0
+    heatmap = ["--heatmap", str(tmp_path / "h.png")]
+    assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "b.png"), *heatmap]) == 0
     out = capsys.readouterr().out
     assert "SSIM 1.000000" not in out
     heat = cgfs.read_png(tmp_path / "h.png")
@@ -192,8 +194,24 @@ def test_reference_command_writes_png_and_loadable_xml(tmp_path, capsys):
     out, xml = tmp_path / "m.png", tmp_path / "m.xml"
     assert main(["reference", str(SHADOWS), "-o", str(out), "--size", "32x32", "--export-xml", str(xml)]) == 0
     assert cgfs.read_png(out).shape == (32, 32, 3)
-    assert "<integrator type=\"cgfs_matched\"" in xml.read_text()
-    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "p.png"), "--mode", "physical", "--spp", "4", "--size", "32x32"]) == 0
+    assert '<integrator type="cgfs_matched"' in xml.read_text()
+    assert (
+        main(
+            [
+                "reference",
+                str(SHADOWS),
+                "-o",
+                str(tmp_path / "p.png"),
+                "--mode",
+                "physical",
+                "--spp",
+                "4",
+                "--size",
+                "32x32",
+            ]
+        )
+        == 0
+    )
     assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "x.txt")]) == 2
     assert "must be a .png" in capsys.readouterr().err
 

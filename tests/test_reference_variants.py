@@ -3,14 +3,15 @@
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from cgfs.reference import variants
 
+from .paths import scene_path
+
 LIBLLVM_15 = "/usr/lib/x86_64-linux-gnu/libLLVM-15.so.1"
-SCENE = Path(__file__).resolve().parent.parent / "chapters/04-shadows-and-reflections/scenes/official-shadows-demo.toml"
+SCENE = scene_path("official-shadows-demo")
 
 
 @pytest.mark.parametrize(
@@ -68,7 +69,19 @@ def test_reference_command_runs_on_the_fallback(tmp_path):
     env = dict(os.environ, CGFS_PROBE_FAIL="1")
     out = tmp_path / "scalar.png"
     done = subprocess.run(
-        [sys.executable, "-m", "cgfs", "reference", str(SCENE), "-o", str(out), "--size", "24x24", "--recursion-depth", "0"],
+        [
+            sys.executable,
+            "-m",
+            "cgfs",
+            "reference",
+            str(SCENE),
+            "-o",
+            str(out),
+            "--size",
+            "24x24",
+            "--recursion-depth",
+            "0",
+        ],
         env=env,
         capture_output=True,
         text=True,

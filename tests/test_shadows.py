@@ -82,4 +82,6 @@ def test_acne_on_the_shadows_demo_differs_between_the_conventions():
     share = (open_ != closed).any(axis=2).mean()
     assert share > 0.01  # about 7% of pixels at 600 x 600
     kw["shadow_epsilon"] = 0.001
-    assert np.array_equal(np.asarray(cgfs.render(scene, interval="open", **kw)), np.asarray(cgfs.render(scene, interval="closed", **kw)))
+    assert np.array_equal(
+        np.asarray(cgfs.render(scene, interval="open", **kw)), np.asarray(cgfs.render(scene, interval="closed", **kw))
+    )
