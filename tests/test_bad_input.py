@@ -443,3 +443,23 @@ def test_an_incomplete_install_fails_loudly(tmp_path):
     )
     assert result.stderr.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.mitsuba
+def test_conform_interrupted_over_an_old_report_leaves_it_whole(tmp_path):
+    import time
+
+    report = tmp_path / "report"
+    report.mkdir()
+    (report / "conformance.json").write_text('{"old": true}\n')
+    before = snapshot(tmp_path)
+    child = subprocess.Popen([sys.executable, "-m", "cgfs", "conform", "--out", str(report), "--size", "64x64"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob(".report.*.partial/*/*.png")):  # the first new figure, in the staging folder
+        assert child.poll() is None and time.monotonic() < deadline, "conform ended before writing a figure"
+        time.sleep(0.01)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 130 and err.strip().endswith("cgfs: interrupted"), err
+    assert snapshot(tmp_path) == before
