@@ -73,6 +73,8 @@ def read_png(path: str | Path, max_pixels: int | None = None) -> np.ndarray:
 
     path = Path(path)
     try:
+        if path.exists() and not path.is_dir() and not path.is_file():  # a FIFO would block, a device never end
+            raise CgfsError(f"{path}: not a regular file; cgfs reads images from ordinary files only")
         with warnings.catch_warnings():
             warnings.simplefilter("error", PILImage.DecompressionBombWarning)
             with PILImage.open(path) as im:

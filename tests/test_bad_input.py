@@ -256,6 +256,12 @@ def test_compare_refuses_images_too_large_to_compare(side, message, tmp_path):
     assert_child_refused(result, message)
 
 
+def test_compare_reads_no_fifo_or_device(tmp_path):
+    os.mkfifo(tmp_path / "a.png")
+    result = run_child(["compare", tmp_path / "a.png", "/dev/zero"], memory_mb=1024, timeout=60)
+    assert_child_refused(result, "a.png: not a regular file")
+
+
 def test_compare_scales_16_bit_grey_instead_of_clipping(tmp_path, cli):
     from PIL import Image
 
