@@ -9,16 +9,18 @@ from __future__ import annotations
 
 import io
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from .canvas import quantize, write_png
 from .errors import OptionsError
+from .memory import check_render_memory
 from .options import RenderOptions, resolve_options
 from .scene import Scene
+from .scenefile import check_scene
 
 #: The renderers cgfs ships: ``listing`` is the chapter transcribed,
 #: ``fast`` its vectorized twin with bit-identical 8-bit output.
@@ -35,8 +37,15 @@ def render_canvas(
     """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``.
 
     ``listings`` (from :func:`cgfs.teaching.load_submission`) renders with a
-    submission's functions in place; it needs the listing backend.
+    submission's functions in place; it needs the listing backend.  The scene
+    is checked by the scene file's rules and the memory the render needs
+    against the budget (:mod:`cgfs.memory`) before anything is allocated.
     """
+    check_scene(scene)
+    if not isinstance(options, RenderOptions):
+        raise OptionsError(f"options must be a cgfs RenderOptions, got {type(options).__name__}")
+    if backend in BACKENDS:
+        check_render_memory(options.width, options.height, len(scene.spheres), backend)
     if listings is not None:
         if backend != "listing":
             raise OptionsError(f"a submission's functions render with the listing backend, not {backend!r}")
@@ -118,6 +127,7 @@ def render(
     -------
     Rendering
     """
+    check_scene(scene)
     if options is None:
         options = resolve_options(scene, **overrides)
     elif overrides:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Union
 
 from .vector import Vec3
 
@@ -52,7 +51,7 @@ class DirectionalLight:
     direction: Vec3
 
 
-Light = Union[AmbientLight, PointLight, DirectionalLight]
+Light = AmbientLight | PointLight | DirectionalLight
 
 
 def shadow_ray(light: PointLight | DirectionalLight, P):

@@ -117,7 +117,7 @@ class ChapterFacts:
     canvas: tuple = (600, 600)  #: ``(Cw, Ch)``
 
     @classmethod
-    def of(cls, scene: Scene, options: RenderOptions) -> "ChapterFacts":
+    def of(cls, scene: Scene, options: RenderOptions) -> ChapterFacts:
         lights = {}
         for j, light in enumerate(scene.lights):
             if isinstance(light, DirectionalLight):
@@ -158,7 +158,7 @@ class ChapterFacts:
         return values
 
     @classmethod
-    def from_properties(cls, props) -> "ChapterFacts":
+    def from_properties(cls, props) -> ChapterFacts:
         """The inverse of :meth:`properties`, from a plugin's ``Properties`` (a scene loaded from XML)."""
         count = props.get("sphere_count")
 

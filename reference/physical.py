@@ -18,6 +18,7 @@ background colour.
 from __future__ import annotations
 
 import time
+
 import numpy as np
 
 from cgfs.options import RenderOptions

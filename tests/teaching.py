@@ -1,20 +1,20 @@
 """Shared pieces of the teaching-harness tests: the chapter, one checker, the submission corpus."""
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions"
 RIGHT_ANSWERS = sorted(SUBMISSIONS.glob("right_*.py"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def chapter():
     from cgfs.teaching.material import load_chapter
 
     return load_chapter()
 
 
-@lru_cache(maxsize=None)
+@cache
 def checker():
     """One checker for the whole test run, so the trusted answers are computed once."""
     from cgfs.teaching.checks import Checker

@@ -2,7 +2,6 @@
 
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -18,13 +17,24 @@ from cgfs.teaching.submissions import discover
 from .teaching import SUBMISSIONS, chapter
 
 BOOK = (SUBMISSIONS / "right_book_style.py").read_text()
-COLUMNS = ["submission", "score", "max_score", "status", "intersect_ray_sphere", "closest_intersection",
-           "compute_lighting", "reflect_ray", "trace_ray", "mistakes"]
+COLUMNS = [
+    "submission",
+    "score",
+    "max_score",
+    "status",
+    "intersect_ray_sphere",
+    "closest_intersection",
+    "compute_lighting",
+    "reflect_ray",
+    "trace_ray",
+    "mistakes",
+]
 
 
 def grade(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "cgfs", "grade", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "cgfs", "grade", *map(str, args)], capture_output=True, text=True, timeout=timeout
+    )
 
 
 def rows(out):
@@ -109,12 +119,30 @@ def test_a_second_run_keeps_what_is_graded_and_regrades_only_what_changed(tmp_pa
 def test_a_batch_killed_midway_resumes_without_losing_or_repeating_rows(tmp_path):
     folder = tmp_path / "in"
     folder.mkdir()
-    slow = "import time\ndef reflect_ray(R, N):\n    time.sleep(0.4)\n    return tuple(2 * N[1] * R[1] * n - r for n, r in zip(N, R))\n"
+    slow = (
+        "import time\ndef reflect_ray(R, N):\n    time.sleep(0.4)\n"
+        "    return tuple(2 * N[1] * R[1] * n - r for n, r in zip(N, R))\n"
+    )
     for k in range(6):
         (folder / f"s{k}.py").write_text(slow if k % 2 else BOOK)
     out = tmp_path / "out"
-    process = subprocess.Popen([sys.executable, "-m", "cgfs", "grade", str(folder), "--out", str(out), "--jobs", "1",
-                                "--exercise", "reflect-ray"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cgfs",
+            "grade",
+            str(folder),
+            "--out",
+            str(out),
+            "--jobs",
+            "1",
+            "--exercise",
+            "reflect-ray",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list(out.glob("*/grade.json"))) < 2:
         time.sleep(0.05)
@@ -153,29 +181,44 @@ def test_discovery_of_folders_and_zips(tmp_path):
     assert {"two", "two-2"} <= set(found)
 
 
-@pytest.mark.parametrize("source, reused", [
-    ("from cgfs.listing import trace_ray\n", {"trace_ray"}),
-    ("import cgfs.listing as L\ndef reflect_ray(R, N):\n    return L.reflect_ray(R, N)\n", {"reflect_ray"}),
-    ("import cgfs\ndef intersect_ray_sphere(O, D, s):\n    return cgfs.listing.intersect_ray_sphere(O, D, s)\n",
-     {"intersect_ray_sphere"}),
-    ("import importlib\ndef _h():\n    return importlib.import_module('cgfs.fast')\n"
-     "def trace_ray(O, D, a, b, r, scene, options):\n    return _h()\n", {"trace_ray"}),
-    ("import inspect, cgfs.vector\ndef compute_lighting(P, N, V, s, scene, options):\n"
-     "    return inspect.getsource(cgfs.vector)\n", {"compute_lighting"}),
-    ("from cgfs.vector import dot\nfrom cgfs.scene import PointLight\nimport cgfs\n" + BOOK, set()),
-    ("from cgfs.listing import closest_intersection\n" + BOOK.split("def compute_lighting")[0], {"closest_intersection"}),
-])
+@pytest.mark.parametrize(
+    "source, reused",
+    [
+        ("from cgfs.listing import trace_ray\n", {"trace_ray"}),
+        ("import cgfs.listing as L\ndef reflect_ray(R, N):\n    return L.reflect_ray(R, N)\n", {"reflect_ray"}),
+        (
+            "import cgfs\ndef intersect_ray_sphere(O, D, s):\n    return cgfs.listing.intersect_ray_sphere(O, D, s)\n",
+            {"intersect_ray_sphere"},
+        ),
+        (
+            "import importlib\ndef _h():\n    return importlib.import_module('cgfs.fast')\n"
+            "def trace_ray(O, D, a, b, r, scene, options):\n    return _h()\n",
+            {"trace_ray"},
+        ),
+        (
+            "import inspect, cgfs.vector\ndef compute_lighting(P, N, V, s, scene, options):\n"
+            "    return inspect.getsource(cgfs.vector)\n",
+            {"compute_lighting"},
+        ),
+        ("from cgfs.vector import dot\nfrom cgfs.scene import PointLight\nimport cgfs\n" + BOOK, set()),
+        (
+            "from cgfs.listing import closest_intersection\n" + BOOK.split("def compute_lighting")[0],
+            {"closest_intersection"},
+        ),
+    ],
+)
 def test_reuse_of_cgfs_s_own_functions_is_found_in_the_source(source, reused):
     assert set(static_reuse(source)) == reused
 
 
 def test_bad_input_to_grade_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "file").write_text("x")
-    for args, words in [([tmp_path / "missing", "--out", tmp_path / "o"], "no such file or folder"),
-                        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "file"], "not a folder"),
-                        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "o", "--jobs", "0"], ">= 1"),
-                        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "o", "--exercise", "x"],
-                         "no exercise 'x'")]:
+    for args, words in [
+        ([tmp_path / "missing", "--out", tmp_path / "o"], "no such file or folder"),
+        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "file"], "not a folder"),
+        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "o", "--jobs", "0"], "from 1 to 64"),
+        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "o", "--exercise", "x"], "no exercise 'x'"),
+    ]:
         result = grade(*args)
         assert result.returncode == 2, args
         assert words in result.stderr and len(result.stderr.strip().splitlines()) == 1

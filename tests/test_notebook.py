@@ -21,7 +21,9 @@ def test_the_walkthrough_runs_and_finds_then_clears_the_acne_mistake(tmp_path):
     path = tmp_path / "walkthrough.ipynb"
     shutil.copy(chapter().exercises_dir / "walkthrough.ipynb", path)
     notebook = nbformat.read(path, as_version=4)
-    NotebookClient(notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
+    NotebookClient(
+        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()
     code = [c for c in notebook.cells if c.cell_type == "code"]
     errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert errors == []

@@ -1,7 +1,6 @@
 """Per-feature conformance and the conform/compare commands, on good and bad input."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest

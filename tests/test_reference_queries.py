@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 import cgfs
-from cgfs.vector import add, scale
 from cgfs import listing
 from cgfs.interval import Interval
 from cgfs.reference import chapter_queries
 from cgfs.scene import AmbientLight, shadow_ray
+from cgfs.vector import add, scale
 
 from .paths import SHIPPED_SCENES
 

@@ -30,8 +30,9 @@ def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
 
 def test_a_mistake_in_one_function_does_not_fail_another():
     source = (SUBMISSIONS / "right_book_style.py").read_text()
-    wrong = source.replace("closest_intersection(P, L, options.shadow_epsilon, t_max,",
-                           "closest_intersection(P, L, 0, t_max,")
+    wrong = source.replace(
+        "closest_intersection(P, L, options.shadow_epsilon, t_max,", "closest_intersection(P, L, 0, t_max,"
+    )
     assert wrong != source
     report = check_text(wrong)
     failed = {r.function for r in report.results if not r.passed}
@@ -61,8 +62,10 @@ BROKEN = {
     "NaN": ("def reflect_ray(R, N):\n    return (float('nan'), 0.0, 0.0)\n", "NaN"),
     "None": ("def reflect_ray(R, N):\n    return None\n", "returned None"),
     "a wrong length": ("def reflect_ray(R, N):\n    return (1.0, 2.0)\n", "length 2"),
-    "a float subclass": ("import numpy\ndef reflect_ray(R, N):\n    return tuple(numpy.float64(c) for c in R)\n",
-                         "numpy.float64"),
+    "a float subclass": (
+        "import numpy\ndef reflect_ray(R, N):\n    return tuple(numpy.float64(c) for c in R)\n",
+        "numpy.float64",
+    ),
     "a string": ("def reflect_ray(R, N):\n    return 'up'\n", "a str"),
     "exit at load": ("import sys\nsys.exit(0)\n", "does not load"),
     "a syntax error": ("def reflect_ray(R, N)\n    return R\n", "does not load"),
@@ -82,7 +85,8 @@ def test_broken_code_gives_a_failed_check_with_a_clear_message(case):
 def test_a_hung_function_costs_its_own_check_only():
     source = (SUBMISSIONS / "right_book_style.py").read_text() + (
         "\n\ndef reflect_ray(R, N):\n    import os\n    if R == (0.0, 0.0, 2.0):\n        os._exit(1)\n"
-        "    return subtract(scale(2 * dot(N, R), N), R)\n")
+        "    return subtract(scale(2 * dot(N, R), N), R)\n"
+    )
     report = check_text(source, "reflect-ray", "4.3")
     lighting = [r for r in report.results if r.function == "compute_lighting"]
     assert lighting and all(r.passed for r in lighting)

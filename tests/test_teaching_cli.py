@@ -14,8 +14,9 @@ BOOK = SUBMISSIONS / "right_book_style.py"
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "cgfs", *map(str, args)], capture_output=True, text=True, cwd=cwd,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "cgfs", *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
 def test_exercise_list_names_every_exercise(capsys):
@@ -64,23 +65,27 @@ def test_check_fails_a_mistake_with_its_hint_and_exit_1(tmp_path):
 
 
 def test_check_json(tmp_path):
-    result = run("check", SUBMISSIONS / "partial_lighting_only.py", "--exercise", "4.1", "--json",
-                 "--out", tmp_path / "img")
+    result = run(
+        "check", SUBMISSIONS / "partial_lighting_only.py", "--exercise", "4.1", "--json", "--out", tmp_path / "img"
+    )
     assert result.returncode == 1
     data = json.loads(result.stdout)
     assert data["passed"] is False and data["submission"].endswith("partial_lighting_only.py")
     assert all(c["not_implemented"] and not c["passed"] for c in data["checks"])
 
 
-@pytest.mark.parametrize("args, words", [
-    (["check", "missing.py"], "no such submission file"),
-    (["check", str(BOOK), "--exercise", "9.9"], "no exercise '9.9'"),
-    (["trace", "official-shadows-demo", "--pixel", "700,3"], "outside the 600x600 canvas"),
-    (["trace", "official-shadows-demo", "--pixel", "3"], "must look like X,Y"),
-    (["trace", "official-shadows-demo", "--pixel", "3,3", "--svg", "rays.png"], "must be a .svg file"),
-    (["trace", "official-shadows-demo", "--pixel", "3,3", "--submission", "missing.py"], "no such submission"),
-    (["trace", "nowhere.toml", "--pixel", "3,3"], "no such scene file"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["check", "missing.py"], "no such submission file"),
+        (["check", str(BOOK), "--exercise", "9.9"], "no exercise '9.9'"),
+        (["trace", "official-shadows-demo", "--pixel", "700,3"], "outside the 600x600 canvas"),
+        (["trace", "official-shadows-demo", "--pixel", "3"], "must look like X,Y"),
+        (["trace", "official-shadows-demo", "--pixel", "3,3", "--svg", "rays.png"], "must be a .svg file"),
+        (["trace", "official-shadows-demo", "--pixel", "3,3", "--submission", "missing.py"], "no such submission"),
+        (["trace", "nowhere.toml", "--pixel", "3,3"], "no such scene file"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
     result = run(*args, cwd=tmp_path)
     assert result.returncode == 2
@@ -91,8 +96,9 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
 
 def test_trace_prints_the_tree_json_and_svg(tmp_path):
     svg = tmp_path / "rays.svg"
-    result = run("trace", "official-reflections-demo", "--pixel", "300,420", "--size", "600x600",
-                 "--json", "--svg", svg)
+    result = run(
+        "trace", "official-reflections-demo", "--pixel", "300,420", "--size", "600x600", "--json", "--svg", svg
+    )
     assert result.returncode == 0, result.stderr
     data = json.loads(result.stdout)
     assert data["pixel"] == [300, 420] and len(data["rgb"]) == 3

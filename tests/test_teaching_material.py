@@ -12,7 +12,7 @@ from cgfs.chapters import CHAPTERS_DIR
 from cgfs.teaching.material import MaterialError, load_chapter
 from cgfs.teaching.submission import CONTRACT, contract_parameters
 
-from .teaching import check_text, chapter
+from .teaching import chapter, check_text
 
 
 def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_functions():
@@ -23,9 +23,17 @@ def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_f
         assert any(c.image for c in e.checks), f"{e.id} has no image check"
 
 
-@pytest.mark.parametrize("given, expected", [("4.1", ["4.1"]), ("closest_intersection", ["4.1"]),
-                                             ("trace_ray", ["4.2", "4.4"]), ("4.4", ["4.4"]),
-                                             ("reflect_ray", ["reflect-ray"]), ("3-compute-lighting", ["4.3"])])
+@pytest.mark.parametrize(
+    "given, expected",
+    [
+        ("4.1", ["4.1"]),
+        ("closest_intersection", ["4.1"]),
+        ("trace_ray", ["4.2", "4.4"]),
+        ("4.4", ["4.4"]),
+        ("reflect_ray", ["reflect-ray"]),
+        ("3-compute-lighting", ["4.3"]),
+    ],
+)
 def test_exercise_ids_are_listings_functions_or_folders(given, expected):
     assert [e.id for e in chapter().select([given])] == expected
 
@@ -61,37 +69,78 @@ def test_a_malformed_manifest_is_one_line_naming_the_file_and_key(tmp_path):
     folder = tmp_path / "ch"
     shutil.copytree(CHAPTERS_DIR / "04-shadows-and-reflections", folder)
     manifest = folder / "exercises" / "3-compute-lighting" / "manifest.toml"
-    manifest.write_text(manifest.read_text().replace('points = 2\n', 'points = "two"\n', 1))
+    manifest.write_text(manifest.read_text().replace("points = 2\n", 'points = "two"\n', 1))
     with pytest.raises(MaterialError, match=r"manifest.toml: \[\[check\]\] 4, key 'points': must be a float"):
         load_chapter(folder=folder)
-    manifest.write_text(manifest.read_text().replace('points = "two"\n', 'points = 2\n').replace(
-        'probe = "blocked"', 'probe = "blockd"'))
+    manifest.write_text(
+        manifest.read_text()
+        .replace('points = "two"\n', "points = 2\n")
+        .replace('probe = "blocked"', 'probe = "blockd"')
+    )
     with pytest.raises(MaterialError, match="no probe 'blockd' for compute_lighting"):
         load_chapter(folder=folder)
 
 
 def test_the_material_works_from_the_wheel(tmp_path):
     """Build the wheel, unpack it, and run `cgfs exercise start` and `cgfs check` from it alone."""
-    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
-                            "-w", str(tmp_path / "dist"), str(CHAPTERS_DIR.parent)], capture_output=True, text=True,
-                           timeout=300)
+    build = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(tmp_path / "dist"),
+            str(CHAPTERS_DIR.parent),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert build.returncode == 0, build.stderr
-    wheel, = (tmp_path / "dist").glob("cgfs-*.whl")
+    (wheel,) = (tmp_path / "dist").glob("cgfs-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
-    for part in ["exercises/starter.py", "exercises/walkthrough.ipynb", "mistakes.toml", "probes.py",
-                 "exercises/3-compute-lighting/manifest.toml", "scenes/book-online.toml"]:
+    for part in [
+        "exercises/starter.py",
+        "exercises/walkthrough.ipynb",
+        "mistakes.toml",
+        "probes.py",
+        "exercises/3-compute-lighting/manifest.toml",
+        "scenes/book-online.toml",
+    ]:
         assert f"cgfs/chapters/04-shadows-and-reflections/{part}" in names, part
     unpacked = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(unpacked)
     site_packages = next(p for p in sys.path if p.endswith("site-packages"))
     # -S: no .pth files, so the editable install of this checkout is not on the path; only the wheel is
     env = {**os.environ, "PYTHONPATH": f"{unpacked}{os.pathsep}{site_packages}"}
-    start = subprocess.run([sys.executable, "-S", "-m", "cgfs", "exercise", "start", "work"], cwd=tmp_path, env=env,
-                           capture_output=True, text=True, timeout=120)
+    start = subprocess.run(
+        [sys.executable, "-S", "-m", "cgfs", "exercise", "start", "work"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert start.returncode == 0, start.stderr
-    where = subprocess.run([sys.executable, "-S", "-c", "import cgfs.chapters; print(cgfs.chapters.__file__)"],
-                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    where = subprocess.run(
+        [sys.executable, "-S", "-c", "import cgfs.chapters; print(cgfs.chapters.__file__)"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert where.stdout.startswith(str(unpacked))
-    check = subprocess.run([sys.executable, "-S", "-m", "cgfs", "check", "work/chapter4.py", "--exercise", "4.1"],
-                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    check = subprocess.run(
+        [sys.executable, "-S", "-m", "cgfs", "check", "work/chapter4.py", "--exercise", "4.1"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert check.returncode == 1 and "not implemented" in check.stdout, check.stdout + check.stderr

@@ -48,15 +48,18 @@ def test_a_right_answer_renders_the_reference_s_image(path):
 
 def test_a_function_the_file_lacks_is_the_reference_s_and_calls_the_file_s_by_name(tmp_path):
     path = tmp_path / "only_reflect.py"
-    path.write_text("calls = []\n\ndef reflect_ray(R, N):\n    calls.append(1)\n"
-                    "    d = N[0]*R[0] + N[1]*R[1] + N[2]*R[2]\n    return (2*d*N[0]-R[0], 2*d*N[1]-R[1], 2*d*N[2]-R[2])\n")
+    path.write_text(
+        "calls = []\n\ndef reflect_ray(R, N):\n    calls.append(1)\n"
+        "    d = N[0]*R[0] + N[1]*R[1] + N[2]*R[2]\n    return (2*d*N[0]-R[0], 2*d*N[1]-R[1], 2*d*N[2]-R[2])\n"
+    )
     listings = load_submission(path)
     assert listings.defined == ("reflect_ray",)
     scene = cgfs.load_scene(SCENE)
     options = small(scene)
     D = listing.canvas_to_viewport(0, -5, scene, options)
     assert listings.trace_ray((0.0, 0.0, 0.0), D, 1.0, math.inf, 3, scene, options) == listing.trace_ray(
-        (0.0, 0.0, 0.0), D, 1.0, math.inf, 3, scene, options)
+        (0.0, 0.0, 0.0), D, 1.0, math.inf, 3, scene, options
+    )
     assert listings.module_globals["calls"], "the reference's trace_ray must reach the file's reflect_ray"
     assert listing.trace_ray.__globals__["reflect_ray"] is listing.reflect_ray  # the module is untouched
 
@@ -79,27 +82,35 @@ def test_starter_stubs_count_as_not_implemented():
 
 
 def test_keyword_defaults_are_kept():
-    listings = bind_source("def reflect_ray(R, N, k=2.0):\n    return tuple(k*N[i]*sum(a*b for a,b in zip(N,R)) - R[i]"
-                           " for i in range(3))\n")
+    listings = bind_source(
+        "def reflect_ray(R, N, k=2.0):\n    return tuple(k*N[i]*sum(a*b for a,b in zip(N,R)) - R[i]"
+        " for i in range(3))\n"
+    )
     assert listings.reflect_ray((1.0, 2.0, 3.0), (0.0, 1.0, 0.0)) == (-1.0, 2.0, -3.0)
 
 
-@pytest.mark.parametrize("source, words", [
-    ("def compute_lighting(P, N, V, s):\n    return 1.0\n", "does not take the contract's arguments"),
-    ("trace_ray = 5\n", "is a int, not a function"),
-])
+@pytest.mark.parametrize(
+    "source, words",
+    [
+        ("def compute_lighting(P, N, V, s):\n    return 1.0\n", "does not take the contract's arguments"),
+        ("trace_ray = 5\n", "is a int, not a function"),
+    ],
+)
 def test_a_signature_that_breaks_the_contract_is_named(source, words):
     listings = bind_source(source)
     assert listings.defined == ()
-    (name, problem), = listings.problems.items()
+    ((name, problem),) = listings.problems.items()
     assert words in problem and "(" in problem
 
 
-@pytest.mark.parametrize("source, words", [
-    ("def trace_ray(:\n", "line 1"),
-    ("raise RuntimeError('boom')\n", "raises RuntimeError while it is loaded: boom"),
-    ("import sys\nsys.exit(3)\n", "exits while it is loaded"),
-])
+@pytest.mark.parametrize(
+    "source, words",
+    [
+        ("def trace_ray(:\n", "line 1"),
+        ("raise RuntimeError('boom')\n", "raises RuntimeError while it is loaded: boom"),
+        ("import sys\nsys.exit(3)\n", "exits while it is loaded"),
+    ],
+)
 def test_a_file_that_does_not_load_is_one_error(source, words):
     with pytest.raises(SubmissionError, match=words):
         bind_source(source)

@@ -16,9 +16,15 @@ SCENES = ["official-reflections-demo", "official-shadows-demo", "book-online"]
 
 
 @pytest.mark.parametrize("name", SCENES)
-@pytest.mark.parametrize("overrides", [dict(recursion_depth=3), dict(recursion_depth=1, interval="closed"),
-                                       dict(recursion_depth=0, shadow_epsilon=0.0, interval="open")],
-                         ids=["r3", "r1-closed", "acne-open"])
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        dict(recursion_depth=3),
+        dict(recursion_depth=1, interval="closed"),
+        dict(recursion_depth=0, shadow_epsilon=0.0, interval="open"),
+    ],
+    ids=["r3", "r1-closed", "acne-open"],
+)
 def test_the_traced_colour_is_what_render_writes(name, overrides):
     scene = cgfs.load_scene(scenes_dir() / f"{name}.toml")
     options = cgfs.resolve_options(scene, width=40, height=30, **overrides)
@@ -33,8 +39,10 @@ def test_the_traced_colour_is_what_render_writes(name, overrides):
 def _scene_and_acne_pixel():
     scene = cgfs.load_scene(scenes_dir() / "official-shadows-demo.toml")
     options = cgfs.resolve_options(scene, width=64, height=64, recursion_depth=0, interval="closed")
-    acne = cgfs.render(scene, cgfs.resolve_options(scene, width=64, height=64, recursion_depth=0,
-                                                   interval="closed", shadow_epsilon=0.0))
+    acne = cgfs.render(
+        scene,
+        cgfs.resolve_options(scene, width=64, height=64, recursion_depth=0, interval="closed", shadow_epsilon=0.0),
+    )
     rows, columns = np.nonzero((np.asarray(acne) != np.asarray(cgfs.render(scene, options))).any(axis=2))
     return scene, options, int(columns[len(columns) // 2]), int(rows[len(rows) // 2])
 
@@ -42,12 +50,21 @@ def _scene_and_acne_pixel():
 BOOK = (SUBMISSIONS / "right_book_style.py").read_text()
 BLAME = {
     "closest_intersection(P, L, options.shadow_epsilon, t_max,": (
-        "closest_intersection(P, L, 0, t_max,", "compute_lighting", "t_min"),
+        "closest_intersection(P, L, 0, t_max,",
+        "compute_lighting",
+        "t_min",
+    ),
     "if options.interval.contains(t1, t_min, t_max) and t1 < closest_t:": (
-        "if options.interval.contains(t1, -math.inf, t_max) and t1 < closest_t:", "closest_intersection", None),
+        "if options.interval.contains(t1, -math.inf, t_max) and t1 < closest_t:",
+        "closest_intersection",
+        None,
+    ),
     "    b = 2 * dot(CO, D)\n": ("    b = 2 * dot(CO, D) + 1e-3\n", "intersect_ray_sphere", None),
     "local_color = scale(compute_lighting(P, N, scale(-1, D),": (
-        "local_color = scale(compute_lighting(P, N, D,", "trace_ray", "V"),
+        "local_color = scale(compute_lighting(P, N, D,",
+        "trace_ray",
+        "V",
+    ),
 }
 
 
@@ -79,8 +96,11 @@ def test_right_answers_do_not_diverge(path):
 def test_the_child_process_trace_gives_the_same_blame(tmp_path):
     scene, options, column, row = _scene_and_acne_pixel()
     path = tmp_path / "acne.py"
-    path.write_text(BOOK.replace("closest_intersection(P, L, options.shadow_epsilon, t_max,",
-                                 "closest_intersection(P, L, 0, t_max,"))
+    path.write_text(
+        BOOK.replace(
+            "closest_intersection(P, L, options.shadow_epsilon, t_max,", "closest_intersection(P, L, 0, t_max,"
+        )
+    )
     step = trace(scene, column, row, options, submission=str(path))
     assert step.divergence["function"] == "compute_lighting"
     assert step.divergence["expected"] == {"t_min": 0.001} and step.divergence["got"] == {"t_min": 0.0}
@@ -89,9 +109,15 @@ def test_the_child_process_trace_gives_the_same_blame(tmp_path):
 
 
 def test_divergence_ignores_rounding_and_call_order():
-    tree = {"function": "pixel", "args": {}, "result": [1.0, 2.0, 3.0], "calls": [
-        {"function": "reflect_ray", "args": {"R": [1.0, 0.0, 0.0]}, "result": [1.0, 0.0, 0.0], "calls": []},
-        {"function": "reflect_ray", "args": {"R": [0.0, 1.0, 0.0]}, "result": [0.0, 1.0, 0.0], "calls": []}]}
+    tree = {
+        "function": "pixel",
+        "args": {},
+        "result": [1.0, 2.0, 3.0],
+        "calls": [
+            {"function": "reflect_ray", "args": {"R": [1.0, 0.0, 0.0]}, "result": [1.0, 0.0, 0.0], "calls": []},
+            {"function": "reflect_ray", "args": {"R": [0.0, 1.0, 0.0]}, "result": [0.0, 1.0, 0.0], "calls": []},
+        ],
+    }
     other = json.loads(json.dumps(tree))
     other["calls"].reverse()
     other["result"] = [1.0 + 1e-14, 2.0, 3.0]
@@ -104,8 +130,19 @@ def test_the_text_names_rays_roots_lights_and_the_mix():
     scene = cgfs.load_scene(scenes_dir() / "official-reflections-demo.toml")
     options = cgfs.resolve_options(scene, width=64, height=64)
     text = "\n".join(trace(scene, 40, 50, options).lines())
-    for words in ["TraceRay", "roots", "hit point P", "ambient", "point light", "directional light",
-                  "shadow ray", "diffuse", "reflected ray", "mix: local x (1 -", "colour"]:
+    for words in [
+        "TraceRay",
+        "roots",
+        "hit point P",
+        "ambient",
+        "point light",
+        "directional light",
+        "shadow ray",
+        "diffuse",
+        "reflected ray",
+        "mix: local x (1 -",
+        "colour",
+    ]:
         assert words in text, words
 
 

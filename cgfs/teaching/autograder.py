@@ -71,8 +71,22 @@ def _wheel() -> tuple[str, bytes]:
     root = Path(cgfs.__file__).resolve().parent.parent
     if (root / "pyproject.toml").is_file() and (root / "chapters").is_dir():
         with tempfile.TemporaryDirectory() as folder:
-            result = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
-                                     "-w", folder, str(root)], capture_output=True, text=True)
+            result = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "pip",
+                    "wheel",
+                    "--no-deps",
+                    "--no-build-isolation",
+                    "-q",
+                    "-w",
+                    folder,
+                    str(root),
+                ],
+                capture_output=True,
+                text=True,
+            )
             wheels = list(Path(folder).glob("cgfs-*.whl"))
             if result.returncode != 0 or len(wheels) != 1:
                 last = (result.stderr.strip().splitlines() or ["no wheel"])[-1]
@@ -119,8 +133,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except Exception as exc:  # tell the student something rather than leave Gradescope without results
         results.parent.mkdir(parents=True, exist_ok=True)
-        failure = {"score": 0, "output": f"The autograder could not grade this submission ({exc.__class__.__name__}: "
-                                         f"{exc}). Please tell your instructor.", "tests": []}
+        failure = {
+            "score": 0,
+            "output": f"The autograder could not grade this submission ({exc.__class__.__name__}: "
+            f"{exc}). Please tell your instructor.",
+            "tests": [],
+        }
         write_atomically(results, (json.dumps(failure) + "\n").encode())
         print(f"cgfs autograder: {exc.__class__.__name__}: {exc}", file=sys.stderr)
         return 1

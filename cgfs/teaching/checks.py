@@ -206,8 +206,15 @@ class Checker:
             return [Task(key, "render", scene, options, target=spec.function)]
         cases = self.chapter.probes.cases(spec.function, spec.probe)
         return [
-            Task(f"{key}#{k}", "call", case.scene, case.options or PROBE_OPTIONS, target=spec.function,
-                 function=spec.function, args=case.args)
+            Task(
+                f"{key}#{k}",
+                "call",
+                case.scene,
+                case.options or PROBE_OPTIONS,
+                target=spec.function,
+                function=spec.function,
+                args=case.args,
+            )
             for k, case in enumerate(cases)
         ]
 
@@ -221,8 +228,12 @@ class Checker:
         """The scene and options of an image check: the scene file's own defaults, then the manifest's."""
         scene = self._scene(image.scene)
         options = resolve_options(
-            scene, width=image.size, height=image.size, recursion_depth=image.recursion_depth,
-            shadow_epsilon=image.shadow_epsilon, reflection_epsilon=image.reflection_epsilon,
+            scene,
+            width=image.size,
+            height=image.size,
+            recursion_depth=image.recursion_depth,
+            shadow_epsilon=image.shadow_epsilon,
+            reflection_epsilon=image.reflection_epsilon,
         )
         return scene, options
 
@@ -233,8 +244,15 @@ class Checker:
 
     # ---- Running ----
 
-    def check(self, source: str, exercises: list[Exercise], *, name: str = "submission",
-              integrated: bool = True, slot: int = 0) -> CheckReport:
+    def check(
+        self,
+        source: str,
+        exercises: list[Exercise],
+        *,
+        name: str = "submission",
+        integrated: bool = True,
+        slot: int = 0,
+    ) -> CheckReport:
         """Run ``exercises``' checks on submission text ``source`` in a child process."""
         tasks = self.tasks(exercises, integrated)
         run = run_tasks(source, tasks, self.limits, slot=slot)
@@ -256,47 +274,73 @@ class Checker:
             task = by_id["integrated"]
             integrated = _compare_images(quantize(answer.value), self._reference_images(task), task.scene.name)
         mistakes = _named_mistakes(results)
-        return CheckReport(name, results, mistakes, run.sandbox, run.seconds, run.output, run.status,
-                           integrated, dict(run.problems))
+        return CheckReport(
+            name, results, mistakes, run.sandbox, run.seconds, run.output, run.status, integrated, dict(run.problems)
+        )
 
     def _consistent_mistakes(self, function: str, specs: list[CheckSpec], run: RunResult, by_id: dict) -> set:
         """The catalogued mistakes of ``function`` whose answers equal the student's on every probe."""
-        tasks = [t for spec in specs if spec.function == function and spec.probe is not None
-                 for t in by_id.values() if t.id.startswith(_key(spec) + "#")]
+        tasks = [
+            t
+            for spec in specs
+            if spec.function == function and spec.probe is not None
+            for t in by_id.values()
+            if t.id.startswith(_key(spec) + "#")
+        ]
         student = [_as_outcome(run.answers[t.id]) for t in tasks]
         if not tasks or all(any(_same(t, s, r) for r in self._reference_outcomes(t)) for t, s in zip(tasks, student)):
             return set()
         return {
-            m.id for m in self.chapter.mistakes_of(function)
+            m.id
+            for m in self.chapter.mistakes_of(function)
             if all(any(_same(t, s, o) for o in self._mistake_outcomes(m.id, t)) for t, s in zip(tasks, student))
         }
 
     def _judge_spec(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set) -> CheckResult:
-        base = dict(name=spec.name, title=spec.title, function=spec.function, listing=spec.listing,
-                    exercise=spec.exercise, max_points=spec.points, visibility=spec.visibility)
+        base = dict(
+            name=spec.name,
+            title=spec.title,
+            function=spec.function,
+            listing=spec.listing,
+            exercise=spec.exercise,
+            max_points=spec.points,
+            visibility=spec.visibility,
+        )
         reuse = run.reuse.get(spec.function)
         if reuse:
-            return CheckResult(passed=False, points=0.0, reuse=True,
-                               message=f"0 points: {spec.function} {reuse}; a graded function must be your own code",
-                               hint=f"Write {spec.function} yourself. Calling the chapter's other functions by name "
-                                    "is fine; importing or wrapping cgfs's implementation is not.", **base)
+            return CheckResult(
+                passed=False,
+                points=0.0,
+                reuse=True,
+                message=f"0 points: {spec.function} {reuse}; a graded function must be your own code",
+                hint=f"Write {spec.function} yourself. Calling the chapter's other functions by name "
+                "is fine; importing or wrapping cgfs's implementation is not.",
+                **base,
+            )
         problem = run.problems.get(spec.function)
         if problem:
-            return CheckResult(passed=False, message=problem, points=0.0,
-                               hint=f"Define it as {_signature(spec.function)}.", **base)
+            return CheckResult(
+                passed=False, message=problem, points=0.0, hint=f"Define it as {_signature(spec.function)}.", **base
+            )
         if spec.function not in run.defined.get(spec.function, (spec.function,)):
-            return CheckResult(passed=False, not_implemented=True, points=0.0,
-                               message=f"not implemented: the submission does not define {spec.function} "
-                                       "(or it still raises NotImplementedError)",
-                               hint=f"Write {_signature(spec.function)}; see the exercise's README.", **base)
+            return CheckResult(
+                passed=False,
+                not_implemented=True,
+                points=0.0,
+                message=f"not implemented: the submission does not define {spec.function} "
+                "(or it still raises NotImplementedError)",
+                hint=f"Write {_signature(spec.function)}; see the exercise's README.",
+                **base,
+            )
         key = _key(spec)
         if spec.image is not None:
             return self._judge_image(spec, by_id[key], run.answers[key], base, consistent)
         tasks = [t for t in by_id.values() if t.id.startswith(key + "#")]
         return self._judge_probe(spec, tasks, [run.answers[t.id] for t in tasks], base, consistent)
 
-    def _judge_probe(self, spec: CheckSpec, tasks: list[Task], answers: list[Answer], base: dict,
-                     consistent: set) -> CheckResult:
+    def _judge_probe(
+        self, spec: CheckSpec, tasks: list[Task], answers: list[Answer], base: dict, consistent: set
+    ) -> CheckResult:
         cases = self.chapter.probes.cases(spec.function, spec.probe)
         student = [_as_outcome(a) for a in answers]
         failing = None
@@ -305,14 +349,16 @@ class Checker:
                 failing = k
                 break
         if failing is None:
-            return CheckResult(passed=True, message=f"right on {_cases(len(tasks))}", hint="", points=spec.points,
-                               **base)
+            return CheckResult(
+                passed=True, message=f"right on {_cases(len(tasks))}", hint="", points=spec.points, **base
+            )
         # Which catalogued mistakes give exactly these answers (and differ from the reference)?
         matched = []
         for mistake in self.chapter.mistakes_of(spec.function):
             answers_of_mistake = [self._mistake_outcomes(mistake.id, t) for t in tasks]
-            same_everywhere = all(any(_same(t, s, m) for m in ms) for t, s, ms in zip(tasks, student,
-                                                                                     answers_of_mistake))
+            same_everywhere = all(
+                any(_same(t, s, m) for m in ms) for t, s, ms in zip(tasks, student, answers_of_mistake)
+            )
             if same_everywhere:
                 matched.append(mistake.id)
         matched = _prefer(matched, consistent)
@@ -324,36 +370,65 @@ class Checker:
             message = f"for {case.where}: expected {_show(task, expected)}, got {_show(task, outcome)}"
         else:
             message = f"for {case.where}: {_error_words(answers[failing])}; expected {_show(task, expected)}"
-        return CheckResult(passed=False, message=message, hint=self._hint(spec, matched), points=0.0,
-                           mistakes=tuple(matched), where=case.where, **base)
+        return CheckResult(
+            passed=False,
+            message=message,
+            hint=self._hint(spec, matched),
+            points=0.0,
+            mistakes=tuple(matched),
+            where=case.where,
+            **base,
+        )
 
     def _judge_image(self, spec: CheckSpec, task: Task, answer: Answer, base: dict, consistent: set) -> CheckResult:
         limit = spec.image.max_differing
         if not answer.ok:
-            return CheckResult(passed=False, points=0.0, hint=self._hint(spec, []),
-                               message=f"rendering {spec.image.scene} with it: {_error_words(answer)}", **base)
+            return CheckResult(
+                passed=False,
+                points=0.0,
+                hint=self._hint(spec, []),
+                message=f"rendering {spec.image.scene} with it: {_error_words(answer)}",
+                **base,
+            )
         yours = quantize(answer.value)
         comparison = _compare_images(yours, self._reference_images(task), spec.image.scene)
         if comparison.share <= limit:
-            return CheckResult(passed=True, points=spec.points, hint="", image=comparison,
-                               message=f"{spec.image.scene}: {comparison.share:.2%} of the pixels differ "
-                                       f"(at most {limit:.1%} may)", **base)
+            return CheckResult(
+                passed=True,
+                points=spec.points,
+                hint="",
+                image=comparison,
+                message=f"{spec.image.scene}: {comparison.share:.2%} of the pixels differ (at most {limit:.1%} may)",
+                **base,
+            )
         candidates = [m.id for m in self.chapter.mistakes_of(spec.function) if not consistent or m.id in consistent]
         matched = [m for m in candidates if self._mistake_image_matches(m, task, yours, limit)]
         column, row = comparison.first
         where = f"pixel ({column}, {row}) of {spec.image.scene} at {task.options.width}x{task.options.height}"
-        message = (f"{comparison.share:.1%} of the pixels of {spec.image.scene} differ from the reference "
-                   f"(at most {limit:.1%} may); the first is {where}")
+        message = (
+            f"{comparison.share:.1%} of the pixels of {spec.image.scene} differ from the reference "
+            f"(at most {limit:.1%} may); the first is {where}"
+        )
         if matched:
             titles = "; ".join(self.chapter.mistake(m).title.lower() for m in matched)
             message += f". Your image equals the reference's with this mistake: {titles}"
         options = task.options
-        message += (f". Step through that pixel: cgfs trace {spec.image.scene} --pixel {column},{row} "
-                    f"--size {options.width}x{options.height} --recursion-depth {options.recursion_depth} "
-                    f"--shadow-epsilon {options.shadow_epsilon:g} --reflection-epsilon {options.reflection_epsilon:g} "
-                    f"--interval {options.interval.value} --submission {self._submission_name}")
-        return CheckResult(passed=False, points=0.0, hint=self._hint(spec, matched), image=comparison,
-                           mistakes=tuple(matched), where=where, message=message, **base)
+        message += (
+            f". Step through that pixel: cgfs trace {spec.image.scene} --pixel {column},{row} "
+            f"--size {options.width}x{options.height} --recursion-depth {options.recursion_depth} "
+            f"--shadow-epsilon {options.shadow_epsilon:g} --reflection-epsilon {options.reflection_epsilon:g} "
+            f"--interval {options.interval.value} --submission {self._submission_name}"
+        )
+        return CheckResult(
+            passed=False,
+            points=0.0,
+            hint=self._hint(spec, matched),
+            image=comparison,
+            mistakes=tuple(matched),
+            where=where,
+            message=message,
+            **base,
+        )
 
     def _hint(self, spec: CheckSpec, matched: list[str]) -> str:
         if matched:

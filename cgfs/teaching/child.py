@@ -28,7 +28,6 @@ from .reuse import runtime_reuse
 from .submission import SOURCE_NAME, SubmissionError, bind_source
 from .tasks import AnswerError, encode, evaluate
 
-
 #: Tasks of one function that may run out of time before the rest of its tasks are skipped.
 MAX_TIMEOUTS = 2
 
@@ -58,12 +57,24 @@ def main() -> int:
             continue
         timeouts = 0
         own = {name: listings.namespace[name] for name in listings.defined}
-        write({"id": f"loaded:{target}", "defined": list(listings.defined), "problems": dict(listings.problems),
-               "reuse": runtime_reuse(own)})
+        write(
+            {
+                "id": f"loaded:{target}",
+                "defined": list(listings.defined),
+                "problems": dict(listings.problems),
+                "reuse": runtime_reuse(own),
+            }
+        )
         for task in tasks:
             if timeouts >= MAX_TIMEOUTS:
-                write({"id": task.id, "ok": False, "status": "timeout",
-                       "error": f"not run: {MAX_TIMEOUTS} earlier checks of this function ran out of time"})
+                write(
+                    {
+                        "id": task.id,
+                        "ok": False,
+                        "status": "timeout",
+                        "error": f"not run: {MAX_TIMEOUTS} earlier checks of this function ran out of time",
+                    }
+                )
                 continue
             answer = _run(listings, task, request["task_seconds"])
             timeouts += answer.get("status") == "timeout"

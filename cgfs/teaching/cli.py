@@ -43,77 +43,144 @@ examples:
   cgfs trace SCENE --pixel 300,420 --json --svg rays.svg"""
 
 
-
 def register(commands) -> None:
     """Add ``exercise``, ``check`` and ``trace`` to an ``add_subparsers()`` result."""
-    from ..cli import _epsilon, parse_count, parse_size
+    from ..cliargs import limited, option_value, parse_size
     from ..interval import Interval
+    from ..options import Limit
 
-    p = commands.add_parser("exercise", help="list the chapter's exercises or start working on them",
-                            description="The chapter's exercises: list them, or write the starter and READMEs.")
+    p = commands.add_parser(
+        "exercise",
+        help="list the chapter's exercises or start working on them",
+        description="The chapter's exercises: list them, or write the starter and READMEs.",
+    )
     actions = p.add_subparsers(title="actions", metavar="ACTION", parser_class=type(p))
     q = actions.add_parser("list", help="list the exercises", description="List the chapter's exercises.")
     q.set_defaults(func=run_exercise_list)
-    q = actions.add_parser("start", help="write the starter file and the READMEs into a folder",
-                           description=f"Write {STARTER_NAME} (every graded function, raising NotImplementedError), "
-                                       "the exercises' READMEs and the walkthrough notebook into DIR.")
-    q.add_argument("folder", metavar="DIR", nargs="?", type=Path, default=Path("chapter4"),
-                   help="where to write (default: ./chapter4); refused if it already holds a starter")
+    q = actions.add_parser(
+        "start",
+        help="write the starter file and the READMEs into a folder",
+        description=f"Write {STARTER_NAME} (every graded function, raising NotImplementedError), "
+        "the exercises' READMEs and the walkthrough notebook into DIR.",
+    )
+    q.add_argument(
+        "folder",
+        metavar="DIR",
+        nargs="?",
+        type=Path,
+        default=Path("chapter4"),
+        help="where to write (default: ./chapter4); refused if it already holds a starter",
+    )
     q.set_defaults(func=run_exercise_start)
     p.set_defaults(func=lambda args: _missing_action(p))
 
-    p = commands.add_parser("check", help="check a submission's functions against the reference",
-                            description="Check the chapter's functions in a submission file.", epilog=CHECK_EPILOG,
-                            formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = commands.add_parser(
+        "check",
+        help="check a submission's functions against the reference",
+        description="Check the chapter's functions in a submission file.",
+        epilog=CHECK_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("submission", metavar="SUBMISSION", type=Path, help="your .py file")
-    p.add_argument("--exercise", metavar="ID", action="append", default=[],
-                   help="only this exercise: a listing (4.1, 4.2, 4.3, 4.4, reflect-ray) or a function name; "
-                        "repeatable")
+    p.add_argument(
+        "--exercise",
+        metavar="ID",
+        action="append",
+        default=[],
+        help="only this exercise: a listing (4.1, 4.2, 4.3, 4.4, reflect-ray) or a function name; repeatable",
+    )
     p.add_argument("--json", action="store_true", help="print the results as JSON instead of text")
-    p.add_argument("--out", metavar="DIR", type=Path,
-                   help="write the images (yours | reference | difference) here (default: ./check-<name>)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        type=Path,
+        help="write the images (yours | reference | difference) here (default: ./check-<name>)",
+    )
     p.set_defaults(func=run_check)
 
-    p = commands.add_parser("trace", help="step through one pixel's ray tree",
-                            description="Record every listing call behind one pixel and print the tree.",
-                            epilog=TRACE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("scene", metavar="SCENE", type=Path,
-                   help="scene file (.toml), or the name of a shipped scene, e.g. official-shadows-demo")
+    p = commands.add_parser(
+        "trace",
+        help="step through one pixel's ray tree",
+        description="Record every listing call behind one pixel and print the tree.",
+        epilog=TRACE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "scene",
+        metavar="SCENE",
+        type=Path,
+        help="scene file (.toml), or the name of a shipped scene, e.g. official-shadows-demo",
+    )
     p.add_argument("--pixel", metavar="X,Y", required=True, type=_parse_pixel, help="column,row of the PNG")
     p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size (default: the scene's)")
-    p.add_argument("--recursion-depth", metavar="N", type=parse_count(0), help="reflection recursion limit r")
-    p.add_argument("--shadow-epsilon", metavar="E", type=_epsilon, help="t_min of shadow rays")
-    p.add_argument("--reflection-epsilon", metavar="E", type=_epsilon, help="t_min of reflection rays")
+    p.add_argument(
+        "--recursion-depth", metavar="N", type=option_value("recursion_depth"), help="reflection recursion limit r"
+    )
+    p.add_argument("--shadow-epsilon", metavar="E", type=option_value("shadow_epsilon"), help="t_min of shadow rays")
+    p.add_argument(
+        "--reflection-epsilon", metavar="E", type=option_value("reflection_epsilon"), help="t_min of reflection rays"
+    )
     p.add_argument("--interval", choices=[i.value for i in Interval], help="closed or open interval convention")
-    p.add_argument("--submission", metavar="FILE", type=Path,
-                   help="also trace your functions (in a separate process) and show the first divergence")
+    p.add_argument(
+        "--submission",
+        metavar="FILE",
+        type=Path,
+        help="also trace your functions (in a separate process) and show the first divergence",
+    )
     p.add_argument("--json", action="store_true", help="print the trace as JSON")
     p.add_argument("--svg", metavar="OUT.svg", type=Path, help="draw the ray tree (from the camera and from above)")
     p.set_defaults(func=run_trace)
 
-    p = commands.add_parser("grade", help="grade a batch of submissions into a gradebook",
-                            description="Grade submissions (each .py file, or each .py file, folder and .zip inside a "
-                                        "folder) into DIR: grades.csv, a Gradescope results.json and feedback.html per "
-                                        "submission, and summary.html.", epilog=GRADE_EPILOG,
-                            formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("submissions", metavar="SUBMISSION", type=Path, nargs="+",
-                   help="a .py file, a .zip, or a folder of submissions")
+    p = commands.add_parser(
+        "grade",
+        help="grade a batch of submissions into a gradebook",
+        description="Grade submissions (each .py file, or each .py file, folder and .zip inside a "
+        "folder) into DIR: grades.csv, a Gradescope results.json and feedback.html per "
+        "submission, and summary.html.",
+        epilog=GRADE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "submissions", metavar="SUBMISSION", type=Path, nargs="+", help="a .py file, a .zip, or a folder of submissions"
+    )
     p.add_argument("--out", metavar="DIR", type=Path, required=True, help="where the gradebook goes (resumable)")
     p.add_argument("--exercise", metavar="ID", action="append", default=[], help="grade only this exercise; repeatable")
-    p.add_argument("--jobs", metavar="N", type=parse_count(1), default=2, help="submissions graded at once (default 2)")
-    p.add_argument("--timeout", metavar="S", type=_seconds, default=60.0,
-                   help="wall-clock seconds one submission may take in all (default 60)")
-    p.add_argument("--memory", metavar="MB", type=parse_count(64), default=768,
-                   help="memory limit of a submission's process, MB (default 768, Gradescope's)")
+    p.add_argument(
+        "--jobs",
+        metavar="N",
+        type=limited(Limit(1, 64, whole=True)),
+        default=2,
+        help="submissions graded at once (default 2)",
+    )
+    p.add_argument(
+        "--timeout",
+        metavar="S",
+        type=limited(Limit(1, 3600)),
+        default=60.0,
+        help="wall-clock seconds one submission may take in all (default 60)",
+    )
+    p.add_argument(
+        "--memory",
+        metavar="MB",
+        type=limited(Limit(64, 65536, whole=True)),
+        default=768,
+        help="memory limit of a submission's process, MB (default 768, Gradescope's)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run_grade)
 
-    p = commands.add_parser("autograder", help="build a Gradescope autograder",
-                            description="Build a Gradescope autograder zip that grades with cgfs.")
+    p = commands.add_parser(
+        "autograder",
+        help="build a Gradescope autograder",
+        description="Build a Gradescope autograder zip that grades with cgfs.",
+    )
     actions = p.add_subparsers(title="actions", metavar="ACTION", parser_class=type(p))
-    q = actions.add_parser("build", help="write the autograder zip",
-                           description="Write OUT.zip: setup.sh installs cgfs from a wheel inside it; run_autograder "
-                                       "grades /autograder/submission into /autograder/results/results.json.")
+    q = actions.add_parser(
+        "build",
+        help="write the autograder zip",
+        description="Write OUT.zip: setup.sh installs cgfs from a wheel inside it; run_autograder "
+        "grades /autograder/submission into /autograder/results/results.json.",
+    )
     q.add_argument("output", metavar="OUT.zip", type=Path)
     q.add_argument("--exercise", metavar="ID", action="append", default=[], help="grade only this exercise; repeatable")
     q.set_defaults(func=run_autograder_build)
@@ -123,16 +190,6 @@ def register(commands) -> None:
 def _missing_action(parser) -> int:
     parser.print_help(sys.stderr)
     return 2
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
-    if not 1 <= value <= 3600:
-        raise argparse.ArgumentTypeError(f"must be from 1 to 3600 seconds, got {text!r}")
-    return value
 
 
 def _parse_pixel(text: str) -> tuple[int, int]:
@@ -162,8 +219,10 @@ def run_exercise_start(args) -> int:
 
     chapter = load_chapter()
     written = write_starter(chapter, args.folder)
-    print(f"wrote {len(written)} files into {args.folder}/: start with {args.folder / 'README.md'}; "
-          f"write your functions in {args.folder / STARTER_NAME}")
+    print(
+        f"wrote {len(written)} files into {args.folder}/: start with {args.folder / 'README.md'}; "
+        f"write your functions in {args.folder / STARTER_NAME}"
+    )
     return 0
 
 
@@ -220,13 +279,21 @@ def run_trace(args) -> int:
 
     scene = load_scene(_scene_path(args.scene))
     width, height = args.size if args.size else (None, None)
-    options = resolve_options(scene, width=width, height=height, recursion_depth=args.recursion_depth,
-                              shadow_epsilon=args.shadow_epsilon, reflection_epsilon=args.reflection_epsilon,
-                              interval=args.interval)
+    options = resolve_options(
+        scene,
+        width=width,
+        height=height,
+        recursion_depth=args.recursion_depth,
+        shadow_epsilon=args.shadow_epsilon,
+        reflection_epsilon=args.reflection_epsilon,
+        interval=args.interval,
+    )
     column, row = args.pixel
     if column >= options.width or row >= options.height:
-        raise CgfsError(f"--pixel {column},{row}: outside the {options.width}x{options.height} canvas "
-                        f"(columns 0..{options.width - 1}, rows 0..{options.height - 1})")
+        raise CgfsError(
+            f"--pixel {column},{row}: outside the {options.width}x{options.height} canvas "
+            f"(columns 0..{options.width - 1}, rows 0..{options.height - 1})"
+        )
     svg = check_output(args.svg, ".svg") if args.svg is not None else None
     if args.submission is not None:
         from .submission import read_source
@@ -278,8 +345,11 @@ def run_grade(args) -> int:
     except CgfsError:
         raise
     except Exception as exc:  # the batch itself failed: what is graded so far is kept
-        print(f"cgfs: the batch could not finish ({exc.__class__.__name__}: {exc}); graded submissions are kept "
-              f"in {out}/ and a new run resumes there", file=sys.stderr)
+        print(
+            f"cgfs: the batch could not finish ({exc.__class__.__name__}: {exc}); graded submissions are kept "
+            f"in {out}/ and a new run resumes there",
+            file=sys.stderr,
+        )
         return 1
     finally:
         if bar is not None:
@@ -288,10 +358,12 @@ def run_grade(args) -> int:
         counts = {}
         for r in result.records:
             counts[r.status] = counts.get(r.status, 0) + 1
-        print(f"wrote {out / 'grades.csv'} ({len(result.records)} submissions: "
-              + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
-              + f"; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
-              f"{result.sandbox or 'none'}) and {out / 'summary.html'}")
+        print(
+            f"wrote {out / 'grades.csv'} ({len(result.records)} submissions: "
+            + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+            + f"; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
+            f"{result.sandbox or 'none'}) and {out / 'summary.html'}"
+        )
     return 0
 
 

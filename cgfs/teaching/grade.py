@@ -155,8 +155,9 @@ def grade_batch(
     return BatchResult(final, len(todo), len(submissions) - len(todo), time.perf_counter() - start, sandbox)
 
 
-def grade_one(s: Submission, key: str, folder: Path, exercises: list[Exercise], checker: Checker,
-              slot: int = 0) -> Record:
+def grade_one(
+    s: Submission, key: str, folder: Path, exercises: list[Exercise], checker: Checker, slot: int = 0
+) -> Record:
     """Grade one submission into ``folder``: images, feedback, results.json, then the record."""
     from .summary import write_feedback
 
@@ -164,18 +165,42 @@ def grade_one(s: Submission, key: str, folder: Path, exercises: list[Exercise], 
     max_score = sum(e.max_points for e in exercises)
     functions = functions_of(exercises)
     if s.source is None:
-        record = Record(s.name, key, "rejected", 0.0, max_score, {f: 0.0 for f in functions}, [], 0.0, "",
-                        s.origin, s.file, s.reason)
+        record = Record(
+            s.name,
+            key,
+            "rejected",
+            0.0,
+            max_score,
+            {f: 0.0 for f in functions},
+            [],
+            0.0,
+            "",
+            s.origin,
+            s.file,
+            s.reason,
+        )
         report = None
     else:
         report = checker.check(s.source, exercises, name=s.name, slot=slot)
         points = report.points_by_function()
-        record = Record(s.name, key, _status(report), report.score, report.max_score,
-                        {f: points.get(f, 0.0) for f in functions}, list(report.mistakes), round(report.seconds, 3),
-                        report.sandbox, s.origin, s.file)
+        record = Record(
+            s.name,
+            key,
+            _status(report),
+            report.score,
+            report.max_score,
+            {f: points.get(f, 0.0) for f in functions},
+            list(report.mistakes),
+            round(report.seconds, 3),
+            report.sandbox,
+            s.origin,
+            s.file,
+        )
         (folder / "images").mkdir(exist_ok=True)
         write_images(report, folder / "images")
-    write_atomically(folder / "results.json", (json.dumps(gradescope_results(record, report), indent=2) + "\n").encode())
+    write_atomically(
+        folder / "results.json", (json.dumps(gradescope_results(record, report), indent=2) + "\n").encode()
+    )
     write_feedback(folder / "feedback.html", record, report, checker.chapter)
     write_atomically(folder / RECORD, (dumps(asdict(record)) + "\n").encode())  # last: the submission is done
     return record
@@ -184,8 +209,11 @@ def grade_one(s: Submission, key: str, folder: Path, exercises: list[Exercise], 
 def _status(report: CheckReport) -> str:
     if report.status in ("timeout", "memory"):
         return report.status
-    if report.results and all("does not load" in r.message for r in report.results if not r.passed) \
-            and not any(r.passed for r in report.results):
+    if (
+        report.results
+        and all("does not load" in r.message for r in report.results if not r.passed)
+        and not any(r.passed for r in report.results)
+    ):
         return "error"
     return "graded"
 
@@ -199,25 +227,33 @@ def gradescope_results(record: Record, report: CheckReport | None) -> dict:
     for r in report.results:
         numbers[r.exercise] = numbers.get(r.exercise, 0) + 1
         output = r.message if r.passed else f"{r.message}\nHint: {r.hint}" if r.hint else r.message
-        tests.append({
-            "name": r.title,
-            "number": f"{r.exercise}.{numbers[r.exercise]}",
-            "score": r.points,
-            "max_score": r.max_points,
-            "status": "passed" if r.passed else "failed",
-            "output": output,
-            "tags": [r.function, f"listing {r.listing}"],
-            "visibility": r.visibility,
-        })
+        tests.append(
+            {
+                "name": r.title,
+                "number": f"{r.exercise}.{numbers[r.exercise]}",
+                "score": r.points,
+                "max_score": r.max_points,
+                "status": "passed" if r.passed else "failed",
+                "output": output,
+                "tags": [r.function, f"listing {r.listing}"],
+                "visibility": r.visibility,
+            }
+        )
     lines = [f"Score {record.score:g} of {record.max_score:g}."]
     if record.mistakes:
         lines.append("Mistakes found: " + ", ".join(record.mistakes) + " (see each failed test's hint).")
     if record.status != "graded":
         lines.append(f"Status: {record.status}.")
-    lines.append(f"Your code ran in a separate process ({record.sandbox} sandbox); only the values your functions "
-                 "returned were scored.")
-    return {"score": record.score, "execution_time": math.ceil(record.seconds), "output": "\n".join(lines),
-            "tests": tests}
+    lines.append(
+        f"Your code ran in a separate process ({record.sandbox} sandbox); only the values your functions "
+        "returned were scored."
+    )
+    return {
+        "score": record.score,
+        "execution_time": math.ceil(record.seconds),
+        "output": "\n".join(lines),
+        "tests": tests,
+    }
 
 
 def _write_gradebook(out: Path, records: list[Record], functions: list[str]) -> None:
@@ -225,8 +261,16 @@ def _write_gradebook(out: Path, records: list[Record], functions: list[str]) -> 
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["submission", "score", "max_score", "status", *functions, "mistakes"])
     for r in records:
-        writer.writerow([r.submission, f"{r.score:g}", f"{r.max_score:g}", r.status,
-                         *(f"{r.points.get(f, 0.0):g}" for f in functions), ";".join(r.mistakes)])
+        writer.writerow(
+            [
+                r.submission,
+                f"{r.score:g}",
+                f"{r.max_score:g}",
+                r.status,
+                *(f"{r.points.get(f, 0.0):g}" for f in functions),
+                ";".join(r.mistakes),
+            ]
+        )
     write_atomically(out / "grades.csv", buffer.getvalue().encode())
 
 

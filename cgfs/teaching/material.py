@@ -160,7 +160,9 @@ class Chapter:
             matches = [e for e in self.exercises if given in (e.id, e.listing, e.folder.name) or given in e.functions]
             if not matches:
                 known = ", ".join(e.id for e in self.exercises)
-                raise CgfsError(f"no exercise {given!r}; choose a listing ({known}) or a function ({', '.join(CONTRACT)})")
+                raise CgfsError(
+                    f"no exercise {given!r}; choose a listing ({known}) or a function ({', '.join(CONTRACT)})"
+                )
             chosen += [e for e in matches if e not in chosen]
         return sorted(chosen, key=lambda e: e.order)
 
@@ -239,8 +241,9 @@ def _load_exercise(path: Path, probes) -> Exercise:
     listing_name = top.get("listing", str)
     checks = []
     for k, raw in enumerate(top.get("check", list), start=1):
-        c = _Fields(raw, path, f"[[check]] {k}", ("name", "function", "probe", "image", "points", "visibility",
-                                                    "description"))
+        c = _Fields(
+            raw, path, f"[[check]] {k}", ("name", "function", "probe", "image", "points", "visibility", "description")
+        )
         function = c.get("function", str)
         if function not in functions:
             c.fail("function", f"{function!r} is not one of this exercise's functions {functions}")
@@ -257,22 +260,41 @@ def _load_exercise(path: Path, probes) -> Exercise:
         if probe is not None and (function, probe) not in probes.names():
             known = ", ".join(n for _, n in probes.names(function))
             c.fail("probe", f"no probe {probe!r} for {function}; known: {known}")
-        checks.append(CheckSpec(
-            name=c.get("name", str), function=function, points=points, exercise=exercise_id, listing=listing_name,
-            probe=probe, image=_image(image, path, k) if image is not None else None, visibility=visibility,
-            description=c.get("description", str, ""),
-        ))
+        checks.append(
+            CheckSpec(
+                name=c.get("name", str),
+                function=function,
+                points=points,
+                exercise=exercise_id,
+                listing=listing_name,
+                probe=probe,
+                image=_image(image, path, k) if image is not None else None,
+                visibility=visibility,
+                description=c.get("description", str, ""),
+            )
+        )
     keys = [(c.function, c.name) for c in checks]
     duplicate = next((k for k in keys if keys.count(k) > 1), None)
     if duplicate:
         top.fail("check", f"two checks of {duplicate[0]} are named {duplicate[1]!r}")
-    return Exercise(exercise_id, top.get("title", str), listing_name, top.get("order", int), tuple(functions),
-                    tuple(checks), path.parent)
+    return Exercise(
+        exercise_id,
+        top.get("title", str),
+        listing_name,
+        top.get("order", int),
+        tuple(functions),
+        tuple(checks),
+        path.parent,
+    )
 
 
 def _image(raw: dict, path: Path, k: int) -> ImageSetup:
-    t = _Fields(raw, path, f"[[check]] {k} image", ("scene", "size", "recursion_depth", "shadow_epsilon",
-                                                     "reflection_epsilon", "max_differing"))
+    t = _Fields(
+        raw,
+        path,
+        f"[[check]] {k} image",
+        ("scene", "size", "recursion_depth", "shadow_epsilon", "reflection_epsilon", "max_differing"),
+    )
     setup = ImageSetup(
         scene=t.get("scene", str),
         size=t.get("size", int, 64),
@@ -298,11 +320,20 @@ def _load_mistakes(path: Path) -> list[Mistake]:
         if function not in CONTRACT:
             t.fail("function", f"{function!r} is not a contract function")
         replace = t.get("replace", list)
-        if not replace or not all(isinstance(p, list) and len(p) == 2 and all(isinstance(s, str) for s in p)
-                                  for p in replace):
+        if not replace or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(s, str) for s in p) for p in replace
+        ):
             t.fail("replace", "must be a list of [old, new] text pairs")
-        mistakes.append(Mistake(t.get("id", str), function, t.get("title", str), t.get("symptom", str),
-                                t.get("hint", str), tuple(tuple(p) for p in replace)))
+        mistakes.append(
+            Mistake(
+                t.get("id", str),
+                function,
+                t.get("title", str),
+                t.get("symptom", str),
+                t.get("hint", str),
+                tuple(tuple(p) for p in replace),
+            )
+        )
     ids = [m.id for m in mistakes]
     duplicate = next((i for i in ids if ids.count(i) > 1), None)
     if duplicate:

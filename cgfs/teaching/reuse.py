@@ -24,16 +24,41 @@ from .submission import CONTRACT
 
 #: Attributes of ``cgfs`` (or an alias of it) that reach its implementation.
 _FORBIDDEN_ATTRIBUTES = {
-    "listing", "fast", "rendering", "render", "render_canvas", "teaching", "reference", "kernel", "compiled",
-    "__file__", "__path__", "__loader__", "__spec__",
+    "listing",
+    "fast",
+    "rendering",
+    "render",
+    "render_canvas",
+    "teaching",
+    "reference",
+    "kernel",
+    "compiled",
+    "__file__",
+    "__path__",
+    "__loader__",
+    "__spec__",
 }
 #: Modules whose import is cgfs's implementation (everything of cgfs but the student API).
 _ALLOWED_MODULES = {"cgfs", "cgfs.vector", "cgfs.scene", "cgfs.interval", "cgfs.options", "cgfs.errors"}
 #: Names from the package itself that are allowed (``from cgfs import Interval``).
-_ALLOWED_FROM_CGFS = {"vector", "scene", "interval", "options", "Interval", "Sphere", "Scene", "AmbientLight",
-                      "PointLight", "DirectionalLight", "RenderOptions", "errors"}
-_FORBIDDEN_TEXT = re.compile(r"cgfs[./](listing|fast|rendering|teaching|reference|kernel|compiled)|"
-                             r"\b(listing|fast)\.py\b")
+_ALLOWED_FROM_CGFS = {
+    "vector",
+    "scene",
+    "interval",
+    "options",
+    "Interval",
+    "Sphere",
+    "Scene",
+    "AmbientLight",
+    "PointLight",
+    "DirectionalLight",
+    "RenderOptions",
+    "errors",
+}
+_FORBIDDEN_TEXT = re.compile(
+    r"cgfs[./](listing|fast|rendering|teaching|reference|kernel|compiled)|"
+    r"\b(listing|fast)\.py\b"
+)
 _FORBIDDEN_NAMES = {"getsource", "getsourcelines", "getsourcefile", "reload"}
 
 
@@ -59,8 +84,9 @@ def static_reuse(source: str) -> dict[str, str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "cgfs":
             for alias in node.names:
                 bound = alias.asname or alias.name
-                if node.module in _ALLOWED_MODULES - {"cgfs"} or (node.module == "cgfs" and
-                                                                    alias.name in _ALLOWED_FROM_CGFS):
+                if node.module in _ALLOWED_MODULES - {"cgfs"} or (
+                    node.module == "cgfs" and alias.name in _ALLOWED_FROM_CGFS
+                ):
                     continue
                 if alias.name == "*":
                     for name in CONTRACT:
@@ -79,8 +105,11 @@ def static_reuse(source: str) -> dict[str, str]:
                     return f"uses {node.attr}"
                 root = node
                 while isinstance(root, ast.Attribute):
-                    if isinstance(root.value, ast.Name) and root.value.id in cgfs_aliases \
-                            and root.attr in _FORBIDDEN_ATTRIBUTES:
+                    if (
+                        isinstance(root.value, ast.Name)
+                        and root.value.id in cgfs_aliases
+                        and root.attr in _FORBIDDEN_ATTRIBUTES
+                    ):
                         return f"calls into {root.value.id}.{root.attr}"
                     root = root.value
             if isinstance(node, ast.Constant) and isinstance(node.value, str) and _FORBIDDEN_TEXT.search(node.value):
@@ -88,8 +117,11 @@ def static_reuse(source: str) -> dict[str, str]:
         return None
 
     # Module-level names tainted by what they are bound to, to a fixed point (helpers calling helpers).
-    top = [n for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef,
-                                                  ast.Assign, ast.AnnAssign))]
+    top = [
+        n
+        for n in tree.body
+        if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Assign, ast.AnnAssign))
+    ]
     changed = True
     while changed:
         changed = False

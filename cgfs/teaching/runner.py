@@ -96,9 +96,15 @@ def run_tasks(
             result.answers[task_id] = Answer(False, error=message, status=status)
         if deaths[first.target] >= MAX_DEATHS_PER_FUNCTION:
             for task_id in same_target:
-                result.answers.setdefault(task_id, Answer(
-                    False, error=f"not run: the process ended {deaths[first.target]} times in this function's "
-                                 f"checks (last: it {message})", status=status))
+                result.answers.setdefault(
+                    task_id,
+                    Answer(
+                        False,
+                        error=f"not run: the process ended {deaths[first.target]} times in this function's "
+                        f"checks (last: it {message})",
+                        status=status,
+                    ),
+                )
         pending = [i for i in pending if i not in result.answers]
         if attempt == MAX_RESTARTS:
             exhausted = "not run: the submission's process ended too many times"
@@ -129,7 +135,7 @@ def _read_replies(reply: bytes, by_id: dict, result: RunResult) -> set:
             continue
         task_id = obj["id"]
         if task_id.startswith("loaded:"):
-            target = task_id[len("loaded:"):]
+            target = task_id[len("loaded:") :]
             loaded.add(None if target == "None" else target)
             defined, problems = obj.get("defined"), obj.get("problems")
             if isinstance(defined, list) and all(isinstance(d, str) for d in defined):

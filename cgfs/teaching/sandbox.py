@@ -54,8 +54,14 @@ def run(argv: list[str], request: bytes, limits: Limits = Limits(), *, slot: int
     with tempfile.TemporaryDirectory(prefix="cgfs-child-") as workdir:
         env["HOME"] = workdir
         process = subprocess.Popen(
-            argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=workdir, env=env,
-            preexec_fn=limit, pass_fds=(write_fd,),
+            argv,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            cwd=workdir,
+            env=env,
+            preexec_fn=limit,
+            pass_fds=(write_fd,),
         )
         os.close(write_fd)
         chunks = []
@@ -83,8 +89,15 @@ def run(argv: list[str], request: bytes, limits: Limits = Limits(), *, slot: int
         status = "memory"
     else:
         status = "error"
-    return SandboxResult(status, code, b"".join(chunks), stdout[: limits.output_bytes].decode("utf-8", "replace"),
-                         stderr_text, time.perf_counter() - start, "rlimits")
+    return SandboxResult(
+        status,
+        code,
+        b"".join(chunks),
+        stdout[: limits.output_bytes].decode("utf-8", "replace"),
+        stderr_text,
+        time.perf_counter() - start,
+        "rlimits",
+    )
 
 
 def _drain(fd: int, chunks: list) -> None:

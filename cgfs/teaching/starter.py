@@ -29,8 +29,10 @@ def write_starter(chapter: Chapter, folder: Path) -> list[Path]:
         raise CgfsError(f"{folder}: exists and is not a folder")
     if not folder.exists() and str(folder.parent) and not folder.parent.is_dir():
         raise CgfsError(f"{folder}: its parent folder does not exist")
-    files = {folder / "README.md": chapter.exercises_dir / "README.md", folder / NOTEBOOK_NAME:
-             chapter.exercises_dir / NOTEBOOK_NAME}
+    files = {
+        folder / "README.md": chapter.exercises_dir / "README.md",
+        folder / NOTEBOOK_NAME: chapter.exercises_dir / NOTEBOOK_NAME,
+    }
     for e in chapter.exercises:
         files[folder / "exercises" / e.folder.name / "README.md"] = e.readme
     missing = next((source for source in [*files.values(), chapter.starter] if not source.is_file()), None)

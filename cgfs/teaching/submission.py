@@ -177,7 +177,9 @@ def run_source(source: str, source_name: str = SOURCE_NAME) -> dict:
         raise SubmissionError(f"{source_name}: exits while it is loaded (SystemExit {exc.code!r})") from None
     except Exception as exc:
         line = _submission_line(exc.__traceback__, source_name)
-        raise SubmissionError(f"{source_name}{line}: raises {exc.__class__.__name__} while it is loaded: {exc}") from None
+        raise SubmissionError(
+            f"{source_name}{line}: raises {exc.__class__.__name__} while it is loaded: {exc}"
+        ) from None
     return module_globals
 
 

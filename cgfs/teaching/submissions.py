@@ -82,8 +82,9 @@ def _from_file(path: Path) -> Submission:
 
 
 def _from_folder(folder: Path) -> Submission:
-    files = sorted(p for p in folder.rglob("*.py") if not any(part.startswith((".", "__")) for part in
-                                                              p.relative_to(folder).parts))
+    files = sorted(
+        p for p in folder.rglob("*.py") if not any(part.startswith((".", "__")) for part in p.relative_to(folder).parts)
+    )
     texts = {}
     for p in files[:200]:
         try:
@@ -122,7 +123,7 @@ def _choose(name: str, origin: str, texts: dict[str, str], what: str) -> Submiss
     if not texts:
         return Submission(name, origin, None, reason=f"{Path(origin).name}: no readable .py file in it")
     if len(texts) == 1:
-        (file, source), = texts.items()
+        ((file, source),) = texts.items()
         return Submission(name, origin, source, file=file)
     preferred = [f for f in texts if Path(f).name == PREFERRED]
     if len(preferred) == 1:
@@ -131,8 +132,12 @@ def _choose(name: str, origin: str, texts: dict[str, str], what: str) -> Submiss
     best = max(counts.values())
     leaders = [f for f, c in counts.items() if c == best]
     if best == 0 or len(leaders) > 1:
-        return Submission(name, origin, None, reason=f"{Path(origin).name}: several .py files and none is "
-                                                     f"{PREFERRED}; name the one to grade {PREFERRED}")
+        return Submission(
+            name,
+            origin,
+            None,
+            reason=f"{Path(origin).name}: several .py files and none is {PREFERRED}; name the one to grade {PREFERRED}",
+        )
     return Submission(name, origin, texts[leaders[0]], file=leaders[0])
 
 

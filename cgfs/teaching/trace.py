@@ -50,8 +50,12 @@ def record_pixel(listings: Listings, scene: Scene, options: RenderOptions, colum
     recorder = _Recorder(scene)
     originals = {name: listings.rebind(name, recorder.wrap(name, listings.namespace[name])) for name in RECORDED}
     x, y = canvas_point(column, row, options.width, options.height)
-    tree = {"function": "pixel", "args": {"column": column, "row": row, "x": x, "y": y}, "result": None,
-            "calls": recorder.root}
+    tree = {
+        "function": "pixel",
+        "args": {"column": column, "row": row, "x": x, "y": y},
+        "result": None,
+        "calls": recorder.root,
+    }
     try:
         D = listings.canvas_to_viewport(x, y, scene, options)
         color = listings.trace_ray(scene.camera_position, D, 1.0, math.inf, options.recursion_depth, scene, options)
@@ -158,8 +162,10 @@ def _diverge(ref: dict, sub: dict, path: list[str]) -> dict | None:
     unmatched_sub = list(sub["calls"])
     missing = []
     for ref_call in ref["calls"]:
-        twin = next((c for c in unmatched_sub if c["function"] == ref_call["function"]
-                     and _match(c["args"], ref_call["args"])), None)
+        twin = next(
+            (c for c in unmatched_sub if c["function"] == ref_call["function"] and _match(c["args"], ref_call["args"])),
+            None,
+        )
         if twin is None:
             missing.append(ref_call)
             continue
@@ -172,8 +178,9 @@ def _diverge(ref: dict, sub: dict, path: list[str]) -> dict | None:
         twin = next((c for c in unmatched_sub if c["function"] == ref_call["function"]), None)
         if twin is not None:
             differing = [k for k in ref_call["args"] if not _match(twin["args"].get(k), ref_call["args"][k])]
-            shown = ", ".join(f"{k} = {_text(twin['args'].get(k))} (expected {_text(ref_call['args'][k])})"
-                              for k in differing)
+            shown = ", ".join(
+                f"{k} = {_text(twin['args'].get(k))} (expected {_text(ref_call['args'][k])})" for k in differing
+            )
             return {
                 "function": ref["function"],
                 "path": " > ".join(here),
@@ -189,8 +196,13 @@ def _blame(ref: dict, sub: dict, here: list[str]) -> dict:
         message = f"{ref['function']} raised {sub['error']}; expected {_text(ref['result'])}"
     else:
         message = f"{ref['function']} returned {_text(sub['result'])}; expected {_text(ref['result'])}"
-    return {"function": ref["function"], "path": " > ".join(here), "expected": ref["result"], "got": sub["result"],
-            "message": message}
+    return {
+        "function": ref["function"],
+        "path": " > ".join(here),
+        "expected": ref["result"],
+        "got": sub["result"],
+        "message": message,
+    }
 
 
 def _results_match(ref: dict, sub: dict) -> bool:
@@ -199,8 +211,13 @@ def _results_match(ref: dict, sub: dict) -> bool:
     a, b = ref["result"], sub["result"]
     if ref["function"] == "intersect_ray_sphere" and _is_numbers(a) and _is_numbers(b) and len(a) == len(b):
         return _match(sorted(a), sorted(b))  # the order of the roots changes nothing
-    if ref["function"] == "closest_intersection" and isinstance(a, list) and isinstance(b, list) \
-            and len(a) == len(b) == 2 and a[0] is None:
+    if (
+        ref["function"] == "closest_intersection"
+        and isinstance(a, list)
+        and isinstance(b, list)
+        and len(a) == len(b) == 2
+        and a[0] is None
+    ):
         return b[0] is None  # no hit: t does not matter
     return _match(a, b)
 
@@ -255,8 +272,10 @@ def explain(tree: dict, scene: Scene, options: RenderOptions) -> list[str]:
 
 def _explain_trace(node: dict, scene: Scene, options: RenderOptions, lines: list, indent: str) -> None:
     a = node["args"]
-    lines.append(f"{indent}TraceRay  O = {_text(a.get('O'))}  D = {_text(a.get('D'))}  "
-                 f"{_interval(a.get('t_min'), a.get('t_max'), options)}  depth {_text(a.get('recursion_depth'))}")
+    lines.append(
+        f"{indent}TraceRay  O = {_text(a.get('O'))}  D = {_text(a.get('D'))}  "
+        f"{_interval(a.get('t_min'), a.get('t_max'), options)}  depth {_text(a.get('recursion_depth'))}"
+    )
     inner = indent + "  "
     hit = None
     for call in node["calls"]:
@@ -277,15 +296,21 @@ def _explain_trace(node: dict, scene: Scene, options: RenderOptions, lines: list
         reflected = next((c for c in node["calls"] if c["function"] == "trace_ray"), None)
         if lighting is not None and type(lighting["result"]) is float:
             local = [lighting["result"] * c for c in sphere.color]
-            lines.append(f"{inner}local colour = {_text(lighting['result'])} x {_text(list(sphere.color))} "
-                         f"= {_text(local)}")
+            lines.append(
+                f"{inner}local colour = {_text(lighting['result'])} x {_text(list(sphere.color))} = {_text(local)}"
+            )
         if reflected is not None:
             r = sphere.reflective
             lines.append(f"{inner}mix: local x (1 - {r:g}) + reflected x {r:g} = {_text(node['result'])}")
         else:
             depth = a.get("recursion_depth")
-            why = "recursion limit reached" if type(depth) is float and depth <= 0 else "not reflective" \
-                if sphere.reflective <= 0 else "no reflection traced"
+            why = (
+                "recursion limit reached"
+                if type(depth) is float and depth <= 0
+                else "not reflective"
+                if sphere.reflective <= 0
+                else "no reflection traced"
+            )
             lines.append(f"{inner}no reflection ({why})")
     lines.append(f"{inner}-> {_text(node['result'])}")
 
@@ -377,8 +402,14 @@ def _sphere_name(ref, scene: Scene) -> str:
 
 
 def _colour_name(color) -> str:
-    names = {(255, 0, 0): "red", (0, 255, 0): "green", (0, 0, 255): "blue", (255, 255, 0): "yellow",
-             (255, 255, 255): "white", (0, 0, 0): "black"}
+    names = {
+        (255, 0, 0): "red",
+        (0, 255, 0): "green",
+        (0, 0, 255): "blue",
+        (255, 255, 0): "yellow",
+        (255, 255, 255): "white",
+        (0, 0, 0): "black",
+    }
     return names.get(tuple(int(c) for c in color), f"colour {_text(list(color))}")
 
 
@@ -415,9 +446,12 @@ class PixelTrace:
             "scene": self.scene.name,
             "pixel": list(self.pixel),
             "options": {
-                "width": self.options.width, "height": self.options.height,
-                "recursion_depth": self.options.recursion_depth, "shadow_epsilon": self.options.shadow_epsilon,
-                "reflection_epsilon": self.options.reflection_epsilon, "interval": self.options.interval.value,
+                "width": self.options.width,
+                "height": self.options.height,
+                "recursion_depth": self.options.recursion_depth,
+                "shadow_epsilon": self.options.shadow_epsilon,
+                "reflection_epsilon": self.options.reflection_epsilon,
+                "interval": self.options.interval.value,
             },
             "color": self.color,
             "rgb": self.rgb,
@@ -441,8 +475,16 @@ class PixelTrace:
         return trace_html(self)
 
 
-def trace(scene: Scene, column: int, row: int, options: RenderOptions | None = None, *, listings=None,
-          submission: str | None = None, **overrides) -> PixelTrace:
+def trace(
+    scene: Scene,
+    column: int,
+    row: int,
+    options: RenderOptions | None = None,
+    *,
+    listings=None,
+    submission: str | None = None,
+    **overrides,
+) -> PixelTrace:
     """Step through pixel ``(column, row)`` of ``scene``, for a notebook or a script.
 
     ``listings`` traces functions loaded in this process

@@ -94,8 +94,10 @@ def _camera_panel(trace, segments) -> str:
     side = _PANEL
     scale = side / max(options.width, options.height)
     w, h = options.width * scale, options.height * scale
-    parts = [f'<image width="{w:.1f}" height="{h:.1f}" preserveAspectRatio="none" '
-             f'href="data:image/png;base64,{_png_base64(pixels)}" style="image-rendering:pixelated"/>']
+    parts = [
+        f'<image width="{w:.1f}" height="{h:.1f}" preserveAspectRatio="none" '
+        f'href="data:image/png;base64,{_png_base64(pixels)}" style="image-rendering:pixelated"/>'
+    ]
 
     def project(Q):
         O = scene.camera_position
@@ -113,8 +115,10 @@ def _camera_panel(trace, segments) -> str:
             path = " ".join(f"{x:.1f},{y:.1f}" for x, y in points)
             parts.append(f'<polyline points="{path}" fill="none" stroke="{RAY_COLOURS[kind]}" stroke-width="2"/>')
     column, row = trace.pixel
-    parts.append(f'<rect x="{column * scale:.1f}" y="{row * scale:.1f}" width="{max(scale, 3):.1f}" '
-                 f'height="{max(scale, 3):.1f}" fill="none" stroke="#f0f" stroke-width="1.5"/>')
+    parts.append(
+        f'<rect x="{column * scale:.1f}" y="{row * scale:.1f}" width="{max(scale, 3):.1f}" '
+        f'height="{max(scale, 3):.1f}" fill="none" stroke="#f0f" stroke-width="1.5"/>'
+    )
     return f'<svg width="{side}" height="{side}" overflow="hidden">{"".join(parts)}</svg>'
 
 
@@ -140,16 +144,20 @@ def _above_panel(trace, segments) -> str:
     parts = [f'<rect width="{_PANEL}" height="{_PANEL}" fill="#1e293b"/>']
     for s in small:
         x, y = at(s.center[0], s.center[2])
-        fill = "#%02x%02x%02x" % tuple(int(min(255, max(0, c))) for c in s.color)
-        parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{s.radius * k:.1f}" fill="{fill}" fill-opacity="0.55" '
-                     f'stroke="#ddd" stroke-width="0.5"/>')
+        fill = "#{:02x}{:02x}{:02x}".format(*tuple(int(min(255, max(0, c))) for c in s.color))
+        parts.append(
+            f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{s.radius * k:.1f}" fill="{fill}" fill-opacity="0.55" '
+            f'stroke="#ddd" stroke-width="0.5"/>'
+        )
     for light in lights:
         x, y = at(light.position[0], light.position[2])
         parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="#facc15"/>')
     for kind, A, B in segments:
         (ax, ay), (bx, by) = at(A[0], A[2]), at(B[0], B[2])
-        parts.append(f'<line x1="{ax:.1f}" y1="{ay:.1f}" x2="{bx:.1f}" y2="{by:.1f}" '
-                     f'stroke="{RAY_COLOURS[kind]}" stroke-width="1.8"/>')
+        parts.append(
+            f'<line x1="{ax:.1f}" y1="{ay:.1f}" x2="{bx:.1f}" y2="{by:.1f}" '
+            f'stroke="{RAY_COLOURS[kind]}" stroke-width="1.8"/>'
+        )
     x, y = at(scene.camera_position[0], scene.camera_position[2])
     parts.append(f'<path d="M{x - 6:.1f},{y + 8:.1f} L{x:.1f},{y - 4:.1f} L{x + 6:.1f},{y + 8:.1f} Z" fill="#fff"/>')
     return f'<svg width="{_PANEL}" height="{_PANEL}" overflow="hidden">{"".join(parts)}</svg>'
@@ -158,13 +166,19 @@ def _above_panel(trace, segments) -> str:
 def trace_html(trace) -> str:
     """The tree as text, the divergence if any, and the picture: for Jupyter."""
     rgb = trace.rgb
-    swatch = f'<span style="display:inline-block;width:1em;height:1em;background:rgb({rgb[0]},{rgb[1]},{rgb[2]});' \
-             f'border:1px solid #888;vertical-align:middle"></span>'
-    parts = [f"<div><p><b>pixel {trace.pixel[0]}, {trace.pixel[1]}</b> of {html.escape(trace.scene.name)}: "
-             f"colour {html.escape(str([round(c, 4) for c in trace.color]))} {swatch} rgb {rgb}</p>"]
+    swatch = (
+        f'<span style="display:inline-block;width:1em;height:1em;background:rgb({rgb[0]},{rgb[1]},{rgb[2]});'
+        f'border:1px solid #888;vertical-align:middle"></span>'
+    )
+    parts = [
+        f"<div><p><b>pixel {trace.pixel[0]}, {trace.pixel[1]}</b> of {html.escape(trace.scene.name)}: "
+        f"colour {html.escape(str([round(c, 4) for c in trace.color]))} {swatch} rgb {rgb}</p>"
+    ]
     if trace.divergence is not None:
-        parts.append(f'<p style="color:#b91c1c"><b>first divergence</b> in {html.escape(trace.divergence["path"])}: '
-                     f'{html.escape(trace.divergence["message"])}</p>')
+        parts.append(
+            f'<p style="color:#b91c1c"><b>first divergence</b> in {html.escape(trace.divergence["path"])}: '
+            f"{html.escape(trace.divergence['message'])}</p>"
+        )
     elif trace.submission_tree is not None:
         parts.append('<p style="color:#15803d">your functions follow the reference at this pixel</p>')
     if trace.submission_error:

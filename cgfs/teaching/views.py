@@ -31,8 +31,10 @@ def report_lines(report) -> list[str]:
 def summary_line(report) -> str:
     failed = sum(not r.passed for r in report.results)
     not_implemented = sum(r.not_implemented for r in report.results)
-    parts = [f"score {_points(report.score)}/{_points(report.max_score)}",
-             f"{len(report.results) - failed} of {len(report.results)} checks passed"]
+    parts = [
+        f"score {_points(report.score)}/{_points(report.max_score)}",
+        f"{len(report.results) - failed} of {len(report.results)} checks passed",
+    ]
     if not_implemented:
         parts.append(f"{not_implemented} not implemented")
     if report.mistakes:
@@ -88,7 +90,11 @@ def report_html(report) -> str:
     for r in report.results:
         colour = "#15803d" if r.passed else "#b91c1c"
         detail = "" if r.passed else f"<br><small>{html.escape(r.message)}<br><i>{html.escape(r.hint)}</i></small>"
-        rows.append(f"<tr><td style='color:{colour}'>{PASS if r.passed else FAIL}</td>"
-                    f"<td>{html.escape(r.title)}{detail}</td><td>{_points(r.points)}/{_points(r.max_points)}</td></tr>")
-    return (f"<div><p><b>{html.escape(report.submission)}</b>: {html.escape(summary_line(report))}</p>"
-            f"<table>{''.join(rows)}</table></div>")
+        rows.append(
+            f"<tr><td style='color:{colour}'>{PASS if r.passed else FAIL}</td>"
+            f"<td>{html.escape(r.title)}{detail}</td><td>{_points(r.points)}/{_points(r.max_points)}</td></tr>"
+        )
+    return (
+        f"<div><p><b>{html.escape(report.submission)}</b>: {html.escape(summary_line(report))}</p>"
+        f"<table>{''.join(rows)}</table></div>"
+    )

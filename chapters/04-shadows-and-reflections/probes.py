@@ -90,8 +90,11 @@ def roots():
     scene = _scene([_BALL, _sphere((1, 2, 10), radius=2)])
     return [
         Case((ORIGIN, (0.0, 0.0, 1.0), SphereRef(0)), scene, where="a ray along +z through a sphere at z = 5"),
-        Case((ORIGIN, (0.0, 0.0, 2.0), SphereRef(0)), scene,
-             where="the same ray with D = (0, 0, 2): D is not normalized, so t halves"),
+        Case(
+            (ORIGIN, (0.0, 0.0, 2.0), SphereRef(0)),
+            scene,
+            where="the same ray with D = (0, 0, 2): D is not normalized, so t halves",
+        ),
         Case(((0.5, -0.5, 0.0), (0.05, 0.25, 1.0), SphereRef(1)), scene, where="an oblique ray from (0.5, -0.5, 0)"),
     ]
 
@@ -105,8 +108,13 @@ def miss():
 @probe("intersect_ray_sphere", "tangent")
 def tangent():
     scene = _scene([_sphere((1, 0, 5))])
-    return [Case((ORIGIN, (0.0, 0.0, 1.0), SphereRef(0)), scene,
-                 where="a ray that grazes the sphere (discriminant exactly 0)")]
+    return [
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), SphereRef(0)),
+            scene,
+            where="a ray that grazes the sphere (discriminant exactly 0)",
+        )
+    ]
 
 
 @probe("intersect_ray_sphere", "inside_and_behind")
@@ -121,7 +129,9 @@ def inside_and_behind():
 @probe("intersect_ray_sphere", "ground")
 def ground():
     scene = _demo()
-    return [Case((ORIGIN, (0.1, -0.3, 1.0), SphereRef(3)), scene, where="a camera ray down onto the radius-5000 ground")]
+    return [
+        Case((ORIGIN, (0.1, -0.3, 1.0), SphereRef(3)), scene, where="a camera ray down onto the radius-5000 ground")
+    ]
 
 
 # ---- ClosestIntersection (listing 4.1) ----
@@ -131,8 +141,13 @@ _ROW = _scene([_sphere((0, 0, 9)), _sphere((0, 0, 5)), _sphere((0, 0, 13))])
 
 @probe("closest_intersection", "nearest")
 def nearest():
-    return [Case((ORIGIN, (0.0, 0.0, 1.0), 1.0, INF), _ROW,
-                 where="three spheres in a row along the ray, the nearest listed second")]
+    return [
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF),
+            _ROW,
+            where="three spheres in a row along the ray, the nearest listed second",
+        )
+    ]
 
 
 @probe("closest_intersection", "miss")
@@ -144,35 +159,57 @@ def closest_miss():
 def t_min():
     near = _scene([_sphere((0, 0, 0.6), radius=0.3), _sphere((0, 0, 5)), _sphere((0, 0, -5))])
     return [
-        Case((ORIGIN, (0.0, 0.0, 1.0), 1.0, INF), near,
-             where="a sphere between the camera and the projection plane (t < t_min = 1)"),
-        Case((ORIGIN, (0.0, 0.0, 1.0), 0.001, INF), near,
-             where="from the origin with t_min = 0.001: the sphere behind (t < 0) must not count"),
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF),
+            near,
+            where="a sphere between the camera and the projection plane (t < t_min = 1)",
+        ),
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 0.001, INF),
+            near,
+            where="from the origin with t_min = 0.001: the sphere behind (t < 0) must not count",
+        ),
     ]
 
 
 @probe("closest_intersection", "inside")
 def inside():
     scene = _scene([_sphere((0, 0, 0), radius=2), _sphere((0, 0, 6))])
-    return [Case((ORIGIN, (0.0, 0.0, 1.0), 0.001, INF), scene,
-                 where="a ray from inside a sphere (one root behind, one ahead) with another sphere further on")]
+    return [
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 0.001, INF),
+            scene,
+            where="a ray from inside a sphere (one root behind, one ahead) with another sphere further on",
+        )
+    ]
 
 
 @probe("closest_intersection", "t_max")
 def t_max():
     scene = _scene([_sphere((0, 0, 8)), _sphere((0, 0, 2.5), radius=0.5)])
     return [
-        Case(((0.0, 0.0, 0.0), (0.0, 0.0, 4.0), 0.001, 1.0), scene,
-             where="a shadow ray towards a light at (0, 0, 4): only the sphere before the light counts"),
-        Case(((0.0, 0.0, 0.0), (0.0, 0.0, 1.5), 0.001, 1.0), scene,
-             where="a shadow ray towards a light at (0, 0, 1.5): both spheres lie beyond it"),
+        Case(
+            ((0.0, 0.0, 0.0), (0.0, 0.0, 4.0), 0.001, 1.0),
+            scene,
+            where="a shadow ray towards a light at (0, 0, 4): only the sphere before the light counts",
+        ),
+        Case(
+            ((0.0, 0.0, 0.0), (0.0, 0.0, 1.5), 0.001, 1.0),
+            scene,
+            where="a shadow ray towards a light at (0, 0, 1.5): both spheres lie beyond it",
+        ),
     ]
 
 
 @probe("closest_intersection", "bounds")
 def bounds():
-    return [Case((ORIGIN, (0.0, 0.0, 1.0), 4.0, INF), _ROW,
-                 where="a root exactly at t_min = 4 (either interval convention is right)")]
+    return [
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 4.0, INF),
+            _ROW,
+            where="a root exactly at t_min = 4 (either interval convention is right)",
+        )
+    ]
 
 
 # ---- ComputeLighting with shadows (listing 4.3) ----
@@ -199,14 +236,19 @@ def diffuse():
     behind = _scene([], [AmbientLight(0.2), PointLight(0.6, (0.0, -4.0, 3.0))])
     return [
         Case((P, N, V, -1.0), scene, where=f"a matte point {_v(P)} lit by a point light above it"),
-        Case((P, N, V, -1.0), behind,
-             where=f"the point {_v(P)} with its normal facing away from the light (no sphere in the scene)"),
+        Case(
+            (P, N, V, -1.0),
+            behind,
+            where=f"the point {_v(P)} with its normal facing away from the light (no sphere in the scene)",
+        ),
     ]
 
 
 @probe("compute_lighting", "specular")
 def specular():
-    scene = _scene([_LIT], [AmbientLight(0.1), PointLight(0.6, (0.0, 2.0, 0.0)), DirectionalLight(0.3, (0.0, 1.0, 0.2))])
+    scene = _scene(
+        [_LIT], [AmbientLight(0.1), PointLight(0.6, (0.0, 2.0, 0.0)), DirectionalLight(0.3, (0.0, 1.0, 0.2))]
+    )
     P, N, V = _top_of_lit(scene)
     return [
         Case((P, N, V, 10.0), scene, where=f"a shiny point {_v(P)} (s = 10) under a point and a directional light"),
@@ -219,8 +261,9 @@ def blocked():
     blocker = _sphere((0.0, 2.4, 4.0), radius=0.4)
     scene = _scene([_LIT, blocker], _SHADE)
     P, N, V = _top_of_lit(scene)
-    return [Case((P, N, V, 10.0), scene,
-                 where=f"{_v(P)} with a sphere between it and the point light (2 units up of 3.5)")]
+    return [
+        Case((P, N, V, 10.0), scene, where=f"{_v(P)} with a sphere between it and the point light (2 units up of 3.5)")
+    ]
 
 
 @probe("compute_lighting", "beyond_light")
@@ -236,8 +279,13 @@ def directional_far():
     far = _sphere((0.0, 60.0, 5.0), radius=3.0)
     scene = _scene([_LIT, far], [AmbientLight(0.2), DirectionalLight(0.5, (0.0, 1.0, 0.0))])
     P, N, V = _top_of_lit(scene)
-    return [Case((P, N, V, 10.0), scene,
-                 where=f"{_v(P)} under a directional light blocked by a sphere 55 units away (t_max = inf)")]
+    return [
+        Case(
+            (P, N, V, 10.0),
+            scene,
+            where=f"{_v(P)} under a directional light blocked by a sphere 55 units away (t_max = inf)",
+        )
+    ]
 
 
 @probe("compute_lighting", "two_lights")
@@ -246,8 +294,13 @@ def two_lights():
     lights = [PointLight(0.6, (0.0, 4.0, 3.0)), AmbientLight(0.2), DirectionalLight(0.3, (0.0, 1.0, -0.5))]
     scene = _scene([_LIT, blocker], lights)
     P, N, V = _top_of_lit(scene)
-    return [Case((P, N, V, 10.0), scene,
-                 where=f"{_v(P)}: the point light is blocked, the ambient and directional lights after it are not")]
+    return [
+        Case(
+            (P, N, V, 10.0),
+            scene,
+            where=f"{_v(P)}: the point light is blocked, the ambient and directional lights after it are not",
+        )
+    ]
 
 
 @probe("compute_lighting", "acne")
@@ -263,8 +316,14 @@ def epsilon_option():
     blocker = _sphere(add(P, scale(0.1, L)), radius=0.08)  # on the shadow ray, t from about 0.08 to 0.12
     scene = _scene([_LIT, blocker], _SHADE)
     wide = RenderOptions(width=64, height=64, shadow_epsilon=0.25)
-    return [Case((P, N, V, 10.0), scene, wide,
-                 where=f"{_v(P)} with options.shadow_epsilon = 0.25 and a small sphere on the shadow ray at t = 0.1")]
+    return [
+        Case(
+            (P, N, V, 10.0),
+            scene,
+            wide,
+            where=f"{_v(P)} with options.shadow_epsilon = 0.25 and a small sphere on the shadow ray at t = 0.1",
+        )
+    ]
 
 
 # ---- ReflectRay ----
@@ -284,8 +343,10 @@ def reflect_formula():
 # ---- TraceRay (listings 4.2 and 4.4) ----
 
 _MIRRORS = _scene(
-    [_sphere((0, 0, 0), radius=1, color=(255, 0, 0), specular=50, reflective=0.9),
-     _sphere((0, 0, 4), radius=1, color=(0, 0, 255), specular=50, reflective=0.9)],
+    [
+        _sphere((0, 0, 0), radius=1, color=(255, 0, 0), specular=50, reflective=0.9),
+        _sphere((0, 0, 4), radius=1, color=(0, 0, 255), specular=50, reflective=0.9),
+    ],
     [AmbientLight(0.2), PointLight(0.6, (0.0, 3.0, 2.0))],
 )
 
@@ -308,22 +369,39 @@ def local():
 @probe("trace_ray", "ground")
 def trace_ground():
     scene = _demo()
-    return [Case((ORIGIN, (0.45, -0.4, 1.0), 1.0, INF, 0), scene,
-                 where="a camera ray onto the radius-5000 ground, depth 0 (its normal needs normalizing)")]
+    return [
+        Case(
+            (ORIGIN, (0.45, -0.4, 1.0), 1.0, INF, 0),
+            scene,
+            where="a camera ray onto the radius-5000 ground, depth 0 (its normal needs normalizing)",
+        )
+    ]
 
 
 @probe("trace_ray", "highlight")
 def highlight():
-    scene = _scene([_sphere((0, 0, 4), color=(0, 0, 255), specular=50)], [AmbientLight(0.1), PointLight(0.8, (0.0, 0.0, 0.0))])
-    return [Case((ORIGIN, (0.02, 0.03, 1.0), 1.0, INF, 0), scene,
-                 where="a camera ray onto a shiny sphere lit from the camera: the highlight faces the viewer")]
+    scene = _scene(
+        [_sphere((0, 0, 4), color=(0, 0, 255), specular=50)], [AmbientLight(0.1), PointLight(0.8, (0.0, 0.0, 0.0))]
+    )
+    return [
+        Case(
+            (ORIGIN, (0.02, 0.03, 1.0), 1.0, INF, 0),
+            scene,
+            where="a camera ray onto a shiny sphere lit from the camera: the highlight faces the viewer",
+        )
+    ]
 
 
 @probe("trace_ray", "depth_zero")
 def depth_zero():
     scene = _demo()
-    return [Case((ORIGIN, (-0.6, -0.5, 1.0), 1.0, INF, 0), scene,
-                 where="a camera ray onto the reflective ground with recursion_depth = 0: no reflection")]
+    return [
+        Case(
+            (ORIGIN, (-0.6, -0.5, 1.0), 1.0, INF, 0),
+            scene,
+            where="a camera ray onto the reflective ground with recursion_depth = 0: no reflection",
+        )
+    ]
 
 
 @probe("trace_ray", "one_bounce")
@@ -338,17 +416,28 @@ def one_bounce():
 @probe("trace_ray", "deep")
 def deep():
     scene = _demo()
-    return [Case((ORIGIN, (-0.1, -0.6, 1.0), 1.0, INF, 3), scene,
-                 where="a camera ray onto the ground between the spheres, depth 3")]
+    return [
+        Case(
+            (ORIGIN, (-0.1, -0.6, 1.0), 1.0, INF, 3),
+            scene,
+            where="a camera ray onto the ground between the spheres, depth 3",
+        )
+    ]
 
 
 @probe("trace_ray", "facing_mirrors")
 def facing_mirrors():
     return [
-        Case(((0.0, 0.1, 2.0), (0.0, 0.0, 1.0), 0.001, INF, 5), _MIRRORS,
-             where="a ray between two facing mirrors, recursion_depth = 5 (the limit must stop it)"),
-        Case(((0.0, 0.1, 2.0), (0.0, 0.0, 1.0), 0.001, INF, 0), _MIRRORS,
-             where="the same ray between the mirrors with recursion_depth = 0"),
+        Case(
+            ((0.0, 0.1, 2.0), (0.0, 0.0, 1.0), 0.001, INF, 5),
+            _MIRRORS,
+            where="a ray between two facing mirrors, recursion_depth = 5 (the limit must stop it)",
+        ),
+        Case(
+            ((0.0, 0.1, 2.0), (0.0, 0.0, 1.0), 0.001, INF, 0),
+            _MIRRORS,
+            where="the same ray between the mirrors with recursion_depth = 0",
+        ),
     ]
 
 
@@ -359,8 +448,12 @@ def reflection_start():
     zero = RenderOptions(width=64, height=64, reflection_epsilon=0.0, interval="open")
     for column in range(0, 64, 2):
         D = listing.canvas_to_viewport(column - 32, -20.0, scene, OPTIONS)
-        if listing.trace_ray(ORIGIN, D, 1.0, INF, 1, scene, zero) != listing.trace_ray(ORIGIN, D, 1.0, INF, 1, scene, OPTIONS):
-            cases.append(Case((ORIGIN, D, 1.0, INF, 1), scene, where=f"the camera ray through pixel ({column}, 51), depth 1"))
+        if listing.trace_ray(ORIGIN, D, 1.0, INF, 1, scene, zero) != listing.trace_ray(
+            ORIGIN, D, 1.0, INF, 1, scene, OPTIONS
+        ):
+            cases.append(
+                Case((ORIGIN, D, 1.0, INF, 1), scene, where=f"the camera ray through pixel ({column}, 51), depth 1")
+            )
             if len(cases) == 2:
                 return cases
     raise AssertionError("no pixel where reflection rays from t = 0 differ")

@@ -1,6 +1,7 @@
 """A right answer in its own style: own vector helpers, the open interval, roots in the other order, ** for the power."""
 import math
 
+
 def _dot(a, b): return sum(x * y for x, y in zip(a, b))
 def _sub(a, b): return tuple(x - y for x, y in zip(a, b))
 def _mul(k, v): return tuple(k * x for x in v)
