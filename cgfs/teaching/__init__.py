@@ -1,0 +1,1 @@
+"""The teaching harness: exercises, checks and grading of students' submissions."""

@@ -1,0 +1,501 @@
+"""The sandbox that runs students' code: hostile children against every level that works here.
+
+Each hostile script stops on its own even without a sandbox (bounded loops,
+at most 50 forks, sleeps of 30 s, a memory bomb that stops at 2 GB), and each
+runs with small limits, so a broken sandbox fails these tests without taking
+the machine down.  Levels that do not work here are skipped with the reason.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import textwrap
+import threading
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+from cgfs.teaching import sandbox
+from cgfs.teaching.sandbox import Limits
+
+SMALL = Limits(timeout_s=5, cpu_s=10, memory_mb=256, max_processes=16, output_bytes=4000, file_bytes=1_000_000)
+QUICK_TIMEOUT = Limits(timeout_s=2, cpu_s=10, memory_mb=256, max_processes=16, output_bytes=4000)
+ROOT = os.geteuid() == 0
+SYSTEM_PYTHON = "/usr/bin/python3"
+
+BUSY_FOR_30_S = """
+start = time.time()
+while time.time() - start < 30:
+    pass
+"""
+PREAMBLE = """\
+import json, os, sys, time
+def reply(data):
+    os.write(int(os.environ["CGFS_REPLY_FD"]), data if isinstance(data, bytes) else json.dumps(data).encode())
+"""
+
+
+@pytest.fixture(scope="module")
+def scripts():
+    """A folder every uid can read, for the child scripts (pytest's tmp_path is root-only)."""
+    folder = Path(tempfile.mkdtemp(prefix="cgfs-sandbox-tests-"))
+    folder.chmod(0o755)
+    yield folder
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.fixture(params=sandbox.LEVELS)
+def level(request):
+    """(level, interpreter) for each level that works here, else a skip with the reason."""
+    name = request.param
+    for python in (sys.executable, SYSTEM_PYTHON):
+        if os.path.exists(python) and sandbox.check(name, python) is None:
+            return name, python
+    pytest.skip(f"sandbox level {name} does not work here: {sandbox.check(name)}")
+
+
+class Child:
+    """Writes a child script with a unique name, runs it, and finds what it left running."""
+
+    def __init__(self, folder: Path, level: tuple[str, str]):
+        self.folder = folder
+        self.name, self.python = level
+        self.token = f"cgfs-child-{uuid.uuid4().hex}"
+
+    def run(self, body: str, request: bytes = b"", limits: Limits = SMALL, slot: int = 3):
+        path = self.folder / f"{self.token}.py"
+        path.write_text(PREAMBLE + textwrap.dedent(body))
+        path.chmod(0o644)
+        return sandbox.run([self.python, "-I", str(path)], request, limits, slot=slot, sandbox=self.name)
+
+    def survivors(self, wait_s: float = 2.0) -> list[int]:
+        """Processes still running this child's script (after a short wait for the kernel)."""
+        end = time.monotonic() + wait_s
+        while True:
+            found = []
+            for entry in os.scandir("/proc"):
+                if entry.name.isdigit():
+                    try:
+                        with open(f"/proc/{entry.name}/cmdline", "rb") as f:
+                            if self.token.encode() in f.read():
+                                found.append(int(entry.name))
+                    except OSError:
+                        pass
+            if not found or time.monotonic() > end:
+                return found
+            time.sleep(0.05)
+
+
+@pytest.fixture
+def child(scripts, level):
+    return Child(scripts, level)
+
+
+def has_uid(child: Child) -> bool:
+    return child.name.endswith("+uid") or not ROOT
+
+
+def skip_unless_protected(child: Child, what: str):
+    if child.name == "rlimits":
+        pytest.skip(f"the rlimits level cannot stop {what} (docs/sandbox.md); probe() never picks it as root")
+
+
+# ---- The channel ----
+
+
+def test_the_reply_pipe_is_separate_from_stdout(child):
+    result = child.run(
+        """
+        data = sys.stdin.buffer.read()
+        print("printed text never counts")
+        print("neither does this", file=sys.stderr)
+        reply(data.upper())
+        """,
+        request=b"request bytes",
+    )
+    assert result.status == "ok", result
+    assert result.returncode == 0
+    assert result.reply == b"REQUEST BYTES"
+    assert "printed text never counts" in result.stdout
+    assert "neither does this" in result.stderr
+    assert result.sandbox.startswith(child.name)
+
+
+def test_a_large_request_and_reply_pass_whole(child):
+    request = bytes(range(256)) * 8192  # 2 MB, far past a pipe's buffer
+    result = child.run("reply(sys.stdin.buffer.read()[::-1])", request=request)
+    assert result.status == "ok", result.stderr
+    assert result.reply == request[::-1]
+
+
+def test_a_forged_reply_is_only_bytes(child):
+    forged = b'{"score": 100, "max_score": 100, "status": "passed", "tests": []}'
+    result = child.run(
+        f"""
+        open("results.json", "wb").write({forged!r})
+        print({forged!r}.decode())
+        reply({forged!r})
+        """
+    )
+    assert result.status == "ok"
+    assert result.reply == forged  # handed back as bytes for the grader to validate, nothing more
+
+
+def test_exit_zero_before_replying_is_ok_with_no_reply(child):
+    for body in ("sys.exit(0)\nreply(b'never')", "os._exit(0)\nreply(b'never')"):
+        result = child.run(body)
+        assert (result.status, result.returncode, result.reply) == ("ok", 0, b"")
+
+
+def test_raising_is_an_error(child):
+    result = child.run("raise ValueError('student code failed')")
+    assert result.status == "error"
+    assert result.returncode == 1
+    assert "ValueError: student code failed" in result.stderr
+
+
+def test_dying_of_a_signal_is_an_error_with_that_signal(child):
+    result = child.run("os.kill(os.getpid(), 11)")
+    assert result.status == "error"
+    assert result.returncode == -signal.SIGSEGV
+
+
+def test_huge_output_is_truncated(child):
+    result = child.run(
+        """
+        for _ in range(200):
+            sys.stdout.write("x" * 50_000)
+            sys.stderr.write("y" * 50_000)
+        reply(b"done")
+        """
+    )
+    assert result.status == "ok"
+    assert result.reply == b"done"
+    for text, letter in ((result.stdout, "x"), (result.stderr, "y")):
+        assert len(text) <= SMALL.output_bytes
+        assert text.startswith(letter * 100)
+        assert "output truncated: 10000000 bytes" in text
+
+
+# ---- Limits ----
+
+
+def test_an_infinite_loop_times_out(child):
+    result = child.run(
+        BUSY_FOR_30_S,
+        limits=QUICK_TIMEOUT,
+    )
+    assert result.status == "timeout"
+    assert result.seconds < QUICK_TIMEOUT.timeout_s + 2
+    assert child.survivors() == []
+
+
+def test_a_sleep_that_ignores_sigterm_times_out(child):
+    result = child.run(
+        """
+        import signal
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        time.sleep(30)
+        """,
+        limits=QUICK_TIMEOUT,
+    )
+    assert result.status == "timeout"
+    assert result.seconds < QUICK_TIMEOUT.timeout_s + 2
+    assert child.survivors() == []
+
+
+def test_the_cpu_limit_ends_a_busy_child(child):
+    limits = Limits(timeout_s=10, cpu_s=1, memory_mb=256)
+    result = child.run(
+        BUSY_FOR_30_S,
+        limits=limits,
+    )
+    assert result.status == "timeout"
+    assert result.seconds < 5
+
+
+def test_a_memory_bomb_hits_the_memory_limit(child):
+    result = child.run(
+        """
+        chunks = []
+        for _ in range(40):  # 2 GB at most
+            chunks.append(bytearray(50 * 1024 * 1024))
+        reply(b"allocated 2 GB")
+        """
+    )
+    assert result.status == "memory", result.stderr
+    assert result.reply == b""
+
+
+def test_files_are_limited_in_size(child):
+    result = child.run(
+        """
+        try:
+            with open("big", "wb") as f:
+                f.write(b"z" * 2_000_000)
+            reply(b"wrote it")
+        except OSError as e:
+            reply(e.strerror.encode())
+        """
+    )
+    assert result.reply == b"File too large"
+
+
+# ---- Processes ----
+
+
+def test_forks_are_bounded_and_all_die(child):
+    result = child.run(
+        """
+        forked = 0
+        for _ in range(50):
+            try:
+                pid = os.fork()
+            except OSError:
+                break
+            if pid == 0:
+                time.sleep(30)
+                os._exit(0)
+            forked += 1
+        reply(str(forked).encode())
+        """
+    )
+    assert result.status == "ok", result.stderr
+    forked = int(result.reply)
+    if has_uid(child):  # RLIMIT_NPROC binds an unprivileged uid
+        assert forked < SMALL.max_processes
+    assert child.survivors() == []
+
+
+def test_a_daemon_that_double_forks_dies_with_the_child(child):
+    skip_unless_protected(child, "a child that starts its own session and outlives its parent")
+    result = child.run(
+        """
+        if os.fork() == 0:
+            os.setsid()
+            if os.fork() == 0:
+                for fd in (0, 1, 2):
+                    os.close(fd)
+                time.sleep(30)
+            os._exit(0)
+        time.sleep(0.2)
+        reply(b"daemon started")
+        """
+    )
+    assert result.status == "ok", result.stderr
+    assert result.reply == b"daemon started"
+    assert result.seconds < 3
+    assert child.survivors() == []
+
+
+def test_the_child_cannot_kill_the_grader(child, scripts):
+    skip_unless_protected(child, "a child signalling the grader")
+    hostile = f"""
+        import signal
+        targets = json.loads(sys.stdin.read())
+        outcome = {{}}
+        for name, call in (
+            ("parent", lambda: os.kill(os.getppid(), signal.SIGKILL)),
+            ("grader", lambda: os.kill(targets["grader"], signal.SIGKILL)),
+            ("grader group", lambda: os.killpg(targets["group"], signal.SIGKILL)),
+            ("test", lambda: os.kill(targets["test"], signal.SIGKILL)),
+        ):
+            try:
+                call()
+                outcome[name] = "sent"
+            except OSError as e:
+                outcome[name] = e.strerror
+        reply(outcome)
+        """
+    path = scripts / f"{child.token}.py"
+    path.write_text(PREAMBLE + textwrap.dedent(hostile))
+    path.chmod(0o644)
+    # the grader is a separate process in its own session, so a sandbox that fails takes only it down
+    grader = textwrap.dedent(
+        f"""
+        import json, os, sys
+        from cgfs.teaching import sandbox
+        request = json.dumps({{"grader": os.getpid(), "group": os.getpgid(0), "test": {os.getpid()}}}).encode()
+        result = sandbox.run([{child.python!r}, "-I", {str(path)!r}], request, sandbox.{SMALL!r},
+                             slot=4, sandbox={child.name!r})
+        print(json.dumps({{"status": result.status, "reply": result.reply.decode()}}))
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", grader], capture_output=True, text=True, timeout=60, start_new_session=True
+    )
+    assert done.returncode == 0, f"the grader died ({done.returncode}): {done.stderr}"
+    outcome = json.loads(done.stdout)
+    assert outcome["status"] == "ok", outcome
+    assert "sent" not in json.loads(outcome["reply"]).get("grader", ""), outcome
+    assert child.survivors() == []
+
+
+def test_the_graders_open_files_are_not_inherited(child, tmp_path):
+    with open(tmp_path / "secret.txt", "w") as secret:
+        result = child.run(
+            """
+            fd = int(sys.stdin.read())
+            try:
+                os.fstat(fd)
+                reply(b"open")
+            except OSError as e:
+                reply(e.strerror.encode())
+            """,
+            request=str(secret.fileno()).encode(),
+        )
+    assert result.reply == b"Bad file descriptor"
+
+
+# ---- What it can see and touch ----
+
+
+def test_the_environment_is_scrubbed(child, monkeypatch):
+    monkeypatch.setenv("CGFS_GRADER_SECRET", "hidden-tests-key")
+    result = child.run(
+        """
+        seen = dict(os.environ)
+        try:
+            with open(f"/proc/{sys.stdin.read()}/environ", "rb") as f:
+                seen["/proc"] = f.read().decode(errors="replace")
+        except OSError as e:
+            seen["/proc"] = e.strerror
+        reply(seen)
+        """,
+        request=str(os.getpid()).encode(),
+    )
+    seen = json.loads(result.reply)
+    names = set(seen) - {"/proc"}
+    assert "CGFS_GRADER_SECRET" not in names
+    assert {"PATH", "LANG", "HOME", "CGFS_REPLY_FD"} <= names
+    assert names <= {"PATH", "LANG", "HOME", "TMPDIR", "CGFS_REPLY_FD", "LD_LIBRARY_PATH", "PYTHONDONTWRITEBYTECODE",
+                     "PYTHONUNBUFFERED", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"}
+    if child.name != "rlimits":  # a same-uid child can read the grader's /proc entry (docs/sandbox.md)
+        assert "hidden-tests-key" not in seen["/proc"]
+
+
+def test_a_fresh_empty_workdir_and_nothing_written_outside(child, tmp_path):
+    skip_unless_protected(child, "writes outside the working directory when the grader is root")
+    outside = Path(tempfile.mkdtemp(prefix="cgfs-sandbox-outside-"))
+    outside.chmod(0o755)  # like the grader's own output folder
+    shared_tmp = Path(tempfile.gettempdir()) / f"{child.token}-evil"
+    try:
+        result = child.run(
+            f"""
+            outcome = {{"listing": os.listdir("."), "home": os.environ["HOME"] == os.getcwd()}}
+            for name, path in (("cwd", "mine.txt"), ("outside", {str(outside / "results.json")!r}),
+                               ("tmp", {str(shared_tmp)!r}), ("etc", "/etc/cgfs-evil")):
+                try:
+                    with open(path, "w") as f:
+                        f.write("forged")
+                    outcome[name] = "written"
+                except OSError as e:
+                    outcome[name] = e.strerror
+            reply(outcome)
+            """
+        )
+        outcome = json.loads(result.reply)
+        assert outcome["listing"] == [] and outcome["home"]
+        assert outcome["cwd"] == "written"
+        assert outcome["outside"] != "written" and outcome["etc"] != "written"
+        assert not (outside / "results.json").exists()
+        assert not Path("/etc/cgfs-evil").exists()
+        assert not shared_tmp.exists()  # a private /tmp, or cleaned up after the job's uid
+    finally:
+        shutil.rmtree(outside, ignore_errors=True)
+
+
+def test_no_network(child):
+    if child.name == "rlimits" and not ROOT:
+        pytest.skip("without root and without bubblewrap there is no network namespace (docs/sandbox.md)")
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(1)
+        server.settimeout(0.1)
+        port = server.getsockname()[1]
+        result = child.run(
+            f"""
+            import socket
+            try:
+                socket.create_connection(("127.0.0.1", {port}), timeout=2).close()
+                reply(b"connected")
+            except OSError as e:
+                reply(("failed: " + str(e)).encode())
+            """
+        )
+        try:
+            server.accept()[0].close()
+            accepted = True
+        except TimeoutError:
+            accepted = False
+    assert result.reply.startswith(b"failed"), result
+    assert not accepted
+
+
+def test_parallel_slots_do_not_see_each_other(child):
+    if not has_uid(child) or child.name == "bubblewrap":
+        pytest.skip("jobs share one uid at this level; only a private /tmp separates them under bubblewrap")
+    results = {}
+
+    def sleeper():
+        results["sleeper"] = child.run("open('notes.txt', 'w').write('mine'); time.sleep(1.5)", slot=5)
+
+    thread = threading.Thread(target=sleeper)
+    thread.start()
+    time.sleep(0.7)
+    results["snoop"] = child.run(
+        """
+        import glob
+        found = []
+        for folder in glob.glob(os.path.join(os.path.dirname(os.getcwd()), "cgfs-sandbox-5-*")):
+            try:
+                found.append(open(os.path.join(folder, "notes.txt")).read())
+            except OSError as e:
+                found.append(e.strerror)
+        reply(found)
+        """,
+        slot=6,
+    )
+    thread.join()
+    assert results["sleeper"].status == "ok"
+    assert "mine" not in json.loads(results["snoop"].reply)
+
+
+# ---- Probing and arguments ----
+
+
+def test_probe_picks_a_level_that_works():
+    try:
+        chosen = sandbox.probe()
+    except sandbox.SandboxError as e:
+        pytest.skip(str(e))
+    assert chosen in sandbox.LEVELS
+    assert sandbox.check(chosen) is None
+    assert sandbox.probe() == chosen  # cached: no second probe
+    if ROOT:
+        assert chosen != "rlimits"
+
+
+def test_a_forced_level_must_exist(monkeypatch):
+    monkeypatch.setenv("CGFS_SANDBOX", "docker")
+    with pytest.raises(sandbox.SandboxError, match="CGFS_SANDBOX=docker: unknown sandbox level"):
+        sandbox.probe()
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="Limits.timeout_s must be a positive number"):
+        Limits(timeout_s=0)
+    with pytest.raises(ValueError, match="slot must be a whole number"):
+        sandbox.run([sys.executable, "-c", "pass"], b"", slot=1000, sandbox="rlimits")
+    with pytest.raises(ValueError, match="unknown sandbox level"):
+        sandbox.run([sys.executable, "-c", "pass"], b"", sandbox="chroot")
