@@ -106,7 +106,8 @@ def has_uid(child: Child) -> bool:
 
 def skip_unless_protected(child: Child, what: str):
     if child.name == "rlimits":
-        pytest.skip(f"the rlimits level cannot stop {what} (docs/sandbox.md); probe() never picks it as root")
+        note = "; as root, probe() picks it only when forced" if ROOT else ""
+        pytest.skip(f"the rlimits level cannot stop {what} (docs/sandbox.md){note}")
 
 
 # ---- The channel ----
@@ -235,6 +236,18 @@ def test_a_memory_bomb_hits_the_memory_limit(child):
     )
     assert result.status == "memory", result.stderr
     assert result.reply == b""
+
+
+def test_a_child_that_catches_memory_error_can_say_so(child):
+    result = child.run(
+        f"""
+        try:
+            hoard = bytearray(2 * 1024 ** 3)
+        except MemoryError:
+            os._exit({sandbox.MEMORY_EXIT})
+        """
+    )
+    assert (result.status, result.returncode) == ("memory", sandbox.MEMORY_EXIT)
 
 
 def test_files_are_limited_in_size(child):
@@ -443,8 +456,7 @@ def test_no_network(child):
 
 
 def test_parallel_slots_do_not_see_each_other(child):
-    if not has_uid(child) or child.name == "bubblewrap":
-        pytest.skip("jobs share one uid at this level; only a private /tmp separates them under bubblewrap")
+    skip_unless_protected(child, "one job reading another's files")
     results = {}
 
     def sleeper():
@@ -486,10 +498,37 @@ def test_probe_picks_a_level_that_works():
         assert chosen != "rlimits"
 
 
+def test_probe_falls_back_when_bubblewrap_fails(monkeypatch):
+    monkeypatch.setenv("CGFS_BWRAP", "/bin/false")  # as in a container that forbids namespaces
+    monkeypatch.setattr(sandbox, "_checked", {})
+    assert sandbox.check("bubblewrap") is not None
+    try:
+        chosen = sandbox.probe()
+    except sandbox.SandboxError as e:  # e.g. root with an interpreter that no other uid can reach
+        assert "bubblewrap+uid: " in str(e) and "rlimits+uid: " in str(e)
+        return
+    assert chosen == ("rlimits+uid" if ROOT else "rlimits")
+
+
+def test_a_forced_level_is_used(monkeypatch):
+    monkeypatch.setenv("CGFS_SANDBOX", "bubblewrap")
+    if sandbox.check("bubblewrap"):
+        with pytest.raises(sandbox.SandboxError, match="CGFS_SANDBOX=bubblewrap: this sandbox level does not work"):
+            sandbox.probe()
+    else:
+        assert sandbox.probe() == "bubblewrap"
+
+
 def test_a_forced_level_must_exist(monkeypatch):
     monkeypatch.setenv("CGFS_SANDBOX", "docker")
     with pytest.raises(sandbox.SandboxError, match="CGFS_SANDBOX=docker: unknown sandbox level"):
         sandbox.probe()
+
+
+def test_a_slot_uid_that_belongs_to_an_account_is_refused(monkeypatch):
+    monkeypatch.setattr(sandbox, "UID_BASE", 0)  # slot 0 would be root: its processes are all killed after a job
+    with pytest.raises(sandbox.SandboxError, match="uid 0 .job slot 0. belongs to the account 'root'"):
+        sandbox.run([sys.executable, "-c", "pass"], b"", slot=0, sandbox="rlimits+uid")
 
 
 def test_bad_arguments_are_refused():

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import os
+import pwd
 import resource
 import selectors
 import shutil
@@ -51,6 +52,9 @@ LEVELS = ("bubblewrap+uid", "bubblewrap", "rlimits+uid", "rlimits")
 UID_BASE = int(os.environ.get("CGFS_SANDBOX_UID_BASE", "64000"))
 """Job slot ``n`` runs as uid and gid ``UID_BASE + n`` in the ``+uid`` levels."""
 
+MEMORY_EXIT = 12  # ENOMEM
+"""Exit status by which a child says it ran out of memory (e.g. after catching MemoryError)."""
+
 MAX_SLOTS = 1000
 REPLY_BYTES = 16 * 1024 * 1024
 """The most of the reply pipe that is kept; the rest is read and dropped."""
@@ -67,6 +71,8 @@ _CLONE_NEWNET = 0x40000000
 
 class SandboxError(CgfsError):
     """No usable sandbox level, or a forced level that does not work here."""
+
+    exit_code = 1  # not the user's input: the batch cannot run here
 
 
 @dataclass(frozen=True)
@@ -375,6 +381,8 @@ class _Plan:
 def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limits, slot: int) -> _Plan:
     root = os.geteuid() == 0
     uid = UID_BASE + slot if level.endswith("+uid") else None
+    if uid is not None:
+        _check_unused(uid)
     bubblewrap = level.startswith("bubblewrap")
     netns = not bubblewrap and root and _netns_works()  # bubblewrap makes its own
     config = {
@@ -399,6 +407,16 @@ def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limi
         bwrap += ["--unshare-all"]
     bwrap += _bwrap_view(argv, workdir, limits, drop_uid=uid is not None)
     return _Plan([*bwrap, "--", *helper], uid, workdir, level)
+
+
+def _check_unused(uid: int) -> None:
+    """A slot's uid must belong to no account: all its processes are killed after each job."""
+    try:
+        owner = pwd.getpwuid(uid).pw_name
+    except KeyError:
+        return
+    raise SandboxError(f"uid {uid} (job slot {uid - UID_BASE}) belongs to the account '{owner}'; "
+                       f"set CGFS_SANDBOX_UID_BASE to a free range of {MAX_SLOTS} uids")
 
 
 _netns: list[bool] = []
@@ -589,8 +607,8 @@ def _end_tree(proc: subprocess.Popen, plan: _Plan) -> None:
         os.killpg(proc.pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         pass
-    if plan.uid is not None:
-        _kill_uid(plan.uid)
+    if plan.uid is not None and not plan.label.startswith("bubblewrap"):
+        _kill_uid(plan.uid)  # under bubblewrap the pid namespace took them all
 
 
 # Started as root, becomes the job's uid, and only then kill(-1): that reaches
@@ -666,7 +684,7 @@ def _classify(timed_out: bool, returncode: int, rusage, stderr_tail: bytes, limi
         return "timeout"
     if returncode == 0:
         return "ok"
-    if any(mark in stderr_tail for mark in _MEMORY_MARKS):
+    if returncode == MEMORY_EXIT or any(mark in stderr_tail for mark in _MEMORY_MARKS):
         return "memory"
     if returncode == -signal.SIGKILL and rusage.ru_maxrss * 1024 >= 0.8 * limits.memory_mb * 1024 * 1024:
         return "memory"  # the kernel's OOM killer

@@ -1,0 +1,87 @@
+"""What the sandbox costs per run, at every level that works here; prints its figures.
+
+    python benchmarks/bench_sandbox.py [--repeat N]
+
+Each run starts a child that imports numpy and answers on the reply pipe,
+first as a bare ``subprocess.run`` (no sandbox: the baseline), then through
+each sandbox level.  The overhead is the level's median minus the baseline's.
+For scale: the grading target is 40 whole submissions a minute with 2 jobs,
+that is 3 s of wall clock per submission per job.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+from cgfs.teaching import sandbox
+
+CHILD = "import os, numpy; os.write(int(os.environ['CGFS_REPLY_FD']), str(numpy.arange(4).sum()).encode())"
+BUDGET_S = 60 / 40 * 2  # per submission per job
+
+
+def bare(python: str) -> float:
+    read, write = os.pipe()
+    env = {"PATH": "/usr/bin:/bin", "CGFS_REPLY_FD": str(write), "OPENBLAS_NUM_THREADS": "1"}
+    start = time.perf_counter()
+    subprocess.run([python, "-I", "-c", CHILD], env=env, pass_fds=(write,), check=True, capture_output=True)
+    seconds = time.perf_counter() - start
+    os.close(write)
+    assert os.read(read, 100) == b"6"
+    os.close(read)
+    return seconds
+
+
+def sandboxed(level: str, python: str) -> float:
+    result = sandbox.run([python, "-I", "-c", CHILD], b"", slot=0, sandbox=level)
+    if result.status != "ok" or result.reply != b"6":
+        raise SystemExit(f"bench_sandbox: {level} failed: {result.status} {result.stderr.strip()[-200:]}")
+    return result.seconds
+
+
+def interpreter_for(level: str) -> str | None:
+    """This interpreter if the level can run it, else the system's (a uid may not reach a venv under /root)."""
+    for python in (sys.executable, "/usr/bin/python3"):
+        if os.path.exists(python) and sandbox.check(python=python, level=level) is None:
+            try:
+                subprocess.run([python, "-c", "import numpy"], check=True, capture_output=True)
+            except subprocess.CalledProcessError:
+                continue
+            return python
+    return None
+
+
+def median_of(measure, repeat: int) -> float:
+    measure()  # warm the page cache
+    return statistics.median(measure() for _ in range(repeat))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=15)
+    args = parser.parse_args()
+    print(f"sandbox overhead per run (median of {args.repeat}), child: python -I, import numpy, reply")
+    print(f"probe() picks: {sandbox.probe() if os.environ.get('CGFS_SANDBOX') is None else 'forced'}")
+    baselines: dict[str, float] = {}
+    for level in sandbox.LEVELS:
+        python = interpreter_for(level)
+        if python is None:
+            why = sandbox.check(level) or "its uid cannot run this interpreter, and the system's has no numpy"
+            print(f"  {level:15s} not measured: {why}")
+            continue
+        if python not in baselines:
+            baselines[python] = median_of(lambda: bare(python), args.repeat)
+            print(f"  {'bare':15s} {baselines[python] * 1000:7.1f} ms  ({python}, no sandbox)")
+        seconds = median_of(lambda: sandboxed(level, python), args.repeat)
+        overhead = seconds - baselines[python]
+        print(f"  {level:15s} {seconds * 1000:7.1f} ms  overhead {overhead * 1000:6.1f} ms"
+              f" = {overhead / BUDGET_S:5.1%} of the {BUDGET_S:.0f} s per submission per job")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
