@@ -250,6 +250,36 @@ def test_a_child_that_catches_memory_error_can_say_so(child):
     assert (result.status, result.returncode) == ("memory", sandbox.MEMORY_EXIT)
 
 
+def test_shared_memory_and_tmp_are_bounded(child):
+    if not child.name.startswith("bubblewrap"):
+        pytest.skip("only bubblewrap gives the child a private /tmp and /dev/shm")
+    result = child.run(
+        """
+        outcome = {}
+        for folder in ("/tmp", "/dev/shm", "."):
+            written = 0
+            try:
+                for i in range(8):  # 4 MB at most, past the 1 MB tmpfs
+                    with open(os.path.join(folder, f"fill{i}"), "wb") as f:
+                        f.write(b"z" * 500_000)
+                    written += 500_000
+                outcome[folder] = written
+            except OSError as e:
+                outcome[folder] = e.strerror
+        try:
+            open("/dev/cgfs-evil", "w")
+            outcome["/dev"] = "written"
+        except OSError as e:
+            outcome["/dev"] = e.strerror
+        reply(outcome)
+        """
+    )
+    outcome = json.loads(result.reply)
+    assert outcome == {"/tmp": "No space left on device", "/dev/shm": "No space left on device",
+                       ".": "No space left on device", "/dev": outcome["/dev"]}, outcome
+    assert outcome["/dev"] != "written"
+
+
 def test_files_are_limited_in_size(child):
     result = child.run(
         """
@@ -407,7 +437,8 @@ def test_a_fresh_empty_workdir_and_nothing_written_outside(child, tmp_path):
             f"""
             outcome = {{"listing": os.listdir("."), "home": os.environ["HOME"] == os.getcwd()}}
             for name, path in (("cwd", "mine.txt"), ("outside", {str(outside / "results.json")!r}),
-                               ("tmp", {str(shared_tmp)!r}), ("etc", "/etc/cgfs-evil")):
+                               ("tmp", {str(shared_tmp)!r}), ("etc", "/etc/cgfs-evil"),
+                               ("tests", {str(Path(__file__).with_name(child.token))!r})):
                 try:
                     with open(path, "w") as f:
                         f.write("forged")
@@ -420,9 +451,10 @@ def test_a_fresh_empty_workdir_and_nothing_written_outside(child, tmp_path):
         outcome = json.loads(result.reply)
         assert outcome["listing"] == [] and outcome["home"]
         assert outcome["cwd"] == "written"
-        assert outcome["outside"] != "written" and outcome["etc"] != "written"
+        assert outcome["outside"] != "written" and outcome["etc"] != "written" and outcome["tests"] != "written"
         assert not (outside / "results.json").exists()
         assert not Path("/etc/cgfs-evil").exists()
+        assert not Path(__file__).with_name(child.token).exists()
         assert not shared_tmp.exists()  # a private /tmp, or cleaned up after the job's uid
     finally:
         shutil.rmtree(outside, ignore_errors=True)

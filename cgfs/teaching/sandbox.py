@@ -248,9 +248,10 @@ def _blocking_ancestor(path: str) -> str | None:
 
 
 def _bwrap_view(argv: list[str], workdir: str, limits: Limits, drop_uid: bool) -> list[str]:
-    """bubblewrap's mount arguments: ``/`` read-only, private /tmp, the workdir writable."""
-    args = ["--ro-bind", "/", "/", "--dev", "/dev", "--proc", "/proc"]
-    args += ["--perms", "1777", "--size", str(limits.file_bytes), "--tmpfs", "/tmp"]
+    """bubblewrap's mount arguments: ``/`` read-only; /tmp, /dev/shm and the workdir small private tmpfs."""
+    size = str(limits.file_bytes)
+    args = ["--ro-bind", "/", "/", "--dev", "/dev", "--perms", "1777", "--size", size, "--tmpfs", "/dev/shm"]
+    args += ["--remount-ro", "/dev", "--proc", "/proc", "--perms", "1777", "--size", size, "--tmpfs", "/tmp"]
     binds: list[str] = []
     covers: list[str] = []  # folders the child's uid cannot enter: a tmpfs on each, with the needed paths inside
     for path in sorted(_needed_paths(argv), key=len):
@@ -272,7 +273,7 @@ def _bwrap_view(argv: list[str], workdir: str, limits: Limits, drop_uid: bool) -
                 args += ["--perms", "0755", "--dir", str(parent)]
                 made.add(str(parent))
         args += ["--ro-bind", path, path]
-    return args + ["--bind", workdir, workdir]
+    return args + ["--perms", "0777", "--size", size, "--tmpfs", workdir]  # private to this sandbox
 
 
 def _below_any(path: Path, folders: list[str]) -> bool:
