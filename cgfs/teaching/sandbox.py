@@ -439,37 +439,36 @@ def _run_level(level: str, argv: list[str], request: bytes, limits: Limits, *, s
     if not argv:
         raise ValueError("argv is empty")
     workdir = tempfile.mkdtemp(prefix=f"cgfs-sandbox-{slot}-")
-    reply_r, reply_w = os.pipe()
+    read_fd, write_fd = os.pipe()
+    # file objects close their descriptor once only: a number closed twice could be another thread's by then
+    reply_r, reply_w = open(read_fd, "rb", buffering=0), open(write_fd, "wb", buffering=0)
     try:
-        plan = _plan(level, argv, workdir, reply_w, limits, slot)
+        plan = _plan(level, argv, workdir, write_fd, limits, slot)
         if plan.uid is not None:
             os.chown(workdir, plan.uid, plan.uid)
         os.chmod(workdir, 0o700)
         return _supervise(plan, request, limits, reply_r, reply_w)
     finally:
-        for fd in (reply_r, reply_w):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
+        reply_r.close()
+        reply_w.close()
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r: int, reply_w: int) -> SandboxResult:
+def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r, reply_w) -> SandboxResult:
     start = time.monotonic()
     proc = subprocess.Popen(
         plan.command,
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        pass_fds=(reply_w,),
+        pass_fds=(reply_w.fileno(),),
         close_fds=True,
         start_new_session=True,
         env={},
         cwd="/",
     )
-    os.close(reply_w)
-    streams = _Streams(proc, request, reply_r, limits)
+    reply_w.close()  # the child holds the only write end now
+    streams = _Streams(proc, request, reply_r.fileno(), limits)
     deadline = start + limits.timeout_s
     timed_out = False
     exited = None
