@@ -222,7 +222,7 @@ def test_the_cpu_limit_ends_a_busy_child(child):
         limits=limits,
     )
     assert result.status == "timeout"
-    assert result.seconds < 5
+    assert result.returncode == -signal.SIGXCPU  # the CPU limit, not the wall clock
 
 
 def test_a_memory_bomb_hits_the_memory_limit(child):
