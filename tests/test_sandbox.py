@@ -77,8 +77,12 @@ class Child:
         path.chmod(0o644)
         return sandbox.run([self.python, "-I", str(path)], request, limits, slot=slot, sandbox=self.name)
 
-    def survivors(self, wait_s: float = 2.0) -> list[int]:
-        """Processes still running this child's script (after a short wait for the kernel)."""
+    def survivors(self, wait_s: float = 2.0, exact: bool = False) -> list[int]:
+        """Processes whose command line names this child's script (after a short wait for the kernel).
+
+        ``exact``: only those running the script itself, not a grader or bwrap naming it.
+        """
+        script = f"{self.python}\0-I\0{self.folder / self.token}.py\0".encode()
         end = time.monotonic() + wait_s
         while True:
             found = []
@@ -86,10 +90,11 @@ class Child:
                 if entry.name.isdigit():
                     try:
                         with open(f"/proc/{entry.name}/cmdline", "rb") as f:
-                            if self.token.encode() in f.read():
-                                found.append(int(entry.name))
+                            cmdline = f.read()
                     except OSError:
-                        pass
+                        continue
+                    if (cmdline == script) if exact else (self.token.encode() in cmdline):
+                        found.append(int(entry.name))
             if not found or time.monotonic() > end:
                 return found
             time.sleep(0.05)
@@ -381,6 +386,43 @@ def test_the_child_cannot_kill_the_grader(child, scripts):
     outcome = json.loads(done.stdout)
     assert outcome["status"] == "ok", outcome
     assert "sent" not in json.loads(outcome["reply"]).get("grader", ""), outcome
+    assert child.survivors() == []
+
+
+def test_a_grader_killed_midway_leaves_nothing_running(child):
+    skip_unless_protected(child, "a child that outlives a grader killed with SIGKILL")
+    path = child.folder / f"{child.token}.py"
+    path.write_text(PREAMBLE + "if os.fork() == 0:\n    os.setsid()\ntime.sleep(30)\n")
+    path.chmod(0o644)
+    grader = (f"from cgfs.teaching import sandbox\n"
+              f"sandbox.run([{child.python!r}, '-I', {str(path)!r}], b'', sandbox.{SMALL!r}, slot=7, "
+              f"sandbox={child.name!r})\n")
+    proc = subprocess.Popen([sys.executable, "-c", grader], start_new_session=True)
+    try:
+        end = time.monotonic() + 20
+        while len(child.survivors(wait_s=0, exact=True)) < 2 and time.monotonic() < end:
+            time.sleep(0.05)
+        left = child.survivors(wait_s=0, exact=True)
+        assert len(left) == 2, "the child and its daemon did not start"
+    finally:
+        proc.kill()
+        proc.wait()
+    # bubblewrap dies with its parent; a uid's leftovers go before its slot's next job starts
+    result = child.run(
+        """
+        alive = []
+        for pid in json.loads(sys.stdin.read()):
+            try:
+                os.kill(pid, 0)
+                alive.append(pid)
+            except OSError:
+                pass
+        reply(alive)
+        """,
+        request=json.dumps(left).encode(),
+        slot=7,
+    )
+    assert json.loads(result.reply) == []
     assert child.survivors() == []
 
 

@@ -444,6 +444,8 @@ def _run_level(level: str, argv: list[str], request: bytes, limits: Limits, *, s
     try:
         plan = _plan(level, argv, workdir, write_fd, limits, slot)
         if plan.uid is not None:
+            if not plan.label.startswith("bubblewrap"):
+                _kill_uid(plan.uid)  # left over from a grader that was killed itself
             os.chown(workdir, plan.uid, plan.uid)
         os.chmod(workdir, 0o700)
         return _supervise(plan, request, limits, reply_r, reply_w)
@@ -631,6 +633,8 @@ for _ in range(1000):
 def _kill_uid(uid: int) -> None:
     if uid <= 0:
         raise ValueError("refusing to kill every process of root")
+    if not _processes_of(uid):
+        return  # the usual case: nothing left, no reaper to start
     subprocess.run(
         [sys.executable, "-I", "-S", "-c", _REAPER, str(uid)],
         env={}, cwd="/", stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=30,
