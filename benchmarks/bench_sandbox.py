@@ -55,31 +55,37 @@ def interpreter_for(level: str) -> str | None:
     return None
 
 
-def median_of(measure, repeat: int) -> float:
-    measure()  # warm the page cache
-    return statistics.median(measure() for _ in range(repeat))
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args()
     print(f"sandbox overhead per run (median of {args.repeat}), child: python -I, import numpy, reply")
-    print(f"probe() picks: {sandbox.probe() if os.environ.get('CGFS_SANDBOX') is None else 'forced'}")
-    baselines: dict[str, float] = {}
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"probe() picks: {sandbox.probe()}")
+    # round robin, so that a change in the machine's load falls on every row alike
+    rows: dict[tuple[str, str], list[float]] = {}
     for level in sandbox.LEVELS:
         python = interpreter_for(level)
         if python is None:
             why = sandbox.check(level) or "its uid cannot run this interpreter, and the system's has no numpy"
             print(f"  {level:15s} not measured: {why}")
             continue
-        if python not in baselines:
-            baselines[python] = median_of(lambda: bare(python), args.repeat)
-            print(f"  {'bare':15s} {baselines[python] * 1000:7.1f} ms  ({python}, no sandbox)")
-        seconds = median_of(lambda: sandboxed(level, python), args.repeat)
-        overhead = seconds - baselines[python]
+        rows.setdefault(("bare", python), [])
+        rows[(level, python)] = []
+    for round_ in range(args.repeat + 1):  # the first round warms the page cache
+        for (level, python), times in rows.items():
+            seconds = bare(python) if level == "bare" else sandboxed(level, python)
+            if round_:
+                times.append(seconds)
+    medians = {key: statistics.median(times) for key, times in rows.items()}
+    for (level, python), seconds in medians.items():
+        if level == "bare":
+            print(f"  {'bare':15s} {seconds * 1000:7.1f} ms  ({python}, no sandbox)")
+            continue
+        overhead = seconds - medians[("bare", python)]
         print(f"  {level:15s} {seconds * 1000:7.1f} ms  overhead {overhead * 1000:6.1f} ms"
               f" = {overhead / BUDGET_S:5.1%} of the {BUDGET_S:.0f} s per submission per job")
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0
 
 
