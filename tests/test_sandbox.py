@@ -385,7 +385,12 @@ def test_the_child_cannot_kill_the_grader(child, scripts):
     assert done.returncode == 0, f"the grader died ({done.returncode}): {done.stderr}"
     outcome = json.loads(done.stdout)
     assert outcome["status"] == "ok", outcome
-    assert "sent" not in json.loads(outcome["reply"]).get("grader", ""), outcome
+    sent = json.loads(outcome["reply"])
+    assert set(sent) == {"parent", "grader", "grader group", "test"}
+    for target in ("grader", "grader group", "test"):
+        assert sent[target] != "sent", sent
+    if not child.name.startswith("bubblewrap"):  # there the parent is the namespace's init, immune to it
+        assert sent["parent"] != "sent", sent
     assert child.survivors() == []
 
 
