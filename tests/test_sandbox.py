@@ -402,6 +402,7 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
     grader = (f"from cgfs.teaching import sandbox\n"
               f"sandbox.run([{child.python!r}, '-I', {str(path)!r}], b'', sandbox.{SMALL!r}, slot=7, "
               f"sandbox={child.name!r})\n")
+    workdirs = set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-7-*"))
     proc = subprocess.Popen([sys.executable, "-c", grader], start_new_session=True)
     try:
         end = time.monotonic() + 20
@@ -412,6 +413,8 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
     finally:
         proc.kill()
         proc.wait()
+        for folder in set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-7-*")) - workdirs:
+            shutil.rmtree(folder, ignore_errors=True)  # the killed grader could not remove its workdir
     # bubblewrap dies with its parent; a uid's leftovers go before its slot's next job starts
     result = child.run(
         """
