@@ -107,7 +107,12 @@ def _add_render(commands) -> None:
         choices=[i.value for i in Interval],
         help="closed: t in [t_min, t_max] as the listing; open: t_min < t < t_max as the demos",
     )
-    p.add_argument("--backend", choices=BACKENDS, default="fast", help="fast (default, numpy) or listing (the pseudocode)")
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="fast",
+        help="fast (default: compiled where it can run, else numpy), compiled, numpy or listing (the pseudocode)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_run_render)
 
@@ -145,7 +150,7 @@ def _run_render(args) -> int:
     path = rendering.save(output)
     if not args.quiet:
         print(
-            f"wrote {path} ({options.width}x{options.height}, {args.backend} backend, "
+            f"wrote {path} ({options.width}x{options.height}, {rendering.backend_label} backend, "
             f"r={options.recursion_depth}, shadow eps={options.shadow_epsilon:g}, "
             f"{options.interval.value} interval, {rendering.seconds:.2f} s)"
         )

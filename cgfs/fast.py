@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
+from typing import Callable
 
 import numpy as np
 
@@ -277,6 +278,17 @@ def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
     return D.reshape(3, -1)
 
 
+def run_in_threads(work: Callable[[int], None], starts: range, threads: int | None = None) -> None:
+    """``work(start)`` for every start, on ``threads`` threads (default: one per core, at most one per start)."""
+    workers = threads or min(len(starts), os.cpu_count() or 1)
+    if workers <= 1:
+        for start in starts:
+            work(start)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(work, starts))
+
+
 def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:
     """Render ``scene``: the float canvas ``(H, W, 3)``, as :func:`cgfs.listing.render` gives."""
     sa = _SceneArrays(scene)
@@ -291,12 +303,5 @@ def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> 
         with np.errstate(all="ignore"):
             out[:, start:stop] = _trace_rays(O, D[:, start:stop], options.recursion_depth, sa, options)
 
-    starts = range(0, D.shape[1], CHUNK_RAYS)
-    workers = threads or min(len(starts), os.cpu_count() or 1)
-    if workers <= 1:
-        for start in starts:
-            work(start)
-    else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(work, starts))
+    run_in_threads(work, range(0, D.shape[1], CHUNK_RAYS), threads)
     return out.reshape(3, options.height, options.width).transpose(1, 2, 0).copy()

@@ -1,13 +1,12 @@
 """One entry point for rendering: scene + options + backend -> :class:`Rendering`.
 
-Both backends return the same float canvas convention (see
+Every backend returns the same float canvas convention (see
 :mod:`cgfs.canvas`); :class:`Rendering` wraps it with its 8-bit
 quantization, shows itself inline in Jupyter and converts to numpy.
 """
 
 from __future__ import annotations
 
-import io
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,14 +14,17 @@ from typing import Callable
 
 import numpy as np
 
-from .canvas import quantize, write_png
+from .canvas import encode_png, quantize, write_png
 from .errors import OptionsError
 from .options import RenderOptions, resolve_options
 from .scene import Scene
 
-#: The renderers cgfs ships: ``listing`` is the chapter transcribed,
-#: ``fast`` its vectorized twin with bit-identical 8-bit output.
-BACKENDS = ("fast", "listing")
+#: The renderers cgfs ships, all with the same float canvas bit for bit:
+#: ``listing`` is the chapter transcribed; ``compiled`` the same arithmetic
+#: as machine code (:mod:`cgfs.compiled`, built once with numba); ``numpy``
+#: the vectorized twin (:mod:`cgfs.fast`); ``fast``, the default, is
+#: ``compiled`` where it can run and ``numpy`` elsewhere.
+BACKENDS = ("fast", "compiled", "numpy", "listing")
 
 
 def render_canvas(
@@ -32,15 +34,28 @@ def render_canvas(
     progress: Callable[[int, int], None] | None = None,
 ) -> np.ndarray:
     """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``."""
+    return _render_canvas(scene, options, backend, progress)[0]
+
+
+def _render_canvas(scene, options, backend, progress) -> tuple[np.ndarray, str]:
+    """The float canvas and the renderer that made it: ``compiled``, ``numpy`` or ``listing``."""
+    if backend not in BACKENDS:
+        raise OptionsError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
     if backend == "listing":
         from . import listing
 
-        return listing.render(scene, options, progress=progress)
-    if backend == "fast":
-        from . import fast
+        return listing.render(scene, options, progress=progress), backend
+    if backend in ("fast", "compiled"):
+        from . import compiled
 
-        return fast.render(scene, options)
-    raise OptionsError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+        try:
+            return compiled.render(scene, options), "compiled"
+        except compiled.KernelUnavailable as exc:
+            if backend == "compiled":
+                raise OptionsError(f"backend 'compiled': {exc}; backend 'numpy' needs only numpy") from None
+    from . import fast
+
+    return fast.render(scene, options), "numpy"
 
 
 @dataclass(frozen=True)
@@ -56,6 +71,12 @@ class Rendering:
     backend: str
     canvas: np.ndarray = field(repr=False)
     seconds: float
+    renderer: str = ""  #: what ``backend`` ran: ``compiled``, ``numpy`` or ``listing``
+
+    @property
+    def backend_label(self) -> str:
+        """The backend asked for, and what it ran where they differ: ``fast (compiled)``."""
+        return self.backend if self.renderer in ("", self.backend) else f"{self.backend} ({self.renderer})"
 
     @property
     def pixels(self) -> np.ndarray:
@@ -71,11 +92,7 @@ class Rendering:
         return write_png(path, self.pixels)
 
     def _repr_png_(self) -> bytes:
-        from PIL import Image as PILImage
-
-        buffer = io.BytesIO()
-        PILImage.fromarray(self.pixels).save(buffer, format="PNG")
-        return buffer.getvalue()
+        return encode_png(self.pixels)
 
 
 def render(
@@ -95,8 +112,10 @@ def render(
     options : RenderOptions, optional
         Complete options; if omitted they are resolved from the scene file's
         defaults and ``overrides`` (e.g. ``recursion_depth=1``).
-    backend : {"fast", "listing"}
-        Which renderer to use; both give the same 8-bit image.
+    backend : {"fast", "compiled", "numpy", "listing"}
+        Which renderer to use; all give the same float canvas.  ``fast``
+        runs ``compiled`` where it can (see :mod:`cgfs.compiled`) and
+        ``numpy`` elsewhere; ``Rendering.renderer`` says which ran.
     progress : callable, optional
         ``progress(done, total)``; the listing backend reports per column.
 
@@ -109,5 +128,5 @@ def render(
     elif overrides:
         raise OptionsError("pass either complete options or keyword overrides, not both")
     start = time.perf_counter()
-    canvas = render_canvas(scene, options, backend, progress)
-    return Rendering(scene, options, backend, canvas, time.perf_counter() - start)
+    canvas, renderer = _render_canvas(scene, options, backend, progress)
+    return Rendering(scene, options, backend, canvas, time.perf_counter() - start, renderer)
