@@ -1,0 +1,133 @@
+"""The default backend's two renderers: the compiled kernel and the numpy twin.
+
+``fast`` runs the compiled kernel where it can and the numpy twin elsewhere;
+tests/test_backends_agree.py and tests/test_golden.py hold ``fast`` to the
+listing.  Here: that ``fast`` really runs the kernel where numba is
+installed, that the twin it falls back to is held to the same bits, and how
+the kernel is built, cached and loaded.
+"""
+
+import hashlib
+import itertools
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+import cgfs
+from cgfs import compiled
+
+from .paths import ROOT, SHIPPED_SCENES
+from .test_backends_agree import options as random_options, scenes as random_scenes
+from .test_golden import CASES, assert_same_canvas, render_case
+
+DEMO = ROOT / "chapters" / "04-shadows-and-reflections" / "scenes" / "official-reflections-demo.toml"
+
+
+def test_fast_runs_the_compiled_kernel_where_numba_is_installed():
+    pytest.importorskip("numba")
+    image = cgfs.render(cgfs.load_scene(DEMO), width=30, height=20)
+    assert (image.backend, image.renderer, image.backend_label) == ("fast", "compiled", "fast (compiled)")
+
+
+@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
+def test_numpy_twin_agrees_with_the_listing_for_every_setting(path):
+    scene = cgfs.load_scene(path)
+    for interval, epsilon, depth in itertools.product(["closed", "open"], [0.0, 0.001], range(6)):
+        options = cgfs.resolve_options(scene, width=48, height=40, interval=interval, shadow_epsilon=epsilon,
+                                       reflection_epsilon=epsilon or 0.001, recursion_depth=depth)
+        twin = cgfs.render(scene, options, backend="numpy")
+        assert twin.renderer == "numpy"
+        listing = cgfs.render(scene, options, backend="listing")
+        assert np.array_equal(twin.canvas, listing.canvas), (interval, epsilon, depth)
+
+
+@settings(max_examples=60, deadline=None)
+@given(scene=random_scenes, options=random_options)
+def test_numpy_twin_agrees_with_the_listing_on_random_scenes(scene, options):
+    twin = cgfs.render_canvas(scene, options, backend="numpy")
+    assert np.array_equal(twin, cgfs.render_canvas(scene, options, backend="listing"))
+
+
+@pytest.mark.parametrize("scene_name, overrides, golden_name", CASES, ids=[c[2] for c in CASES])
+def test_numpy_twin_matches_official_demo(scene_name, overrides, golden_name):
+    assert_same_canvas(render_case(scene_name, overrides, "numpy"), golden_name)
+
+
+def test_compiled_kernel_gives_the_same_canvas_on_any_number_of_threads():
+    pytest.importorskip("numba")
+    scene = cgfs.load_scene(DEMO)
+    options = cgfs.resolve_options(scene, width=61, height=47)  # rows split unevenly between tasks
+    one = compiled.render(scene, options, threads=1)
+    assert np.array_equal(one, compiled.render(scene, options, threads=3))
+    assert np.array_equal(one, cgfs.render_canvas(scene, options, backend="listing"))
+
+
+# ---- building, caching and loading the kernel (each in a fresh process) ----
+
+_CHILD = """
+import hashlib, json, sys
+if sys.argv[1] == "without-numba":
+    sys.modules["numba"] = sys.modules["llvmlite"] = None  # as if neither were installed
+import cgfs
+image = cgfs.render(cgfs.load_scene(sys.argv[2]), width=40, height=30)
+print(json.dumps({"renderer": image.renderer, "numba_imported": sys.modules.get("numba") is not None,
+                  "canvas": hashlib.sha256(image.canvas.tobytes()).hexdigest()}))
+"""
+
+
+def _digest_of_listing() -> str:
+    listing = cgfs.render(cgfs.load_scene(DEMO), width=40, height=30, backend="listing").canvas
+    return hashlib.sha256(listing.tobytes()).hexdigest()
+
+
+def _render_in_child(cache: Path, mode: str = "normal") -> dict:
+    env = dict(os.environ, CGFS_CACHE_DIR=str(cache))
+    done = subprocess.run([sys.executable, "-c", _CHILD, mode, str(DEMO)], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def test_kernel_is_built_once_then_loaded_without_numba(tmp_path):
+    pytest.importorskip("numba")
+    first = _render_in_child(tmp_path)
+    (kept,) = tmp_path.glob("kernel-*.o")
+    second = _render_in_child(tmp_path)
+    assert first["renderer"] == second["renderer"] == "compiled"
+    assert first["numba_imported"] and not second["numba_imported"]  # built, then only loaded
+    assert first["canvas"] == second["canvas"] == _digest_of_listing()
+    assert list(tmp_path.glob("kernel-*.o")) == [kept]
+
+
+def test_damaged_kernel_file_is_built_again(tmp_path):
+    pytest.importorskip("numba")
+    first = _render_in_child(tmp_path)
+    (kept,) = tmp_path.glob("kernel-*.o")
+    data = bytearray(kept.read_bytes())
+    data[-20] ^= 0xFF  # one flipped byte in the machine code
+    kept.write_bytes(bytes(data))
+    again = _render_in_child(tmp_path)
+    assert again["numba_imported"] and again["canvas"] == first["canvas"]
+    assert kept.read_bytes() != bytes(data)  # replaced by a good build
+
+
+def test_without_numba_fast_renders_with_numpy(tmp_path):
+    child = _render_in_child(tmp_path, "without-numba")
+    assert child["renderer"] == "numpy" and not list(tmp_path.iterdir())
+    assert child["canvas"] == _digest_of_listing()
+
+
+def test_without_numba_the_compiled_backend_is_a_one_line_error(tmp_path):
+    code = ("import sys; sys.modules['numba'] = sys.modules['llvmlite'] = None\n"
+            "import cgfs.cli; sys.exit(cgfs.cli.main())")
+    out_png = tmp_path / "out.png"
+    argv = [sys.executable, "-c", code, "render", DEMO, "--size", "8x8", "--backend", "compiled", "-o", out_png]
+    env = dict(os.environ, CGFS_CACHE_DIR=str(tmp_path))
+    done = subprocess.run([str(a) for a in argv], env=env, capture_output=True, text=True)
+    assert done.returncode == 2 and not out_png.exists()
+    assert done.stderr.count("\n") == 1 and "backend 'compiled'" in done.stderr and "Traceback" not in done.stderr
