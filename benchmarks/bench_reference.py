@@ -2,22 +2,24 @@
 
     python benchmarks/bench_reference.py [--repeat N] [--skip-conform]
 
-1. The matched mode at 600 x 600, r = 3, once Mitsuba is warm: the scene is
+1. The whole ``cgfs conform`` over the shipped scenes (a fresh process, so
+   Mitsuba's start-up and variant probe count), with its peak memory.
+   Target: under 12 s.
+2. The matched mode at 600 x 600, r = 3, once Mitsuba is warm: the scene is
    loaded and rendered once (JIT compilation, kernel cache), then the render
    alone is timed ``--repeat`` times.  Target: under 1 s on llvm_ad_rgb.
-2. The whole ``cgfs conform`` over the shipped scenes (a fresh process, so
-   Mitsuba's start-up and variant probe count).  Target: under 60 s.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from measure import machine_line, run_process
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"
@@ -50,14 +52,9 @@ def bench_matched(repeat: int) -> dict:
     }
 
 
-def bench_conform() -> dict:
+def bench_conform():
     with tempfile.TemporaryDirectory() as out:
-        start = time.perf_counter()
-        done = subprocess.run(
-            [sys.executable, "-m", "cgfs", "conform", "--out", out], cwd=ROOT, capture_output=True, text=True
-        )
-        seconds = time.perf_counter() - start
-    return {"exit_status": done.returncode, "seconds": seconds, "summary": done.stdout.strip() or done.stderr.strip()}
+        return run_process([sys.executable, "-m", "cgfs", "conform", "--out", out], cwd=ROOT)
 
 
 def main() -> int:
@@ -65,15 +62,19 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--skip-conform", action="store_true")
     args = parser.parse_args()
+    print(machine_line())
+    if not args.skip_conform:  # first, while this process is small: a child's ru_maxrss includes what it forked from
+        conform = bench_conform()
+        print(f"cgfs conform over the shipped scenes: {conform.seconds:.1f} s (target < 12 s), "
+              f"peak {conform.peak_mib:.0f} MiB resident, exit {conform.exit_status}")
+        print("\n".join(f"  {line}" for line in conform.output.splitlines()))
     matched = bench_matched(args.repeat)
     print(f"matched 600x600 r=3 on {matched['variant']}:")
     print(f"  load {matched['load_s']:.3f} s, first render (compiles) {matched['first_render_s']:.3f} s")
-    print(f"  warm render: median {matched['warm_median_s']:.3f} s, best {matched['warm_min_s']:.3f} s (target < 1 s)")
+    print(f"  warm render: median {matched['warm_median_s']:.3f} s, best {matched['warm_min_s']:.3f} s "
+          "(target < 1 s)")
     print(f"  for scale, cgfs fast backend: {matched['cgfs_fast_s']:.3f} s")
-    if not args.skip_conform:
-        conform = bench_conform()
-        print(f"cgfs conform over the shipped scenes: {conform['seconds']:.1f} s (target < 60 s), exit {conform['exit_status']}")
-        print(f"  {conform['summary']}")
+    print(machine_line())
     return 0
 
 
