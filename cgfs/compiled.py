@@ -26,8 +26,9 @@ ctypes, which releases the GIL, so rows of the canvas are split between
 threads.  The object is keyed by this file's source, the llvmlite version and
 the host CPU, so an edit or another machine builds afresh.
 
-Numba and llvmlite are optional: :func:`available` says whether the kernel
-can run; :mod:`cgfs.rendering` falls back to the numpy twin when it cannot.
+Numba and llvmlite are optional: where the kernel cannot run, :func:`render`
+raises :class:`KernelUnavailable` and :mod:`cgfs.rendering` falls back to the
+numpy twin.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from .fast import run_in_threads
+from .errors import CgfsError
 from .files import write_atomically
 from .interval import Interval
 from .options import RenderOptions
@@ -59,19 +61,18 @@ LIGHT_FIELDS = 5
 #: threads on a scene whose reflections sit in its lower half.
 ROWS_PER_TASK = 16
 
-#: Where the built kernel is kept (``$CGFS_CACHE_DIR``, else the user's cache folder).
-CACHE_DIR = Path(
-    os.environ.get("CGFS_CACHE_DIR") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cgfs"
-)
 
+def cache_dir() -> Path | None:
+    """Where the built kernel is kept: ``$CGFS_CACHE_DIR``, else ``cgfs`` in the user's cache folder.
 
-def available() -> bool:
-    """Whether the compiled kernel can run here: llvmlite imports, and numba does or the kernel is built."""
+    ``None`` when there is no home folder: the kernel is then built in every process.
+    """
+    if os.environ.get("CGFS_CACHE_DIR"):
+        return Path(os.environ["CGFS_CACHE_DIR"])
     try:
-        _kernel()
-    except KernelUnavailable:
-        return False
-    return True
+        return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cgfs"
+    except RuntimeError:
+        return None
 
 
 class KernelUnavailable(RuntimeError):
@@ -310,6 +311,15 @@ def _read_cached(path: Path) -> tuple[str, bytes | None]:
     return (name, code) if hashlib.sha256(code).hexdigest() == digest else ("", None)
 
 
+def _keep(path: Path, name: str, code: bytes) -> None:
+    """Write the built kernel to ``path`` (atomically, with a checksum), or say in one line why not."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_atomically(path, f"{name} {hashlib.sha256(code).hexdigest()}\n".encode() + code)
+    except (OSError, CgfsError) as exc:  # e.g. a read-only home: built again next time
+        print(f"cgfs: note: could not keep the compiled kernel in {path.parent} ({exc})", file=sys.stderr)
+
+
 def _cache_key(llvm) -> str:
     source = Path(__file__).read_bytes()
     host = f"{llvm.get_process_triple()} {llvm.get_host_cpu_name()} {llvm.get_host_cpu_features().flatten()}"
@@ -326,23 +336,20 @@ def _kernel():
     except ImportError as exc:
         raise KernelUnavailable(f"the compiled kernel needs llvmlite, which comes with numba ({exc})") from None
 
-    path = CACHE_DIR / f"kernel-{_cache_key(llvm)}.o"
-    name, code = _read_cached(path)
+    folder = cache_dir()
+    path = folder / f"kernel-{_cache_key(llvm)}.o" if folder else None
+    name, code = _read_cached(path) if path else ("", None)
     if code is None:
         name, code = _build_object()
-        digest = hashlib.sha256(code).hexdigest()
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            write_atomically(path, f"{name} {digest}\n".encode() + code)
-        except OSError as exc:  # e.g. a read-only home: build again next time
-            print(f"cgfs: note: could not keep the compiled kernel in {path.parent} ({exc})", file=sys.stderr)
+        if path:
+            _keep(path, name, code)
 
     engine = llvm.create_mcjit_compiler(llvm.parse_assembly(""), _target_machine(llvm))
     engine.add_object_file(llvm.ObjectFileRef.from_data(code))
     engine.finalize_object()
     address = engine.get_function_address(name)
     if not address:
-        raise KernelUnavailable(f"{path}: no kernel entry point {name!r} in it; delete the file to rebuild it")
+        raise KernelUnavailable(f"{path}: no kernel entry point {name!r} in it; delete the file to build it again")
     c_types = {"int64": ctypes.c_int64, "double": ctypes.c_double, "double*": ctypes.c_void_p}
     function = ctypes.CFUNCTYPE(None, *(c_types[kind] for _, kind in _C_ARGUMENTS))(address)
     function.engine = engine  # the machine code lives as long as the function

@@ -1,7 +1,8 @@
-"""The fast backend: the listings vectorized over all rays with numpy.
+"""The numpy twin: the listings vectorized over all rays with numpy.
 
-Same scene, same options, same 8-bit output as :mod:`cgfs.listing`, bit for
-bit.  That holds because every floating-point operation below is the one the
+The ``fast`` backend runs this where the compiled kernel
+(:mod:`cgfs.compiled`) cannot run.  Same scene, same options, same float
+canvas as :mod:`cgfs.listing`, bit for bit.  That holds because every floating-point operation below is the one the
 listing performs, in the same order, on float64: IEEE 754 makes ``+ - * /``
 and ``sqrt`` exact-rounded, so numpy elementwise gives the listing's bits.
 Two traps are avoided on purpose:

@@ -90,7 +90,7 @@ def _render_in_child(cache: Path, mode: str = "normal") -> dict:
     env = dict(os.environ, CGFS_CACHE_DIR=str(cache))
     done = subprocess.run([sys.executable, "-c", _CHILD, mode, str(DEMO)], env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    return json.loads(done.stdout)
+    return dict(json.loads(done.stdout), stderr=done.stderr)
 
 
 def test_kernel_is_built_once_then_loaded_without_numba(tmp_path):
@@ -114,6 +114,15 @@ def test_damaged_kernel_file_is_built_again(tmp_path):
     again = _render_in_child(tmp_path)
     assert again["numba_imported"] and again["canvas"] == first["canvas"]
     assert kept.read_bytes() != bytes(data)  # replaced by a good build
+
+
+def test_a_cache_folder_that_cannot_be_made_costs_a_build_and_one_line(tmp_path):
+    pytest.importorskip("numba")
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    child = _render_in_child(blocker / "cache")
+    assert child["renderer"] == "compiled" and child["canvas"] == _digest_of_listing()
+    assert child["stderr"].count("\n") == 1 and "could not keep the compiled kernel" in child["stderr"]
 
 
 def test_without_numba_fast_renders_with_numpy(tmp_path):
