@@ -311,6 +311,11 @@ def _read_cached(path: Path) -> tuple[str, bytes | None]:
     return (name, code) if hashlib.sha256(code).hexdigest() == digest else ("", None)
 
 
+def _first_line(exc: Exception) -> str:
+    lines = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {lines[0] if lines else ''}"
+
+
 def _keep(path: Path, name: str, code: bytes) -> None:
     """Write the built kernel to ``path`` (atomically, with a checksum), or say in one line why not."""
     try:
@@ -340,13 +345,21 @@ def _kernel():
     path = folder / f"kernel-{_cache_key(llvm)}.o" if folder else None
     name, code = _read_cached(path) if path else ("", None)
     if code is None:
-        name, code = _build_object()
+        try:
+            name, code = _build_object()
+        except KernelUnavailable:
+            raise
+        except Exception as exc:  # numba or LLVM cannot compile it on this platform
+            raise KernelUnavailable(f"numba could not build the compiled kernel ({_first_line(exc)})") from None
         if path:
             _keep(path, name, code)
 
-    engine = llvm.create_mcjit_compiler(llvm.parse_assembly(""), _target_machine(llvm))
-    engine.add_object_file(llvm.ObjectFileRef.from_data(code))
-    engine.finalize_object()
+    try:
+        engine = llvm.create_mcjit_compiler(llvm.parse_assembly(""), _target_machine(llvm))
+        engine.add_object_file(llvm.ObjectFileRef.from_data(code))
+        engine.finalize_object()
+    except RuntimeError as exc:
+        raise KernelUnavailable(f"llvmlite could not load the compiled kernel ({_first_line(exc)})") from None
     address = engine.get_function_address(name)
     if not address:
         raise KernelUnavailable(f"{path}: no kernel entry point {name!r} in it; delete the file to build it again")
