@@ -345,6 +345,8 @@ def _kernel():
     path = folder / f"kernel-{_cache_key(llvm)}.o" if folder else None
     name, code = _read_cached(path) if path else ("", None)
     if code is None:
+        if sys.stderr is not None and sys.stderr.isatty():
+            print("cgfs: building the compiled renderer (once, a few seconds)...", file=sys.stderr, flush=True)
         try:
             name, code = _build_object()
         except KernelUnavailable:
