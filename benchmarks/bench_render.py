@@ -11,7 +11,8 @@ comparable within one run):
    installed) and ``numpy`` (its fallback); ``listing`` once;
 4. beside each time, peak memory: for in-process renders measured in a
    fresh child (peak resident set from /proc/self/status, Linux, and the
-   peak traced by tracemalloc); for whole processes their own ru_maxrss
+   peak traced by tracemalloc in a second render, except for the listing, which
+   tracemalloc would slow tenfold); for whole processes their own ru_maxrss
    (from wait4; measured before this script imports numpy, since a child's
    figure includes the process it was forked from).
 
@@ -51,27 +52,32 @@ def high_water_kib():
     with open("/proc/self/status") as f:
         return int(next(line for line in f if line.startswith("VmHWM")).split()[1])
 
-backend = sys.argv[1]
+backend, traced = sys.argv[1], sys.argv[3] == "traced"
 scene = cgfs.load_scene(sys.argv[2])
 options = cgfs.resolve_options(scene, width=600, height=600, recursion_depth=3)
 baseline_kib = high_water_kib()
-tracemalloc.start()
-image = cgfs.render(scene, options, backend=backend)
-traced_peak = tracemalloc.get_traced_memory()[1]
-tracemalloc.stop()
+image = cgfs.render(scene, options, backend=backend)  # timed without tracemalloc, which slows Python down
+traced_peak = None
+if traced:
+    tracemalloc.start()
+    cgfs.render(scene, options, backend=backend)
+    traced_peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
 print(json.dumps({"seconds": image.seconds, "renderer": image.renderer, "rss_kib": high_water_kib(),
                   "baseline_kib": baseline_kib, "traced_peak": traced_peak}))
 """
 
 
-def child_measurement(backend: str) -> dict:
-    argv = [sys.executable, "-c", _CHILD, backend, str(SCENE)]
+def child_measurement(backend: str, traced: bool = True) -> dict:
+    """A fresh process's first render (its time) and its peak memory, with a second, traced render if asked."""
+    argv = [sys.executable, "-c", _CHILD, backend, str(SCENE), "traced" if traced else "untraced"]
     return json.loads(subprocess.run(argv, check=True, capture_output=True, text=True).stdout)
 
 
 def memory_text(m: dict) -> str:
+    traced = f", {m['traced_peak'] / 2**20:.0f} MiB traced" if m["traced_peak"] is not None else ""
     return (f"peak {m['rss_kib'] / 1024:.0f} MiB resident ({(m['rss_kib'] - m['baseline_kib']) / 1024:.0f} MiB "
-            f"above the loaded interpreter), {m['traced_peak'] / 2**20:.0f} MiB traced")
+            f"above the loaded interpreter){traced}")
 
 
 def in_process(args) -> None:
@@ -92,7 +98,7 @@ def in_process(args) -> None:
         print(f"  {backend:8s}: {best_and_median(times)}, {DEMO_IN_PROCESS_SECONDS / min(times):.1f}x the demo; "
               f"first in a fresh process {fresh['seconds']:.3f} s, {memory_text(fresh)}")
     if not args.skip_listing:
-        fresh = child_measurement("listing")
+        fresh = child_measurement("listing", traced=False)
         print(f"  listing : {fresh['seconds']:.2f} s once, {memory_text(fresh)}")
     default = cgfs.render(scene, options)
     print(f"  the default backend ran: {default.backend_label}")
