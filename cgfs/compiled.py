@@ -333,9 +333,27 @@ def _cache_key(llvm) -> str:
     return hashlib.sha256(source + host.encode() + llvmlite.__version__.encode()).hexdigest()[:24]
 
 
-@functools.cache
 def _kernel():
-    """The entry point as a ctypes function, loaded from the cache or built (and cached) first."""
+    """The entry point as a ctypes function, loaded from the cache or built (and cached) first.
+
+    Either outcome is kept for the life of the process, so a platform where the
+    build fails pays for trying once, not at every render.
+    """
+    function, why_not = _load_once()
+    if function is None:
+        raise KernelUnavailable(why_not)
+    return function
+
+
+@functools.cache
+def _load_once():
+    try:
+        return _load(), ""
+    except KernelUnavailable as exc:
+        return None, str(exc)
+
+
+def _load():
     try:
         import llvmlite.binding as llvm
     except ImportError as exc:
