@@ -1,7 +1,8 @@
-"""The fast backend: the listings vectorized over all rays with numpy.
+"""The numpy twin: the listings vectorized over all rays with numpy.
 
-Same scene, same options, same 8-bit output as :mod:`cgfs.listing`, bit for
-bit.  That holds because every floating-point operation below is the one the
+The ``fast`` backend runs this where the compiled kernel
+(:mod:`cgfs.compiled`) cannot run.  Same scene, same options, same float
+canvas as :mod:`cgfs.listing`, bit for bit.  That holds because every floating-point operation below is the one the
 listing performs, in the same order, on float64: IEEE 754 makes ``+ - * /``
 and ``sqrt`` exact-rounded, so numpy elementwise gives the listing's bits.
 Two traps are avoided on purpose:
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -279,6 +281,17 @@ def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
     return D.reshape(3, -1)
 
 
+def run_in_threads(work: Callable[[int], None], starts: range, threads: int | None = None) -> None:
+    """``work(start)`` for every start, on ``threads`` threads (default: one per core, at most one per start)."""
+    workers = threads or min(len(starts), os.cpu_count() or 1)
+    if workers <= 1:
+        for start in starts:
+            work(start)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(work, starts))
+
+
 def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:
     """Render ``scene``: the float canvas ``(H, W, 3)``, as :func:`cgfs.listing.render` gives."""
     sa = _SceneArrays(scene)
@@ -294,12 +307,5 @@ def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> 
         with np.errstate(all="ignore"):
             out[:, start:stop] = _trace_rays(O, D[:, start:stop], options.recursion_depth, sa, options)
 
-    starts = range(0, D.shape[1], chunk)
-    workers = threads or min(len(starts), os.cpu_count() or 1)
-    if workers <= 1:
-        for start in starts:
-            work(start)
-    else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(work, starts))
+    run_in_threads(work, range(0, D.shape[1], chunk), threads)
     return out.reshape(3, options.height, options.width).transpose(1, 2, 0).copy()

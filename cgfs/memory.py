@@ -77,9 +77,12 @@ def rays_per_chunk(n_spheres: int, n_pixels: int, preferred: int, budget: int | 
 
 
 def render_bytes(n_pixels: int, n_spheres: int, backend: str) -> int:
-    """The least memory a render needs: the canvas, and in the fast backend one smallest chunk."""
+    """The least memory a render needs: the canvas, and in the numpy backend one smallest chunk.
+
+    ``fast`` counts as numpy, the backend it falls back to where the compiled kernel cannot run.
+    """
     fixed = PIXEL_BYTES * n_pixels
-    if backend != "fast":
+    if backend not in ("fast", "numpy"):
         return fixed
     return fixed + min(MIN_CHUNK_RAYS, n_pixels) * chunk_ray_bytes(n_spheres)
 

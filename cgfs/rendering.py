@@ -1,13 +1,12 @@
 """One entry point for rendering: scene + options + backend -> :class:`Rendering`.
 
-Both backends return the same float canvas convention (see
+Every backend returns the same float canvas convention (see
 :mod:`cgfs.canvas`); :class:`Rendering` wraps it with its 8-bit
 quantization, shows itself inline in Jupyter and converts to numpy.
 """
 
 from __future__ import annotations
 
-import io
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,16 +14,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .canvas import quantize, write_png
+from .canvas import encode_png, quantize, write_png
 from .errors import OptionsError
 from .memory import check_render_memory
 from .options import RenderOptions, resolve_options
 from .scene import Scene
 from .scenefile import check_scene
 
-#: The renderers cgfs ships: ``listing`` is the chapter transcribed,
-#: ``fast`` its vectorized twin with bit-identical 8-bit output.
-BACKENDS = ("fast", "listing")
+#: The renderers cgfs ships, all with the same float canvas bit for bit:
+#: ``listing`` is the chapter transcribed; ``compiled`` the same arithmetic
+#: as machine code (:mod:`cgfs.compiled`, built once with numba); ``numpy``
+#: the vectorized twin (:mod:`cgfs.fast`); ``fast``, the default, is
+#: ``compiled`` where it can run and ``numpy`` elsewhere.
+BACKENDS = ("fast", "compiled", "numpy", "listing")
 
 
 def render_canvas(
@@ -41,24 +43,36 @@ def render_canvas(
     is checked by the scene file's rules and the memory the render needs
     against the budget (:mod:`cgfs.memory`) before anything is allocated.
     """
+    return _render_canvas(scene, options, backend, progress, listings)[0]
+
+
+def _render_canvas(scene, options, backend, progress, listings=None) -> tuple[np.ndarray, str]:
+    """The float canvas and the renderer that made it: ``compiled``, ``numpy`` or ``listing``."""
     check_scene(scene)
     if not isinstance(options, RenderOptions):
         raise OptionsError(f"options must be a cgfs RenderOptions, got {type(options).__name__}")
-    if backend in BACKENDS:
-        check_render_memory(options.width, options.height, len(scene.spheres), backend)
+    if backend not in BACKENDS:
+        raise OptionsError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    check_render_memory(options.width, options.height, len(scene.spheres), backend)
     if listings is not None:
         if backend != "listing":
             raise OptionsError(f"a submission's functions render with the listing backend, not {backend!r}")
-        return listings.render(scene, options, progress=progress)
+        return listings.render(scene, options, progress=progress), "listing"
     if backend == "listing":
         from . import listing
 
-        return listing.render(scene, options, progress=progress)
-    if backend == "fast":
-        from . import fast
+        return listing.render(scene, options, progress=progress), backend
+    if backend in ("fast", "compiled"):
+        from . import compiled
 
-        return fast.render(scene, options)
-    raise OptionsError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+        try:
+            return compiled.render(scene, options), "compiled"
+        except compiled.KernelUnavailable as exc:
+            if backend == "compiled":
+                raise OptionsError(f"backend 'compiled': {exc}; backend 'numpy' needs only numpy") from None
+    from . import fast
+
+    return fast.render(scene, options), "numpy"
 
 
 @dataclass(frozen=True)
@@ -74,6 +88,12 @@ class Rendering:
     backend: str
     canvas: np.ndarray = field(repr=False)
     seconds: float
+    renderer: str = ""  #: what ``backend`` ran: ``compiled``, ``numpy`` or ``listing``
+
+    @property
+    def backend_label(self) -> str:
+        """The backend asked for, and what it ran where they differ: ``fast (compiled)``."""
+        return self.backend if self.renderer in ("", self.backend) else f"{self.backend} ({self.renderer})"
 
     @property
     def pixels(self) -> np.ndarray:
@@ -89,11 +109,7 @@ class Rendering:
         return write_png(path, self.pixels)
 
     def _repr_png_(self) -> bytes:
-        from PIL import Image as PILImage
-
-        buffer = io.BytesIO()
-        PILImage.fromarray(self.pixels).save(buffer, format="PNG")
-        return buffer.getvalue()
+        return encode_png(self.pixels)
 
 
 def render(
@@ -114,9 +130,11 @@ def render(
     options : RenderOptions, optional
         Complete options; if omitted they are resolved from the scene file's
         defaults and ``overrides`` (e.g. ``recursion_depth=1``).
-    backend : {"fast", "listing"}, optional
-        Which renderer to use; both give the same 8-bit image.  Default
-        ``"fast"``, or ``"listing"`` when ``listings`` is given.
+    backend : {"fast", "compiled", "numpy", "listing"}, optional
+        Which renderer to use; all give the same float canvas.  ``fast``
+        (the default) runs ``compiled`` where it can (see :mod:`cgfs.compiled`)
+        and ``numpy`` elsewhere; ``Rendering.renderer`` says which ran.
+        ``listings`` implies ``listing``.
     progress : callable, optional
         ``progress(done, total)``; the listing backend reports per column.
     listings : Listings, optional
@@ -135,5 +153,5 @@ def render(
     if backend is None:
         backend = "listing" if listings is not None else "fast"
     start = time.perf_counter()
-    canvas = render_canvas(scene, options, backend, progress, listings)
-    return Rendering(scene, options, backend, canvas, time.perf_counter() - start)
+    canvas, renderer = _render_canvas(scene, options, backend, progress, listings)
+    return Rendering(scene, options, backend, canvas, time.perf_counter() - start, renderer)

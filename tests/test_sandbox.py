@@ -348,10 +348,10 @@ def test_a_daemon_that_double_forks_dies_with_the_child(child):
 
 def test_the_child_cannot_kill_the_grader(child, scripts):
     skip_unless_protected(child, "a child signalling the grader")
-    hostile = f"""
+    hostile = """
         import signal
         targets = json.loads(sys.stdin.read())
-        outcome = {{}}
+        outcome = {}
         for name, call in (
             ("parent", lambda: os.kill(os.getppid(), signal.SIGKILL)),
             ("grader", lambda: os.kill(targets["grader"], signal.SIGKILL)),
