@@ -133,8 +133,19 @@ def register(subparsers) -> None:
 # ---- handlers ----
 
 
+def require(*modules: str) -> None:
+    """A one-line error when the cross-check's optional packages are not installed."""
+    import importlib.util
+
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    if missing:
+        raise CgfsError(f"the Mitsuba cross-check needs {', '.join(missing)}, which this install lacks: "
+                        "pip install 'cgfs[reference]'")
+
+
 def run_reference(args) -> int:
     """``cgfs reference``: render with Mitsuba, write the PNG (and the XML)."""
+    require("mitsuba", "drjit")
     from cgfs.memory import check_render_memory
     from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene
@@ -193,6 +204,7 @@ def _check_samples(width: int, height: int, spp: int) -> None:
 
 def run_compare(args) -> int:
     """``cgfs compare``: SSIM and difference statistics; optional heatmap."""
+    require("skimage")
     from cgfs.canvas import write_png
 
     from . import compare
@@ -213,6 +225,7 @@ def run_compare(args) -> int:
 
 def run_conform(args) -> int:
     """``cgfs conform``: every feature of every scene; 0 all pass, 1 some fail."""
+    require("mitsuba", "drjit", "skimage")
     from cgfs.chapters import scenes_dir, shipped_scenes
     from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene

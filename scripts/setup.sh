@@ -26,7 +26,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     say "installing cgfs and its dependencies into .venv"
     log=.venv/install.log
     if ! { .venv/bin/python -m pip install --disable-pip-version-check --upgrade pip \
-           && .venv/bin/python -m pip install --disable-pip-version-check -e '.[test]'; } >"$log" 2>&1; then
+           && .venv/bin/python -m pip install --disable-pip-version-check -e '.[test,reference]'; } >"$log" 2>&1; then
         cat "$log" >&2
         say "installing failed; the log above is also in $log"
         exit 1
