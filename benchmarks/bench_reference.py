@@ -75,8 +75,9 @@ def bench_conform(kernel_cache_home: str | None = None) -> dict:
         env["HOME"] = kernel_cache_home
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-c", _CONFORM_CHILD, out], cwd=ROOT, capture_output=True, text=True,
-                              env=env)
+        done = subprocess.run(
+            [sys.executable, "-c", _CONFORM_CHILD, out], cwd=ROOT, capture_output=True, text=True, env=env
+        )
         seconds = time.perf_counter() - start
     peak = re.search(r"peak_kib (\d+)", done.stderr)
     return {

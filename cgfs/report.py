@@ -138,7 +138,9 @@ def number(value, unit: str = "", digits: int = 4) -> Markup:
 
 
 def _superscript(exponent: int) -> str:
-    return str(exponent).translate(str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"))
+    return str(exponent).translate(
+        str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+    )
 
 
 def status(passed: bool | None, text: str | None = None) -> Markup:
@@ -222,8 +224,11 @@ def table(header: list, rows: Iterable[list], caption=None, compact: bool = Fals
                 content, numeric = number(content), True
             elif isinstance(content, Markup) and content.startswith('<span class="num"'):
                 numeric = True
-            classes = [name for name, on in (("num", numeric), ("pass", cell.passed is True),
-                                             ("fail", cell.passed is False)) if on]
+            classes = [
+                name
+                for name, on in (("num", numeric), ("pass", cell.passed is True), ("fail", cell.passed is False))
+                if on
+            ]
             cells.append(_element("td", content, class_=" ".join(classes) or None))
         body.append(_element("tr", cells))
     parts = ([_element("caption", caption)] if caption is not None else []) + [
@@ -255,8 +260,15 @@ def _image_source(image: str | Path, page_dir: Path | None, embed: bool) -> str:
     return quote(path.as_posix())
 
 
-def figure(image: str | Path, caption, alt=None, page_dir: Path | None = None, embed: bool = False,
-           width: int | None = None, pixelated: bool = True) -> Markup:
+def figure(
+    image: str | Path,
+    caption,
+    alt=None,
+    page_dir: Path | None = None,
+    embed: bool = False,
+    width: int | None = None,
+    pixelated: bool = True,
+) -> Markup:
     """An image with its caption.
 
     Parameters

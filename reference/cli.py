@@ -98,9 +98,13 @@ def register(subparsers) -> None:
         epilog=CONFORM_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenes", metavar="SCENE", type=Path, nargs="*", help="scene files (default: the chapter's shipped scenes)")
+    p.add_argument(
+        "scenes", metavar="SCENE", type=Path, nargs="*", help="scene files (default: the chapter's shipped scenes)"
+    )
     p.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder for conformance.json and figures")
-    p.add_argument("--size", metavar="WxH", type=parse_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})")
+    p.add_argument(
+        "--size", metavar="WxH", type=parse_size, help=f"canvas size (default {CONFORM_SIDE}x{CONFORM_SIDE})"
+    )
     p.set_defaults(func=run_conform)
 
     p = subparsers.add_parser(
@@ -126,7 +130,8 @@ def run_reference(args) -> int:
 
     scene = load_scene(args.scene)
     width, height = args.size if args.size else (None, None)
-    flags = {name: getattr(args, name) for name in ("recursion_depth", "shadow_epsilon", "reflection_epsilon", "interval")}
+    flags = {name: getattr(args, name) for name in ("recursion_depth", "shadow_epsilon", "reflection_epsilon")}
+    flags["interval"] = args.interval
     options = resolve_options(scene, width=width, height=height, **flags)
     output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
     check_output(output, ".png")

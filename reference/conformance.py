@@ -72,7 +72,10 @@ PHYSICAL_SPP = 64
 
 #: Colours of the mask figures, and the words the captions use for them.
 MASK_LEGEND = "white: both see the light; grey: both blocked; red: only cgfs sees it; cyan: only Mitsuba sees it"
-SWEEP_LEGEND = "grey: agrees with exact visibility; red: acne (cgfs shadowed, truly lit); cyan: lost shadow (cgfs lit, truly shadowed)"
+SWEEP_LEGEND = (
+    "grey: agrees with exact visibility; red: acne (cgfs shadowed, truly lit); "
+    "cyan: lost shadow (cgfs lit, truly shadowed)"
+)
 HEAT_LEGEND = "heat: black no difference, through red and yellow to white"
 
 
@@ -170,8 +173,14 @@ class Renders:
         scene = scene or self.scene
         return self._keep(("matched", scene, options), lambda: render_matched(scene, options))
 
-    def physical(self, options: RenderOptions, scene: Scene | None = None, spp: int = PHYSICAL_SPP,
-                 max_depth: int | None = None, jitter: bool = True):
+    def physical(
+        self,
+        options: RenderOptions,
+        scene: Scene | None = None,
+        spp: int = PHYSICAL_SPP,
+        max_depth: int | None = None,
+        jitter: bool = True,
+    ):
         from .physical import render_physical
 
         scene = scene or self.scene
@@ -356,14 +365,20 @@ def measure_epsilon_sweep(renders: Renders) -> Measurement:
         for j, mask in ours.items():
             false_shadow |= same & ~mask & truth.sees_light[j]
             false_light |= same & mask & ~truth.sees_light[j]
-        row = {"epsilon": eps, "false_shadow": float(false_shadow.sum() / total), "false_light": float(false_light.sum() / total)}
+        row = {
+            "epsilon": eps,
+            "false_shadow": float(false_shadow.sum() / total),
+            "false_light": float(false_light.sum() / total),
+        }
         rows.append(row)
         panel = np.zeros(ids.shape + (3,), dtype=np.uint8)
         panel[same] = (60, 60, 60)
         panel[false_shadow] = (255, 0, 0)
         panel[false_light] = (0, 255, 255)
         figures[f"eps{i}"] = Figure(
-            panel, f"epsilon = {eps:g}: acne {100 * row['false_shadow']:.3g} %, lost shadows {100 * row['false_light']:.3g} %."
+            panel,
+            f"epsilon = {eps:g}: acne {100 * row['false_shadow']:.3g} %, "
+            f"lost shadows {100 * row['false_light']:.3g} %.",
         )
     at_chapter = next(row for row in rows if row["epsilon"] == CHAPTER_EPSILON)
     details = {
@@ -449,8 +464,12 @@ def measure_geometry(renders: Renders) -> Measurement:
         f"than {DEPTH_RELATIVE_TOLERANCE:g} (relative), dark blue the silhouettes where both agree. "
         f"Pixels that differ: {int(disagree.sum())}, {on_silhouettes:.0%} of them on silhouettes.",
     )
-    return Measurement(float(depth_ok.mean()), details, {"differences": figure},
-                       {"differences_only_on_silhouettes": on_silhouettes == 1.0})
+    return Measurement(
+        float(depth_ok.mean()),
+        details,
+        {"differences": figure},
+        {"differences_only_on_silhouettes": on_silhouettes == 1.0},
+    )
 
 
 # ---- physical: stock Mitsuba, and each difference isolated ----
@@ -546,13 +565,19 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
         lit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 20.0)
         ratio = physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit]
         error = float(np.median(np.abs(ratio * d2[lit] - 1.0))) if lit.any() else float("nan")
-        studies.append(DifferenceStudy(
-            "falloff",
-            "a Mitsuba point light dims as 1/d^2; the chapter's does not dim at all",
-            "median |physical/matched * d^2 - 1| over lit pixels",
-            error, "< 1e-3", bool(error < 1e-3), matched.canvas, physical,
-            "the first point light alone, matte: the chapter's model (matched) | stock Mitsuba",
-        ))
+        studies.append(
+            DifferenceStudy(
+                "falloff",
+                "a Mitsuba point light dims as 1/d^2; the chapter's does not dim at all",
+                "median |physical/matched * d^2 - 1| over lit pixels",
+                error,
+                "< 1e-3",
+                bool(error < 1e-3),
+                matched.canvas,
+                physical,
+                "the first point light alone, matte: the chapter's model (matched) | stock Mitsuba",
+            )
+        )
 
     if any(isinstance(light, DirectionalLight) for light in scene.lights):
         # ---- 1/pi: E = pi i cancels the Lambertian 1/pi ----
@@ -560,15 +585,22 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
         matched = renders.matched(opts0, reduced)
         physical = exact_physical(reduced)
         lit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 20.0)
-        ratio_pi = float(np.median(physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit])) if lit.any() else float("nan")
-        studies.append(DifferenceStudy(
-            "one_over_pi",
-            "a diffuse BSDF returns rho/pi; with irradiance E = pi i the physical render equals the chapter's",
-            "median physical/matched over lit pixels (E = pi i)",
-            ratio_pi, "1 +- 1e-3 (E = i would give 1/pi = 0.318)", bool(abs(ratio_pi - 1.0) < 1e-3),
-            physical / np.pi, physical,  # what E = i (no pi) would give: linear in E
-            "directional light alone, matte: stock Mitsuba with E = i | with E = pi i",
-        ))
+        ratio_pi = (
+            float(np.median(physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit])) if lit.any() else float("nan")
+        )
+        studies.append(
+            DifferenceStudy(
+                "one_over_pi",
+                "a diffuse BSDF returns rho/pi; with irradiance E = pi i the physical render equals the chapter's",
+                "median physical/matched over lit pixels (E = pi i)",
+                ratio_pi,
+                "1 +- 1e-3 (E = i would give 1/pi = 0.318)",
+                bool(abs(ratio_pi - 1.0) < 1e-3),
+                physical / np.pi,
+                physical,  # what E = i (no pi) would give: linear in E
+                "directional light alone, matte: stock Mitsuba with E = i | with E = pi i",
+            )
+        )
 
         # ---- Phong lobe: no stock counterpart ----
         with_phong = replace(_only(scene, DirectionalLight, specular=True), background=(0.0, 0.0, 0.0))
@@ -576,14 +608,25 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
         phong_term = (matched_phong.canvas - matched.canvas).max(axis=2)
         unexplained = (matched_phong.canvas - physical).max(axis=2) - phong_term
         highlight = phong_term > 8.0
-        residual = float(np.median(np.abs(unexplained[highlight]) / phong_term[highlight])) if highlight.any() else float("nan")
-        studies.append(DifferenceStudy(
-            "phong_lobe",
-            "the chapter's highlight has no stock BSDF: in the highlights, matched minus physical is the Phong term",
-            "median |(matched - physical) - Phong term| / Phong term over highlight pixels",
-            residual, "< 1e-3", bool(residual < 1e-3), matched_phong.canvas, physical,
-            "directional light alone: the chapter's model with highlights | stock Mitsuba (no highlight)",
-        ))
+        residual = (
+            float(np.median(np.abs(unexplained[highlight]) / phong_term[highlight]))
+            if highlight.any()
+            else float("nan")
+        )
+        studies.append(
+            DifferenceStudy(
+                "phong_lobe",
+                "the chapter's highlight has no stock BSDF: in the highlights, "
+                "matched minus physical is the Phong term",
+                "median |(matched - physical) - Phong term| / Phong term over highlight pixels",
+                residual,
+                "< 1e-3",
+                bool(residual < 1e-3),
+                matched_phong.canvas,
+                physical,
+                "directional light alone: the chapter's model with highlights | stock Mitsuba (no highlight)",
+            )
+        )
 
     # ---- Ambient: added everywhere vs occlusion-weighted ----
     if any(isinstance(light, AmbientLight) for light in scene.lights):
@@ -596,28 +639,39 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
         physical = renders.physical(opts0, reduced, spp=spp, max_depth=2).canvas
         hit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 1.0)
         ratio = physical.max(axis=2)[hit] / matched.canvas.max(axis=2)[hit]
-        low, high = (np.percentile(ratio, [5, 99]) if hit.any() else (float("nan"), float("nan")))
-        studies.append(DifferenceStudy(
-            "ambient_occlusion",
-            "a constant environment lights a point only through its unoccluded hemisphere",
-            "5th percentile of physical/matched over hit pixels (99th in the expectation)",
-            float(low), f"< 0.7 (contacts, undersides), never above 1 (99th percentile {high:.3f} < 1.1)",
-            bool(low < 0.7 and high < 1.1), matched.canvas, physical,
-            "ambient light alone: the chapter's model (everywhere) | stock Mitsuba (occluded)",
-        ))
+        low, high = np.percentile(ratio, [5, 99]) if hit.any() else (float("nan"), float("nan"))
+        studies.append(
+            DifferenceStudy(
+                "ambient_occlusion",
+                "a constant environment lights a point only through its unoccluded hemisphere",
+                "5th percentile of physical/matched over hit pixels (99th in the expectation)",
+                float(low),
+                f"< 0.7 (contacts, undersides), never above 1 (99th percentile {high:.3f} < 1.1)",
+                bool(low < 0.7 and high < 1.1),
+                matched.canvas,
+                physical,
+                "ambient light alone: the chapter's model (everywhere) | stock Mitsuba (occluded)",
+            )
+        )
 
     # ---- Indirect light: interreflection between matte spheres ----
     reduced = _only(scene, AmbientLight, PointLight, DirectionalLight)
     direct = renders.physical(opts0, reduced, spp=spp, max_depth=2).canvas
     bounced = renders.physical(opts0, reduced, spp=spp, max_depth=5).canvas
     gain = float(np.mean(bounced) / max(np.mean(direct), 1e-9) - 1.0)
-    studies.append(DifferenceStudy(
-        "indirect_light",
-        "light bounces between surfaces; the chapter counts only direct light (and ambient for the rest)",
-        "mean brightness gain from max_depth 2 to 5",
-        gain, "> 0.01", bool(gain > 0.01), direct, bounced,
-        "all lights, matte, stock Mitsuba: direct light only (max_depth 2) | with interreflection (max_depth 5)",
-    ))
+    studies.append(
+        DifferenceStudy(
+            "indirect_light",
+            "light bounces between surfaces; the chapter counts only direct light (and ambient for the rest)",
+            "mean brightness gain from max_depth 2 to 5",
+            gain,
+            "> 0.01",
+            bool(gain > 0.01),
+            direct,
+            bounced,
+            "all lights, matte, stock Mitsuba: direct light only (max_depth 2) | with interreflection (max_depth 5)",
+        )
+    )
     return studies
 
 
@@ -636,11 +690,13 @@ def measure_physical(renders: Renders, spp: int = PHYSICAL_SPP) -> Measurement:
     theirs = physical.pixels
     studies = difference_studies(renders, spp=spp)
     ssim_vs_cgfs = compare.ssim(ours, theirs)
-    figures = {"cgfs_physical": Figure(
-        compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
-        f"cgfs (left) and stock Mitsuba, path tracing with max_depth {options.recursion_depth + 2} at {spp} spp "
-        f"(middle), and |difference| (right). SSIM {ssim_vs_cgfs:.3f}: the chapter's model is not physics.",
-    )}
+    figures = {
+        "cgfs_physical": Figure(
+            compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
+            f"cgfs (left) and stock Mitsuba, path tracing with max_depth {options.recursion_depth + 2} at {spp} spp "
+            f"(middle), and |difference| (right). SSIM {ssim_vs_cgfs:.3f}: the chapter's model is not physics.",
+        )
+    }
     table = {}
     for study in studies:
         left, right = quantize(study.left), quantize(study.right)
@@ -663,21 +719,54 @@ def measure_physical(renders: Renders, spp: int = PHYSICAL_SPP) -> Measurement:
 FEATURES = {
     feature.name: feature
     for feature in (
-        Feature("matched", "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, MATCHED_DEPTHS)),
-                MATCHED_SSIM_MIN, ">=", measure_matched),
-        Feature("shadows", "min over lights of the share of hit pixels where cgfs and Mitsuba agree on seeing the light",
-                MASK_AGREEMENT_MIN, ">=", measure_shadows, needs_shadow_rays=True),
-        Feature("shadow_acne", "min over interval conventions of the largest per-light mask disagreement at t_min = 0",
-                ACNE_DISAGREEMENT_MIN, ">=", measure_shadow_acne, needs_shadow_rays=True),
-        Feature("epsilon_sweep", "false shadow + false light share at epsilon 0.001 "
-                "(the sweep must show acne at 0 and lost shadows at 0.5)",
-                SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX, "<=", measure_epsilon_sweep, needs_shadow_rays=True),
-        Feature("reflections", "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, REFLECTION_DEPTHS)),
-                MATCHED_SSIM_MIN, ">=", measure_reflections),
-        Feature("geometry", "share of pixels with the same sphere id and depth within 1e-3 "
-                "(every difference must lie on a silhouette)", GEOMETRY_AGREEMENT_MIN, ">=", measure_geometry),
-        Feature("physical", "share of the modelling differences whose demonstration holds", 1.0, ">=",
-                measure_physical),
+        Feature(
+            "matched",
+            "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, MATCHED_DEPTHS)),
+            MATCHED_SSIM_MIN,
+            ">=",
+            measure_matched,
+        ),
+        Feature(
+            "shadows",
+            "min over lights of the share of hit pixels where cgfs and Mitsuba agree on seeing the light",
+            MASK_AGREEMENT_MIN,
+            ">=",
+            measure_shadows,
+            needs_shadow_rays=True,
+        ),
+        Feature(
+            "shadow_acne",
+            "min over interval conventions of the largest per-light mask disagreement at t_min = 0",
+            ACNE_DISAGREEMENT_MIN,
+            ">=",
+            measure_shadow_acne,
+            needs_shadow_rays=True,
+        ),
+        Feature(
+            "epsilon_sweep",
+            "false shadow + false light share at epsilon 0.001 (the sweep must show acne at 0 and lost shadows at 0.5)",
+            SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX,
+            "<=",
+            measure_epsilon_sweep,
+            needs_shadow_rays=True,
+        ),
+        Feature(
+            "reflections",
+            "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, REFLECTION_DEPTHS)),
+            MATCHED_SSIM_MIN,
+            ">=",
+            measure_reflections,
+        ),
+        Feature(
+            "geometry",
+            "share of pixels with the same sphere id and depth within 1e-3 (every difference must lie on a silhouette)",
+            GEOMETRY_AGREEMENT_MIN,
+            ">=",
+            measure_geometry,
+        ),
+        Feature(
+            "physical", "share of the modelling differences whose demonstration holds", 1.0, ">=", measure_physical
+        ),
     )
 }
 
@@ -715,7 +804,12 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
         renders = Renders(scene, options)
         scene_dir = out_dir / scene.name
         scene_dir.mkdir(parents=True, exist_ok=True)
-        entry = {"file": source, "size": [options.width, options.height], "interval": options.interval.value, "features": {}}
+        entry = {
+            "file": source,
+            "size": [options.width, options.height],
+            "interval": options.interval.value,
+            "features": {},
+        }
         for name in features:
             result = check(name, scene, options, renders)
             figures = []

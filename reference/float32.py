@@ -33,7 +33,9 @@ from . import chapter_queries, compare, translate
 
 #: The configurations of the SSIM table, from Mitsuba's defaults to the fix.
 CONFIGURATIONS = {
-    "Mitsuba hit point, Mitsuba spawn offsets": dict(hit_refinement="none", exclude_origin=False, continuation="mitsuba"),
+    "Mitsuba hit point, Mitsuba spawn offsets": dict(
+        hit_refinement="none", exclude_origin=False, continuation="mitsuba"
+    ),
     "Mitsuba hit point, chapter epsilon": dict(hit_refinement="none", exclude_origin=False),
     "float64 refinement, chapter epsilon": dict(exclude_origin=False),
     "own sphere excluded, Mitsuba hit point": dict(hit_refinement="none"),
@@ -74,7 +76,10 @@ def hit_errors(scene: Scene, options: RenderOptions, sphere: int | None = None) 
     origin = np.asarray(scene.camera_position, dtype=np.float64)
     mitsuba_scene = mi.load_dict(translate.occluder_dict(scene))
     d = Dm / length[:, None]
-    ray = mi.Ray3f(mi.Point3f(*[mi.Float(origin[i] + 0 * d[:, i]) for i in range(3)]), mi.Vector3f(*[mi.Float(d[:, i]) for i in range(3)]))
+    ray = mi.Ray3f(
+        mi.Point3f(*[mi.Float(origin[i] + 0 * d[:, i]) for i in range(3)]),
+        mi.Vector3f(*[mi.Float(d[:, i]) for i in range(3)]),
+    )
     si = mitsuba_scene.ray_intersect(ray)
     t_m = np.array(si.t, dtype=np.float64) / length  # in CanvasToViewport units
     p_m = np.array(si.p, dtype=np.float64).reshape(3, -1).T
@@ -131,7 +136,12 @@ def main(argv=None) -> int:
     from .variants import activate
 
     parser = argparse.ArgumentParser(prog="python -m cgfs.reference.float32", description=__doc__.splitlines()[0])
-    parser.add_argument("scene", nargs="?", type=Path, default=Path("chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"))
+    parser.add_argument(
+        "scene",
+        nargs="?",
+        type=Path,
+        default=Path("chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"),
+    )
     parser.add_argument("--size", type=int, default=600)
     args = parser.parse_args(argv)
     variant = activate()
@@ -142,7 +152,9 @@ def main(argv=None) -> int:
     for name, value in vars(errors).items():
         print(f"  {name:32s} {value:.4g}")
     for r in sorted({0, options.recursion_depth}):
-        table = ssim_by_configuration(scene, resolve_options(scene, width=args.size, height=args.size, recursion_depth=r))
+        table = ssim_by_configuration(
+            scene, resolve_options(scene, width=args.size, height=args.size, recursion_depth=r)
+        )
         print(f"  r = {r}:")
         for name, row in table.items():
             print(f"    {name:52s} SSIM {row['ssim']:.4f}  pixels differing {100 * row['share_differing']:.2f}%")

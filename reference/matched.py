@@ -153,8 +153,13 @@ class ChapterFacts:
             values[f"light_{j}_direction_length"] = -1.0 if length is None else float(length)
         for name, triple in (("background", self.background), ("camera", self.camera)):
             values.update({f"{name}_{axis}": float(c) for axis, c in zip("xyz", triple)})
-        values.update(projection_distance=float(self.projection_distance), viewport_width=float(self.viewport[0]),
-                      viewport_height=float(self.viewport[1]), width=int(self.canvas[0]), height=int(self.canvas[1]))
+        values.update(
+            projection_distance=float(self.projection_distance),
+            viewport_width=float(self.viewport[0]),
+            viewport_height=float(self.viewport[1]),
+            width=int(self.canvas[0]),
+            height=int(self.canvas[1]),
+        )
         return values
 
     @classmethod
@@ -204,13 +209,19 @@ def integrator_dict(scene: Scene, options: RenderOptions, measures: PrecisionMea
     (:meth:`ChapterFacts.properties`); in this process
     :func:`load_matched_scene` hands them over as the object itself.
     """
-    return {"type": PLUGIN_NAME, **integrator_properties(options, measures), **ChapterFacts.of(scene, options).properties()}
+    return {
+        "type": PLUGIN_NAME,
+        **integrator_properties(options, measures),
+        **ChapterFacts.of(scene, options).properties(),
+    }
 
 
 def aov_names_for(scene: Scene) -> list[str]:
     """The extra film channels: primary sphere index, primary ``t``, one ``sees`` per light."""
     names = ["sphere", "depth"]
-    names += [f"sees_{translate.light_key(j)}" for j, light in enumerate(scene.lights) if not isinstance(light, AmbientLight)]
+    names += [
+        f"sees_{translate.light_key(j)}" for j, light in enumerate(scene.lights) if not isinstance(light, AmbientLight)
+    ]
     return names
 
 

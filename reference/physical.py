@@ -46,7 +46,9 @@ def physical_scene_dict(
     integrator = integrator_dict(options)
     if max_depth is not None:
         integrator["max_depth"] = max_depth
-    if translate.pixel_aspect(scene, options) != 1.0:  # non-square pixels: the stock integrator, given CanvasToViewport's rays
+    if (
+        translate.pixel_aspect(scene, options) != 1.0
+    ):  # non-square pixels: the stock integrator, given CanvasToViewport's rays
         from .pixels import stretch_dict
 
         integrator = stretch_dict(integrator, scene, options)

@@ -24,21 +24,48 @@ from cgfs.errors import CgfsError
 
 from .conformance import SCHEMA
 
+#: Captions of the plots across the scenes.
+SWEEP_PLOT_CAPTION = (
+    "The epsilon sweep, every scene. Left: acne, the share of hit pixels that cgfs shadows although they see the "
+    "light (points shadowing themselves). Right: lost shadows, the share cgfs lights although something blocks the "
+    "light within epsilon |L| of the point. Log axes: the leftmost tick is epsilon = 0, the dotted line the "
+    "chapter's 0.001, and a line stops where its share is 0."
+)
+CONVERGENCE_PLOT_CAPTION = (
+    "Reflection convergence, every scene: how much cgfs's image changes when the recursion limit goes from r \u2212 1 "
+    "to r. Left: mean absolute change in 8-bit levels (log axis); right: the share of pixels that change at all."
+)
 #: How each feature is introduced on the page: what it shows, in a sentence.
 FEATURE_TITLES = {
     "matched": ("Matched reference", "The chapter's light model implemented as a Mitsuba integrator, against cgfs."),
-    "shadows": ("Shadows", "Per light: which primary hits see it, cgfs's shadow rays against Mitsuba's visibility "
-                "queries, at the chapter's epsilon 0.001."),
-    "shadow_acne": ("Shadow acne", "The same masks with cgfs at t_min = 0: acne must show, in both interval "
-                    "conventions."),
-    "epsilon_sweep": ("Epsilon sweep", "cgfs's shadow decisions for each shadow epsilon against exact visibility: "
-                      "acne at the small end, lost shadows at the large end."),
-    "reflections": ("Reflections", "cgfs against the matched reference for recursion limits r = 0 to 5, and how much "
-                    "each further level changes cgfs's image."),
-    "geometry": ("Geometry", "Which sphere each primary ray hits and at which t: cgfs against Mitsuba's own float32 "
-                 "intersections."),
-    "physical": ("Physical mode", "Stock Mitsuba plugins only: how far the chapter's model is from light transport, "
-                 "each difference isolated and measured."),
+    "shadows": (
+        "Shadows",
+        "Per light: which primary hits see it, cgfs's shadow rays against Mitsuba's visibility "
+        "queries, at the chapter's epsilon 0.001.",
+    ),
+    "shadow_acne": (
+        "Shadow acne",
+        "The same masks with cgfs at t_min = 0: acne must show, in both interval conventions.",
+    ),
+    "epsilon_sweep": (
+        "Epsilon sweep",
+        "cgfs's shadow decisions for each shadow epsilon against exact visibility: "
+        "acne at the small end, lost shadows at the large end.",
+    ),
+    "reflections": (
+        "Reflections",
+        "cgfs against the matched reference for recursion limits r = 0 to 5, and how much "
+        "each further level changes cgfs's image.",
+    ),
+    "geometry": (
+        "Geometry",
+        "Which sphere each primary ray hits and at which t: cgfs against Mitsuba's own float32 intersections.",
+    ),
+    "physical": (
+        "Physical mode",
+        "Stock Mitsuba plugins only: how far the chapter's model is from light transport, "
+        "each difference isolated and measured.",
+    ),
 }
 COMPARISON_SIGNS = {">=": "\u2265", "<=": "\u2264"}
 
@@ -94,7 +121,7 @@ class _Builder:
         found = {}
         for entry in entries:
             stem = Path(entry["path"]).stem
-            found[stem[len(name) + 1:] if stem.startswith(name + "_") else stem] = entry
+            found[stem[len(name) + 1 :] if stem.startswith(name + "_") else stem] = entry
         return found
 
     def _plot(self, name: str, draw, caption: str):
@@ -108,7 +135,9 @@ class _Builder:
     def page(self) -> str:
         doc = self.document
         scenes = doc["scenes"]
-        verdict = html.status(bool(doc.get("passed")), "all features pass" if doc.get("passed") else "some features fail")
+        verdict = html.status(
+            bool(doc.get("passed")), "all features pass" if doc.get("passed") else "some features fail"
+        )
         subtitle = html.Markup(
             f"{verdict} \u00b7 {len(scenes)} scene{'s' if len(scenes) != 1 else ''} \u00b7 Mitsuba "
             f"{html.escape(doc.get('mitsuba_version', '?'))}, variant {html.code(doc.get('variant', '?'))} \u00b7 "
@@ -129,8 +158,12 @@ class _Builder:
                 if result is None:
                     row.append("\u2013")
                     continue
-                row.append(html.Cell(html.Markup(f"{_badge(result)}<br>{_value_against_threshold(result)}"),
-                                     passed=result["pass"] if result.get("applicable", True) else None))
+                row.append(
+                    html.Cell(
+                        html.Markup(f"{_badge(result)}<br>{_value_against_threshold(result)}"),
+                        passed=result["pass"] if result.get("applicable", True) else None,
+                    )
+                )
             rows.append(row)
         header = ["scene"] + [FEATURE_TITLES.get(f, (f,))[0] for f in features]
         explain = html.note(
@@ -139,18 +172,25 @@ class _Builder:
         )
         nav = html.Markup(
             "<nav><ul>"
-            + "".join(f'<li><a href="#{html.escape(_anchor(n))}">{html.escape(n)}</a> '
-                      f"({html.escape(Path(e.get('file', '')).name)})</li>" for n, e in scenes.items())
+            + "".join(
+                f'<li><a href="#{html.escape(_anchor(n))}">{html.escape(n)}</a> '
+                f"({html.escape(Path(e.get('file', '')).name)})</li>"
+                for n, e in scenes.items()
+            )
             + "</ul></nav>"
         )
         return html.section("Summary", [html.table(header, rows), explain, nav])
 
     def _scene(self, name: str, entry: dict):
         width, height = entry.get("size", ["?", "?"])
-        parts = [html.paragraph(
-            "Scene file ", html.code(entry.get("file", "?")), f", rendered at {width} \u00d7 {height} pixels, ",
-            f"{entry.get('interval', '?')} interval convention.",
-        )]
+        parts = [
+            html.paragraph(
+                "Scene file ",
+                html.code(entry.get("file", "?")),
+                f", rendered at {width} \u00d7 {height} pixels, ",
+                f"{entry.get('interval', '?')} interval convention.",
+            )
+        ]
         for feature, result in entry["features"].items():
             parts.append(self._feature(name, feature, result))
         return html.section(f"Scene {name}", parts, anchor=_anchor(name))
@@ -161,14 +201,29 @@ class _Builder:
         if not result.get("applicable", True):
             parts.append(html.paragraph(html.status(None), " ", result.get("details", {}).get("not_applicable", "")))
             return html.section(html.Markup(f"{html.escape(title)} {html.status(None)}"), parts, level=3)
-        parts.append(html.paragraph(
-            "Metric: ", result.get("metric", ""), ". Value ", _value_against_threshold(result), " ",
-            html.status(result["pass"]), f" (checked in {result.get('seconds', 0):.2f} s).",
-        ))
+        parts.append(
+            html.paragraph(
+                "Metric: ",
+                result.get("metric", ""),
+                ". Value ",
+                _value_against_threshold(result),
+                " ",
+                html.status(result["pass"]),
+                f" (checked in {result.get('seconds', 0):.2f} s).",
+            )
+        )
         if result.get("requires"):
-            parts.append(html.paragraph("Also required: ", html.Markup(", ".join(
-                f"{html.escape(k.replace('_', ' '))} {html.status(bool(v), 'yes' if v else 'no')}"
-                for k, v in result["requires"].items()))))
+            parts.append(
+                html.paragraph(
+                    "Also required: ",
+                    html.Markup(
+                        ", ".join(
+                            f"{html.escape(k.replace('_', ' '))} {html.status(bool(v), 'yes' if v else 'no')}"
+                            for k, v in result["requires"].items()
+                        )
+                    ),
+                )
+            )
         details = result.get("details", {})
         figures = self._figures(feature, result)
         body = getattr(self, f"_{feature}", None)
@@ -184,13 +239,26 @@ class _Builder:
 
     def _matched(self, scene, details, figures):
         rows = [
-            [r, e["ssim"], e["max_abs_difference"], html.number(e["mean_abs_difference"], "levels"),
-             html.number(100 * e["share_differing"], "%", 3), html.number(100 * e["differing_on_silhouettes"], "%", 3),
-             html.number(e["render_seconds"], "s", 2)]
+            [
+                r,
+                e["ssim"],
+                e["max_abs_difference"],
+                html.number(e["mean_abs_difference"], "levels"),
+                html.number(100 * e["share_differing"], "%", 3),
+                html.number(100 * e["differing_on_silhouettes"], "%", 3),
+                html.number(e["render_seconds"], "s", 2),
+            ]
             for r, e in details.get("per_recursion_depth", {}).items()
         ]
-        header = ["r", "SSIM", "max |\u0394| (levels)", "mean |\u0394|", "pixels differing",
-                  "of those on silhouettes", "Mitsuba render"]
+        header = [
+            "r",
+            "SSIM",
+            "max |\u0394| (levels)",
+            "mean |\u0394|",
+            "pixels differing",
+            "of those on silhouettes",
+            "Mitsuba render",
+        ]
         legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
         return [html.table(header, rows, compact=True), legend] + self._gallery(figures.values(), columns=2)
 
@@ -204,43 +272,67 @@ class _Builder:
             if convention in details:
                 parts.append(html.heading(f"{convention.capitalize()} interval, t_min = 0", 4))
                 parts.append(_light_table(details[convention]["per_light"], agreement="disagreement"))
-        parts.append(html.paragraph(
-            "The closed and open acne images differ on ",
-            html.number(100 * details.get("image_pixels_differing_open_vs_closed", 0.0), "%", 3), " of the pixels."))
+        parts.append(
+            html.paragraph(
+                "The closed and open acne images differ on ",
+                html.number(100 * details.get("image_pixels_differing_open_vs_closed", 0.0), "%", 3),
+                " of the pixels.",
+            )
+        )
         renders = figures.pop("renders_closed_open", None)
         legend = html.note("Masks: ", details.get("figure_colours", ""), "; black: no common hit.")
-        return parts + ([self._figure(renders)] if renders else []) + [legend] + self._gallery(figures.values(), columns=4)
+        return (
+            parts + ([self._figure(renders)] if renders else []) + [legend] + self._gallery(figures.values(), columns=4)
+        )
 
     def _plots(self):
         """The two plots, every scene in each: the epsilon sweep and reflection convergence."""
-        sweeps = {name: e["features"]["epsilon_sweep"]["details"].get("table", [])
-                  for name, e in self.document["scenes"].items()
-                  if e["features"].get("epsilon_sweep", {}).get("applicable", False)}
-        convergence = {name: e["features"]["reflections"]["details"].get("convergence", [])
-                       for name, e in self.document["scenes"].items() if "reflections" in e["features"]}
+        sweeps = {
+            name: e["features"]["epsilon_sweep"]["details"].get("table", [])
+            for name, e in self.document["scenes"].items()
+            if e["features"].get("epsilon_sweep", {}).get("applicable", False)
+        }
+        convergence = {
+            name: e["features"]["reflections"]["details"].get("convergence", [])
+            for name, e in self.document["scenes"].items()
+            if "reflections" in e["features"]
+        }
         parts = []
         if sweeps:
-            parts.append(self._plot("epsilon_sweep", lambda fig: _draw_sweep(fig, sweeps), (
-                "The epsilon sweep, every scene. Left: acne, the share of hit pixels that cgfs shadows although "
-                "they see the light (points shadowing themselves). Right: lost shadows, the share cgfs lights "
-                "although something blocks the light within epsilon |L| of the point. Log axes: the leftmost "
-                "tick is epsilon = 0, the dotted line the chapter's 0.001, and a line stops where its share is 0."
-            )))
+            parts.append(
+                self._plot(
+                    "epsilon_sweep",
+                    lambda fig: _draw_sweep(fig, sweeps),
+                    SWEEP_PLOT_CAPTION,
+                )
+            )
         if convergence:
-            parts.append(self._plot("reflections_convergence", lambda fig: _draw_convergence(fig, convergence), (
-                "Reflection convergence, every scene: how much cgfs's image changes when the recursion limit "
-                "goes from r \u2212 1 to r. Left: mean absolute change in 8-bit levels (log axis); right: the "
-                "share of pixels that change at all."
-            )))
+            parts.append(
+                self._plot(
+                    "reflections_convergence",
+                    lambda fig: _draw_convergence(fig, convergence),
+                    CONVERGENCE_PLOT_CAPTION,
+                )
+            )
         return html.section("Across the scenes", parts, anchor="plots") if parts else html.Markup("")
 
     def _epsilon_sweep(self, scene, details, figures):
         table = details.get("table", [])
-        rows = [[html.number(row["epsilon"]), html.number(100 * row["false_shadow"], "%", 3),
-                 html.number(100 * row["false_light"], "%", 3)] for row in table]
+        rows = [
+            [
+                html.number(row["epsilon"]),
+                html.number(100 * row["false_shadow"], "%", 3),
+                html.number(100 * row["false_light"], "%", 3),
+            ]
+            for row in table
+        ]
         panels = [figures[k] for k in sorted((k for k in figures if k.startswith("eps")), key=lambda k: int(k[3:]))]
-        legend = html.note("Panels: ", details.get("figure_panels", ""),
-                           ". The plot of all scenes is under ", html.Markup('<a href="#plots">Across the scenes</a>.'))
+        legend = html.note(
+            "Panels: ",
+            details.get("figure_panels", ""),
+            ". The plot of all scenes is under ",
+            html.Markup('<a href="#plots">Across the scenes</a>.'),
+        )
         table = html.table(["shadow epsilon", "acne (false shadow)", "lost shadow (false light)"], rows, compact=True)
         return [table, legend] + self._gallery(panels, columns=4)
 
@@ -250,9 +342,17 @@ class _Builder:
         ssim_table = html.table(["r"] + list(ssim), [["SSIM(cgfs, matched)"] + list(ssim.values())], compact=True)
         convergence = html.table(
             ["from r", "to r", "mean |\u0394|", "max |\u0394|", "pixels changed", "SSIM"],
-            [[row["from"], row["to"], html.number(row["mean_abs_difference"], "levels"),
-              html.number(row["max_abs_difference"], "levels"), html.number(100 * row["share_pixels_changed"], "%", 3),
-              row["ssim"]] for row in rows],
+            [
+                [
+                    row["from"],
+                    row["to"],
+                    html.number(row["mean_abs_difference"], "levels"),
+                    html.number(row["max_abs_difference"], "levels"),
+                    html.number(100 * row["share_pixels_changed"], "%", 3),
+                    row["ssim"],
+                ]
+                for row in rows
+            ],
             caption="Convergence: cgfs's image at r against r + 1 (plotted under Across the scenes).",
             compact=True,
         )
@@ -264,22 +364,36 @@ class _Builder:
     def _geometry(self, scene, details, figures):
         rows = [
             ["same sphere hit", html.number(100 * details.get("id_agreement", 0), "%", 5)],
-            ["same depth where the same sphere is hit", html.number(100 * details.get("depth_agreement_where_same_hit", 0), "%", 5)],
+            [
+                "same depth where the same sphere is hit",
+                html.number(100 * details.get("depth_agreement_where_same_hit", 0), "%", 5),
+            ],
             ["largest relative depth error", html.number(details.get("max_relative_depth_error"))],
-            ["differences lying on silhouettes", html.number(100 * details.get("differences_on_silhouettes", 0), "%", 4)],
+            [
+                "differences lying on silhouettes",
+                html.number(100 * details.get("differences_on_silhouettes", 0), "%", 4),
+            ],
         ]
         return [html.table(["measure", "value"], rows, compact=True)] + self._gallery(figures.values())
 
     def _physical(self, scene, details, figures):
         rows = [
-            [name, study["claim"], study["metric"], html.number(study["value"]), study["expected"],
-             html.Cell(html.status(study["holds"], "holds" if study["holds"] else "fails"), passed=study["holds"])]
+            [
+                name,
+                study["claim"],
+                study["metric"],
+                html.number(study["value"]),
+                study["expected"],
+                html.Cell(html.status(study["holds"], "holds" if study["holds"] else "fails"), passed=study["holds"]),
+            ]
             for name, study in details.get("differences", {}).items()
         ]
         intro = html.paragraph(
-            "SSIM of stock Mitsuba against cgfs: ", html.number(details.get("ssim_vs_cgfs")),
+            "SSIM of stock Mitsuba against cgfs: ",
+            html.number(details.get("ssim_vs_cgfs")),
             f" (reported, no threshold), path tracing with max_depth {details.get('max_depth', '?')} at "
-            f"{details.get('spp', '?')} samples per pixel. Ambient light: {details.get('ambient', '?')}.")
+            f"{details.get('spp', '?')} samples per pixel. Ambient light: {details.get('ambient', '?')}.",
+        )
         table = html.table(["difference", "claim", "metric", "value", "expected", "holds"], rows)
         return [intro, table] + self._gallery(figures.values(), columns=2)
 
@@ -320,7 +434,9 @@ def _draw_convergence(fig, convergence: dict) -> None:
     for style, (name, rows) in zip(_LINE_STYLES * 4, convergence.items()):
         r = [row["to"] for row in rows]
         values = [row["mean_abs_difference"] for row in rows]
-        mean.plot([a for a, v in zip(r, values) if v > 0], [v for v in values if v > 0], style, label=name, markersize=4)
+        mean.plot(
+            [a for a, v in zip(r, values) if v > 0], [v for v in values if v > 0], style, label=name, markersize=4
+        )
         share.plot(r, [100 * row["share_pixels_changed"] for row in rows], style, label=name, markersize=4)
     if any(line.get_ydata().size for line in mean.get_lines()):
         mean.set_yscale("log")
@@ -349,9 +465,20 @@ def _value_against_threshold(result: dict):
 def _light_table(per_light: dict, agreement: str = "agreement"):
     rows = []
     for j, entry in per_light.items():
-        share = entry["agreement"] if agreement == "agreement" else (1 - entry["agreement"] if entry["agreement"] is not None else None)
-        rows.append([f"light {j}", html.number(100 * share if share is not None else None, "%", 5), entry["pixels"],
-                     entry["cgfs_lit_mitsuba_blocked"], entry["cgfs_blocked_mitsuba_lit"]])
+        share = (
+            entry["agreement"]
+            if agreement == "agreement"
+            else (1 - entry["agreement"] if entry["agreement"] is not None else None)
+        )
+        rows.append(
+            [
+                f"light {j}",
+                html.number(100 * share if share is not None else None, "%", 5),
+                entry["pixels"],
+                entry["cgfs_lit_mitsuba_blocked"],
+                entry["cgfs_blocked_mitsuba_lit"],
+            ]
+        )
     header = ["light", agreement, "pixels compared", "only cgfs sees it", "only Mitsuba sees it"]
     return html.table(header, rows, compact=True)
 

@@ -1,7 +1,6 @@
 """Per-feature conformance and the conform/compare commands, on good and bad input."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -197,7 +196,9 @@ def test_compare_good_input_and_heatmap(tmp_path, capsys):
     cgfs.write_png(tmp_path / "b.png", changed)
     assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "a.png")]) == 0
     assert "SSIM 1.000000" in capsys.readouterr().out
-    assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "b.png"), "--heatmap", str(tmp_path / "h.png")]) == 0
+    assert (
+        main(["compare", str(tmp_path / "a.png"), str(tmp_path / "b.png"), "--heatmap", str(tmp_path / "h.png")]) == 0
+    )
     out = capsys.readouterr().out
     assert "SSIM 1.000000" not in out
     heat = cgfs.read_png(tmp_path / "h.png")
@@ -228,8 +229,24 @@ def test_reference_command_writes_png_and_loadable_xml(tmp_path, capsys):
     out, xml = tmp_path / "m.png", tmp_path / "m.xml"
     assert main(["reference", str(SHADOWS), "-o", str(out), "--size", "32x32", "--export-xml", str(xml)]) == 0
     assert cgfs.read_png(out).shape == (32, 32, 3)
-    assert "<integrator type=\"cgfs_matched\"" in xml.read_text()
-    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "p.png"), "--mode", "physical", "--spp", "4", "--size", "32x32"]) == 0
+    assert '<integrator type="cgfs_matched"' in xml.read_text()
+    assert (
+        main(
+            [
+                "reference",
+                str(SHADOWS),
+                "-o",
+                str(tmp_path / "p.png"),
+                "--mode",
+                "physical",
+                "--spp",
+                "4",
+                "--size",
+                "32x32",
+            ]
+        )
+        == 0
+    )
     assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "x.txt")]) == 2
     assert "must be a .png" in capsys.readouterr().err
 
@@ -251,8 +268,25 @@ def test_reference_takes_the_render_flags(tmp_path, capsys):
     """--shadow-epsilon 0.5 detaches shadows in the Mitsuba image as in cgfs's; --interval is noted."""
     default, zero = tmp_path / "d.png", tmp_path / "z.png"
     assert main(["reference", str(SHADOWS), "-o", str(default), "--size", "32x32", "--recursion-depth", "0"]) == 0
-    assert main(["reference", str(SHADOWS), "-o", str(zero), "--size", "32x32", "--recursion-depth", "0",
-                 "--shadow-epsilon", "0.5", "--reflection-epsilon", "0.01"]) == 0
+    assert (
+        main(
+            [
+                "reference",
+                str(SHADOWS),
+                "-o",
+                str(zero),
+                "--size",
+                "32x32",
+                "--recursion-depth",
+                "0",
+                "--shadow-epsilon",
+                "0.5",
+                "--reflection-epsilon",
+                "0.01",
+            ]
+        )
+        == 0
+    )
     assert not np.array_equal(cgfs.read_png(default), cgfs.read_png(zero))
     from cgfs.reference import compare
 
@@ -261,7 +295,9 @@ def test_reference_takes_the_render_flags(tmp_path, capsys):
     ours = cgfs.quantize(cgfs.render_canvas(scene, detached))
     assert compare.ssim(ours, cgfs.read_png(zero)) > compare.ssim(ours, cgfs.read_png(default))
     capsys.readouterr()
-    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "i.png"), "--size", "32x32", "--interval", "open"]) == 0
+    assert (
+        main(["reference", str(SHADOWS), "-o", str(tmp_path / "i.png"), "--size", "32x32", "--interval", "open"]) == 0
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--interval open cannot change the Mitsuba image" in err
     with pytest.raises(SystemExit) as stop:
@@ -272,8 +308,11 @@ def test_reference_takes_the_render_flags(tmp_path, capsys):
 def test_reference_renders_non_square_canvases(tmp_path):
     out = tmp_path / "wide.png"
     assert main(["reference", str(REFLECTIONS), "-o", str(out), "--size", "60x30"]) == 0
-    ours = cgfs.quantize(cgfs.render_canvas(cgfs.load_scene(REFLECTIONS), cgfs.resolve_options(
-        cgfs.load_scene(REFLECTIONS), width=60, height=30)))
+    ours = cgfs.quantize(
+        cgfs.render_canvas(
+            cgfs.load_scene(REFLECTIONS), cgfs.resolve_options(cgfs.load_scene(REFLECTIONS), width=60, height=30)
+        )
+    )
     from cgfs.reference import compare
 
     assert compare.ssim(ours, cgfs.read_png(out)) >= 0.99

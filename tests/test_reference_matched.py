@@ -165,8 +165,9 @@ def test_the_scalar_path_matches_too(how):
 
     path = next(p for p in SCENES if p.stem == "official-reflections-demo")
     env = dict(os.environ, CGFS_MITSUBA_VARIANT="scalar_rgb") if how == "fresh" else dict(os.environ)
-    done = subprocess.run([sys.executable, "-c", SCALAR_CHECK, str(path), how], capture_output=True, text=True, env=env,
-                          timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", SCALAR_CHECK, str(path), how], capture_output=True, text=True, env=env, timeout=300
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     ssim, hit_share = map(float, done.stdout.split())
     assert ssim >= 0.99 and hit_share > 0.5

@@ -68,7 +68,19 @@ def test_reference_command_runs_on_the_fallback(tmp_path):
     env = dict(os.environ, CGFS_PROBE_FAIL="1")
     out = tmp_path / "scalar.png"
     done = subprocess.run(
-        [sys.executable, "-m", "cgfs", "reference", str(SCENE), "-o", str(out), "--size", "24x24", "--recursion-depth", "0"],
+        [
+            sys.executable,
+            "-m",
+            "cgfs",
+            "reference",
+            str(SCENE),
+            "-o",
+            str(out),
+            "--size",
+            "24x24",
+            "--recursion-depth",
+            "0",
+        ],
         env=env,
         capture_output=True,
         text=True,

@@ -15,18 +15,29 @@ def _page_with_everything(tmp_path, text=HOSTILE):
     cgfs.write_png(tmp_path / "img.png", np.zeros((4, 6, 3), dtype=np.uint8))
     (tmp_path / "plots").mkdir()
     plot = report.plot(tmp_path / "plots" / "line.svg", lambda fig: fig.add_subplot().plot([1, 2], [3, 4]))
-    return report.page(text, [
-        report.section(text, [
-            report.paragraph(text, " ", report.number(0.5, "s")),
-            report.note(text),
-            report.table([text, "value"], [[text, 1.5], [report.Cell(text, passed=False), report.status(True)]],
-                         caption=text),
-            report.figure("img.png", text, alt=text),
-            report.figure(plot.relative_to(tmp_path), text, pixelated=False),
-            report.gallery([report.figure("img.png", text, page_dir=tmp_path, embed=True)]),
-            report.code(text),
-        ], anchor=text),
-    ], subtitle=text)
+    return report.page(
+        text,
+        [
+            report.section(
+                text,
+                [
+                    report.paragraph(text, " ", report.number(0.5, "s")),
+                    report.note(text),
+                    report.table(
+                        [text, "value"],
+                        [[text, 1.5], [report.Cell(text, passed=False), report.status(True)]],
+                        caption=text,
+                    ),
+                    report.figure("img.png", text, alt=text),
+                    report.figure(plot.relative_to(tmp_path), text, pixelated=False),
+                    report.gallery([report.figure("img.png", text, page_dir=tmp_path, embed=True)]),
+                    report.code(text),
+                ],
+                anchor=text,
+            ),
+        ],
+        subtitle=text,
+    )
 
 
 def test_no_text_becomes_markup(tmp_path):
@@ -36,9 +47,33 @@ def test_no_text_becomes_markup(tmp_path):
     assert '"quotes"' not in document and "'single'" not in document  # no attribute can be left either
     assert document.count("&lt;script&gt;") >= 8
     tags = set(re.findall(r"<([a-zA-Z0-9]+)", document))
-    assert tags <= {"html", "head", "meta", "title", "style", "body", "main", "header", "h1", "h2", "p", "span",
-                    "section", "div", "table", "caption", "thead", "tbody", "tr", "th", "td", "figure", "img",
-                    "figcaption", "code"}
+    assert tags <= {
+        "html",
+        "head",
+        "meta",
+        "title",
+        "style",
+        "body",
+        "main",
+        "header",
+        "h1",
+        "h2",
+        "p",
+        "span",
+        "section",
+        "div",
+        "table",
+        "caption",
+        "thead",
+        "tbody",
+        "tr",
+        "th",
+        "td",
+        "figure",
+        "img",
+        "figcaption",
+        "code",
+    }
 
 
 def test_the_page_is_self_contained(tmp_path):
@@ -54,8 +89,14 @@ def test_the_page_is_self_contained(tmp_path):
 
 
 def test_is_external_catches_what_would_load_from_elsewhere():
-    for address in ("https://cdn.example/x.js", "//host/x.png", "/etc/passwd", "../outside.png", "file:///x.png",
-                    "javascript:alert(1)"):
+    for address in (
+        "https://cdn.example/x.js",
+        "//host/x.png",
+        "/etc/passwd",
+        "../outside.png",
+        "file:///x.png",
+        "javascript:alert(1)",
+    ):
         assert report.is_external(address), address
     for address in ("figures/a.png", "#summary", "data:image/png;base64,AAAA", "a%20b.png"):
         assert not report.is_external(address), address
@@ -90,8 +131,9 @@ def test_plot_writes_a_reproducible_file(tmp_path):
     first = report.plot(tmp_path / "a.svg", draw).read_bytes()
     second = report.plot(tmp_path / "b.svg", draw).read_bytes()
     assert first == second and b"<svg" in first
-    assert b"http://" not in first.replace(b"http://www.w3.org", b"").replace(b"http://purl.org", b"") \
-        .replace(b"http://creativecommons.org", b"").replace(b"http://matplotlib.org", b"")
+    assert b"http://" not in first.replace(b"http://www.w3.org", b"").replace(b"http://purl.org", b"").replace(
+        b"http://creativecommons.org", b""
+    ).replace(b"http://matplotlib.org", b"")
     assert report.plot(tmp_path / "c.png", draw).read_bytes().startswith(b"\x89PNG")
     with pytest.raises(ValueError):
         report.plot(tmp_path / "d.gif", draw)
