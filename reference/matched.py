@@ -10,7 +10,9 @@ everything Mitsuba knows:
   of the scene's ``point`` and ``directional`` emitters, and how strong:
   their parameters (the ``pi`` of the translation divided out again);
 * the ambient term: the ``constant`` environment's radiance;
-* the reflected direction: sampling the sphere's ``conductor`` lobe;
+* the reflected direction: Mitsuba's ``reflect`` in the hit's shading frame,
+  which is what its smooth ``conductor`` samples (no BSDF call, so scenes with
+  different materials share one compiled kernel);
 * the surface normal: the intersection record's ``n``.
 
 What it adds is the chapter's arithmetic: no distance falloff, no ``1/pi``,
@@ -448,11 +450,10 @@ class ChapterIntegrator(mi.SamplingIntegrator):
             return t_estimate, mi.Point3d(si.p)
         return t_estimate, O + refine_root(O, D, center, radius, t_estimate) * D
 
-    def _reflected_ray(self, si, mitsuba_ray, P, D, active):
-        """``(R, ray, t_offset, origin)``: the mirror direction of the conductor lobe, ``|R| = |D|``,
-        and the continuation ray."""
-        bs, _ = si.bsdf(mitsuba_ray).sample(mi.BSDFContext(), si, 0.0, mi.Point2f(0.5, 0.5), active)
-        mirror_direction = mi.Vector3d(si.to_world(bs.wo))
+    def _reflected_ray(self, si, P, D):
+        """``(R, ray, t_offset, origin)``: the mirror direction (``|R| = |D|``) and the continuation ray."""
+        wo = mi.reflect(si.wi)  # what Mitsuba's smooth conductor samples, in the hit's shading frame
+        mirror_direction = mi.Vector3d(si.to_world(wo))
         R = mirror_direction * dr.norm(D)  # ReflectRay keeps |D|
         if self.continuation == "mitsuba":
             origin = mi.Point3d(si.p) if self.hit_refinement != "float64" else P
@@ -508,7 +509,7 @@ class ChapterIntegrator(mi.SamplingIntegrator):
                 break
             result += weight * (1.0 - r) * local
             weight *= r
-            R, mitsuba_ray, t_offset, O = self._reflected_ray(si, mitsuba_ray, P, D, True)
+            R, mitsuba_ray, t_offset, O = self._reflected_ray(si, P, D)
             origin, outgoing = index, dr.dot(N, R) > 0.0
             D = R
         aovs = aovs or [-1.0, 0.0]
@@ -575,8 +576,8 @@ class ChapterIntegrator(mi.SamplingIntegrator):
             if depth_left == 0:
                 break
 
-            # ---- The reflected ray: direction from the conductor lobe ----
-            R, mitsuba_ray, t_offset, O = self._reflected_ray(si, mitsuba_ray, P, D, reflects)
+            # ---- The reflected ray: the mirror direction in Mitsuba's shading frame ----
+            R, mitsuba_ray, t_offset, O = self._reflected_ray(si, P, D)
             origin_index, outgoing = index, dr.dot(N, R) > 0.0
             D = R
         while len(aovs) < len(self._aov_names):
