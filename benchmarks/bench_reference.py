@@ -11,7 +11,8 @@
    with Dr.Jit's on-disk kernel cache as it is after one run (``warm``, what
    every run after the first sees), and with an empty one (``cold``, the
    first run after installing or changing the integrator), each with the
-   process's peak resident memory.  Target: at most 12 s warm.
+   process's CPU time (less sensitive to other load on the machine) and peak
+   resident memory.  Target: at most 12 s warm.
 """
 
 from __future__ import annotations
@@ -34,7 +35,10 @@ _CONFORM_CHILD = """
 import resource, sys
 from cgfs.cli import main
 status = main(["conform", "--out", sys.argv[1]])
-print("peak_kib", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)
+usage = resource.getrusage(resource.RUSAGE_SELF)
+children = resource.getrusage(resource.RUSAGE_CHILDREN)  # the variant probe
+cpu = usage.ru_utime + usage.ru_stime + children.ru_utime + children.ru_stime
+print("peak_kib", usage.ru_maxrss, "cpu_s", cpu, file=sys.stderr)
 sys.exit(status)
 """
 
@@ -79,11 +83,12 @@ def bench_conform(kernel_cache_home: str | None = None) -> dict:
             [sys.executable, "-c", _CONFORM_CHILD, out], cwd=ROOT, capture_output=True, text=True, env=env
         )
         seconds = time.perf_counter() - start
-    peak = re.search(r"peak_kib (\d+)", done.stderr)
+    peak = re.search(r"peak_kib (\d+) cpu_s ([0-9.]+)", done.stderr)
     return {
         "exit_status": done.returncode,
         "seconds": seconds,
         "peak_mib": int(peak.group(1)) / 1024 if peak else float("nan"),
+        "cpu_s": float(peak.group(2)) if peak else float("nan"),
         "summary": done.stdout.strip().splitlines()[-1] if done.stdout.strip() else done.stderr.strip()[-300:],
     }
 
@@ -109,7 +114,10 @@ def main() -> int:
     runs.append(("warm (kernel cache filled)", bench_conform()))
     print("cgfs conform, the four shipped scenes at 200x200, whole process:")
     for name, run in runs:
-        print(f"  {name}: {run['seconds']:.1f} s, peak memory {run['peak_mib']:.0f} MiB, exit {run['exit_status']}")
+        print(
+            f"  {name}: {run['seconds']:.1f} s wall, {run['cpu_s']:.1f} s CPU (all cores), "
+            f"peak memory {run['peak_mib']:.0f} MiB, exit {run['exit_status']}"
+        )
     print(f"  (target: warm at most 12 s) {runs[-1][1]['summary']}")
     return 0
 

@@ -316,3 +316,29 @@ def test_reference_renders_non_square_canvases(tmp_path):
     from cgfs.reference import compare
 
     assert compare.ssim(ours, cgfs.read_png(out)) >= 0.99
+
+
+def test_each_image_is_rendered_once_per_scene(conformance, monkeypatch):
+    """The shadows, acne, geometry and matched features share the r = 0 image; reflections reuse r = 0..3."""
+    from cgfs.reference import matched, physical
+
+    calls = {"matched": [], "physical": []}
+
+    def counting(name, render):
+        def wrapper(scene, options, *args, **kwargs):
+            calls[name].append((scene, options, args, tuple(sorted(kwargs.items()))))
+            return render(scene, options, *args, **kwargs)
+
+        return wrapper
+
+    monkeypatch.setattr(matched, "render_matched", counting("matched", matched.render_matched))
+    monkeypatch.setattr(physical, "render_physical", counting("physical", physical.render_physical))
+    scene = cgfs.load_scene(REFLECTIONS)
+    options = cgfs.resolve_options(scene, width=32, height=32)
+    renders = conformance.Renders(scene, options)
+    for name in conformance.FEATURES:
+        conformance.check(name, scene, options, renders, **({"spp": 4} if name == "physical" else {}))
+    for name, made in calls.items():
+        assert len(made) == len(set(made)), f"{name}: an image was rendered twice"
+    # r = 0..5 at epsilon 0.001, the sweep's truth at epsilon 0, and four reduced scenes of the studies
+    assert len(calls["matched"]) == len(conformance.REFLECTION_DEPTHS) + 1 + 4
