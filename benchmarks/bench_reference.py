@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENE = ROOT / "chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"
+SCENE = ROOT / "chapters" / "04-shadows-and-reflections" / "scenes" / "official-reflections-demo.toml"
 
 # The child: ``cgfs conform --out DIR``, then its own peak memory on stderr.
 _CONFORM_CHILD = """

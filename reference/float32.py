@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from cgfs.canvas import quantize
+from cgfs.chapters import scenes_dir
 from cgfs.options import RenderOptions, resolve_options
 from cgfs.rendering import render_canvas
 from cgfs.scene import AmbientLight, Scene, shadow_ray
@@ -140,7 +141,7 @@ def main(argv=None) -> int:
         "scene",
         nargs="?",
         type=Path,
-        default=Path("chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"),
+        default=scenes_dir() / "official-reflections-demo.toml",
     )
     parser.add_argument("--size", type=int, default=600)
     args = parser.parse_args(argv)

@@ -1,6 +1,5 @@
 """The matched mode reproduces cgfs on every shipped scene; the float32 fix is what makes it."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,7 +7,9 @@ import pytest
 import cgfs
 from cgfs.reference import compare
 
-SCENES = sorted((Path(__file__).resolve().parent.parent / "chapters/04-shadows-and-reflections/scenes").glob("*.toml"))
+from .paths import SHIPPED_SCENES
+
+SCENES = SHIPPED_SCENES
 SIZE = 100
 
 

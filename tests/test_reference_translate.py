@@ -10,6 +10,8 @@ import cgfs
 from cgfs.reference import translate
 from cgfs.scene import AmbientLight, Scene, Sphere
 
+from .paths import SCENES_DIR
+
 
 @pytest.fixture(scope="module")
 def mi():
@@ -107,10 +109,7 @@ def test_pixel_aspect_is_one_for_square_pixels():
 
 
 def test_strengths_are_pi_times_the_chapter_intensity():
-    scene = cgfs.load_scene(
-        __import__("pathlib").Path(__file__).resolve().parent.parent
-        / "chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"
-    )
+    scene = cgfs.load_scene(SCENES_DIR / "official-reflections-demo.toml")
     emitters = translate.emitter_dicts(scene)
     assert emitters["light_1"]["intensity"]["value"][0] == pytest.approx(math.pi * 0.6)
     assert emitters["light_2"]["irradiance"]["value"][0] == pytest.approx(math.pi * 0.2)
@@ -123,10 +122,7 @@ def test_strengths_are_pi_times_the_chapter_intensity():
 def test_exported_xml_loads_and_renders_like_the_dictionary(mi, tmp_path):
     from cgfs.reference.physical import physical_scene_dict
 
-    scene = cgfs.load_scene(
-        __import__("pathlib").Path(__file__).resolve().parent.parent
-        / "chapters/04-shadows-and-reflections/scenes/official-reflections-demo.toml"
-    )
+    scene = cgfs.load_scene(SCENES_DIR / "official-reflections-demo.toml")
     options = cgfs.RenderOptions(width=24, height=24, recursion_depth=1)
     as_dict = physical_scene_dict(scene, options, spp=1, jitter=False)
     path = translate.export_xml(as_dict, tmp_path / "scene.xml")
@@ -164,10 +160,7 @@ def test_translation_follows_camera_viewport_and_empty_scenes(mi, changes):
     from cgfs.reference import compare
     from cgfs.reference.matched import render_matched
 
-    base = cgfs.load_scene(
-        __import__("pathlib").Path(__file__).resolve().parent.parent
-        / "chapters/04-shadows-and-reflections/scenes/book-online.toml"
-    )
+    base = cgfs.load_scene(SCENES_DIR / "book-online.toml")
     scene = replace(base, **changes)
     options = cgfs.resolve_options(scene, width=48, height=48, recursion_depth=1)
     ours = cgfs.quantize(cgfs.render_canvas(scene, options))

@@ -3,14 +3,15 @@
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from cgfs.reference import variants
 
+from .paths import SCENES_DIR
+
 LIBLLVM_15 = "/usr/lib/x86_64-linux-gnu/libLLVM-15.so.1"
-SCENE = Path(__file__).resolve().parent.parent / "chapters/04-shadows-and-reflections/scenes/official-shadows-demo.toml"
+SCENE = SCENES_DIR / "official-shadows-demo.toml"
 
 
 @pytest.mark.parametrize(
