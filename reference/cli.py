@@ -18,8 +18,8 @@ from pathlib import Path
 
 from cgfs.cli import _epsilon as parse_epsilon, parse_count, parse_size
 from cgfs.errors import CgfsError
-from cgfs.interval import Interval
 from cgfs.files import check_output
+from cgfs.interval import Interval
 
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
 #: and silhouettes to mean something, small enough for a quick run.

@@ -342,3 +342,11 @@ def test_each_image_is_rendered_once_per_scene(conformance, monkeypatch):
         assert len(made) == len(set(made)), f"{name}: an image was rendered twice"
     # r = 0..5 at epsilon 0.001, the sweep's truth at epsilon 0, and four reduced scenes of the studies
     assert len(calls["matched"]) == len(conformance.REFLECTION_DEPTHS) + 1 + 4
+
+
+def test_conform_passes_on_a_non_square_canvas(conformance, tmp_path):
+    """Non-square pixels are drawn stretched by cgfs and the reference alike: every feature still passes."""
+    out = tmp_path / "wide"
+    assert main(["conform", str(REFLECTIONS), "--out", str(out), "--size", "96x64"]) == 0
+    document = json.loads((out / "conformance.json").read_text())
+    assert document["scenes"]["official-reflections-demo"]["size"] == [96, 64]
