@@ -264,8 +264,8 @@ def measure_matched(renders: Renders) -> Measurement:
         }
         figures[f"r{r}"] = Figure(
             compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
-            f"r = {r}: SSIM {result.ssim:.4f}; {per_depth[str(r)]['differing_pixels']} pixels differ "
-            f"({result.share_differing:.3g} of all), {per_depth[str(r)]['differing_on_silhouettes']:.0%} of them on "
+            f"r = {r}: SSIM {result.ssim:.4f}; pixels that differ: {per_depth[str(r)]['differing_pixels']} "
+            f"({100 * result.share_differing:.3g} %), {per_depth[str(r)]['differing_on_silhouettes']:.0%} of them on "
             f"silhouettes; white in the heat map = {result.max_abs_difference} levels.",
         )
     value = min(entry["ssim"] for entry in per_depth.values())
