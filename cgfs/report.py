@@ -61,6 +61,7 @@ __all__ = [
     "page",
     "write_page",
     "referenced_files",
+    "is_external",
 ]
 
 #: Passed and failed, as shown in tables.
