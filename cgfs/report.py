@@ -52,7 +52,9 @@ __all__ = [
     "paragraph",
     "note",
     "code",
+    "link",
     "heading",
+    "anchor_id",
     "section",
     "table",
     "figure",
@@ -163,6 +165,13 @@ def note(*parts) -> Markup:
     return _element("p", Markup("".join(_html(p) for p in parts)), class_="note")
 
 
+def link(text, href: str) -> Markup:
+    """A link within the page (``#anchor``) or to a file beside it; nothing that leaves the folder."""
+    if is_external(href):
+        raise ValueError(f"{href}: a report links only within its page or its folder")
+    return _element("a", text, href=href)
+
+
 def code(text) -> Markup:
     """Inline code (a file name, a command, a key)."""
     return _element("code", text)
@@ -172,10 +181,11 @@ def heading(text, level: int = 2, anchor: str | None = None) -> Markup:
     """``<h1>`` .. ``<h4>``; ``anchor`` gives it an ``id`` to link to."""
     if level not in (1, 2, 3, 4):
         raise ValueError(f"heading level must be 1 to 4, got {level}")
-    return _element(f"h{level}", text, id=_anchor(anchor) if anchor else None)
+    return _element(f"h{level}", text, id=anchor_id(anchor) if anchor else None)
 
 
-def _anchor(text: str) -> str:
+def anchor_id(text) -> str:
+    """The ``id`` that :func:`heading` and :func:`section` give ``text``, to link to with ``#``."""
     return re.sub(r"[^A-Za-z0-9_-]+", "-", str(text)).strip("-") or "section"
 
 

@@ -152,7 +152,7 @@ class _Builder:
         features = list(dict.fromkeys(f for entry in scenes.values() for f in entry["features"]))
         rows = []
         for name, entry in scenes.items():
-            row = [html.Markup(f'<a href="#{html.escape(_anchor(name))}">{html.escape(name)}</a>')]
+            row = [html.link(name, "#" + html.anchor_id(name))]
             for feature in features:
                 result = entry["features"].get(feature)
                 if result is None:
@@ -170,15 +170,13 @@ class _Builder:
             "Each cell: the verdict, then the feature's value against its threshold. The metric of each feature is "
             "stated in its section below; shares are of the pixels a feature compares."
         )
-        nav = html.Markup(
-            "<nav><ul>"
-            + "".join(
-                f'<li><a href="#{html.escape(_anchor(n))}">{html.escape(n)}</a> '
-                f"({html.escape(Path(e.get('file', '')).name)})</li>"
-                for n, e in scenes.items()
+        items = [
+            html.Markup(
+                f"<li>{html.link(n, '#' + html.anchor_id(n))} ({html.escape(Path(e.get('file', '')).name)})</li>"
             )
-            + "</ul></nav>"
-        )
+            for n, e in scenes.items()
+        ]
+        nav = html.Markup(f"<nav><ul>{''.join(items)}</ul></nav>")
         return html.section("Summary", [html.table(header, rows), explain, nav])
 
     def _scene(self, name: str, entry: dict):
@@ -193,7 +191,7 @@ class _Builder:
         ]
         for feature, result in entry["features"].items():
             parts.append(self._feature(name, feature, result))
-        return html.section(f"Scene {name}", parts, anchor=_anchor(name))
+        return html.section(f"Scene {name}", parts, anchor=html.anchor_id(name))
 
     def _feature(self, scene: str, feature: str, result: dict):
         title, intro = FEATURE_TITLES.get(feature, (feature, ""))
@@ -229,7 +227,7 @@ class _Builder:
         body = getattr(self, f"_{feature}", None)
         parts += body(scene, details, figures) if body else self._gallery(figures.values())
         heading = html.Markup(f"{html.escape(title)} {html.status(result['pass'])}")
-        return html.section(heading, parts, level=3, anchor=_anchor(f"{scene}-{feature}"))
+        return html.section(heading, parts, level=3, anchor=html.anchor_id(f"{scene}-{feature}"))
 
     def _gallery(self, entries, columns=None, width=None):
         entries = list(entries)
@@ -331,7 +329,8 @@ class _Builder:
             "Panels: ",
             details.get("figure_panels", ""),
             ". The plot of all scenes is under ",
-            html.Markup('<a href="#plots">Across the scenes</a>.'),
+            html.link("Across the scenes", "#plots"),
+            ".",
         )
         table = html.table(["shadow epsilon", "acne (false shadow)", "lost shadow (false light)"], rows, compact=True)
         return [table, legend] + self._gallery(panels, columns=4)
@@ -481,10 +480,6 @@ def _light_table(per_light: dict, agreement: str = "agreement"):
         )
     header = ["light", agreement, "pixels compared", "only cgfs sees it", "only Mitsuba sees it"]
     return html.table(header, rows, compact=True)
-
-
-def _anchor(text: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_" else "-" for c in str(text))
 
 
 def default_page_path(json_path: Path) -> Path:

@@ -143,3 +143,11 @@ def test_write_page_is_atomic_and_utf8(tmp_path):
     path = report.write_page(tmp_path / "page.html", report.page("Ünïcode \u2265", []))
     assert "Ünïcode \u2265" in path.read_text(encoding="utf-8")
     assert [p.name for p in tmp_path.iterdir()] == ["page.html"]
+
+
+def test_links_stay_within_the_page_and_its_folder():
+    assert report.link(HOSTILE, "#" + report.anchor_id(HOSTILE)).startswith('<a href="#script-alert-x-script-img-src-x')
+    assert report.link("figures", "scene/a.png") == '<a href="scene/a.png">figures</a>'
+    for href in ("https://example.com", "javascript:alert(1)", "//host/x", "../up.html"):
+        with pytest.raises(ValueError):
+            report.link("x", href)
