@@ -1,6 +1,5 @@
 """The matched mode reproduces cgfs on every shipped scene; the float32 fix is what makes it."""
 
-
 import numpy as np
 import pytest
 
@@ -92,7 +91,7 @@ def test_no_black_holes_from_tiny_phong_powers(matched):
     assert black.sum() == 0
 
 
-@pytest.mark.parametrize("size", [(72, 48), (40, 64)], ids=["wide", "tall"])
+@pytest.mark.parametrize("size", [(72, 48), (40, 64), (75, 43)], ids=["wide", "tall", "odd"])
 def test_non_square_pixels_match_like_square_ones(matched, size):
     """A canvas whose aspect differs from the viewport's is drawn stretched, by cgfs and the reference alike."""
     width, height = size
@@ -110,10 +109,17 @@ def test_non_square_pixels_match_like_square_ones(matched, size):
 def test_a_stretched_viewport_matches_too(matched):
     from dataclasses import replace
 
-    scene = replace(cgfs.load_scene(SCENES[0]), viewport_width=2.0, viewport_height=1.0)
-    options = cgfs.resolve_options(scene, width=64, height=64, recursion_depth=2)
-    ours = cgfs.quantize(cgfs.render_canvas(scene, options))
-    assert compare.ssim(ours, cgfs.quantize(matched.render_matched(scene, options).canvas)) >= 0.99
+    for changes, (width, height) in [
+        (dict(viewport_width=2.0, viewport_height=1.0), (64, 64)),
+        (
+            dict(viewport_width=1.0, viewport_height=2.0, projection_distance=1.3, camera_position=(0.3, 0.2, -0.5)),
+            (101, 57),
+        ),
+    ]:
+        scene = replace(cgfs.load_scene(SCENES[0]), **changes)
+        options = cgfs.resolve_options(scene, width=width, height=height, recursion_depth=2)
+        ours = cgfs.quantize(cgfs.render_canvas(scene, options))
+        assert compare.ssim(ours, cgfs.quantize(matched.render_matched(scene, options).canvas)) >= 0.99
 
 
 def test_physical_mode_sees_the_same_stretched_canvas(matched):
