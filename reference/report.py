@@ -225,7 +225,7 @@ class _Builder:
         details = result.get("details", {})
         figures = self._figures(feature, result)
         body = getattr(self, f"_{feature}", None)
-        parts += body(scene, details, figures) if body else self._gallery(figures.values())
+        parts += body(details, figures) if body else self._gallery(figures.values())
         heading = html.Markup(f"{html.escape(title)} {html.status(result['pass'])}")
         return html.section(heading, parts, level=3, anchor=html.anchor_id(f"{scene}-{feature}"))
 
@@ -235,7 +235,7 @@ class _Builder:
 
     # ---- per feature ----
 
-    def _matched(self, scene, details, figures):
+    def _matched(self, details, figures):
         rows = [
             [
                 r,
@@ -260,11 +260,11 @@ class _Builder:
         legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
         return [html.table(header, rows, compact=True), legend] + self._gallery(figures.values(), columns=2)
 
-    def _shadows(self, scene, details, figures):
+    def _shadows(self, details, figures):
         legend = html.note("Masks: ", details.get("figure_colours", ""), "; black: no common hit.")
         return [_light_table(details.get("per_light", {})), legend] + self._gallery(figures.values(), columns=4)
 
-    def _shadow_acne(self, scene, details, figures):
+    def _shadow_acne(self, details, figures):
         parts = []
         for convention in ("closed", "open"):
             if convention in details:
@@ -314,7 +314,7 @@ class _Builder:
             )
         return html.section("Across the scenes", parts, anchor="plots") if parts else html.Markup("")
 
-    def _epsilon_sweep(self, scene, details, figures):
+    def _epsilon_sweep(self, details, figures):
         table = details.get("table", [])
         rows = [
             [
@@ -335,7 +335,7 @@ class _Builder:
         table = html.table(["shadow epsilon", "acne (false shadow)", "lost shadow (false light)"], rows, compact=True)
         return [table, legend] + self._gallery(panels, columns=4)
 
-    def _reflections(self, scene, details, figures):
+    def _reflections(self, details, figures):
         rows = details.get("convergence", [])
         ssim = details.get("ssim_per_recursion_depth", {})
         ssim_table = html.table(["r"] + list(ssim), [["SSIM(cgfs, matched)"] + list(ssim.values())], compact=True)
@@ -360,7 +360,7 @@ class _Builder:
         legend = html.note("Figures: ", details.get("figure_panels", ""), ".")
         return [ssim_table, convergence, legend] + self._gallery(renders, columns=3) + self._gallery(changes, columns=3)
 
-    def _geometry(self, scene, details, figures):
+    def _geometry(self, details, figures):
         rows = [
             ["same sphere hit", html.number(100 * details.get("id_agreement", 0), "%", 5)],
             [
@@ -375,7 +375,7 @@ class _Builder:
         ]
         return [html.table(["measure", "value"], rows, compact=True)] + self._gallery(figures.values())
 
-    def _physical(self, scene, details, figures):
+    def _physical(self, details, figures):
         rows = [
             [
                 name,
