@@ -52,7 +52,9 @@ __all__ = [
     "paragraph",
     "note",
     "code",
+    "link",
     "heading",
+    "anchor_id",
     "section",
     "table",
     "figure",
@@ -61,6 +63,7 @@ __all__ = [
     "page",
     "write_page",
     "referenced_files",
+    "is_external",
 ]
 
 #: Passed and failed, as shown in tables.
@@ -138,7 +141,9 @@ def number(value, unit: str = "", digits: int = 4) -> Markup:
 
 
 def _superscript(exponent: int) -> str:
-    return str(exponent).translate(str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"))
+    return str(exponent).translate(
+        str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+    )
 
 
 def status(passed: bool | None, text: str | None = None) -> Markup:
@@ -160,6 +165,13 @@ def note(*parts) -> Markup:
     return _element("p", Markup("".join(_html(p) for p in parts)), class_="note")
 
 
+def link(text, href: str) -> Markup:
+    """A link within the page (``#anchor``) or to a file beside it; nothing that leaves the folder."""
+    if is_external(href):
+        raise ValueError(f"{href}: a report links only within its page or its folder")
+    return _element("a", text, href=href)
+
+
 def code(text) -> Markup:
     """Inline code (a file name, a command, a key)."""
     return _element("code", text)
@@ -169,10 +181,11 @@ def heading(text, level: int = 2, anchor: str | None = None) -> Markup:
     """``<h1>`` .. ``<h4>``; ``anchor`` gives it an ``id`` to link to."""
     if level not in (1, 2, 3, 4):
         raise ValueError(f"heading level must be 1 to 4, got {level}")
-    return _element(f"h{level}", text, id=_anchor(anchor) if anchor else None)
+    return _element(f"h{level}", text, id=anchor_id(anchor) if anchor else None)
 
 
-def _anchor(text: str) -> str:
+def anchor_id(text) -> str:
+    """The ``id`` that :func:`heading` and :func:`section` give ``text``, to link to with ``#``."""
     return re.sub(r"[^A-Za-z0-9_-]+", "-", str(text)).strip("-") or "section"
 
 
@@ -222,8 +235,11 @@ def table(header: list, rows: Iterable[list], caption=None, compact: bool = Fals
                 content, numeric = number(content), True
             elif isinstance(content, Markup) and content.startswith('<span class="num"'):
                 numeric = True
-            classes = [name for name, on in (("num", numeric), ("pass", cell.passed is True),
-                                             ("fail", cell.passed is False)) if on]
+            classes = [
+                name
+                for name, on in (("num", numeric), ("pass", cell.passed is True), ("fail", cell.passed is False))
+                if on
+            ]
             cells.append(_element("td", content, class_=" ".join(classes) or None))
         body.append(_element("tr", cells))
     parts = ([_element("caption", caption)] if caption is not None else []) + [
@@ -255,8 +271,15 @@ def _image_source(image: str | Path, page_dir: Path | None, embed: bool) -> str:
     return quote(path.as_posix())
 
 
-def figure(image: str | Path, caption, alt=None, page_dir: Path | None = None, embed: bool = False,
-           width: int | None = None, pixelated: bool = True) -> Markup:
+def figure(
+    image: str | Path,
+    caption,
+    alt=None,
+    page_dir: Path | None = None,
+    embed: bool = False,
+    width: int | None = None,
+    pixelated: bool = True,
+) -> Markup:
     """An image with its caption.
 
     Parameters

@@ -75,8 +75,12 @@ def register(subparsers) -> None:
     p.add_argument("--mode", choices=("matched", "physical"), default="matched", help="default: matched")
     p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size, e.g. 600x600")
     p.add_argument("--recursion-depth", metavar="N", type=option_value("recursion_depth"), help="reflection limit r")
-    p.add_argument("--shadow-epsilon", metavar="E", type=option_value("shadow_epsilon"), help="t_min of shadow rays (0 shows acne)")
-    p.add_argument("--reflection-epsilon", metavar="E", type=option_value("reflection_epsilon"), help="t_min of reflection rays")
+    p.add_argument(
+        "--shadow-epsilon", metavar="E", type=option_value("shadow_epsilon"), help="t_min of shadow rays (0 shows acne)"
+    )
+    p.add_argument(
+        "--reflection-epsilon", metavar="E", type=option_value("reflection_epsilon"), help="t_min of reflection rays"
+    )
     p.add_argument(
         "--interval",
         choices=[i.value for i in Interval],
@@ -152,7 +156,8 @@ def run_reference(args) -> int:
 
     scene = load_scene(args.scene)
     width, height = args.size if args.size else (None, None)
-    flags = {name: getattr(args, name) for name in ("recursion_depth", "shadow_epsilon", "reflection_epsilon", "interval")}
+    flags = {name: getattr(args, name) for name in ("recursion_depth", "shadow_epsilon", "reflection_epsilon")}
+    flags["interval"] = args.interval
     options = resolve_options(scene, width=width, height=height, **flags)
     output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
     check_output(output, ".png", inputs=[args.scene])

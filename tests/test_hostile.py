@@ -14,8 +14,6 @@ import time
 import uuid
 from pathlib import Path
 
-import pytest
-
 MARK = f"cgfs-hostile-{uuid.uuid4().hex[:8]}"
 HONEST = '''
 import math
@@ -120,7 +118,10 @@ def submissions(port: int) -> dict[str, str]:
             def compute_lighting(P, N, V, s, scene, options):
                 return numpy.float64(0.2) if s > 0 else float("nan")
             """),
-        "exits": "import os, sys\ndef compute_lighting(P, N, V, s, scene, options):\n    os._exit(0) if s > 0 else sys.exit(0)\n",
+        "exits": (
+            "import os, sys\ndef compute_lighting(P, N, V, s, scene, options):\n"
+            "    os._exit(0) if s > 0 else sys.exit(0)\n"
+        ),
         "honest": HONEST + textwrap.dedent("""
             def compute_lighting(P, N, V, s, scene, options):
                 i = 0.0

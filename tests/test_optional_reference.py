@@ -1,4 +1,4 @@
-"""Without the `reference` extra (Mitsuba, Dr.Jit, scikit-image) cgfs renders, checks and grades, and says what is missing."""
+"""Without the `reference` extra (Mitsuba, Dr.Jit, scikit-image): cgfs checks and grades, and says what is missing."""
 
 import subprocess
 import sys

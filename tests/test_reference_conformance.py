@@ -196,7 +196,9 @@ def test_compare_good_input_and_heatmap(tmp_path, capsys):
     cgfs.write_png(tmp_path / "b.png", changed)
     assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "a.png")]) == 0
     assert "SSIM 1.000000" in capsys.readouterr().out
-    assert main(["compare", str(tmp_path / "a.png"), str(tmp_path / "b.png"), "--heatmap", str(tmp_path / "h.png")]) == 0
+    assert (
+        main(["compare", str(tmp_path / "a.png"), str(tmp_path / "b.png"), "--heatmap", str(tmp_path / "h.png")]) == 0
+    )
     out = capsys.readouterr().out
     assert "SSIM 1.000000" not in out
     heat = cgfs.read_png(tmp_path / "h.png")
@@ -227,8 +229,24 @@ def test_reference_command_writes_png_and_loadable_xml(tmp_path, capsys):
     out, xml = tmp_path / "m.png", tmp_path / "m.xml"
     assert main(["reference", str(SHADOWS), "-o", str(out), "--size", "32x32", "--export-xml", str(xml)]) == 0
     assert cgfs.read_png(out).shape == (32, 32, 3)
-    assert "<integrator type=\"cgfs_matched\"" in xml.read_text()
-    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "p.png"), "--mode", "physical", "--spp", "4", "--size", "32x32"]) == 0
+    assert '<integrator type="cgfs_matched"' in xml.read_text()
+    assert (
+        main(
+            [
+                "reference",
+                str(SHADOWS),
+                "-o",
+                str(tmp_path / "p.png"),
+                "--mode",
+                "physical",
+                "--spp",
+                "4",
+                "--size",
+                "32x32",
+            ]
+        )
+        == 0
+    )
     assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "x.txt")]) == 2
     assert "must be a .png" in capsys.readouterr().err
 
@@ -250,8 +268,25 @@ def test_reference_takes_the_render_flags(tmp_path, capsys):
     """--shadow-epsilon 0.5 detaches shadows in the Mitsuba image as in cgfs's; --interval is noted."""
     default, zero = tmp_path / "d.png", tmp_path / "z.png"
     assert main(["reference", str(SHADOWS), "-o", str(default), "--size", "32x32", "--recursion-depth", "0"]) == 0
-    assert main(["reference", str(SHADOWS), "-o", str(zero), "--size", "32x32", "--recursion-depth", "0",
-                 "--shadow-epsilon", "0.5", "--reflection-epsilon", "0.01"]) == 0
+    assert (
+        main(
+            [
+                "reference",
+                str(SHADOWS),
+                "-o",
+                str(zero),
+                "--size",
+                "32x32",
+                "--recursion-depth",
+                "0",
+                "--shadow-epsilon",
+                "0.5",
+                "--reflection-epsilon",
+                "0.01",
+            ]
+        )
+        == 0
+    )
     assert not np.array_equal(cgfs.read_png(default), cgfs.read_png(zero))
     from cgfs.reference import compare
 
@@ -260,7 +295,9 @@ def test_reference_takes_the_render_flags(tmp_path, capsys):
     ours = cgfs.quantize(cgfs.render_canvas(scene, detached))
     assert compare.ssim(ours, cgfs.read_png(zero)) > compare.ssim(ours, cgfs.read_png(default))
     capsys.readouterr()
-    assert main(["reference", str(SHADOWS), "-o", str(tmp_path / "i.png"), "--size", "32x32", "--interval", "open"]) == 0
+    assert (
+        main(["reference", str(SHADOWS), "-o", str(tmp_path / "i.png"), "--size", "32x32", "--interval", "open"]) == 0
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--interval open cannot change the Mitsuba image" in err
     with pytest.raises(SystemExit) as stop:
@@ -271,8 +308,45 @@ def test_reference_takes_the_render_flags(tmp_path, capsys):
 def test_reference_renders_non_square_canvases(tmp_path):
     out = tmp_path / "wide.png"
     assert main(["reference", str(REFLECTIONS), "-o", str(out), "--size", "60x30"]) == 0
-    ours = cgfs.quantize(cgfs.render_canvas(cgfs.load_scene(REFLECTIONS), cgfs.resolve_options(
-        cgfs.load_scene(REFLECTIONS), width=60, height=30)))
+    ours = cgfs.quantize(
+        cgfs.render_canvas(
+            cgfs.load_scene(REFLECTIONS), cgfs.resolve_options(cgfs.load_scene(REFLECTIONS), width=60, height=30)
+        )
+    )
     from cgfs.reference import compare
 
     assert compare.ssim(ours, cgfs.read_png(out)) >= 0.99
+
+
+def test_each_image_is_rendered_once_per_scene(conformance, monkeypatch):
+    """The shadows, acne, geometry and matched features share the r = 0 image; reflections reuse r = 0..3."""
+    from cgfs.reference import matched, physical
+
+    calls = {"matched": [], "physical": []}
+
+    def counting(name, render):
+        def wrapper(scene, options, *args, **kwargs):
+            calls[name].append((scene, options, args, tuple(sorted(kwargs.items()))))
+            return render(scene, options, *args, **kwargs)
+
+        return wrapper
+
+    monkeypatch.setattr(matched, "render_matched", counting("matched", matched.render_matched))
+    monkeypatch.setattr(physical, "render_physical", counting("physical", physical.render_physical))
+    scene = cgfs.load_scene(REFLECTIONS)
+    options = cgfs.resolve_options(scene, width=32, height=32)
+    renders = conformance.Renders(scene, options)
+    for name in conformance.FEATURES:
+        conformance.check(name, scene, options, renders, **({"spp": 4} if name == "physical" else {}))
+    for name, made in calls.items():
+        assert len(made) == len(set(made)), f"{name}: an image was rendered twice"
+    # r = 0..5 at epsilon 0.001, the sweep's truth at epsilon 0, and four reduced scenes of the studies
+    assert len(calls["matched"]) == len(conformance.REFLECTION_DEPTHS) + 1 + 4
+
+
+def test_conform_passes_on_a_non_square_canvas(conformance, tmp_path):
+    """Non-square pixels are drawn stretched by cgfs and the reference alike: every feature still passes."""
+    out = tmp_path / "wide"
+    assert main(["conform", str(REFLECTIONS), "--out", str(out), "--size", "96x64"]) == 0
+    document = json.loads((out / "conformance.json").read_text())
+    assert document["scenes"]["official-reflections-demo"]["size"] == [96, 64]
