@@ -62,11 +62,16 @@ class ChapterQueries:
     scene : Scene
     options : RenderOptions
         Size and interval convention; epsilons are given per query.
+    listings : Listings, optional
+        A submission's functions (:func:`cgfs.teaching.load_submission`):
+        the answers are then its CanvasToViewport and ClosestIntersection's,
+        called pixel by pixel (slow, and exactly what the student wrote).
     """
 
-    def __init__(self, scene: Scene, options: RenderOptions):
+    def __init__(self, scene: Scene, options: RenderOptions, listings=None):
         self.scene = scene
         self.options = options
+        self.listings = listings
         self._hits = None
         self._shadow_roots = None
         self._visibility = {}
@@ -77,6 +82,8 @@ class ChapterQueries:
 
     def primary_hits(self) -> tuple[np.ndarray, np.ndarray]:
         """``(index, t)``, ``(H, W)`` each: the sphere hit first (-1 none) and its ``t`` (inf none)."""
+        if self._hits is None and self.listings is not None:
+            self._hits = self._listing_hits()
         if self._hits is None:
             D = fast.primary_directions(self.scene, self.options)
             index = np.full(D.shape[1], -1, dtype=int)
@@ -116,6 +123,8 @@ class ChapterQueries:
         """
         interval = Interval(interval or self.options.interval)
         key = (float(shadow_epsilon), interval)
+        if key not in self._visibility and self.listings is not None:
+            self._visibility[key] = self._listing_visibility(float(shadow_epsilon), interval)
         if key not in self._visibility:
             visible = {}
             for j, (hit, roots, t_max) in self._roots_towards_lights().items():
@@ -127,6 +136,45 @@ class ChapterQueries:
                 visible[j] = mask.reshape(self.shape)
             self._visibility[key] = visible
         return self._visibility[key]
+
+    # ---- A submission's answers, pixel by pixel ----
+
+    def _pixel_rays(self):
+        from cgfs.canvas import row_to_canvas_y
+
+        width, height = self.options.width, self.options.height
+        for row in range(height):
+            for column in range(width):
+                x, y = column - width / 2, row_to_canvas_y(row, height)
+                yield row, column, self.listings.canvas_to_viewport(x, y, self.scene, self.options)
+
+    def _listing_hits(self):
+        index = np.full(self.shape, -1, dtype=int)
+        t = np.full(self.shape, INF)
+        number = {id(s): k for k, s in enumerate(self.scene.spheres)}
+        O = self.scene.camera_position
+        for row, column, D in self._pixel_rays():
+            sphere, closest_t = self.listings.closest_intersection(O, D, 1.0, INF, self.scene, self.options)
+            if sphere is not None:
+                index[row, column], t[row, column] = number[id(sphere)], closest_t
+        return index, t
+
+    def _listing_visibility(self, shadow_epsilon: float, interval: Interval) -> dict:
+        from dataclasses import replace
+
+        options = replace(self.options, shadow_epsilon=shadow_epsilon, interval=interval)
+        index, t = self.primary_hits()
+        lights = [(j, light) for j, light in enumerate(self.scene.lights) if not isinstance(light, AmbientLight)]
+        visible = {j: np.zeros(self.shape, dtype=bool) for j, _ in lights}
+        for row, column, D in self._pixel_rays():
+            if index[row, column] < 0:
+                continue
+            P = add(self.scene.camera_position, scale(float(t[row, column]), D))
+            for j, light in lights:
+                L, t_max = shadow_ray(light, P)
+                blocker, _ = self.listings.closest_intersection(P, L, shadow_epsilon, t_max, self.scene, options)
+                visible[j][row, column] = blocker is None
+        return visible
 
 
 def canvas_directions(scene: Scene, options: RenderOptions) -> np.ndarray:

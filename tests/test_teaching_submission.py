@@ -135,3 +135,24 @@ def test_render_refuses_a_submission_on_the_fast_backend():
     scene = cgfs.load_scene(SCENE)
     with pytest.raises(cgfs.OptionsError, match="listing backend"):
         cgfs.render(scene, small(scene), backend="fast", listings=bind_source(""))
+
+
+def test_the_conformance_queries_take_a_submission():
+    from cgfs.reference.chapter_queries import ChapterQueries
+    from cgfs.teaching.submission import reference_listings
+
+    from .teaching import chapter
+
+    scene = cgfs.load_scene(SCENE)
+    options = small(scene)
+    vectorized = ChapterQueries(scene, options)
+    by_listing = ChapterQueries(scene, options, listings=reference_listings())
+    for got, expected in zip(by_listing.primary_hits(), vectorized.primary_hits()):
+        assert np.array_equal(got, expected)
+    for j, mask in vectorized.light_visibility(0.001).items():
+        assert np.array_equal(by_listing.light_visibility(0.001)[j], mask)
+    wrong = ChapterQueries(scene, options, listings=chapter().mistake("ci-ignores-t-min").listings())
+    assert any(
+        not np.array_equal(wrong.light_visibility(0.001)[j], mask)
+        for j, mask in vectorized.light_visibility(0.001).items()
+    )

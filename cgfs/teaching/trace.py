@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..canvas import quantize
+from ..canvas import quantize, row_to_canvas_y
 from ..options import RenderOptions
 from ..scene import AmbientLight, PointLight, Scene, Sphere
 from .submission import CONTRACT, Listings, contract_parameters, reference_listings
@@ -40,7 +40,7 @@ _OMITTED = ("scene", "options")
 
 def canvas_point(column: int, row: int, width: int, height: int) -> tuple[float, float]:
     """Canvas ``(x, y)`` of screen pixel ``(column, row)``: the inverse of PutPixel."""
-    return column - width / 2, height / 2 - row - 1
+    return column - width / 2, row_to_canvas_y(row, height)
 
 
 def record_pixel(listings: Listings, scene: Scene, options: RenderOptions, column: int, row: int) -> dict:
