@@ -70,13 +70,13 @@ def trace_svg(trace) -> str:
     camera = _camera_panel(trace, segments)
     above = _above_panel(trace, segments)
     legend = "".join(
-        f'<g transform="translate({12 + 190 * (k % 4)},{_PANEL + 22})"><rect width="14" height="4" y="-4" '
-        f'fill="{colour}"/><text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
+        f'<g transform="translate({12 + 190 * (k % 4)},{_PANEL + 40})"><rect width="14" height="4" y="-4" '
+        f'fill="{colour}" stroke="#555" stroke-width="0.5"/><text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
         for k, (kind, colour) in enumerate(RAY_COLOURS.items())
     )
     width = 2 * _PANEL + 30
     return (
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{max(width, 780)}" height="{_PANEL + 34}" '
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{max(width, 780)}" height="{_PANEL + 50}" '
         f'font-family="sans-serif">'
         f'<text x="10" y="14" font-size="12">from the camera</text>'
         f'<text x="{_PANEL + 30}" y="14" font-size="12">from above (x right, z into the scene)</text>'
