@@ -71,7 +71,8 @@ def trace_svg(trace) -> str:
     above = _above_panel(trace, segments)
     legend = "".join(
         f'<g transform="translate({12 + 190 * (k % 4)},{_PANEL + 40})"><rect width="14" height="4" y="-4" '
-        f'fill="{colour}" stroke="#555" stroke-width="0.5"/><text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
+        f'fill="{colour}" stroke="#555" stroke-width="0.5"/>'
+        f'<text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
         for k, (kind, colour) in enumerate(RAY_COLOURS.items())
     )
     width = 2 * _PANEL + 30
