@@ -17,11 +17,9 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .cliargs import CliParser, option_value, parse_size
+from .cliargs import CliParser, add_render_flags, options_from_flags
 from .errors import CgfsError
 from .files import check_output
-from .interval import Interval
-from .options import resolve_options
 from .progress import ProgressBar
 from .rendering import BACKENDS, render
 from .scenefile import load_scene
@@ -77,24 +75,7 @@ def _add_render(commands) -> None:
     p.add_argument(
         "-o", "--output", metavar="OUT.png", type=Path, help="where to write (default: <scene name>.png here)"
     )
-    p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size in pixels, e.g. 600x600")
-    p.add_argument(
-        "--recursion-depth",
-        metavar="N",
-        type=option_value("recursion_depth"),
-        help="reflection recursion limit r (0: none)",
-    )
-    p.add_argument(
-        "--shadow-epsilon", metavar="E", type=option_value("shadow_epsilon"), help="t_min of shadow rays (0 shows acne)"
-    )
-    p.add_argument(
-        "--reflection-epsilon", metavar="E", type=option_value("reflection_epsilon"), help="t_min of reflection rays"
-    )
-    p.add_argument(
-        "--interval",
-        choices=[i.value for i in Interval],
-        help="closed: t in [t_min, t_max] as the listing; open: t_min < t < t_max as the demos",
-    )
+    add_render_flags(p)
     p.add_argument(
         "--backend",
         choices=BACKENDS,
@@ -107,16 +88,7 @@ def _add_render(commands) -> None:
 
 def _run_render(args) -> int:
     scene = load_scene(args.scene)
-    width, height = args.size if args.size else (None, None)
-    options = resolve_options(
-        scene,
-        width=width,
-        height=height,
-        recursion_depth=args.recursion_depth,
-        shadow_epsilon=args.shadow_epsilon,
-        reflection_epsilon=args.reflection_epsilon,
-        interval=args.interval,
-    )
+    options = options_from_flags(scene, args)
     output = args.output if args.output is not None else Path(f"{scene.name}.png")
     check_output(output, ".png", inputs=[args.scene])
 

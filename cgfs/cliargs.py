@@ -112,3 +112,34 @@ def size_at_least(smallest: int):
 
     parse.__name__ = "size"
     return parse
+
+
+#: The render options every command that renders takes as flags, with their help.
+RENDER_FLAGS = {
+    "recursion_depth": ("--recursion-depth", "N", "reflection recursion limit r (0: none)"),
+    "shadow_epsilon": ("--shadow-epsilon", "E", "t_min of shadow rays (0 shows acne)"),
+    "reflection_epsilon": ("--reflection-epsilon", "E", "t_min of reflection rays"),
+}
+
+
+def add_render_flags(parser: argparse.ArgumentParser, interval_help: str | None = None) -> None:
+    """``--size``, ``--recursion-depth``, the two epsilons and ``--interval``, as ``cgfs render`` has them."""
+    from .interval import Interval
+
+    parser.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size in pixels, e.g. 600x600")
+    for name, (flag, metavar, text) in RENDER_FLAGS.items():
+        parser.add_argument(flag, metavar=metavar, type=option_value(name), help=text)
+    parser.add_argument(
+        "--interval",
+        choices=[i.value for i in Interval],
+        help=interval_help or "closed: t in [t_min, t_max] as the listing; open: t_min < t < t_max as the demos",
+    )
+
+
+def options_from_flags(scene, args):
+    """The render options of ``scene`` with the flags of :func:`add_render_flags` over its defaults."""
+    from .options import resolve_options
+
+    width, height = args.size if args.size else (None, None)
+    flags = {name: getattr(args, name) for name in (*RENDER_FLAGS, "interval")}
+    return resolve_options(scene, width=width, height=height, **flags)

@@ -16,10 +16,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from cgfs.cliargs import Limit, limited, option_value, parse_size, size_at_least
+from cgfs.cliargs import Limit, add_render_flags, limited, options_from_flags, size_at_least
 from cgfs.errors import CgfsError
 from cgfs.files import check_output, staged_folder
-from cgfs.interval import Interval
 
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
 #: and silhouettes to mean something, small enough for a quick run.
@@ -73,19 +72,8 @@ def register(subparsers) -> None:
     p.add_argument("scene", metavar="SCENE", type=Path, help="scene file (.toml)")
     p.add_argument("-o", "--output", metavar="OUT.png", type=Path, help="where to write (default: <scene>-<mode>.png)")
     p.add_argument("--mode", choices=("matched", "physical"), default="matched", help="default: matched")
-    p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size, e.g. 600x600")
-    p.add_argument("--recursion-depth", metavar="N", type=option_value("recursion_depth"), help="reflection limit r")
-    p.add_argument(
-        "--shadow-epsilon", metavar="E", type=option_value("shadow_epsilon"), help="t_min of shadow rays (0 shows acne)"
-    )
-    p.add_argument(
-        "--reflection-epsilon", metavar="E", type=option_value("reflection_epsilon"), help="t_min of reflection rays"
-    )
-    p.add_argument(
-        "--interval",
-        choices=[i.value for i in Interval],
-        help="accepted as by 'cgfs render', but Mitsuba's queries cannot honour it (a note says so)",
-    )
+    add_render_flags(p, interval_help="accepted as by 'cgfs render', but Mitsuba's queries cannot honour it "
+                     "(a note says so)")
     p.add_argument("--spp", metavar="N", type=limited(SPP), help="samples per pixel (physical mode; default 64)")
     p.add_argument("--export-xml", metavar="OUT.xml", type=Path, help="also write the Mitsuba scene as XML")
     p.set_defaults(func=run_reference)
@@ -151,14 +139,10 @@ def run_reference(args) -> int:
     """``cgfs reference``: render with Mitsuba, write the PNG (and the XML)."""
     require("mitsuba", "drjit")
     from cgfs.memory import check_render_memory
-    from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene
 
     scene = load_scene(args.scene)
-    width, height = args.size if args.size else (None, None)
-    flags = {name: getattr(args, name) for name in ("recursion_depth", "shadow_epsilon", "reflection_epsilon")}
-    flags["interval"] = args.interval
-    options = resolve_options(scene, width=width, height=height, **flags)
+    options = options_from_flags(scene, args)
     output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
     check_output(output, ".png", inputs=[args.scene])
     if args.export_xml is not None:

@@ -45,8 +45,7 @@ examples:
 
 def register(commands) -> None:
     """Add ``exercise``, ``check`` and ``trace`` to an ``add_subparsers()`` result."""
-    from ..cliargs import limited, option_value, parse_size
-    from ..interval import Interval
+    from ..cliargs import add_render_flags, limited
     from ..options import Limit
 
     p = commands.add_parser(
@@ -112,15 +111,7 @@ def register(commands) -> None:
         help="scene file (.toml), or the name of a shipped scene, e.g. official-shadows-demo",
     )
     p.add_argument("--pixel", metavar="X,Y", required=True, type=_parse_pixel, help="column,row of the PNG")
-    p.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size (default: the scene's)")
-    p.add_argument(
-        "--recursion-depth", metavar="N", type=option_value("recursion_depth"), help="reflection recursion limit r"
-    )
-    p.add_argument("--shadow-epsilon", metavar="E", type=option_value("shadow_epsilon"), help="t_min of shadow rays")
-    p.add_argument(
-        "--reflection-epsilon", metavar="E", type=option_value("reflection_epsilon"), help="t_min of reflection rays"
-    )
-    p.add_argument("--interval", choices=[i.value for i in Interval], help="closed or open interval convention")
+    add_render_flags(p, interval_help="closed or open interval convention")
     p.add_argument(
         "--submission",
         metavar="FILE",
@@ -271,23 +262,14 @@ def _scene_path(given: Path) -> Path:
 
 
 def run_trace(args) -> int:
+    from ..cliargs import options_from_flags
     from ..files import check_output, write_atomically
-    from ..options import resolve_options
     from ..scenefile import load_scene
     from .trace import trace
     from .views import dumps
 
     scene = load_scene(_scene_path(args.scene))
-    width, height = args.size if args.size else (None, None)
-    options = resolve_options(
-        scene,
-        width=width,
-        height=height,
-        recursion_depth=args.recursion_depth,
-        shadow_epsilon=args.shadow_epsilon,
-        reflection_epsilon=args.reflection_epsilon,
-        interval=args.interval,
-    )
+    options = options_from_flags(scene, args)
     column, row = args.pixel
     if column >= options.width or row >= options.height:
         raise CgfsError(
