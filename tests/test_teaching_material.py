@@ -144,3 +144,11 @@ def test_the_material_works_from_the_wheel(tmp_path):
         timeout=120,
     )
     assert check.returncode == 1 and "not implemented" in check.stdout, check.stdout + check.stderr
+
+
+def test_the_documented_catalogue_lists_every_mistake():
+    from cgfs.chapters import CHAPTERS_DIR
+
+    text = (CHAPTERS_DIR.parent / "docs" / "mistakes.md").read_text()
+    for mistake in chapter().mistakes:
+        assert f"| `{mistake.id}` | {mistake.title} |" in text, mistake.id
