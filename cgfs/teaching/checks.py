@@ -121,6 +121,7 @@ class CheckReport:
     status: str  #: ok, or the worst thing the child did: error, crash, memory, timeout
     integrated: ImageComparison | None = None
     problems: dict = field(default_factory=dict)
+    loaded: bool = True  #: whether the file loaded at all (False: a syntax error, an exit or a crash at import)
 
     @property
     def passed(self) -> bool:
@@ -259,15 +260,12 @@ class Checker:
         run.reuse = {**static_reuse(source), **run.reuse}
         return self.judge(run, exercises, name=name, tasks=tasks)
 
-    _submission_name = "YOUR_FILE"
-
     def judge(self, run: RunResult, exercises: list[Exercise], *, name: str, tasks: list[Task]) -> CheckReport:
         """Score a run's answers; every value in the report is computed here."""
-        self._submission_name = name
         by_id = {t.id: t for t in tasks}
         specs = _checks(exercises)
         consistent = {f: self._consistent_mistakes(f, specs, run, by_id) for f in {s.function for s in specs}}
-        results = [self._judge_spec(spec, run, by_id, consistent[spec.function]) for spec in specs]
+        results = [self._judge_spec(spec, run, by_id, consistent[spec.function], name) for spec in specs]
         integrated = None
         answer = run.answers.get("integrated")
         if answer is not None and answer.ok:
@@ -275,7 +273,16 @@ class Checker:
             integrated = _compare_images(quantize(answer.value), self._reference_images(task), task.scene.name)
         mistakes = _named_mistakes(results)
         return CheckReport(
-            name, results, mistakes, run.sandbox, run.seconds, run.output, run.status, integrated, dict(run.problems)
+            name,
+            results,
+            mistakes,
+            run.sandbox,
+            run.seconds,
+            run.output,
+            run.status,
+            integrated,
+            dict(run.problems),
+            loaded=bool(run.defined),
         )
 
     def _consistent_mistakes(self, function: str, specs: list[CheckSpec], run: RunResult, by_id: dict) -> set:
@@ -296,7 +303,7 @@ class Checker:
             if all(any(_same(t, s, o) for o in self._mistake_outcomes(m.id, t)) for t, s in zip(tasks, student))
         }
 
-    def _judge_spec(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set) -> CheckResult:
+    def _judge_spec(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set, name: str) -> CheckResult:
         base = dict(
             name=spec.name,
             title=spec.title,
@@ -334,7 +341,7 @@ class Checker:
             )
         key = _key(spec)
         if spec.image is not None:
-            return self._judge_image(spec, by_id[key], run.answers[key], base, consistent)
+            return self._judge_image(spec, by_id[key], run.answers[key], base, consistent, name)
         tasks = [t for t in by_id.values() if t.id.startswith(key + "#")]
         return self._judge_probe(spec, tasks, [run.answers[t.id] for t in tasks], base, consistent)
 
@@ -380,7 +387,9 @@ class Checker:
             **base,
         )
 
-    def _judge_image(self, spec: CheckSpec, task: Task, answer: Answer, base: dict, consistent: set) -> CheckResult:
+    def _judge_image(
+        self, spec: CheckSpec, task: Task, answer: Answer, base: dict, consistent: set, name: str
+    ) -> CheckResult:
         limit = spec.image.max_differing
         if not answer.ok:
             return CheckResult(
@@ -417,7 +426,7 @@ class Checker:
             f". Step through that pixel: cgfs trace {spec.image.scene} --pixel {column},{row} "
             f"--size {options.width}x{options.height} --recursion-depth {options.recursion_depth} "
             f"--shadow-epsilon {options.shadow_epsilon:g} --reflection-epsilon {options.reflection_epsilon:g} "
-            f"--interval {options.interval.value} --submission {self._submission_name}"
+            f"--interval {options.interval.value} --submission {name}"
         )
         return CheckResult(
             passed=False,

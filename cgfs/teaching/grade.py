@@ -209,13 +209,7 @@ def grade_one(
 def _status(report: CheckReport) -> str:
     if report.status in ("timeout", "memory"):
         return report.status
-    if (
-        report.results
-        and all("does not load" in r.message for r in report.results if not r.passed)
-        and not any(r.passed for r in report.results)
-    ):
-        return "error"
-    return "graded"
+    return "graded" if report.loaded else "error"
 
 
 def gradescope_results(record: Record, report: CheckReport | None) -> dict:
