@@ -16,6 +16,7 @@ import pickle
 import sys
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from . import sandbox
 from .submission import CONTRACT
@@ -45,9 +46,20 @@ class RunResult:
     status: str = "ok"  #: worst child status: ok, error, timeout, memory
 
 
+#: The child's first lines: import cgfs from where this process has it, then run the child.
+_BOOT = "import sys; sys.path.insert(0, sys.argv.pop(1)); from cgfs.teaching.child import main; sys.exit(main())"
+
+
 def child_command() -> list[str]:
-    """The child's command line: this interpreter, isolated mode."""
-    return [sys.executable, "-I", "-m", "cgfs.teaching.child"]
+    """The child's command line: this interpreter in isolated mode, importing this process's cgfs.
+
+    Isolated mode ignores ``PYTHONPATH`` and the user's site folder, so the
+    folder holding the cgfs package in use here is named explicitly (the
+    sandbox makes the paths in the command line readable).
+    """
+    import cgfs
+
+    return [sys.executable, "-I", "-c", _BOOT, str(Path(cgfs.__file__).resolve().parent.parent)]
 
 
 def run_tasks(
