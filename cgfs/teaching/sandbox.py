@@ -223,7 +223,9 @@ def _processes_of(uid: int) -> int:
 def _needed_paths(argv: list[str]) -> list[str]:
     """Host paths the child must be able to read: its program, the interpreter, cgfs, files in argv."""
     paths = [sys.executable, sys.prefix, sys.base_prefix, sys.exec_prefix, str(Path(__file__).parents[2])]
-    paths += [p for p in sys.path if p]
+    # The interpreter's own library folders; not the working folder or PYTHONPATH entries, which an
+    # isolated-mode child ignores (it is given what it needs in argv) and which may be private folders.
+    paths += [p for p in sys.path if p and Path(p).name in ("site-packages", "dist-packages")]
     paths += [a for a in argv if os.path.isabs(a)]
     program = shutil.which(argv[0]) or argv[0]
     paths.append(program)
