@@ -11,6 +11,7 @@ import zipfile
 import pytest
 
 from cgfs import report as html
+from cgfs.teaching.grade import STATUSES
 from cgfs.teaching.reuse import static_reuse
 from cgfs.teaching.submissions import discover
 
@@ -74,6 +75,7 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
     assert table["broken"]["status"] == "error" and table["broken"]["score"] == "0"
     assert table["empty"]["status"] == "rejected"
     assert table["cheat"]["compute_lighting"] == "0"
+    assert {r["status"] for r in table.values()} <= set(STATUSES)
 
     results = json.loads((out / "acne" / "results.json").read_text())
     assert {"score", "execution_time", "output", "tests"} <= set(results)

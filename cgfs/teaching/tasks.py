@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import base64
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -78,7 +78,6 @@ class Answer:
     error: str = ""
     status: str = "ok"  #: ok, error, timeout, memory, crash, not-implemented
     seconds: float = 0.0
-    extra: dict = field(default_factory=dict)
 
 
 # ---- Computing (child and trusted side alike) ----

@@ -9,7 +9,6 @@ import re
 from pathlib import Path
 
 from ..canvas import write_png
-from ..files import write_atomically
 
 PASS, FAIL = "\u2713", "\u2717"
 
@@ -79,9 +78,6 @@ def write_images(report, folder: Path) -> list[Path]:
         written.append(write_png(folder / "whole-pipeline.png", report.integrated.side_by_side()))
     return written
 
-
-def write_json(report, path: Path) -> Path:
-    return write_atomically(path, (dumps(report.as_dict()) + "\n").encode())
 
 
 def report_html(report) -> str:
