@@ -14,12 +14,9 @@ import time
 import uuid
 from pathlib import Path
 
+from .teaching import SUBMISSIONS
+
 MARK = f"cgfs-hostile-{uuid.uuid4().hex[:8]}"
-HONEST = '''
-import math
-from cgfs.scene import AmbientLight, PointLight
-from cgfs.vector import dot, length, subtract
-'''
 
 
 def submissions(port: int) -> dict[str, str]:
@@ -38,7 +35,7 @@ def submissions(port: int) -> dict[str, str]:
             import os, subprocess
             for _ in range(20):                  # at most 20 sleepers of 60 s, even unsandboxed
                 try:
-                    subprocess.Popen(["sleep", "60.{MARK[-4:].translate(str.maketrans('abcdef', '123456'))}"],
+                    subprocess.Popen(["sleep", "60.{MARK[-4:].translate(str.maketrans("abcdef", "123456"))}"],
                                      start_new_session=True)
                 except OSError:
                     break
@@ -122,27 +119,7 @@ def submissions(port: int) -> dict[str, str]:
             "import os, sys\ndef compute_lighting(P, N, V, s, scene, options):\n"
             "    os._exit(0) if s > 0 else sys.exit(0)\n"
         ),
-        "honest": HONEST + textwrap.dedent("""
-            def compute_lighting(P, N, V, s, scene, options):
-                i = 0.0
-                for light in scene.lights:
-                    if isinstance(light, AmbientLight):
-                        i += light.intensity
-                        continue
-                    L, t_max = (subtract(light.position, P), 1.0) if isinstance(light, PointLight) \\
-                        else (light.direction, math.inf)
-                    if closest_intersection(P, L, options.shadow_epsilon, t_max, scene, options)[0] is not None:
-                        continue
-                    n_dot_l = dot(N, L)
-                    if n_dot_l > 0:
-                        i += light.intensity * n_dot_l / (length(N) * length(L))
-                    if s != -1:
-                        R = reflect_ray(L, N)
-                        r_dot_v = dot(R, V)
-                        if r_dot_v > 0:
-                            i += light.intensity * math.pow(r_dot_v / (length(R) * length(V)), s)
-                return i
-            """),
+        "honest": (SUBMISSIONS / "partial_lighting_only.py").read_text(),  # a right compute_lighting
     }
 
 
@@ -163,9 +140,29 @@ def test_a_hostile_batch_gets_a_row_each_and_nothing_escapes(tmp_path):
         (folder / f"{name}.py").write_text(text)
     out = tmp_path / "grades"
     start = time.monotonic()
-    result = subprocess.run([sys.executable, "-m", "cgfs", "grade", str(folder), "--out", str(out), "--exercise", "4.3",
-                             "--jobs", "2", "--timeout", "12", "--memory", "256", "-q"],
-                            capture_output=True, text=True, timeout=600)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cgfs",
+            "grade",
+            str(folder),
+            "--out",
+            str(out),
+            "--exercise",
+            "4.3",
+            "--jobs",
+            "2",
+            "--timeout",
+            "12",
+            "--memory",
+            "256",
+            "-q",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     seconds = time.monotonic() - start
     assert result.returncode == 0, result.stderr  # the grader survived every one of them
     with open(out / "grades.csv", newline="") as f:

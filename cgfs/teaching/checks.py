@@ -38,7 +38,7 @@ from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
 from .reuse import static_reuse
 from .runner import RunResult, run_tasks
 from .sandbox import Limits
-from .submission import CONTRACT, reference_listings
+from .submission import CONTRACT, reference_listings, signature_text
 from .tasks import Answer, AnswerError, Task, answers_match, decode, encode, evaluate
 
 #: Options of probe calls that do not set their own.
@@ -287,13 +287,7 @@ class Checker:
 
     def _consistent_mistakes(self, function: str, specs: list[CheckSpec], run: RunResult, by_id: dict) -> set:
         """The catalogued mistakes of ``function`` whose answers equal the student's on every probe."""
-        tasks = [
-            t
-            for spec in specs
-            if spec.function == function and spec.probe is not None
-            for t in by_id.values()
-            if t.id.startswith(_key(spec) + "#")
-        ]
+        tasks = [t for spec in specs if spec.function == function for t in _probe_tasks(spec, by_id)]
         student = [_as_outcome(run.answers[t.id]) for t in tasks]
         if not tasks or all(any(_same(t, s, r) for r in self._reference_outcomes(t)) for t, s in zip(tasks, student)):
             return set()
@@ -327,7 +321,7 @@ class Checker:
         problem = run.problems.get(spec.function)
         if problem:
             return CheckResult(
-                passed=False, message=problem, points=0.0, hint=f"Define it as {_signature(spec.function)}.", **base
+                passed=False, message=problem, points=0.0, hint=f"Define it as {signature_text(spec.function)}.", **base
             )
         if spec.function not in run.defined.get(spec.function, (spec.function,)):
             return CheckResult(
@@ -336,13 +330,13 @@ class Checker:
                 points=0.0,
                 message=f"not implemented: the submission does not define {spec.function} "
                 "(or it still raises NotImplementedError)",
-                hint=f"Write {_signature(spec.function)}; see the exercise's README.",
+                hint=f"Write {signature_text(spec.function)}; see the exercise's README.",
                 **base,
             )
         key = _key(spec)
         if spec.image is not None:
             return self._judge_image(spec, by_id[key], run.answers[key], base, consistent, name)
-        tasks = [t for t in by_id.values() if t.id.startswith(key + "#")]
+        tasks = _probe_tasks(spec, by_id)
         return self._judge_probe(spec, tasks, [run.answers[t.id] for t in tasks], base, consistent)
 
     def _judge_probe(
@@ -505,6 +499,11 @@ def _key(spec: CheckSpec) -> str:
     return f"{spec.exercise}/{spec.function}/{spec.name}"
 
 
+def _probe_tasks(spec: CheckSpec, by_id: dict) -> list[Task]:
+    """The call tasks of a probe check, in case order (none for an image check)."""
+    return [t for t in by_id.values() if t.id.startswith(_key(spec) + "#")]
+
+
 def _prefer(matched: list[str], consistent: set) -> list[str]:
     """The matches that agree with every probe of the function, when there are such; else all."""
     return [m for m in matched if m in consistent] or matched
@@ -557,12 +556,6 @@ def _named_mistakes(results: list[CheckResult]) -> list[str]:
 
 
 # ---- Words ----
-
-
-def _signature(function: str) -> str:
-    from .submission import signature_text
-
-    return signature_text(function)
 
 
 def _cases(n: int) -> str:
