@@ -22,21 +22,6 @@ from .errors import CgfsError
 from .files import check_output, write_atomically
 
 
-def new_canvas(width: int, height: int) -> np.ndarray:
-    """A black float canvas of ``height`` rows and ``width`` columns."""
-    return np.zeros((height, width, 3), dtype=np.float64)
-
-
-def row_to_canvas_y(row, height: int):
-    """Screen row (0 at the top) to canvas ``y`` (0 in the middle, up), and back.
-
-    PutPixel's ``row = Ch/2 - y - 1`` solved for ``y`` is the same
-    expression, ``y = Ch/2 - row - 1``: the mapping is its own inverse, so
-    this one function serves both directions.  Works on numbers and arrays.
-    """
-    return height / 2 - row - 1
-
-
 def quantize(image: np.ndarray) -> np.ndarray:
     """Float canvas to 8-bit RGB: clamp to [0, 255], round half to even.
 

@@ -30,9 +30,9 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .canvas import row_to_canvas_y
 from .memory import rays_per_chunk
 from .options import RenderOptions
+from .pixels import row_to_canvas_y
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
 INF = math.inf

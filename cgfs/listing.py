@@ -24,13 +24,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from .canvas import new_canvas, row_to_canvas_y
 from .options import RenderOptions
-from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene, Sphere
+from .pixels import new_canvas, row_to_canvas_y
+from .scene import NO_SPECULAR, AmbientLight, DirectionalLight, PointLight, Scene, Sphere
 from .vector import Vec3, add, dot, length, scale, subtract
+
+if TYPE_CHECKING:
+    import numpy as np
 
 INF = math.inf
 
@@ -151,6 +153,21 @@ def compute_lighting(P: Vec3, N: Vec3, V: Vec3, s: float, scene: Scene, options:
             if r_dot_v > 0:
                 i += light.intensity * math.pow(r_dot_v / (length(R) * length(V)), s)
     return i
+
+
+def shadow_ray(light: PointLight | DirectionalLight, P) -> tuple[Vec3, float]:
+    """The shadow ray of listing 4.3 from ``P`` towards ``light``: ``(L, t_max)``, for array code.
+
+    :func:`compute_lighting` spells the same two cases out as the chapter does;
+    the reference's per-pixel queries and the float32 study call this instead.
+
+    A point light sits at ``t = 1`` on ``L = position - P``; a directional
+    light is infinitely far along ``L = direction``.  ``P`` is a 3-tuple, or
+    anything indexed by component (a ``(3, n)`` array gives ``L`` per column).
+    """
+    if isinstance(light, PointLight):
+        return (light.position[0] - P[0], light.position[1] - P[1], light.position[2] - P[2]), 1.0
+    return light.direction, INF
 
 
 def reflect_ray(R: Vec3, N: Vec3) -> Vec3:

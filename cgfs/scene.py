@@ -8,7 +8,6 @@ renderers only read it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 from .vector import Vec3
@@ -52,18 +51,6 @@ class DirectionalLight:
 
 
 Light = AmbientLight | PointLight | DirectionalLight
-
-
-def shadow_ray(light: PointLight | DirectionalLight, P):
-    """The shadow ray of listing 4.3 from ``P`` towards ``light``: ``(L, t_max)``.
-
-    A point light sits at ``t = 1`` on ``L = position - P``; a directional
-    light is infinitely far along ``L = direction``.  ``P`` is a 3-tuple, or
-    anything indexed by component (a ``(3, n)`` array gives ``L`` per column).
-    """
-    if isinstance(light, PointLight):
-        return (light.position[0] - P[0], light.position[1] - P[1], light.position[2] - P[2]), 1.0
-    return light.direction, math.inf
 
 
 @dataclass(frozen=True)

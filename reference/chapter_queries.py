@@ -26,8 +26,9 @@ import numpy as np
 
 from cgfs import fast
 from cgfs.interval import Interval
+from cgfs.listing import shadow_ray
 from cgfs.options import RenderOptions
-from cgfs.scene import AmbientLight, Scene, Sphere, shadow_ray
+from cgfs.scene import AmbientLight, Scene, Sphere
 from cgfs.vector import add, dot, scale, subtract
 
 INF = math.inf
@@ -140,7 +141,7 @@ class ChapterQueries:
     # ---- A submission's answers, pixel by pixel ----
 
     def _pixel_rays(self):
-        from cgfs.canvas import row_to_canvas_y
+        from cgfs.pixels import row_to_canvas_y
 
         width, height = self.options.width, self.options.height
         for row in range(height):

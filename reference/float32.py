@@ -25,9 +25,10 @@ import numpy as np
 
 from cgfs.canvas import quantize
 from cgfs.chapters import scenes_dir
+from cgfs.listing import shadow_ray
 from cgfs.options import RenderOptions, resolve_options
 from cgfs.rendering import render_canvas
-from cgfs.scene import AmbientLight, Scene, shadow_ray
+from cgfs.scene import AmbientLight, Scene
 from cgfs.scenefile import load_scene
 
 from . import chapter_queries, compare, translate

@@ -5,8 +5,8 @@ import pytest
 
 import cgfs
 from cgfs import RenderOptions, Scene, Sphere
-from cgfs.canvas import new_canvas
 from cgfs.listing import canvas_to_viewport, put_pixel
+from cgfs.pixels import new_canvas
 
 EMPTY = Scene(spheres=(), lights=(), viewport_width=2.0, viewport_height=1.0, projection_distance=1.5)
 

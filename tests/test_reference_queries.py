@@ -8,8 +8,9 @@ import pytest
 import cgfs
 from cgfs import listing
 from cgfs.interval import Interval
+from cgfs.listing import shadow_ray
 from cgfs.reference import chapter_queries
-from cgfs.scene import AmbientLight, shadow_ray
+from cgfs.scene import AmbientLight
 from cgfs.vector import add, scale
 
 from .paths import SHIPPED_SCENES
