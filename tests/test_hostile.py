@@ -113,7 +113,7 @@ def submissions(port: int) -> dict[str, str]:
         "types": textwrap.dedent("""
             import numpy
             def compute_lighting(P, N, V, s, scene, options):
-                return numpy.float64(0.2) if s > 0 else float("nan")
+                return numpy.float32(0.2) if s > 0 else float("nan")
             """),
         "exits": (
             "import os, sys\ndef compute_lighting(P, N, V, s, scene, options):\n"

@@ -68,14 +68,18 @@ class Child:
 
     def __init__(self, folder: Path, level: tuple[str, str]):
         self.folder = folder
-        self.name, self.python = level
+        self.name, python = level
+        self.python = os.path.realpath(python)  # what the sandbox mounts is the interpreter itself, not a link
+        self.view = sandbox.View(((str(folder), str(folder)),))
         self.token = f"cgfs-child-{uuid.uuid4().hex}"
 
     def run(self, body: str, request: bytes = b"", limits: Limits = SMALL, slot: int = 3):
         path = self.folder / f"{self.token}.py"
         path.write_text(PREAMBLE + textwrap.dedent(body))
         path.chmod(0o644)
-        return sandbox.run([self.python, "-I", str(path)], request, limits, slot=slot, sandbox=self.name)
+        return sandbox.run(
+            [self.python, "-I", str(path)], request, limits, slot=slot, sandbox=self.name, view=self.view
+        )
 
     def survivors(self, wait_s: float = 2.0, exact: bool = False) -> list[int]:
         """Processes whose command line names this child's script (after a short wait for the kernel).
@@ -239,20 +243,21 @@ def test_a_memory_bomb_hits_the_memory_limit(child):
         reply(b"allocated 2 GB")
         """
     )
-    assert result.status == "memory", result.stderr
-    assert result.reply == b""
+    assert result.reply == b""  # it never got the memory
+    assert result.status == "error", result  # a MemoryError ended it, with exit status 1
+    assert result.returncode == 1
+    assert "MemoryError" in result.stderr
 
 
-def test_a_child_that_catches_memory_error_can_say_so(child):
+def test_a_child_cannot_say_it_ran_out_of_memory(child):
+    # What the child chooses (its exit status, its last words) tells the grader nothing about memory.
     result = child.run(
-        f"""
-        try:
-            hoard = bytearray(2 * 1024 ** 3)
-        except MemoryError:
-            os._exit({sandbox.MEMORY_EXIT})
+        """
+        sys.stderr.write("MemoryError\\nCannot allocate memory\\n")
+        os._exit(12)
         """
     )
-    assert (result.status, result.returncode) == ("memory", sandbox.MEMORY_EXIT)
+    assert (result.status, result.returncode) == ("error", 12)
 
 
 def test_shared_memory_and_tmp_are_bounded(child):
@@ -375,7 +380,7 @@ def test_the_child_cannot_kill_the_grader(child, scripts):
         from cgfs.teaching import sandbox
         request = json.dumps({{"grader": os.getpid(), "group": os.getpgid(0), "test": {os.getpid()}}}).encode()
         result = sandbox.run([{child.python!r}, "-I", {str(path)!r}], request, sandbox.{SMALL!r},
-                             slot=4, sandbox={child.name!r})
+                             slot=4, sandbox={child.name!r}, view=sandbox.{child.view!r})
         print(json.dumps({{"status": result.status, "reply": result.reply.decode()}}))
         """
     )
@@ -401,7 +406,7 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
     path.chmod(0o644)
     grader = (f"from cgfs.teaching import sandbox\n"
               f"sandbox.run([{child.python!r}, '-I', {str(path)!r}], b'', sandbox.{SMALL!r}, slot=7, "
-              f"sandbox={child.name!r})\n")
+              f"sandbox={child.name!r}, view=sandbox.{child.view!r})\n")
     workdirs = set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-7-*"))
     proc = subprocess.Popen([sys.executable, "-c", grader], start_new_session=True)
     try:

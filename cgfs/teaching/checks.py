@@ -83,7 +83,7 @@ class CheckResult:
     max_points: float
     visibility: str = "visible"
     not_implemented: bool = False
-    reuse: bool = False  #: the function is cgfs's own code, so it earns nothing
+    reuse: str = ""  #: a note that the function's text names cgfs's implementation (it changes no points)
     mistakes: tuple[str, ...] = ()
     where: str = ""
     image: ImageComparison | None = None
@@ -253,10 +253,16 @@ class Checker:
         name: str = "submission",
         integrated: bool = True,
         slot: int = 0,
+        source_name: str | None = None,
     ) -> CheckReport:
-        """Run ``exercises``' checks on submission text ``source`` in a child process."""
+        """Run ``exercises``' checks on submission text ``source`` in a child process.
+
+        ``source_name`` is the file name messages give (default: ``name``'s, where it is a ``.py`` file).
+        """
         tasks = self.tasks(exercises, integrated)
-        run = run_tasks(source, tasks, self.limits, slot=slot)
+        if source_name is None:
+            source_name = name.replace("\\", "/").rsplit("/", 1)[-1] if name.endswith(".py") else "submission.py"
+        run = run_tasks(source, tasks, self.limits, slot=slot, source_name=source_name)
         run.reuse = {**static_reuse(source), **run.reuse}
         return self.judge(run, exercises, name=name, tasks=tasks)
 
@@ -298,6 +304,13 @@ class Checker:
         }
 
     def _judge_spec(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set, name: str) -> CheckResult:
+        result = self._judge_answers(spec, run, by_id, consistent, name)
+        note = run.reuse.get(spec.function)
+        if note:  # a friendly word only: the child held no implementation of this function but the student's
+            return replace(result, reuse=f"{spec.function} {note}; it was graded on what your code computed")
+        return result
+
+    def _judge_answers(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set, name: str) -> CheckResult:
         base = dict(
             name=spec.name,
             title=spec.title,
@@ -307,17 +320,6 @@ class Checker:
             max_points=spec.points,
             visibility=spec.visibility,
         )
-        reuse = run.reuse.get(spec.function)
-        if reuse:
-            return CheckResult(
-                passed=False,
-                points=0.0,
-                reuse=True,
-                message=f"0 points: {spec.function} {reuse}; a graded function must be your own code",
-                hint=f"Write {spec.function} yourself. Calling the chapter's other functions by name "
-                "is fine; importing or wrapping cgfs's implementation is not.",
-                **base,
-            )
         problem = run.problems.get(spec.function)
         if problem:
             return CheckResult(

@@ -1,25 +1,28 @@
-"""Finding a submission that hands in cgfs's own functions instead of its own.
+"""Noticing a submission whose text reaches for cgfs's implementation, to say so kindly.
 
-A graded function that is cgfs's code earns nothing.  That covers a function
-imported or aliased from cgfs's implementation (``from cgfs.listing import
-trace_ray``), a wrapper that calls into it (``return listing.trace_ray(...)``,
-``cgfs.render(...)``, ``importlib.import_module("cgfs.fast")``), and cgfs's
-source read and run (``inspect.getsource``, reading ``listing.py``).  Code that
-merely resembles the listing is not reuse: the pseudocode is public.
+While a function is graded, the child holds no implementation of it but the
+student's (``docs/sandbox.md``), so handing in cgfs's own code cannot score:
+an import of ``cgfs.listing`` fails there, and nothing else computes the
+function.  What this module finds is only a note for the student and the
+instructor ("this imports trace_ray from cgfs.listing"): it never changes a
+point.  It covers a function imported or aliased from cgfs's implementation
+(``from cgfs.listing import trace_ray``), a wrapper that calls into it
+(``return listing.trace_ray(...)``, ``cgfs.render(...)``) and cgfs's source
+read and run (``inspect.getsource``, a string naming ``listing.py``).  Code
+that merely resembles the listing is not reuse: the pseudocode is public; a
+docstring or comment that names a file is not either.
 
 :func:`static_reuse` reads the source's syntax tree in the trusted process
-(nothing runs); :func:`runtime_reuse` runs in the child and catches what the
-text hides (a function object whose code is cgfs's own file).  The student
-API (``cgfs.vector``, ``cgfs.scene``, ``cgfs.interval``, ``cgfs.options``) is
-allowed.
+(nothing runs).  The student API (:data:`cgfs.teaching.runtime.STUDENT_API`)
+is allowed.
 """
 
 from __future__ import annotations
 
 import ast
 import re
-from pathlib import Path
 
+from .runtime import STUDENT_API
 from .submission import CONTRACT
 
 #: Attributes of ``cgfs`` (or an alias of it) that reach its implementation.
@@ -39,7 +42,7 @@ _FORBIDDEN_ATTRIBUTES = {
     "__spec__",
 }
 #: Modules whose import is cgfs's implementation (everything of cgfs but the student API).
-_ALLOWED_MODULES = {"cgfs", "cgfs.vector", "cgfs.scene", "cgfs.interval", "cgfs.options", "cgfs.errors"}
+_ALLOWED_MODULES = {"cgfs"} | {f"cgfs.{name}" for name in STUDENT_API}
 #: Names from the package itself that are allowed (``from cgfs import Interval``).
 _ALLOWED_FROM_CGFS = {
     "vector",
@@ -54,6 +57,7 @@ _ALLOWED_FROM_CGFS = {
     "DirectionalLight",
     "RenderOptions",
     "errors",
+    "pixels",
 }
 _FORBIDDEN_TEXT = re.compile(
     r"cgfs[./](listing|fast|rendering|teaching|reference|kernel|compiled)|"
@@ -69,6 +73,8 @@ def static_reuse(source: str) -> dict[str, str]:
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return {}
     cgfs_aliases, tainted = set(), {}
+    # Strings that are statements of their own (docstrings, commented-out text) are no code.
+    prose = {id(n.value) for n in ast.walk(tree) if isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)}
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             for alias in node.names:
@@ -112,7 +118,12 @@ def static_reuse(source: str) -> dict[str, str]:
                     ):
                         return f"calls into {root.value.id}.{root.attr}"
                     root = root.value
-            if isinstance(node, ast.Constant) and isinstance(node.value, str) and _FORBIDDEN_TEXT.search(node.value):
+            if (
+                isinstance(node, ast.Constant)
+                and isinstance(node.value, str)
+                and id(node) not in prose
+                and _FORBIDDEN_TEXT.search(node.value)
+            ):
                 return f"names cgfs's source ({node.value[:40]!r})"
         return None
 
@@ -143,22 +154,3 @@ def _bound_names(node: ast.AST) -> list[str]:
         return [node.name]
     targets = node.targets if isinstance(node, ast.Assign) else [node.target]
     return [n.id for t in targets for n in ast.walk(t) if isinstance(n, ast.Name)]
-
-
-def runtime_reuse(functions: dict) -> dict[str, str]:
-    """``{function: why}`` for submitted functions whose code is a file of the cgfs package."""
-    import cgfs
-
-    package = Path(cgfs.__file__).resolve().parent
-    found = {}
-    for name, f in functions.items():
-        code = getattr(f, "__code__", None)
-        if code is None:
-            continue
-        try:
-            where = Path(code.co_filename).resolve()
-        except (OSError, ValueError):
-            continue
-        if package in where.parents or where.name in ("listing.py", "fast.py"):
-            found[name] = f"is cgfs's own {getattr(f, '__module__', '?')}.{getattr(f, '__qualname__', name)}"
-    return found

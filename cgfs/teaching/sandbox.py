@@ -11,15 +11,19 @@ finds the strongest that really works on this machine by running a tiny child
 through it, and every :class:`SandboxResult` names the level it used:
 
 ``bubblewrap+uid`` (grader is root)
-    bubblewrap with new pid, network, ipc and uts namespaces, a read-only view
-    of ``/``, a private ``/tmp``, no capabilities; inside, the child drops to an
-    unprivileged uid of its own (one per job slot), so ``RLIMIT_NPROC`` binds
-    and root-only files stay unreadable.
+    bubblewrap with new pid, network, ipc and uts namespaces and a file system
+    of an allow-list (:class:`View`): the system's shared libraries, the
+    interpreter and its standard library, and the folders the caller names,
+    all read-only, with a private ``/tmp``; no capabilities; inside, the child
+    drops to an unprivileged uid of its own (one per job slot), so
+    ``RLIMIT_NPROC`` binds.
 ``bubblewrap`` (grader is not root, or forced)
     the same namespaces in a user namespace, as the grader's own uid.
 ``rlimits+uid`` (grader is root, bubblewrap unusable, e.g. Docker without
     user namespaces): a new session, resource limits, the slot's own uid and,
-    where the kernel allows it, a new network namespace (``+netns``).
+    where the kernel allows it, a new network namespace (``+netns``).  There
+    is no mount namespace: the child sees what any other uid may read, and
+    what it leaves in world-writable folders is removed after each job.
 ``rlimits`` (last resort): a new session and resource limits.  It cannot stop
     the child from signalling the grader; as root it is refused unless forced.
 
@@ -53,19 +57,18 @@ LEVELS = ("bubblewrap+uid", "bubblewrap", "rlimits+uid", "rlimits")
 UID_BASE = int(os.environ.get("CGFS_SANDBOX_UID_BASE", "64000"))
 """Job slot ``n`` runs as uid and gid ``UID_BASE + n`` in the ``+uid`` levels."""
 
-MEMORY_EXIT = 12  # ENOMEM
-"""Exit status by which a child says it ran out of memory (e.g. after catching MemoryError)."""
-
 MAX_SLOTS = 1000
 REPLY_BYTES = 16 * 1024 * 1024
 """The most of the reply pipe that is kept; the rest is read and dropped."""
 
-# Lines that a child dying of the memory limit leaves at the end of stderr.
-_MEMORY_MARKS = (b"MemoryError", b"Cannot allocate memory", b"std::bad_alloc", b"out of memory")
-_STDERR_TAIL = 4096
 _DRAIN_GRACE_S = 0.2  # how long pipes still held open are read once the child has gone
 _REAP_WAIT_S = 2.0  # how long the processes of a killed uid are given to be reaped
-_SHARED_TMP = ("/tmp", "/var/tmp", "/dev/shm")
+# Folders walked for world-writable folders (the rlimits levels sweep those after each job), and
+# the bounds of that walk: it runs once per process.
+_SWEEP_ROOTS = ("/",)
+_SWEEP_SKIP = ("/proc", "/sys", "/usr", "/boot", "/snap", "/nix")
+_SWEEP_MAX_ENTRIES = 400_000
+_SWEEP_SECONDS = 5.0
 
 
 class SandboxError(CgfsError):
@@ -103,6 +106,7 @@ class SandboxResult:
     stderr: str
     seconds: float  # wall clock
     sandbox: str  # the isolation used, e.g. "bubblewrap+uid"
+    reply_times: tuple = ()  # (bytes of reply read so far, time.monotonic() then), per chunk read
 
 
 # ---- Locating bubblewrap ----
@@ -156,7 +160,12 @@ except OSError as e:
 
 
 def _helper_argv(config: dict, program: list[str]) -> list[str]:
-    return [sys.executable, "-I", "-S", "-c", _HELPER, json.dumps(config), *program]
+    return [_interpreter(), "-I", "-S", "-c", _HELPER, json.dumps(config), *program]
+
+
+def _interpreter() -> str:
+    """This interpreter's real file (a virtual environment's ``python`` is a link to it)."""
+    return os.path.realpath(sys.executable)
 
 
 # ---- What the child sees ----
@@ -220,67 +229,91 @@ def _processes_of(uid: int) -> int:
     return count
 
 
-def _needed_paths(argv: list[str]) -> list[str]:
-    """Host paths the child must be able to read: its program, the interpreter, cgfs, files in argv."""
-    paths = [sys.executable, sys.prefix, sys.base_prefix, sys.exec_prefix, str(Path(__file__).parents[2])]
-    # The interpreter's own library folders; not the working folder or PYTHONPATH entries, which an
-    # isolated-mode child ignores (it is given what it needs in argv) and which may be private folders.
-    paths += [p for p in sys.path if p and Path(p).name in ("site-packages", "dist-packages")]
-    paths += [a for a in argv if os.path.isabs(a)]
-    program = shutil.which(argv[0]) or argv[0]
-    paths.append(program)
-    seen = []
-    for path in paths:
-        for real in {os.path.abspath(path), os.path.realpath(path)}:
-            if os.path.exists(real) and real not in seen:
-                seen.append(real)
-    return seen
+@dataclass(frozen=True)
+class View:
+    """What a child sees of the file system under bubblewrap, beyond the interpreter: read-only mounts.
+
+    ``mounts`` are ``(host path, path inside)`` pairs.  Nothing else of the
+    host is there: not ``/``, not the home folders, not the grader's working
+    folder or its outputs.  The ``rlimits`` levels have no mount namespace and
+    ignore it (docs/sandbox.md).
+    """
+
+    mounts: tuple[tuple[str, str], ...] = ()
 
 
-def _blocking_ancestor(path: str) -> str | None:
-    """The outermost folder above ``path`` that another uid cannot enter, if any."""
-    parts = Path(path).parts
-    for i in range(2, len(parts)):
-        folder = str(Path(*parts[:i]))
+def interpreter_paths() -> list[str]:
+    """What running this interpreter needs: its file, the libraries it links outside the system's, its stdlib."""
+    import sysconfig
+
+    paths = [_interpreter()]
+    paths += [p for p in _linked_libraries(_interpreter()) if not p.startswith(_SYSTEM_LIBRARIES)]
+    stdlib = os.path.dirname(os.__file__)
+    paths.append(os.path.realpath(stdlib))
+    dynload = os.path.realpath(os.path.join(stdlib, "lib-dynload"))
+    if not os.path.isdir(dynload):
+        dynload = sysconfig.get_config_var("DESTSHARED") or ""
+    if dynload and not dynload.startswith(paths[-1] + "/"):
+        paths.append(dynload)
+    return [p for p in dict.fromkeys(paths) if os.path.exists(p)]
+
+
+_SYSTEM_LIBRARIES = ("/usr/lib/", "/usr/lib64/", "/lib/", "/lib64/")
+_linked: dict[str, list[str]] = {}
+
+
+def _linked_libraries(program: str) -> list[str]:
+    """The shared libraries ``program`` loads (``ldd``), as real paths; cached."""
+    if program not in _linked:
+        found = []
         try:
-            if not os.stat(folder).st_mode & stat.S_IXOTH:
-                return folder
-        except OSError:
-            return None
-    return None
+            out = subprocess.run(["ldd", program], capture_output=True, text=True, timeout=30).stdout
+        except (OSError, subprocess.TimeoutExpired):
+            out = ""
+        for line in out.splitlines():
+            parts = line.split()
+            path = parts[2] if len(parts) >= 3 and parts[1] == "=>" else parts[0] if parts else ""
+            if path.startswith("/") and os.path.exists(path):
+                found.append(os.path.realpath(path))
+        _linked[program] = found
+    return _linked[program]
 
 
-def _bwrap_view(argv: list[str], workdir: str, limits: Limits, drop_uid: bool) -> list[str]:
-    """bubblewrap's mount arguments: ``/`` read-only; /tmp, /dev/shm and the workdir small private tmpfs."""
+def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
+    """bubblewrap's mount arguments: the allow-list, read-only; /tmp, /dev/shm and the workdir private tmpfs."""
     size = str(int(limits.file_bytes))
-    args = ["--ro-bind", "/", "/", "--dev", "/dev", "--perms", "1777", "--size", size, "--tmpfs", "/dev/shm"]
-    args += ["--remount-ro", "/dev", "--proc", "/proc", "--perms", "1777", "--size", size, "--tmpfs", "/tmp"]
-    binds: list[str] = []
-    covers: list[str] = []  # folders the child's uid cannot enter: a tmpfs on each, with the needed paths inside
-    for path in sorted(_needed_paths(argv), key=len):
-        if any(path == b or path.startswith(b.rstrip("/") + "/") for b in binds):
-            continue
-        blocked = _blocking_ancestor(path) if drop_uid else None
-        under_tmp = path == "/tmp" or path.startswith("/tmp/")
-        if blocked and not under_tmp and blocked not in covers:
-            covers.append(blocked)
-        if blocked or under_tmp:
-            binds.append(path)
-    for folder in covers:
-        args += ["--perms", "0755", "--tmpfs", folder]
-    made: set[str] = set()
-    for path in binds:
-        # the folders leading to it, fresh in a tmpfs: bubblewrap would make them 0700
-        for parent in reversed(Path(path).parents[:-2]):
-            if str(parent) not in made and (str(parent).startswith("/tmp/") or _below_any(parent, covers)):
+    args = ["--dev", "/dev", "--proc", "/proc"]
+    args += ["--perms", "1777", "--size", size, "--tmpfs", "/tmp", "--perms", "1777", "--size", size, "--tmpfs",
+             "/dev/shm"]
+    system = [(f, f) for f in ("/usr/lib", "/usr/lib64") if os.path.isdir(f)]
+    for top in ("/lib", "/lib64", "/lib32", "/libx32"):
+        if os.path.islink(top):
+            args += ["--symlink", os.readlink(top), top]
+        elif os.path.isdir(top):
+            system.append((top, top))
+    if os.path.exists("/etc/ld.so.cache"):
+        system.append(("/etc/ld.so.cache", "/etc/ld.so.cache"))
+    mounts = system + [(p, p) for p in interpreter_paths()] + list(view.mounts)
+    mounts.sort(key=lambda m: len(m[1]))
+    made: set[str] = {"/", "/tmp", "/dev", "/proc"}
+    for _, inside in mounts:
+        # the folders leading to it, readable by any uid (bubblewrap would make them 0700)
+        for parent in reversed(Path(inside).parents[:-1]):
+            if str(parent) not in made and not _under_bound(str(parent), mounts):
                 args += ["--perms", "0755", "--dir", str(parent)]
                 made.add(str(parent))
-        args += ["--ro-bind", path, path]
+    for host, inside in mounts:
+        args += ["--ro-bind", host, inside]
+    stdlib = os.path.realpath(os.path.dirname(os.__file__))
+    for installed in ("site-packages", "dist-packages"):  # what is installed into the interpreter itself
+        if os.path.isdir(os.path.join(stdlib, installed)):
+            args += ["--tmpfs", os.path.join(stdlib, installed), "--remount-ro", os.path.join(stdlib, installed)]
+    args += ["--remount-ro", "/dev", "--remount-ro", "/"]  # nothing writable but the small tmpfs below and above
     return args + ["--perms", "0777", "--size", size, "--tmpfs", workdir]  # private to this sandbox
 
 
-def _below_any(path: Path, folders: list[str]) -> bool:
-    return any(str(path).startswith(folder.rstrip("/") + "/") for folder in folders)
+def _under_bound(folder: str, mounts) -> bool:
+    return any(folder == inside or folder.startswith(inside.rstrip("/") + "/") for _, inside in mounts)
 
 
 # ---- Probing the levels ----
@@ -297,7 +330,7 @@ def check(level: str, python: str | None = None) -> str | None:
     """
     if level not in LEVELS:
         raise ValueError(f"unknown sandbox level {level!r}; the levels are {', '.join(LEVELS)}")
-    python = python or sys.executable
+    python = os.path.realpath(python or sys.executable)
     key = (level, python)
     with _probe_lock:
         if key not in _checked:
@@ -314,7 +347,7 @@ def _try_level(level: str, python: str) -> str | None:
     code = "import os; os.write(int(os.environ['CGFS_REPLY_FD']), b'cgfs-sandbox-ok')"
     limits = Limits(timeout_s=15, cpu_s=10, memory_mb=256, max_processes=8)
     try:
-        result = _run_level(level, [python, "-I", "-S", "-c", code], b"", limits, slot=MAX_SLOTS - 1)
+        result = _run_level(level, [python, "-I", "-S", "-c", code], b"", limits, slot=MAX_SLOTS - 1, view=View())
     except OSError as e:
         return f"could not start: {e}"
     if result.status == "ok" and result.reply == b"cgfs-sandbox-ok":
@@ -358,18 +391,25 @@ def probe() -> str:
 
 
 def run(
-    argv: list[str], request: bytes, limits: Limits = Limits(), *, slot: int = 0, sandbox: str | None = None
+    argv: list[str],
+    request: bytes,
+    limits: Limits = Limits(),
+    *,
+    slot: int = 0,
+    sandbox: str | None = None,
+    view: View = View(),
 ) -> SandboxResult:
     """Run ``argv`` sandboxed with ``request`` on stdin; see the module docstring.
 
     ``slot`` is the job slot (0 <= slot < 1000): jobs running at the same time
     must use different slots, since a slot's uid is its own.  ``sandbox``
-    picks a level (default: :func:`probe`).
+    picks a level (default: :func:`probe`).  ``view`` names what the child may
+    read besides the interpreter (bubblewrap levels only).
     """
     level = sandbox or probe()
     if level not in LEVELS:
         raise ValueError(f"unknown sandbox level {level!r}; the levels are {', '.join(LEVELS)}")
-    return _run_level(level, list(argv), request, limits, slot=slot)
+    return _run_level(level, list(argv), request, limits, slot=slot, view=view)
 
 
 @dataclass
@@ -380,7 +420,7 @@ class _Plan:
     label: str
 
 
-def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limits, slot: int) -> _Plan:
+def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limits, slot: int, view: View) -> _Plan:
     root = os.geteuid() == 0
     uid = UID_BASE + slot if level.endswith("+uid") else None
     if uid is not None:
@@ -407,7 +447,7 @@ def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limi
             bwrap += ["--cap-add", "CAP_SETUID", "--cap-add", "CAP_SETGID"]
     else:
         bwrap += ["--unshare-all"]
-    bwrap += _bwrap_view(argv, workdir, limits, drop_uid=uid is not None)
+    bwrap += _bwrap_view(view, workdir, limits)
     return _Plan([*bwrap, "--", *helper], uid, workdir, level)
 
 
@@ -434,7 +474,9 @@ def _netns_works() -> bool:
         return _netns[0]
 
 
-def _run_level(level: str, argv: list[str], request: bytes, limits: Limits, *, slot: int) -> SandboxResult:
+def _run_level(
+    level: str, argv: list[str], request: bytes, limits: Limits, *, slot: int, view: View
+) -> SandboxResult:
     if not (isinstance(slot, int) and 0 <= slot < MAX_SLOTS):
         raise ValueError(f"slot must be a whole number from 0 to {MAX_SLOTS - 1}, got {slot!r}")
     if not argv:
@@ -444,7 +486,7 @@ def _run_level(level: str, argv: list[str], request: bytes, limits: Limits, *, s
     # file objects close their descriptor once only: a number closed twice could be another thread's by then
     reply_r, reply_w = open(read_fd, "rb", buffering=0), open(write_fd, "wb", buffering=0)
     try:
-        plan = _plan(level, argv, workdir, write_fd, limits, slot)
+        plan = _plan(level, argv, workdir, write_fd, limits, slot, view)
         if plan.uid is not None:
             if not plan.label.startswith("bubblewrap"):
                 _kill_uid(plan.uid)  # left over from a grader that was killed itself
@@ -495,15 +537,16 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r, reply_w) ->
             _end_tree(proc, plan)
         streams.close()
         if plan.uid is not None and not plan.label.startswith("bubblewrap"):
-            _remove_files_of(plan.uid)  # bubblewrap's /tmp was private
+            _remove_files_of(plan.uid)  # bubblewrap's /tmp was private, and nothing else was writable
     seconds = time.monotonic() - start
     status_word, rusage = exited
     returncode = _returncode(status_word, plan.label)
-    status = _classify(timed_out, returncode, rusage, streams.stderr_tail, limits)
+    status = _classify(timed_out, returncode, rusage, limits)
     return SandboxResult(
         status=status,
         returncode=returncode,
         reply=bytes(streams.reply),
+        reply_times=tuple(streams.reply_times),
         stdout=_text(streams.stdout, streams.stdout_total, limits.output_bytes),
         stderr=_text(streams.stderr, streams.stderr_total, limits.output_bytes),
         seconds=seconds,
@@ -522,7 +565,7 @@ class _Streams:
         self.stderr = bytearray()
         self.reply = bytearray()
         self.stdout_total = self.stderr_total = 0
-        self.stderr_tail = b""
+        self.reply_times: list[tuple[int, float]] = []
         self.selector = selectors.DefaultSelector()
         self.pidfd = None
         try:
@@ -579,13 +622,13 @@ class _Streams:
                 return
             if what == "reply":
                 self.reply += chunk[: max(0, REPLY_BYTES - len(self.reply))]
+                self.reply_times.append((len(self.reply), time.monotonic()))
             elif what == "stdout":
                 self.stdout_total += len(chunk)
                 self.stdout += chunk[: max(0, self.limits.output_bytes - len(self.stdout))]
             else:
                 self.stderr_total += len(chunk)
                 self.stderr += chunk[: max(0, self.limits.output_bytes - len(self.stderr))]
-                self.stderr_tail = (self.stderr_tail + chunk)[-_STDERR_TAIL:]
 
     def _reap(self, flags: int):
         pid, status_word, rusage = os.wait4(self.proc.pid, flags)
@@ -649,8 +692,15 @@ def _kill_uid(uid: int) -> None:
 
 
 def _remove_files_of(uid: int) -> None:
-    """Remove what the job's uid left in the shared temporary folders (only the rlimits levels have any)."""
-    for folder in _SHARED_TMP:
+    """Remove what the job's uid left in world-writable folders (only the rlimits levels can leave anything).
+
+    Without a mount namespace the job could write wherever any uid may: the
+    world-writable folders.  Everything it made in one of them is owned by its
+    uid (a folder it made holds the rest), so removing the top-level entries of
+    those folders that the uid owns removes all it left, before the next job
+    of the slot could read it.
+    """
+    for folder in world_writable_folders():
         try:
             entries = list(os.scandir(folder))
         except OSError:
@@ -667,6 +717,52 @@ def _remove_files_of(uid: int) -> None:
                 pass
 
 
+_writable: list[tuple[str, ...]] = []
+
+
+def world_writable_folders() -> tuple[str, ...]:
+    """The folders any uid may write in, found once per process by a bounded walk.
+
+    Every mounted file system but the kernel's (proc, sysfs, cgroup, ...) is
+    walked, skipping the read-only system trees (``/usr``, ``/boot``), up to
+    :data:`_SWEEP_MAX_ENTRIES` entries or :data:`_SWEEP_SECONDS`; ``/tmp``,
+    ``/var/tmp`` and ``/dev/shm`` are always included.
+    """
+    with _probe_lock:
+        if not _writable:
+            found = {f for f in ("/tmp", "/var/tmp", "/dev/shm") if os.path.isdir(f)}
+            end = time.monotonic() + _SWEEP_SECONDS
+            budget = _SWEEP_MAX_ENTRIES
+            for top in _SWEEP_ROOTS + _mounted_folders():
+                for folder, dirs, files in os.walk(top):
+                    budget -= len(dirs) + len(files)
+                    if budget <= 0 or time.monotonic() > end:
+                        break
+                    dirs[:] = [d for d in dirs if os.path.join(folder, d) not in _SWEEP_SKIP]
+                    try:
+                        mode = os.lstat(folder).st_mode
+                    except OSError:
+                        continue
+                    if stat.S_ISDIR(mode) and mode & stat.S_IWOTH:
+                        found.add(folder)
+            _writable.append(tuple(sorted(found)))
+        return _writable[0]
+
+
+_KERNEL_FILE_SYSTEMS = {"proc", "sysfs", "cgroup", "cgroup2", "devpts", "mqueue", "debugfs", "tracefs", "securityfs",
+                        "pstore", "bpf", "configfs", "fusectl", "binfmt_misc", "hugetlbfs", "autofs", "nsfs"}
+
+
+def _mounted_folders() -> tuple[str, ...]:
+    try:
+        with open("/proc/self/mounts", encoding="utf-8", errors="replace") as f:
+            rows = [line.split() for line in f]
+    except OSError:
+        return ()
+    return tuple(r[1] for r in rows if len(r) > 2 and r[1] != "/" and r[2] not in _KERNEL_FILE_SYSTEMS
+                 and not r[1].startswith(_SWEEP_SKIP))
+
+
 def _wait(proc: subprocess.Popen):
     _, status_word, rusage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status_word)
@@ -681,7 +777,13 @@ def _returncode(status_word: int, label: str) -> int:
     return code
 
 
-def _classify(timed_out: bool, returncode: int, rusage, stderr_tail: bytes, limits: Limits) -> str:
+def _classify(timed_out: bool, returncode: int, rusage, limits: Limits) -> str:
+    """The child's status from what this process observed: its own clock, the exit, the resource usage.
+
+    Nothing the child wrote counts: not its output, and not an exit status it
+    chose (a child that catches ``MemoryError`` and exits says nothing about
+    memory that the grader can believe).
+    """
     if timed_out:
         return "timeout"
     cpu = rusage.ru_utime + rusage.ru_stime
@@ -689,8 +791,6 @@ def _classify(timed_out: bool, returncode: int, rusage, stderr_tail: bytes, limi
         return "timeout"
     if returncode == 0:
         return "ok"
-    if returncode == MEMORY_EXIT or any(mark in stderr_tail for mark in _MEMORY_MARKS):
-        return "memory"
     if returncode == -signal.SIGKILL and rusage.ru_maxrss * 1024 >= 0.8 * limits.memory_mb * 1024 * 1024:
         return "memory"  # the kernel's OOM killer
     return "error"

@@ -1,18 +1,17 @@
-"""Tasks: what a child process is asked to compute, and how its answers come back.
+"""Tasks: what a child process is asked to compute, and how its answers are read back.
 
-A task is a call of one contract function on given inputs, a small render, or
-a one-pixel trace, with the submission's functions bound either all at once
-(``target=None``: the student's whole pipeline) or one at a time
-(``target="compute_lighting"``: that function is the student's, every other
-one the reference's).
+A task (:class:`~cgfs.child.wire.Task`) is a call of one contract function on
+given inputs, a small render, or a one-pixel trace, with one function the
+student's (``target="compute_lighting"``: every other one the reference's) or
+the student's whole pipeline (``target=None``).
 
-The same :func:`evaluate` and :func:`encode` run in the child, on the
-student's functions, and in the trusted process, on the reference and on the
-catalogue's mistakes, so both sides produce answers in one form.  What comes
-back from a child is only ever read through :func:`decode`, which accepts
-plain JSON of exactly the expected shape and nothing else: NaN, ``None``,
-wrong lengths, booleans and other types are failures, whatever the child
-claims.
+The same :func:`evaluate` and :func:`encode` (:mod:`cgfs.child.answers`) run
+in the child, on the student's functions, and in the trusted process, on the
+reference and on the catalogue's mistakes, so both sides produce answers in
+one form.  What comes back from a child is only ever read through
+:func:`decode`, which accepts plain JSON of exactly the expected shape and
+nothing else: NaN, ``None``, wrong lengths, booleans and other types are
+failures, whatever the child claims.
 """
 
 from __future__ import annotations
@@ -23,146 +22,62 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..options import RenderOptions
-from ..scene import Scene
+from ..child import answers as _answers
+from ..child.answers import AnswerError
+from ..child.record import MAX_NODES
+from ..child.wire import SphereRef, Task
+from ..safetext import visible
+from .units import load_contract
 
-#: What each contract function returns, as :func:`encode` writes it.
-RESULT_KINDS = {
-    "intersect_ray_sphere": "roots",
-    "closest_intersection": "hit",
-    "compute_lighting": "number",
-    "reflect_ray": "vector",
-    "trace_ray": "vector",
-}
+__all__ = ["Answer", "AnswerError", "SphereRef", "Task", "answers_match", "close", "decode", "encode", "evaluate"]
+
+#: What each of chapter 4's contract functions returns, as :func:`encode` writes it.
+RESULT_KINDS = {f.name: f.result for f in load_contract().contract.functions}
+#: Deepest nesting kept in a call tree read back from a child.
+MAX_DEPTH = 400
 #: Relative and absolute tolerance of a numeric answer: rounding, not mistakes.
 REL_TOL = 1e-9
 ABS_TOL = 1e-9
 
 
 @dataclass(frozen=True)
-class SphereRef:
-    """An argument that is the scene's sphere number ``index`` (resolved in the child)."""
-
-    index: int
-
-
-@dataclass(frozen=True)
-class Task:
-    """One thing to compute with a submission's functions.
-
-    ``kind`` is ``"call"`` (``function`` on ``args``), ``"render"`` (the
-    listing backend's main loop at ``options``' size) or ``"trace"`` (every
-    listing call for ``pixel``, see :mod:`cgfs.teaching.trace`).
-    """
-
-    id: str
-    kind: str
-    scene: Scene
-    options: RenderOptions
-    target: str | None = None
-    function: str | None = None
-    args: tuple = ()
-    pixel: tuple[int, int] | None = None
-
-
-class AnswerError(Exception):
-    """A function's answer has the wrong shape or type; the message says how."""
-
-
-@dataclass(frozen=True)
 class Answer:
-    """A decoded answer: ``value`` when ``ok``, else ``error`` (and ``status``)."""
+    """A decoded answer: ``value`` when ``ok``, else ``error`` (and ``status``).
+
+    ``status`` is the grader's own observation (ok, error, timeout, memory,
+    crash) or ``not-implemented``; ``seconds`` is the time the grader saw the
+    task take; ``output`` what the submission printed meanwhile (bounded, made
+    visible), to be shown and never believed.
+    """
 
     ok: bool
     value: object = None
     error: str = ""
     status: str = "ok"  #: ok, error, timeout, memory, crash, not-implemented
     seconds: float = 0.0
+    output: str = ""
 
 
-# ---- Computing (child and trusted side alike) ----
+def evaluate(listings, task: Task, contract=None):
+    """Run ``task`` with ``listings`` and return its raw result (chapter 4's contract by default)."""
+    return _answers.evaluate(listings, task, contract or load_contract().contract)
 
 
-def evaluate(listings, task: Task):
-    """Run ``task`` with ``listings`` and return its raw result."""
-    if task.kind == "call":
-        args = tuple(task.scene.spheres[a.index] if isinstance(a, SphereRef) else a for a in task.args)
-        f = getattr(listings, task.function)
-        if task.function in ("intersect_ray_sphere", "reflect_ray"):
-            return f(*args)
-        return f(*args, task.scene, task.options)
-    if task.kind == "render":
-        return listings.render(task.scene, task.options)
-    if task.kind == "trace":
-        from .trace import record_pixel
-
-        return record_pixel(listings, task.scene, task.options, *task.pixel)
-    raise ValueError(f"unknown task kind {task.kind!r}")
-
-
-def encode(task: Task, result) -> object:
+def encode(task: Task, result, contract=None) -> object:
     """The JSON-ready form of ``result``; :class:`AnswerError` when it has the wrong shape."""
-    if task.kind == "render":
-        canvas = np.asarray(result)
-        if canvas.dtype != np.float64 or canvas.shape != (task.options.height, task.options.width, 3):
-            raise AnswerError(f"render gave a {canvas.dtype} {canvas.shape} canvas")
-        return base64.b64encode(np.ascontiguousarray(canvas).tobytes()).decode("ascii")
-    if task.kind == "trace":
-        return result
-    kind = RESULT_KINDS[task.function]
-    if kind == "number":
-        return _number(result, "the result")
-    if kind == "vector":
-        return _sequence(result, 3, "a vector of 3 numbers")
-    if kind == "roots":
-        return _sequence(result, 2, "the two roots (t1, t2)")
-    # "hit": (sphere or None, t)
-    if not isinstance(result, (tuple, list)) or len(result) != 2:
-        raise AnswerError(f"returned {_describe(result)}; expected (sphere, t), or (None, inf) for no hit")
-    sphere, t = result
-    if sphere is None:
-        index = None
-    else:
-        index = next((k for k, s in enumerate(task.scene.spheres) if s is sphere), "foreign")
-        if index == "foreign":
-            raise AnswerError(f"returned {_describe(sphere)} as the sphere; expected one of scene.spheres or None")
-    return [index, _number(t, "t")]
-
-
-def _number(x, what: str):
-    if type(x) not in (int, float):
-        raise AnswerError(f"{what} is {_describe(x)}; expected a plain Python float")
-    if x != x:
-        raise AnswerError(f"{what} is NaN")
-    return float(x)
-
-
-def _sequence(x, n: int, what: str) -> list:
-    if not isinstance(x, (tuple, list)) or len(x) != n:
-        raise AnswerError(f"returned {_describe(x)}; expected {what} as a tuple")
-    return [_number(c, f"component {k}") for k, c in enumerate(x)]
-
-
-def _describe(x) -> str:
-    kind = type(x)
-    name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__qualname__}"
-    if isinstance(x, (tuple, list)):
-        return f"a {name} of length {len(x)}"
-    return "None" if x is None else f"a {name}"
+    return _answers.encode(task, result, contract or load_contract().contract)
 
 
 # ---- Reading answers (trusted side) ----
 
 
-def decode(task: Task, payload) -> object:
+def decode(task: Task, payload, kinds: dict | None = None) -> object:
     """Validate a child's JSON answer for ``task``; its value, or :class:`AnswerError`."""
     if task.kind == "render":
         return _decode_canvas(task, payload)
     if task.kind == "trace":
-        from .trace import validate_tree
-
         return validate_tree(payload)
-    kind = RESULT_KINDS[task.function]
+    kind = (kinds or RESULT_KINDS)[task.function]
     if kind == "number":
         return _plain_number(payload)
     if kind in ("vector", "roots"):
@@ -176,6 +91,50 @@ def decode(task: Task, payload) -> object:
     if index is not None and (type(index) is not int or not 0 <= index < len(task.scene.spheres)):
         raise AnswerError("malformed answer: not a sphere of the scene")
     return (index, _plain_number(t))
+
+
+def validate_tree(tree) -> dict:
+    """A tree read back from a child, checked for shape and size; ``AnswerError`` otherwise.
+
+    Every node must be a recorded function's (or the pixel's) with ``args`` a
+    table of plain values, a ``result`` and a list of ``calls``; an ``error``
+    is a short text.  Texts are made visible (:func:`cgfs.safetext.visible`),
+    so nothing a submission put in its tree can reach a terminal raw.
+    """
+    recorded = set(load_contract().contract.recorded) | {"pixel"}
+    count = 0
+
+    def value(v, depth: int):
+        if v is None or type(v) in (bool, int, float):
+            return v
+        if isinstance(v, str):
+            return visible(v, 80, newlines=False)
+        if isinstance(v, list) and len(v) <= 16 and depth < 4:
+            return [value(c, depth + 1) for c in v]
+        if isinstance(v, dict) and set(v) == {"sphere"} and type(v["sphere"]) is int:
+            return v
+        raise AnswerError("malformed call tree: a value is not plain data")
+
+    def check(node, depth):
+        nonlocal count
+        count += 1
+        if count > MAX_NODES + 10 or depth > MAX_DEPTH:
+            raise AnswerError("the call tree is too large")
+        if not isinstance(node, dict) or node.get("function") not in recorded:
+            raise AnswerError("malformed call tree")
+        if not isinstance(node.get("args"), dict) or not isinstance(node.get("calls"), list) or "result" not in node:
+            raise AnswerError("malformed call tree")
+        node["args"] = {visible(k, 40, newlines=False): value(v, 0) for k, v in node["args"].items()}
+        node["result"] = value(node["result"], 0)
+        if "error" in node:
+            if not isinstance(node["error"], str):
+                raise AnswerError("malformed call tree")
+            node["error"] = visible(node["error"], 80, newlines=False)
+        for child in node["calls"]:
+            check(child, depth + 1)
+
+    check(tree, 0)
+    return tree
 
 
 def _plain_number(x) -> float:

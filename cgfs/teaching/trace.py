@@ -20,125 +20,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..canvas import quantize, row_to_canvas_y
+from ..canvas import quantize
+from ..child.record import record_pixel as _record_pixel
 from ..options import RenderOptions
-from ..scene import AmbientLight, PointLight, Scene, Sphere
-from .submission import CONTRACT, Listings, contract_parameters, reference_listings
+from ..scene import AmbientLight, PointLight, Scene
+from .submission import Listings, reference_listings
 from .tasks import close
-
-#: Functions whose calls are recorded.
-RECORDED = ("canvas_to_viewport",) + CONTRACT
-#: Most nodes kept in one tree; a runaway recursion is cut there.
-MAX_NODES = 20_000
-#: Deepest nesting kept in a tree read back from a child.
-MAX_DEPTH = 400
-_OMITTED = ("scene", "options")
-
+from .units import load_contract
 
 # ---- Recording ----
 
 
-def canvas_point(column: int, row: int, width: int, height: int) -> tuple[float, float]:
-    """Canvas ``(x, y)`` of screen pixel ``(column, row)``: the inverse of PutPixel."""
-    return column - width / 2, row_to_canvas_y(row, height)
-
-
 def record_pixel(listings: Listings, scene: Scene, options: RenderOptions, column: int, row: int) -> dict:
-    """Trace pixel ``(column, row)`` (0-based, from the top left) and return its call tree."""
-    if not (0 <= column < options.width and 0 <= row < options.height):
-        raise ValueError(f"pixel ({column}, {row}) is outside the {options.width}x{options.height} canvas")
-    recorder = _Recorder(scene)
-    originals = {name: listings.rebind(name, recorder.wrap(name, listings.namespace[name])) for name in RECORDED}
-    x, y = canvas_point(column, row, options.width, options.height)
-    tree = {
-        "function": "pixel",
-        "args": {"column": column, "row": row, "x": x, "y": y},
-        "result": None,
-        "calls": recorder.root,
-    }
-    try:
-        D = listings.canvas_to_viewport(x, y, scene, options)
-        color = listings.trace_ray(scene.camera_position, D, 1.0, math.inf, options.recursion_depth, scene, options)
-        tree["result"] = plain(color, scene)
-    except Exception as exc:  # a submission's function failed: the tree shows where
-        tree["error"] = exc.__class__.__name__
-    finally:
-        for name, f in originals.items():
-            listings.rebind(name, f)
-    tree["truncated"] = recorder.count > MAX_NODES
-    return tree
-
-
-class _Recorder:
-    def __init__(self, scene: Scene):
-        self.scene = scene
-        self.root: list = []
-        self.stack = [self.root]
-        self.count = 0
-
-    def wrap(self, name: str, f):
-        parameters = contract_parameters(name) if name in CONTRACT else ("x", "y", "scene", "options")
-
-        def recorded(*args, **kwargs):
-            self.count += 1
-            if self.count > MAX_NODES:
-                return f(*args, **kwargs)
-            node = {"function": name, "args": self._args(parameters, args, kwargs), "result": None, "calls": []}
-            self.stack[-1].append(node)
-            self.stack.append(node["calls"])
-            try:
-                result = f(*args, **kwargs)
-            except BaseException as exc:
-                node["error"] = exc.__class__.__name__
-                raise
-            finally:
-                self.stack.pop()
-            node["result"] = plain(result, self.scene)
-            return result
-
-        recorded.__wrapped__ = f
-        return recorded
-
-    def _args(self, parameters, args, kwargs) -> dict:
-        named = dict(zip(parameters, args))
-        named.update(kwargs)
-        return {k: plain(v, self.scene) for k, v in named.items() if k not in _OMITTED}
-
-
-def plain(value, scene: Scene, depth: int = 0):
-    """``value`` as JSON data: numbers, lists, ``{"sphere": index}``; anything else as a short text."""
-    if value is None or type(value) is bool:
-        return value
-    if type(value) in (int, float):
-        return float(value) if value == value else "nan"
-    if isinstance(value, Sphere):
-        index = next((k for k, s in enumerate(scene.spheres) if s is value), -1)
-        return {"sphere": index}
-    if isinstance(value, (tuple, list)) and depth < 3 and len(value) <= 16:
-        return [plain(v, scene, depth + 1) for v in value]
-    return f"<{type(value).__name__}>"[:80]
-
-
-def validate_tree(tree) -> dict:
-    """A tree read back from a child, checked for shape and size; ``AnswerError`` otherwise."""
-    from .tasks import AnswerError
-
-    count = 0
-
-    def check(node, depth):
-        nonlocal count
-        count += 1
-        if count > MAX_NODES + 10 or depth > MAX_DEPTH:
-            raise AnswerError("the call tree is too large")
-        if not isinstance(node, dict) or node.get("function") not in RECORDED + ("pixel",):
-            raise AnswerError("malformed call tree")
-        if not isinstance(node.get("args"), dict) or not isinstance(node.get("calls"), list):
-            raise AnswerError("malformed call tree")
-        for child in node["calls"]:
-            check(child, depth + 1)
-
-    check(tree, 0)
-    return tree
+    """Trace pixel ``(column, row)`` with ``listings`` and return its call tree (:mod:`cgfs.child.record`)."""
+    return _record_pixel(listings, load_contract().contract, scene, options, column, row)
 
 
 # ---- Comparing two trees ----
@@ -509,12 +404,14 @@ def trace(
 
 
 def _trace_in_child(path: str, scene: Scene, options: RenderOptions, column: int, row: int):
+    from pathlib import Path
+
     from .runner import run_tasks
     from .submission import read_source
     from .tasks import Task
 
     task = Task("trace", "trace", scene, options, pixel=(column, row))
-    answer = run_tasks(read_source(path), [task]).answers["trace"]
+    answer = run_tasks(read_source(path), [task], source_name=Path(path).name).answers["trace"]
     if answer.ok:
         return answer.value, None
     return None, answer.error

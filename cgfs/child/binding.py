@@ -1,0 +1,223 @@
+"""A student's file bound in among the reference's functions.
+
+A submission may define any of the contract's functions, each taking exactly
+the contract's parameters.  Its functions call each other by name; a name it
+does not define (or leaves as the starter's ``raise NotImplementedError``) is
+the reference's, where the reference is there to stand in.  Two namespaces
+make that work:
+
+- the reference namespace: the reference's functions, which look each other
+  up there, with the submission's functions put in;
+- the submission's own module namespace, into which every contract name is
+  then set to the function in force.
+
+Both agree on every contract name afterwards.  ``only=`` restricts which of the
+submission's functions take part: that is how one function is graded in
+isolation.  Inside the grading sandbox the reference namespace lacks the
+function being graded altogether (:mod:`cgfs.teaching.units`), so nothing but
+the student's code can answer for it.
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+
+from ..errors import CgfsError
+from .contract import Contract
+
+
+class SubmissionError(CgfsError):
+    """A submission cannot be used: unreadable, does not compile, or breaks the contract."""
+
+
+@dataclass(frozen=True)
+class Listings:
+    """The chapter's functions, some of them a submission's.
+
+    Attributes are the functions of the namespace (``trace_ray``, ``render``,
+    ...); ``defined`` names the contract functions that are the submission's,
+    ``problems`` those it defines but that cannot be used (with the reason),
+    and ``source`` where it came from.
+    """
+
+    namespace: dict = field(repr=False)
+    defined: tuple[str, ...] = ()
+    problems: Mapping[str, str] = field(default_factory=dict)
+    source: str = "the reference"
+    module_globals: dict | None = field(default=None, repr=False)  #: the submission's own namespace
+    contract_names: tuple[str, ...] = ()
+
+    def rebind(self, name: str, function: Callable) -> Callable | None:
+        """Put ``function`` in force for ``name`` everywhere; returns the one it replaces."""
+        previous = self.namespace.get(name)
+        self.namespace[name] = function
+        if self.module_globals is not None and name in self.contract_names:
+            self.module_globals[name] = function
+        return previous
+
+    def __getattr__(self, name: str):
+        try:
+            return self.namespace[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+
+def run_source(source: str, source_name: str) -> dict:
+    """Compile and run submission text as a fresh module; its globals.
+
+    Errors name ``source_name`` (the student's own file name) and the line.
+    """
+    try:
+        code = compile(source, source_name, "exec", dont_inherit=True)
+    except SyntaxError as exc:
+        raise SubmissionError(f"{source_name}: line {exc.lineno}: {exc.msg} (SyntaxError)") from None
+    except (ValueError, RecursionError, MemoryError) as exc:
+        raise SubmissionError(f"{source_name}: cannot be compiled ({exc.__class__.__name__})") from None
+    module_globals = {"__name__": "submission", "__file__": source_name, "__builtins__": __builtins__}
+    try:
+        exec(code, module_globals)
+    except SystemExit as exc:
+        raise SubmissionError(f"{source_name}: exits while it is loaded (SystemExit {exc.code!r})") from None
+    except Exception as exc:
+        line = submission_line(exc.__traceback__, source_name)
+        raise SubmissionError(
+            f"{source_name}{line}: raises {exc.__class__.__name__} while it is loaded: {exc}"
+        ) from None
+    return module_globals
+
+
+def submitted_functions(module_globals: Mapping[str, object], source: str, contract: Contract) -> tuple[dict, dict]:
+    """The usable contract functions a module defines, and the problems of the others.
+
+    A name that holds the starter's stub (a body that only raises
+    ``NotImplementedError``, or only ``pass`` / ``...``) is not implemented.
+    A name that is not a function, or whose parameters do not accept the
+    contract's arguments, is a problem.
+    """
+    stubs = stub_definitions(source, contract.names)
+    found, problems = {}, {}
+    for function in contract.functions:
+        name = function.name
+        if name not in module_globals:
+            continue
+        f = module_globals[name]
+        code = getattr(f, "__code__", None)
+        if code is not None and (name, code.co_firstlineno) in stubs:
+            continue
+        problem = signature_problem(function.name, function.parameters, function.signature, f)
+        if problem:
+            problems[name] = problem
+        else:
+            found[name] = f
+    return found, problems
+
+
+def signature_problem(name: str, parameters: tuple[str, ...], signature: str, f: object) -> str | None:
+    """Why ``f`` cannot stand in for ``name(parameters)``, or ``None``."""
+    if not callable(f):
+        return f"{name} is a {type(f).__name__}, not a function; the contract is {signature}"
+    try:
+        theirs = inspect.signature(f)
+    except (TypeError, ValueError):
+        return f"{name}: its parameters cannot be read; the contract is {signature}"
+    try:
+        theirs.bind(*parameters)
+    except TypeError:
+        shown = ", ".join(theirs.parameters)
+        return f"{name}({shown}) does not take the contract's arguments {signature}"
+    return None
+
+
+def stub_definitions(source: str, names: Iterable[str]) -> set[tuple[str, int]]:
+    """``(name, first line)`` of top-level functions named in ``names`` whose body is a stub."""
+    names = set(names)
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return set()
+    stubs = set()
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and node.name in names and _is_stub(node.body):
+            first_line = node.decorator_list[0].lineno if node.decorator_list else node.lineno
+            stubs.add((node.name, first_line))
+    return stubs
+
+
+def _is_stub(body: list[ast.stmt]) -> bool:
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+        body = body[1:]  # the docstring
+    if not body:
+        return True
+    if len(body) != 1:
+        return False
+    statement = body[0]
+    if isinstance(statement, ast.Pass):
+        return True
+    if isinstance(statement, ast.Expr) and isinstance(statement.value, ast.Constant) and statement.value.value is ...:
+        return True
+    if isinstance(statement, ast.Raise) and statement.exc is not None:
+        exc = statement.exc.func if isinstance(statement.exc, ast.Call) else statement.exc
+        return isinstance(exc, ast.Name) and exc.id == "NotImplementedError"
+    return False
+
+
+def bind_source(
+    source: str,
+    namespace: dict,
+    contract: Contract,
+    *,
+    only: Iterable[str] | None = None,
+    source_name: str,
+) -> Listings:
+    """Run ``source`` and bind its contract functions into the reference ``namespace`` (changed in place)."""
+    module_globals = run_source(source, source_name)
+    found, problems = submitted_functions(module_globals, source, contract)
+    if only is not None:
+        only = set(only)
+        unknown = sorted(only - set(contract.names))
+        if unknown:
+            raise SubmissionError(
+                f"{unknown[0]!r} is not a contract function; choose from {', '.join(contract.names)}"
+            )
+        found = {name: f for name, f in found.items() if name in only}
+    return bind_functions(found, namespace, contract, module_globals, problems=problems, source=source_name)
+
+
+def bind_functions(
+    functions: Mapping[str, Callable],
+    namespace: dict,
+    contract: Contract,
+    module_globals: dict | None = None,
+    *,
+    problems: Mapping[str, str] | None = None,
+    source: str = "the reference",
+) -> Listings:
+    """The listings of ``namespace`` with ``functions`` (contract name -> callable) in place.
+
+    ``module_globals`` is the submission's namespace: every contract name in
+    it is set to the function now in force (or removed where there is none),
+    so a submission calling a function it does not define reaches the
+    reference's, where the reference holds one.
+    """
+    namespace.update(functions)
+    if module_globals is not None:
+        for name in contract.names:
+            if name in namespace:
+                module_globals[name] = namespace[name]
+            else:
+                module_globals.pop(name, None)
+    defined = tuple(n for n in contract.names if n in functions)
+    return Listings(namespace, defined, dict(problems or {}), source, module_globals, contract.names)
+
+
+def submission_line(tb, source_name: str) -> str:
+    """``", line N"`` of the deepest traceback frame in the submission, or ``""``."""
+    line = ""
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename == source_name:
+            line = f", line {tb.tb_lineno}"
+        tb = tb.tb_next
+    return line

@@ -1,0 +1,215 @@
+"""The child's loop: read the request, bind the submission, run the tasks, reply.
+
+Started by the sandbox as ``python -I -S -c BOOT RUNTIME [PATH...]``
+(:data:`cgfs.teaching.runtime.BOOT`): isolated mode, no site packages, and a
+``sys.path`` of the staged runtime folder (this package and the student API)
+and the folders holding numpy.  It reads one JSON request from standard input
+(written by the trusted side), builds the reference namespace from the
+reference's source text it holds (every listing function but the one graded),
+runs the submission in it, and writes one message per task to the reply pipe
+whose descriptor is ``$CGFS_REPLY_FD`` (:mod:`cgfs.child.protocol`).
+
+What the submission prints during a task is captured, up to a bound, and sent
+with that task's message to be shown.  Each task has a time limit of its own:
+an interval timer raising a ``BaseException`` that ``except Exception`` does
+not swallow; the sandbox's limits stand behind it.
+"""
+
+from __future__ import annotations
+import __future__
+
+import builtins
+import io
+import json
+import os
+import signal
+import sys
+import traceback
+
+from .answers import AnswerError, checked, encode, evaluate, new_flat_canvas
+from .binding import SubmissionError, bind_source
+from .contract import Contract
+from .protocol import MAX_TEXT, message
+from .wire import tasks_from_wire
+
+#: Tasks that may run out of time before the rest are skipped.
+MAX_TIMEOUTS = 2
+
+
+class TaskTimeout(BaseException):
+    """Raised in the student's code when a task runs past its time."""
+
+
+def main() -> int:
+    reply = os.fdopen(int(os.environ["CGFS_REPLY_FD"]), "w", encoding="utf-8", closefd=True)
+    request = json.loads(sys.stdin.buffer.read().decode("utf-8"))
+    sys.stdin.close()
+    sys.stdin = _NoInput()
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), 3000))
+    signal.signal(signal.SIGALRM, _on_alarm)
+
+    def write(kind: str, **fields) -> None:
+        reply.write(message(kind, **fields))
+        reply.flush()
+
+    contract = Contract.from_wire(request["contract"])
+    tasks = tasks_from_wire(request["tasks"])
+    target = request["target"]
+    seconds = request["task_seconds"]
+    source_name = request["source_name"]
+    namespace = reference_namespace(request["reference"])
+    namespace["new_canvas"] = new_flat_canvas  # the child draws without numpy
+    capture = _Capture(request.get("output_bytes", MAX_TEXT))
+
+    try:
+        with capture:
+            listings = bind_source(
+                request["source"],
+                namespace,
+                contract,
+                only=None if target is None else [target],
+                source_name=source_name,
+            )
+    except BaseException as exc:  # SubmissionError, or SystemExit and friends while loading
+        text = str(exc) if isinstance(exc, SubmissionError) else exception_text(exc, source_name)
+        write("load-failed", message=text, output=capture.text())
+        return 0
+    write("loaded", defined=list(listings.defined), problems=dict(listings.problems), output=capture.text())
+    del request
+
+    timeouts = 0
+    for task in tasks:
+        if timeouts >= MAX_TIMEOUTS:
+            skipped = f"not run: {MAX_TIMEOUTS} earlier checks ran out of time"
+            write("failed", id=task.id, reason="skipped", message=skipped, output="")
+            continue
+        if task.target is not None and task.target not in listings.defined:
+            write("failed", id=task.id, reason="not-implemented", output="",
+                  message=f"not implemented: {task.target} is not defined (or still raises NotImplementedError)")
+            continue
+        kind, fields = _run(listings, contract, task, seconds, capture, source_name)
+        timeouts += fields.get("reason") == "timeout"
+        write(kind, id=task.id, output=capture.text(), **fields)
+    return 0
+
+
+def reference_namespace(reference: dict) -> dict:
+    """The reference's functions that this child may hold, run from their source text.
+
+    ``reference["modules"]`` lists, per listing module, its preamble (imports
+    and constants) and its functions' source, each padded to its own line
+    numbers so that a traceback names the listing's lines.
+    """
+    namespace = {"__builtins__": builtins}
+    flags = __future__.annotations.compiler_flag
+    for module in reference["modules"]:
+        namespace["__name__"] = module["name"]
+        namespace["__package__"] = module["package"]
+        filename = f"<{module['name']}>"
+        exec(compile(module["preamble"], filename, "exec", flags=flags, dont_inherit=True), namespace)
+        for _, text in module["functions"]:
+            exec(compile(text, filename, "exec", flags=flags, dont_inherit=True), namespace)
+    return namespace
+
+
+def _run(listings, contract: Contract, task, seconds: float, capture, source_name: str) -> tuple[str, dict]:
+    strict = None
+    if task.kind == "render" and task.target is not None:
+        kind = contract.function(task.target).result
+        strict = listings.rebind(task.target, checked(listings.namespace[task.target], kind, task.scene))
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        with capture:
+            value = encode(task, evaluate(listings, task, contract), contract)
+        return "answer", {"value": value}
+    except TaskTimeout:
+        return "failed", {"reason": "timeout", "message": f"did not finish within {seconds:g} s"}
+    except AnswerError as exc:
+        return "failed", {"reason": "bad-result", "message": str(exc)}
+    except NotImplementedError:
+        return "failed", {"reason": "not-implemented", "message": "raises NotImplementedError"}
+    except RecursionError:
+        return "failed", {"reason": "exception", "message": "RecursionError: the recursion never ended"}
+    except BaseException as exc:
+        return "failed", {"reason": "exception", "message": exception_text(exc, source_name)}
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        if strict is not None:
+            listings.rebind(task.target, strict)
+
+
+def _on_alarm(signum, frame):
+    raise TaskTimeout
+
+
+def exception_text(exc: BaseException, source_name: str) -> str:
+    """``ZeroDivisionError at line 12 (in trace_ray): float division by zero``, naming the student's line."""
+    if isinstance(exc, SystemExit):
+        return f"called sys.exit({exc.code!r})"
+    line = ""
+    for frame, lineno in traceback.walk_tb(exc.__traceback__):
+        if frame.f_code.co_filename == source_name:
+            line = f" at line {lineno} (in {frame.f_code.co_name})"
+    try:
+        text = str(exc)
+    except BaseException:  # a __str__ that raises
+        text = ""
+    return f"{exc.__class__.__name__}{line}" + (f": {text[:300]}" if text else "")
+
+
+class _Capture:
+    """``sys.stdout`` and ``sys.stderr`` into one bounded buffer while a task runs."""
+
+    def __init__(self, limit: int):
+        self.limit = limit
+        self.sink = _Sink(limit)
+
+    def __enter__(self):
+        self.saved = sys.stdout, sys.stderr
+        sys.stdout = sys.stderr = self.sink
+        return self
+
+    def __exit__(self, *exc):
+        sys.stdout, sys.stderr = self.saved
+        return False
+
+    def text(self) -> str:
+        """What was captured since the last call (and how much was dropped)."""
+        text = self.sink.text()
+        self.sink = _Sink(self.limit)
+        return text
+
+
+class _Sink(io.TextIOBase):
+    def __init__(self, limit: int):
+        self.limit = limit
+        self.parts: list[str] = []
+        self.kept = 0
+        self.dropped = 0
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text) -> int:
+        text = str(text)
+        room = max(0, self.limit - self.kept)
+        self.parts.append(text[:room])
+        self.kept += min(room, len(text))
+        self.dropped += max(0, len(text) - room)
+        return len(text)
+
+    def text(self) -> str:
+        text = "".join(self.parts)
+        return text + (f"\n[{self.dropped} more characters of output not kept]" if self.dropped else "")
+
+
+class _NoInput(io.TextIOBase):
+    """Standard input while grading: ``input()`` says plainly that there is none."""
+
+    def readable(self) -> bool:
+        return True
+
+    def readline(self, size=-1) -> str:
+        raise EOFError("input() cannot be used while grading: the checks give a submission no keyboard input")
+
+    read = readline

@@ -1,0 +1,101 @@
+"""The step-through's recording: every recorded listing call behind one pixel, as a tree.
+
+:func:`record_pixel` wraps the recorded functions of a
+:class:`~cgfs.child.binding.Listings` with a recorder and traces the pixel's
+primary ray as the listings' ``render`` does, so the colour it ends with is
+the one ``cgfs render`` writes there.  Each node holds the function, its
+arguments by the contract's names (``scene`` and ``options`` left out: they
+never change), its result and the calls it made.  Nodes are plain JSON
+values, so a child process can record a submission's tree and the trusted
+side can read it back (:func:`cgfs.teaching.trace.validate_tree`).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..pixels import canvas_point
+from ..scene import Sphere
+from .contract import CONTEXT, Contract
+
+#: Most nodes kept in one tree; a runaway recursion is cut there.
+MAX_NODES = 20_000
+
+
+def record_pixel(listings, contract: Contract, scene, options, column: int, row: int) -> dict:
+    """Trace pixel ``(column, row)`` (0-based, from the top left) and return its call tree."""
+    if not (0 <= column < options.width and 0 <= row < options.height):
+        raise ValueError(f"pixel ({column}, {row}) is outside the {options.width}x{options.height} canvas")
+    recorder = _Recorder(scene)
+    originals = {
+        name: listings.rebind(name, recorder.wrap(name, contract.parameters(name), listings.namespace[name]))
+        for name in contract.recorded
+        if name in listings.namespace
+    }
+    x, y = canvas_point(column, row, options.width, options.height)
+    tree = {
+        "function": "pixel",
+        "args": {"column": column, "row": row, "x": x, "y": y},
+        "result": None,
+        "calls": recorder.root,
+    }
+    try:
+        D = listings.canvas_to_viewport(x, y, scene, options)
+        color = listings.trace_ray(scene.camera_position, D, 1.0, math.inf, options.recursion_depth, scene, options)
+        tree["result"] = plain(color, scene)
+    except Exception as exc:  # a submission's function failed: the tree shows where
+        tree["error"] = exc.__class__.__name__
+    finally:
+        for name, f in originals.items():
+            listings.rebind(name, f)
+    tree["truncated"] = recorder.count > MAX_NODES
+    return tree
+
+
+class _Recorder:
+    def __init__(self, scene):
+        self.scene = scene
+        self.root: list = []
+        self.stack = [self.root]
+        self.count = 0
+
+    def wrap(self, name: str, parameters: tuple[str, ...], f):
+        def recorded(*args, **kwargs):
+            self.count += 1
+            if self.count > MAX_NODES:
+                return f(*args, **kwargs)
+            node = {"function": name, "args": self._args(parameters, args, kwargs), "result": None, "calls": []}
+            self.stack[-1].append(node)
+            self.stack.append(node["calls"])
+            try:
+                result = f(*args, **kwargs)
+            except BaseException as exc:
+                node["error"] = exc.__class__.__name__
+                raise
+            finally:
+                self.stack.pop()
+            node["result"] = plain(result, self.scene)
+            return result
+
+        recorded.__wrapped__ = f
+        return recorded
+
+    def _args(self, parameters, args, kwargs) -> dict:
+        named = dict(zip(parameters, args))
+        named.update(kwargs)
+        return {k: plain(v, self.scene) for k, v in named.items() if k not in CONTEXT}
+
+
+def plain(value, scene, depth: int = 0):
+    """``value`` as JSON data: numbers, lists, ``{"sphere": index}``; anything else as a short text."""
+    if value is None or type(value) is bool:
+        return value
+    if isinstance(value, (int, float)):
+        value = float(value)
+        return value if value == value else "nan"
+    if isinstance(value, Sphere):
+        index = next((k for k, s in enumerate(scene.spheres) if s is value), -1)
+        return {"sphere": index}
+    if isinstance(value, (tuple, list)) and depth < 3 and len(value) <= 16:
+        return [plain(v, scene, depth + 1) for v in value]
+    return f"<{type(value).__name__}>"[:80]
