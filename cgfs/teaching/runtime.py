@@ -14,6 +14,7 @@ on the child's file system (:mod:`cgfs.teaching.sandbox`).
 from __future__ import annotations
 
 import atexit
+import compileall
 import os
 import shutil
 import sys
@@ -81,6 +82,9 @@ def _make() -> Runtime:
         shutil.copyfile(package / f"{name}.py", target / f"{name}.py")
     for path in sorted((package / CHILD_PACKAGE).glob("*.py")):
         shutil.copyfile(path, target / CHILD_PACKAGE / path.name)
+    # Compiled now, once: the child writes no bytecode, and compiling these on every start costs more
+    # than the rest of its start-up.
+    compileall.compile_dir(str(python), quiet=1, workers=1)
     site.mkdir()
     mounts = []
     for folder in _numpy_folders():

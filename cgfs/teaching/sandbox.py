@@ -65,8 +65,8 @@ _DRAIN_GRACE_S = 0.2  # how long pipes still held open are read once the child h
 _REAP_WAIT_S = 2.0  # how long the processes of a killed uid are given to be reaped
 # Folders walked for world-writable folders (the rlimits levels sweep those after each job), and
 # the bounds of that walk: it runs once per process.
-_SWEEP_ROOTS = ("/",)
-_SWEEP_SKIP = ("/proc", "/sys", "/usr", "/boot", "/snap", "/nix")
+_SWEEP_ROOTS = ("/tmp", "/var", "/run", "/dev/shm", "/srv", "/home", "/opt", "/mnt", "/media", "/")  # likeliest first
+_SWEEP_SKIP = ("/proc", "/sys", "/dev", "/usr", "/boot", "/snap", "/nix")
 _SWEEP_MAX_ENTRIES = 400_000
 _SWEEP_SECONDS = 5.0
 
@@ -243,40 +243,49 @@ class View:
 
 
 def interpreter_paths() -> list[str]:
-    """What running this interpreter needs: its file, the libraries it links outside the system's, its stdlib."""
+    """What running this interpreter needs besides shared libraries: its file and its standard library."""
     import sysconfig
 
     paths = [_interpreter()]
-    paths += [p for p in _linked_libraries(_interpreter()) if not p.startswith(_SYSTEM_LIBRARIES)]
-    stdlib = os.path.dirname(os.__file__)
-    paths.append(os.path.realpath(stdlib))
-    dynload = os.path.realpath(os.path.join(stdlib, "lib-dynload"))
+    stdlib = os.path.realpath(os.path.dirname(os.__file__))
+    paths.append(stdlib)
+    dynload = os.path.join(stdlib, "lib-dynload")
     if not os.path.isdir(dynload):
-        dynload = sysconfig.get_config_var("DESTSHARED") or ""
-    if dynload and not dynload.startswith(paths[-1] + "/"):
-        paths.append(dynload)
+        dynload = os.path.realpath(sysconfig.get_config_var("DESTSHARED") or "")
+        if dynload and not dynload.startswith(stdlib + "/"):
+            paths.append(dynload)
     return [p for p in dict.fromkeys(paths) if os.path.exists(p)]
 
 
-_SYSTEM_LIBRARIES = ("/usr/lib/", "/usr/lib64/", "/lib/", "/lib64/")
-_linked: dict[str, list[str]] = {}
+_linked: list[list[tuple[str, str]]] = []
 
 
-def _linked_libraries(program: str) -> list[str]:
-    """The shared libraries ``program`` loads (``ldd``), as real paths; cached."""
-    if program not in _linked:
-        found = []
-        try:
-            out = subprocess.run(["ldd", program], capture_output=True, text=True, timeout=30).stdout
-        except (OSError, subprocess.TimeoutExpired):
-            out = ""
-        for line in out.splitlines():
-            parts = line.split()
-            path = parts[2] if len(parts) >= 3 and parts[1] == "=>" else parts[0] if parts else ""
-            if path.startswith("/") and os.path.exists(path):
-                found.append(os.path.realpath(path))
-        _linked[program] = found
-    return _linked[program]
+def shared_libraries() -> list[tuple[str, str]]:
+    """The shared libraries the interpreter needs: ``(host path, path inside)`` pairs, found once with ``ldd``.
+
+    The system's shared-library folder (the one that holds the C library) is
+    mounted whole, so that the standard library's extension modules find what
+    they link; a library the interpreter links from elsewhere (pyenv's
+    ``libpython``) is mounted alone.  Inside paths have their folder resolved
+    (``/lib`` is a link to ``/usr/lib`` on merged systems).
+    """
+    with _probe_lock:
+        if not _linked:
+            try:
+                out = subprocess.run(["ldd", _interpreter()], capture_output=True, text=True, timeout=30).stdout
+            except (OSError, subprocess.TimeoutExpired):
+                out = ""
+            found: dict[str, str] = {}
+            for line in out.splitlines():
+                parts = line.split()
+                path = parts[2] if len(parts) >= 3 and parts[1] == "=>" else parts[0] if parts else ""
+                if path.startswith("/") and os.path.exists(path):
+                    found[path] = os.path.join(os.path.realpath(os.path.dirname(path)), os.path.basename(path))
+            system = {os.path.dirname(i) for p, i in found.items() if os.path.basename(p).startswith("libc.so")}
+            mounts = [(folder, folder) for folder in sorted(system)]
+            mounts += [(path, inside) for path, inside in found.items() if os.path.dirname(inside) not in system]
+            _linked.append(mounts)
+        return _linked[0]
 
 
 def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
@@ -285,14 +294,13 @@ def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
     args = ["--dev", "/dev", "--proc", "/proc"]
     args += ["--perms", "1777", "--size", size, "--tmpfs", "/tmp", "--perms", "1777", "--size", size, "--tmpfs",
              "/dev/shm"]
-    system = [(f, f) for f in ("/usr/lib", "/usr/lib64") if os.path.isdir(f)]
+    system = []
     for top in ("/lib", "/lib64", "/lib32", "/libx32"):
         if os.path.islink(top):
             args += ["--symlink", os.readlink(top), top]
-        elif os.path.isdir(top):
-            system.append((top, top))
     if os.path.exists("/etc/ld.so.cache"):
         system.append(("/etc/ld.so.cache", "/etc/ld.so.cache"))
+    system += shared_libraries()
     mounts = system + [(p, p) for p in interpreter_paths()] + list(view.mounts)
     mounts.sort(key=lambda m: len(m[1]))
     made: set[str] = {"/", "/tmp", "/dev", "/proc"}
@@ -304,12 +312,17 @@ def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
                 made.add(str(parent))
     for host, inside in mounts:
         args += ["--ro-bind", host, inside]
-    stdlib = os.path.realpath(os.path.dirname(os.__file__))
-    for installed in ("site-packages", "dist-packages"):  # what is installed into the interpreter itself
-        if os.path.isdir(os.path.join(stdlib, installed)):
-            args += ["--tmpfs", os.path.join(stdlib, installed), "--remount-ro", os.path.join(stdlib, installed)]
+    for installed in _installed_packages():  # packages installed into an interpreter, cgfs among them maybe
+        args += ["--tmpfs", installed, "--remount-ro", installed]
     args += ["--remount-ro", "/dev", "--remount-ro", "/"]  # nothing writable but the small tmpfs below and above
     return args + ["--perms", "0777", "--size", size, "--tmpfs", workdir]  # private to this sandbox
+
+
+def _installed_packages() -> list[str]:
+    """The interpreter's own ``site-packages`` (inside its mounted stdlib): hidden under a tmpfs."""
+    stdlib = os.path.realpath(os.path.dirname(os.__file__))
+    folders = [os.path.join(stdlib, "site-packages"), os.path.join(stdlib, "dist-packages")]
+    return [f for f in folders if os.path.isdir(f) and not os.path.islink(f)]
 
 
 def _under_bound(folder: str, mounts) -> bool:
@@ -724,27 +737,32 @@ def world_writable_folders() -> tuple[str, ...]:
     """The folders any uid may write in, found once per process by a bounded walk.
 
     Every mounted file system but the kernel's (proc, sysfs, cgroup, ...) is
-    walked, skipping the read-only system trees (``/usr``, ``/boot``), up to
-    :data:`_SWEEP_MAX_ENTRIES` entries or :data:`_SWEEP_SECONDS`; ``/tmp``,
-    ``/var/tmp`` and ``/dev/shm`` are always included.
+    walked, the likeliest places first, skipping the read-only system trees
+    (``/usr``, ``/boot``), up to :data:`_SWEEP_MAX_ENTRIES` entries or
+    :data:`_SWEEP_SECONDS`; ``/tmp``, ``/var/tmp`` and ``/dev/shm`` are always
+    included.
     """
     with _probe_lock:
         if not _writable:
             found = {f for f in ("/tmp", "/var/tmp", "/dev/shm") if os.path.isdir(f)}
             end = time.monotonic() + _SWEEP_SECONDS
             budget = _SWEEP_MAX_ENTRIES
-            for top in _SWEEP_ROOTS + _mounted_folders():
+            walked: list[str] = []
+            for top in _mounted_folders() + _SWEEP_ROOTS:
+                if top in walked or (top in _SWEEP_SKIP and top != "/dev/shm"):
+                    continue
                 for folder, dirs, files in os.walk(top):
                     budget -= len(dirs) + len(files)
                     if budget <= 0 or time.monotonic() > end:
                         break
-                    dirs[:] = [d for d in dirs if os.path.join(folder, d) not in _SWEEP_SKIP]
+                    dirs[:] = [d for d in dirs if os.path.join(folder, d) not in (*_SWEEP_SKIP, *walked)]
                     try:
                         mode = os.lstat(folder).st_mode
                     except OSError:
                         continue
                     if stat.S_ISDIR(mode) and mode & stat.S_IWOTH:
                         found.add(folder)
+                walked.append(top)
             _writable.append(tuple(sorted(found)))
         return _writable[0]
 
