@@ -625,3 +625,28 @@ def test_bad_arguments_are_refused():
         sandbox.run([sys.executable, "-c", "pass"], b"", slot=1000, sandbox="rlimits")
     with pytest.raises(ValueError, match="unknown sandbox level"):
         sandbox.run([sys.executable, "-c", "pass"], b"", sandbox="chroot")
+
+
+def test_nothing_a_job_leaves_in_world_writable_folders_survives_it(child):
+    skip_unless_protected(child, "writes outside the working directory when the grader is root")
+    folders = list(sandbox.world_writable_folders())
+    assert {"/tmp", "/var/tmp", "/dev/shm"} <= set(folders)
+    result = child.run(
+        f"""
+        made = []
+        for folder in {folders!r}:
+            path = os.path.join(folder, "{child.token}")
+            try:
+                os.makedirs(path)
+                with open(os.path.join(path, "left-behind"), "w") as f:
+                    f.write("for the next job of this slot")
+                made.append(path)
+            except OSError:
+                pass
+        reply(made)
+        """
+    )
+    made = json.loads(result.reply)
+    assert made, "the job could write nowhere, not even in its own private folders"
+    for path in made:
+        assert not os.path.exists(path), path  # swept (rlimits+uid) or private to the sandbox (bubblewrap)
