@@ -67,7 +67,7 @@ def main() -> None:
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         print(
             f"{len(rows)} whole-chapter submissions, --jobs {args.jobs}: {seconds:.1f} s, "
-            f"{60 * len(rows) / seconds:.0f} submissions a minute (target >= 40), load {os.getloadavg()[0]:.1f}"
+            f"{60 * len(rows) / seconds:.0f} submissions a minute (target >= 100), load {os.getloadavg()[0]:.1f}"
         )
         print(
             f"wall time per submission and job: {args.jobs * seconds / len(rows):.2f} s; CPU the kernel "

@@ -5,8 +5,9 @@
 Each run starts a child that imports numpy and answers on the reply pipe,
 first as a bare ``subprocess.run`` (no sandbox: the baseline), then through
 each sandbox level.  The overhead is the level's median minus the baseline's.
-For scale: the grading target is 40 whole submissions a minute with 2 jobs,
-that is 3 s of wall clock per submission per job.
+For scale: the grading target is 100 whole submissions a minute with 2 jobs,
+that is 1.2 s of wall clock per submission per job, in which a whole-chapter
+submission starts six children.
 """
 
 from __future__ import annotations
@@ -18,17 +19,25 @@ import subprocess
 import sys
 import time
 
-from cgfs.teaching import sandbox
+from cgfs.teaching import runtime, sandbox
 
-CHILD = "import os, numpy; os.write(int(os.environ['CGFS_REPLY_FD']), str(numpy.arange(4).sum()).encode())"
-BUDGET_S = 60 / 40 * 2  # per submission per job
+# The child as graders start it: isolated, no site packages, numpy from the staged runtime's folder.
+CHILD = (
+    "import sys; sys.path[:0] = sys.argv[1:]; import os, numpy; "
+    "os.write(int(os.environ['CGFS_REPLY_FD']), str(numpy.arange(4).sum()).encode())"
+)
+BUDGET_S = 60 / 100 * 2  # per submission per job, at the target of 100 submissions a minute with 2 jobs
+
+
+def command(python: str) -> list[str]:
+    return [os.path.realpath(python), "-I", "-S", "-c", CHILD, str(runtime.stage().site)]
 
 
 def bare(python: str) -> float:
     read, write = os.pipe()
     env = {"PATH": "/usr/bin:/bin", "CGFS_REPLY_FD": str(write), "OPENBLAS_NUM_THREADS": "1"}
     start = time.perf_counter()
-    subprocess.run([python, "-I", "-c", CHILD], env=env, pass_fds=(write,), check=True, capture_output=True)
+    subprocess.run(command(python), env=env, pass_fds=(write,), check=True, capture_output=True)
     seconds = time.perf_counter() - start
     os.close(write)
     assert os.read(read, 100) == b"6"
@@ -37,7 +46,7 @@ def bare(python: str) -> float:
 
 
 def sandboxed(level: str, python: str) -> float:
-    result = sandbox.run([python, "-I", "-c", CHILD], b"", slot=0, sandbox=level)
+    result = sandbox.run(command(python), b"", slot=0, sandbox=level, view=sandbox.View(runtime.stage().mounts))
     if result.status != "ok" or result.reply != b"6":
         raise SystemExit(f"bench_sandbox: {level} failed: {result.status} {result.stderr.strip()[-200:]}")
     return result.seconds
@@ -48,7 +57,8 @@ def interpreter_for(level: str) -> str | None:
     for python in (sys.executable, "/usr/bin/python3"):
         if os.path.exists(python) and sandbox.check(python=python, level=level) is None:
             try:
-                subprocess.run([python, "-c", "import numpy"], check=True, capture_output=True)
+                subprocess.run(command(python), check=True, capture_output=True,
+                               env={"CGFS_REPLY_FD": "1"})
             except subprocess.CalledProcessError:
                 continue
             return python

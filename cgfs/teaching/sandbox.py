@@ -152,6 +152,12 @@ if libc.prctl(38, 1, 0, 0, 0) != 0:  # PR_SET_NO_NEW_PRIVS: setuid programs give
     fail("no_new_privs", os.strerror(ctypes.get_errno()))
 if c["parent"] and (libc.prctl(1, 9, 0, 0, 0) != 0 or os.getppid() != c["parent"]):  # PR_SET_PDEATHSIG
     fail("parent", "gone")
+if c["inline"]:  # PROGRAM is this interpreter with -I -S -c CODE: run CODE here, one start fewer
+    os.environ.clear(); os.environ.update(c["env"])
+    code, sys.argv = sys.argv[6], ["-c", *sys.argv[7:]]
+    del c, fail, libc
+    exec(compile(code, "<string>", "exec"), {"__name__": "__main__", "__builtins__": __builtins__})
+    sys.exit(0)
 try:
     os.execve(sys.argv[2], sys.argv[2:], c["env"])
 except OSError as e:
@@ -448,6 +454,8 @@ def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limi
         "parent": 0 if bubblewrap else os.getpid(),  # bubblewrap's --die-with-parent does it there
         # without a mount namespace the job's temporary files go to its workdir
         "env": _environment(workdir, reply_fd, "/tmp" if bubblewrap else workdir),
+        # the helper is an isolated interpreter without site packages already: such a child runs in it
+        "inline": os.path.realpath(argv[0]) == _interpreter() and argv[1:4] == ["-I", "-S", "-c"] and len(argv) > 4,
     }
     helper = _helper_argv(config, [shutil.which(argv[0]) or argv[0], *argv[1:]])
     if not bubblewrap:
@@ -481,7 +489,7 @@ def _netns_works() -> bool:
     """Whether this (root) process's children can have a network namespace of their own."""
     with _probe_lock:
         if not _netns:
-            config = {"rlimits": [], "uid": None, "cwd": "/", "netns": True, "parent": 0, "env": {}}
+            config = {"rlimits": [], "uid": None, "cwd": "/", "netns": True, "parent": 0, "env": {}, "inline": False}
             done = subprocess.run(_helper_argv(config, ["/bin/true"]), capture_output=True, timeout=30)
             _netns.append(done.returncode == 0)
         return _netns[0]
