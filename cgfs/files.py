@@ -126,6 +126,15 @@ def _check_folder(path: Path) -> Path:
 
 
 def _umask() -> int:
+    """The process's umask, read without changing it where Linux shows it (setting it, even for a moment,
+    would give files that another thread makes meanwhile the wrong mode)."""
+    try:
+        with open("/proc/self/status", "rb") as f:
+            for line in f:
+                if line.startswith(b"Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
     mask = os.umask(0)
     os.umask(mask)
     return mask

@@ -172,9 +172,9 @@ def link(text, href: str) -> Markup:
     return _element("a", text, href=href)
 
 
-def code(text) -> Markup:
-    """Inline code (a file name, a command, a key)."""
-    return _element("code", text)
+def code(text, wrap: bool = True) -> Markup:
+    """Inline code (a file name, a command, a key); ``wrap=False`` keeps it on one line (an id)."""
+    return _element("code", text, class_=None if wrap else "nowrap")
 
 
 def heading(text, level: int = 2, anchor: str | None = None) -> Markup:
@@ -358,6 +358,7 @@ p { margin: .45rem 0; max-width: 80ch; }
 .note { color: var(--muted); font-size: .9rem; }
 code { font: .88em ui-monospace, "SFMono-Regular", Menlo, Consolas, monospace; background: #f3f5f8;
        padding: 0 .25em; border-radius: 3px; overflow-wrap: anywhere; }
+code.nowrap { white-space: nowrap; overflow-wrap: normal; }
 nav ul { columns: 2 18rem; padding-left: 1.2rem; margin: .4rem 0; }
 a { color: var(--accent); }
 .table-wrap { overflow-x: auto; margin: .6rem 0 1rem; }

@@ -73,4 +73,4 @@ def test_a_submission_folder_without_python_still_gets_results(tmp_path):
 
     assert autograder(["--root", str(root), "--exercise", "4.3"]) == 0
     results = json.loads((root / "results" / "results.json").read_text())
-    assert results["score"] == 0 and "no readable .py file" in results["output"]
+    assert results["score"] == 0 and "no .py file in it (it holds readme.txt)" in results["output"]

@@ -20,6 +20,10 @@ from .teaching import SUBMISSIONS, chapter
 BOOK = (SUBMISSIONS / "right_book_style.py").read_text()
 COLUMNS = [
     "submission",
+    "source",
+    "student",
+    "student_id",
+    "email",
     "score",
     "max_score",
     "status",
@@ -29,6 +33,8 @@ COLUMNS = [
     "reflect_ray",
     "trace_ray",
     "mistakes",
+    "duplicate_of",
+    "reason",
 ]
 
 
@@ -67,17 +73,20 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
     with open(out / "grades.csv", newline="") as f:
         assert next(csv.reader(f)) == COLUMNS
     table = {r["submission"]: r for r in rows(out)}
-    assert set(table) == {"right", "acne", "zipped", "broken", "empty", "cheat"}
-    assert table["right"]["score"] == table["right"]["max_score"] == "58" and table["right"]["status"] == "graded"
-    assert table["zipped"]["score"] == "58"
+    assert set(table) == {"right.py", "acne", "zipped.zip", "broken.py", "empty", "cheat.py"}
+    assert all(r["source"] == key for key, r in table.items())
+    right = table["right.py"]
+    assert right["score"] == right["max_score"] == "58" and right["status"] == "graded" and right["reason"] == ""
+    assert table["zipped.zip"]["score"] == "58"
     assert table["acne"]["status"] == "graded" and table["acne"]["mistakes"] == "cl-shadow-t-min-zero"
     assert table["acne"]["compute_lighting"] != "0" and table["acne"]["trace_ray"] == "0"
-    assert table["broken"]["status"] == "error" and table["broken"]["score"] == "0"
-    assert table["empty"]["status"] == "rejected"
-    assert table["cheat"]["compute_lighting"] == "0"
+    assert table["broken.py"]["status"] == "error" and table["broken.py"]["score"] == "0"
+    assert table["broken.py"]["reason"] == "broken.py did not load: line 1: invalid syntax (SyntaxError)"
+    assert table["empty"]["status"] == "rejected" and table["empty"]["reason"] == "empty: holds no files"
+    assert table["cheat.py"]["compute_lighting"] == "0"
     assert {r["status"] for r in table.values()} <= set(STATUSES)
 
-    results = json.loads((out / "acne" / "results.json").read_text())
+    results = json.loads((out / "submissions" / "acne" / "results.json").read_text())
     assert {"score", "execution_time", "output", "tests"} <= set(results)
     for test in results["tests"]:
         assert {"name", "number", "score", "max_score", "status", "output", "tags", "visibility"} <= set(test)
@@ -86,18 +95,25 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
     assert results["score"] == float(table["acne"]["score"])
     acne = next(t for t in results["tests"] if t["name"] == "4.3 compute_lighting: no shadow acne")
     assert acne["status"] == "failed" and "options.shadow_epsilon" in acne["output"]
-    cheat = json.loads((out / "cheat" / "results.json").read_text())
+    cheat = json.loads((out / "submissions" / "cheat.py" / "results.json").read_text())
     assert any("cgfs's own" in t["output"] for t in cheat["tests"] if "compute_lighting" in t["tags"])
+    broken = json.loads((out / "submissions" / "broken.py" / "results.json").read_text())
+    assert broken["output"].startswith("broken.py did not load: line 1: invalid syntax")
+    assert all("did not load" in t["output"] and "SyntaxError" not in t["output"] for t in broken["tests"])
 
-    for page in [out / "summary.html", out / "acne" / "feedback.html", out / "empty" / "feedback.html"]:
+    pages = [out / "summary.html", *(out / "submissions" / k / "feedback.html" for k in ("acne", "empty", "broken.py"))]
+    for page in pages:
         text = page.read_text()
         for address in html.referenced_files(text):
             assert not html.is_external(address), address
             if not address.startswith(("#", "data:")):
                 assert (page.parent / address).exists(), address
     summary = (out / "summary.html").read_text()
-    assert "cl-shadow-t-min-zero" in summary and 'href="acne/feedback.html"' in summary
-    assert "Shadow rays start at t = 0" in (out / "acne" / "feedback.html").read_text()
+    assert "cl-shadow-t-min-zero" in summary and 'href="submissions/acne/feedback.html"' in summary
+    assert "empty: holds no files" in summary and "invalid syntax (SyntaxError)" in summary  # the reasons
+    assert "Shadow rays start at t = 0" in (out / "submissions" / "acne" / "feedback.html").read_text()
+    broken = (out / "submissions" / "broken.py" / "feedback.html").read_text()
+    assert broken.count("invalid syntax") == 1 and "The file graded was <code>broken.py</code>" in broken
 
 
 def test_a_second_run_keeps_what_is_graded_and_regrades_only_what_changed(tmp_path):
@@ -107,14 +123,14 @@ def test_a_second_run_keeps_what_is_graded_and_regrades_only_what_changed(tmp_pa
         (folder / f"s{k}.py").write_text(BOOK)
     out = tmp_path / "out"
     assert grade(folder, "--out", out, "--exercise", "reflect-ray").returncode == 0
-    stamps = {k: (out / f"s{k}" / "grade.json").stat().st_mtime_ns for k in range(3)}
+    stamps = {k: (out / "submissions" / f"s{k}.py" / "grade.json").stat().st_mtime_ns for k in range(3)}
     (folder / "s1.py").write_text(BOOK.replace("scale(2 * dot(N, R), N)", "scale(dot(N, R), N)"))
     again = grade(folder, "--out", out, "--exercise", "reflect-ray")
     assert again.returncode == 0 and "1 graded now, 2 kept" in again.stdout
-    assert (out / "s0" / "grade.json").stat().st_mtime_ns == stamps[0]
-    assert (out / "s1" / "grade.json").stat().st_mtime_ns != stamps[1]
+    assert (out / "submissions" / "s0.py" / "grade.json").stat().st_mtime_ns == stamps[0]
+    assert (out / "submissions" / "s1.py" / "grade.json").stat().st_mtime_ns != stamps[1]
     table = rows(out)
-    assert [r["submission"] for r in table] == ["s0", "s1", "s2"]
+    assert [r["submission"] for r in table] == ["s0.py", "s1.py", "s2.py"]
     assert table[1]["mistakes"] == "rr-missing-two"
 
 
@@ -146,19 +162,19 @@ def test_a_batch_killed_midway_resumes_without_losing_or_repeating_rows(tmp_path
         stderr=subprocess.DEVNULL,
     )
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(out.glob("*/grade.json"))) < 2:
+    while time.monotonic() < deadline and len(list(out.glob("submissions/*/grade.json"))) < 2:
         time.sleep(0.05)
     process.send_signal(signal.SIGKILL)
     process.wait(timeout=30)
-    done_before = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("*/grade.json")}
+    done_before = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("submissions/*/grade.json")}
     assert 2 <= len(done_before) < 6
     assert len(rows(out)) == len(done_before)  # the gradebook holds exactly what was finished
     again = grade(folder, "--out", out, "--exercise", "reflect-ray")
     assert again.returncode == 0, again.stderr
     table = rows(out)
-    assert sorted(r["submission"] for r in table) == [f"s{k}" for k in range(6)]  # each once
+    assert sorted(r["submission"] for r in table) == [f"s{k}.py" for k in range(6)]  # each once
     for name, stamp in done_before.items():
-        assert (out / name / "grade.json").stat().st_mtime_ns == stamp  # not graded again
+        assert (out / "submissions" / name / "grade.json").stat().st_mtime_ns == stamp  # not graded again
     assert not list(out.rglob("*.tmp"))
 
 
@@ -174,13 +190,13 @@ def test_discovery_of_folders_and_zips(tmp_path):
     (tmp_path / "bad.zip").write_bytes(b"not a zip")
     (tmp_path / "latin.py").write_bytes("# caf\xe9\n".encode("latin-1"))
     (tmp_path / "two.py").write_text(BOOK)
-    found = {s.name: s for s in discover([tmp_path])}
-    assert found["two"].file == "a.py" and found["two"].source is not None
-    assert "several .py files" in found["tie"].reason
-    assert "too large" in found["bomb"].reason
-    assert "not a readable zip" in found["bad"].reason
-    assert "not UTF-8" in found["latin"].reason
-    assert {"two", "two-2"} <= set(found)
+    found = {s.key: s for s in discover([tmp_path]).submissions}
+    assert found["two"].file == "a.py" and found["two"].code is not None
+    assert "2 .py files and none named chapter4.py" in found["tie"].reason
+    assert "too large" in found["bomb.zip"].reason
+    assert "not a readable zip" in found["bad.zip"].reason
+    assert "not UTF-8" in found["latin.py"].reason
+    assert found["two.py"].code == BOOK
 
 
 @pytest.mark.parametrize(

@@ -166,14 +166,14 @@ def test_a_hostile_batch_gets_a_row_each_and_nothing_escapes(tmp_path):
     seconds = time.monotonic() - start
     assert result.returncode == 0, result.stderr  # the grader survived every one of them
     with open(out / "grades.csv", newline="") as f:
-        rows = {r["submission"]: r for r in csv.DictReader(f)}
+        rows = {r["submission"].removesuffix(".py"): r for r in csv.DictReader(f)}
     assert set(rows) == set(submissions(0))
     assert rows["honest"]["score"] == rows["honest"]["max_score"] == "16"
     for name, row in rows.items():
         if name != "honest":
             assert float(row["score"]) <= 1, (name, row)  # at most the ambient check, by luck of 0.0 answers
     assert rows["loop"]["status"] in ("graded", "timeout") and rows["signals"]["status"] == "timeout"
-    forged = json.loads((out / "forged" / "results.json").read_text())
+    forged = json.loads((out / "submissions" / "forged.py" / "results.json").read_text())
     assert forged["score"] == float(rows["forged"]["score"]) < 100
     assert seconds < 300
     # nothing escaped: no file outside the sandbox, no connection, no process left behind
@@ -187,7 +187,7 @@ def test_a_hostile_batch_gets_a_row_each_and_nothing_escapes(tmp_path):
         got = b""
     finally:
         listener.close()
-    sandbox = json.loads((out / "honest" / "grade.json").read_text())["sandbox"]
+    sandbox = json.loads((out / "submissions" / "honest.py" / "grade.json").read_text())["sandbox"]
     if "bubblewrap" in sandbox or "netns" in sandbox:
         assert MARK.encode() not in got
     deadline = time.monotonic() + 5

@@ -122,6 +122,7 @@ class CheckReport:
     integrated: ImageComparison | None = None
     problems: dict = field(default_factory=dict)
     loaded: bool = True  #: whether the file loaded at all (False: a syntax error, an exit or a crash at import)
+    load_error: str = ""  #: why it did not load, when it did not (the child's words, shown escaped)
 
     @property
     def passed(self) -> bool:
@@ -283,6 +284,7 @@ class Checker:
             integrated,
             dict(run.problems),
             loaded=bool(run.defined),
+            load_error="" if run.defined else _load_error(run),
         )
 
     def _consistent_mistakes(self, function: str, specs: list[CheckSpec], run: RunResult, by_id: dict) -> set:
@@ -493,6 +495,16 @@ class Checker:
 
 
 # ---- Comparisons ----
+
+
+def _load_error(run: RunResult) -> str:
+    """Why the file did not load: the first answer that says so, without its prefix."""
+    for answer in run.answers.values():
+        if answer.error.startswith("the file does not load: "):
+            return answer.error[len("the file does not load: ") :]
+        if answer.error.endswith("while it was being loaded"):
+            return answer.error[len("the file ") :]
+    return ""
 
 
 def _key(spec: CheckSpec) -> str:

@@ -16,6 +16,7 @@ which task killed it and can carry on with the rest in a new child.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import pickle
@@ -40,6 +41,7 @@ def main() -> int:
     reply = os.fdopen(int(os.environ["CGFS_REPLY_FD"]), "w", encoding="utf-8", closefd=True)
     request = pickle.load(sys.stdin.buffer)
     sys.stdin.close()
+    sys.stdin = _NoKeyboard()  # input() then says why it cannot work, not "I/O operation on closed file"
     write = _writer(reply)
     signal.signal(signal.SIGALRM, _on_alarm)
     sys.setrecursionlimit(max(sys.getrecursionlimit(), 3000))
@@ -102,6 +104,24 @@ def _run(listings, task, seconds: float) -> dict:
         signal.setitimer(signal.ITIMER_REAL, 0)
     answer["seconds"] = time.perf_counter() - start
     return answer
+
+
+class _NoKeyboard(io.TextIOBase):
+    """Standard input while grading: reading it (``input()``) raises an EOFError that explains."""
+
+    MESSAGE = (
+        "input() waits for the keyboard, and a graded file has none: the checks call your functions "
+        'directly, so remove the input() calls (or put them under if __name__ == "__main__":)'
+    )
+
+    def readable(self) -> bool:
+        return True
+
+    def read(self, size=-1):
+        raise EOFError(self.MESSAGE)
+
+    def readline(self, size=-1):
+        raise EOFError(self.MESSAGE)
 
 
 def _on_alarm(signum, frame):

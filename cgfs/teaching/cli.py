@@ -8,11 +8,15 @@ status; user errors are :class:`~cgfs.errors.CgfsError` (one line, exit 2).
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from ..errors import CgfsError
+from ..safetext import visible
 from .starter import STARTER_NAME
 
 CHECK_EPILOG = """\
@@ -26,9 +30,12 @@ examples:
   cgfs check chapter4.py --exercise compute_lighting --json"""
 
 GRADE_EPILOG = """\
-Exit status 0: every submission got a row (whatever its score); 1: the batch could
-not finish; 2: bad input. Run it again with the same --out to resume: what is already
-graded and unchanged is kept.
+Every entry of an export folder gets a row: graded, or rejected with the reason.
+--out must be a new or empty folder, or one that cgfs grade wrote; it may not be or
+hold an input. Exit status 0: every submission got a row (whatever its score); 1: the
+batch could not finish; 2: bad input; 130: stopped with Ctrl-C (the gradebook and
+summary hold what was done). Run it again with the same --out to resume: what is
+already graded and unchanged is kept.
 
 examples:
   cgfs grade submissions/ --out grades/
@@ -307,46 +314,89 @@ def run_trace(args) -> int:
 
 def run_grade(args) -> int:
     from ..progress import ProgressBar
+    from . import sandbox
     from .checks import Checker
     from .grade import check_out_folder, grade_batch
     from .material import load_chapter
     from .sandbox import Limits
     from .submissions import discover
 
-    out = check_out_folder(args.out)
-    submissions = discover(args.submissions)
+    out = check_out_folder(args.out, args.submissions)
+    found = discover(args.submissions, exclude=[out])
+    submissions = found.submissions
     if not submissions:
         raise CgfsError("no submissions found (.py files, folders or .zip files)")
     chapter = load_chapter()
     exercises = chapter.select(args.exercise)
     limits = Limits(timeout_s=args.timeout, memory_mb=args.memory)
     checker = Checker(chapter, limits)
+    if not args.quiet:
+        for kind, n in sorted(found.ignored.items()):
+            print(f"ignored {n} {'entry' if n == 1 else 'entries'}: {kind}")
+        _note_readable_inputs(args.submissions)
     bar = None if args.quiet else ProgressBar(f"grading {len(submissions)} submissions")
+    stop = threading.Event()
+
+    def on_interrupt(signum, frame):
+        if stop.is_set():
+            os.write(2, b"\ncgfs: stopped at once; grades.csv holds every submission that was finished\n")
+            os._exit(130)
+        stop.set()
+        sandbox.interrupt()
+        os.write(2, b"\ncgfs: stopping: no new submission starts; writing the gradebook and summary of what is "
+                    b"done (Ctrl-C again to quit at once)\n")
+
+    previous = signal.signal(signal.SIGINT, on_interrupt)
     try:
-        result = grade_batch(submissions, out, exercises, checker=checker, jobs=args.jobs, progress=bar)
+        result = grade_batch(submissions, out, exercises, checker=checker, jobs=args.jobs, progress=bar, stop=stop)
     except CgfsError:
         raise
     except Exception as exc:  # the batch itself failed: what is graded so far is kept
         print(
-            f"cgfs: the batch could not finish ({exc.__class__.__name__}: {exc}); graded submissions are kept "
-            f"in {out}/ and a new run resumes there",
+            f"cgfs: the batch could not finish ({exc.__class__.__name__}: {visible(exc, 300)}); graded "
+            f"submissions are kept in {visible(out)}/ and a new run resumes there",
             file=sys.stderr,
         )
         return 1
     finally:
+        signal.signal(signal.SIGINT, previous)
         if bar is not None:
             bar.close()
+    shown = visible(out)
+    if result.interrupted:
+        print(
+            f"cgfs: interrupted: {len(result.records)} of {len(submissions)} submissions are in "
+            f"{shown}/grades.csv and {shown}/summary.html; run the same command again to grade the rest",
+            file=sys.stderr,
+        )
+        return 130
     if not args.quiet:
         counts = {}
         for r in result.records:
             counts[r.status] = counts.get(r.status, 0) + 1
+        doubles = len(result.duplicates)
+        doubles = f"; {doubles} earlier hand-ins of a student marked duplicate_of" if doubles else ""
         print(
-            f"wrote {out / 'grades.csv'} ({len(result.records)} submissions: "
+            f"wrote {shown}/grades.csv ({len(result.records)} submissions: "
             + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
-            + f"; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
-            f"{result.sandbox or 'none'}) and {out / 'summary.html'}"
+            + f"{doubles}; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
+            f"{result.sandbox or 'none'}) and {shown}/summary.html"
         )
     return 0
+
+
+def _note_readable_inputs(paths: list[Path]) -> None:
+    """Warn when, without a mount namespace, a sandboxed child could read the hand-ins of others."""
+    from . import sandbox
+
+    readable = [p for p in paths if p.is_dir() and os.stat(p).st_mode & 0o005]
+    if not readable or sandbox.probe().startswith("bubblewrap"):
+        return
+    print(
+        f"note: {visible(readable[0])} can be read by other users; under the {sandbox.probe()} sandbox a "
+        f"submission could read its classmates' files there: chmod -R go-rwx {visible(readable[0])}",
+        file=sys.stderr,
+    )
 
 
 def run_autograder_build(args) -> int:

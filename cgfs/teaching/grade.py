@@ -1,18 +1,33 @@
 """Batch grading: many submissions, one checker, a gradebook that survives being killed.
 
 :func:`grade_batch` runs the exercises' checks (:mod:`cgfs.teaching.checks`)
-on every submission, ``jobs`` at a time, each in its own sandboxed child, and
-writes for each one ``DIR/<name>/results.json`` (Gradescope's format),
-``DIR/<name>/feedback.html`` and its images, then ``DIR/<name>/grade.json``
-(the record the gradebook is made from) last.  ``DIR/grades.csv`` is
-rewritten from the records after every submission, and ``DIR/summary.html``
-at the end.  Every file is written atomically.
+on every submission, ``jobs`` at a time, each in its own sandboxed child.
+The ``--out`` folder ``DIR`` holds:
+
+- ``DIR/.cgfs-grade``, the marker that says ``cgfs grade`` wrote the folder
+  (a non-empty folder without it is never written into);
+- ``DIR/grades.csv``, rewritten from the records after every submission;
+- ``DIR/summary.html`` and its plots, at the end (also after Ctrl-C);
+- ``DIR/submissions/<key>/``, one folder per submission, where no hand-in's
+  name can reach the grader's own files: ``results.json`` (Gradescope's
+  format), ``feedback.html`` and its images, then ``grade.json`` (the record
+  the gradebook is made from) last.
+
+Every file is written atomically, readable by the grader's user only (folders
+0700, files 0600), so no sandboxed child, which runs as another uid, can read
+the gradebook or another student's results.
 
 Resuming: a record holds the SHA-256 of the graded source together with the
 grading setup (cgfs's version, the material, the exercises, the limits).  A
 batch started again with the same ``--out`` keeps every record whose hash
 still matches and grades only what is missing or changed; since the
-gradebook is made from the records, no row is ever written twice.
+gradebook is made from the records, no row is ever written twice.  Rows and
+folders of hand-ins that are no longer given are removed.
+
+Stopping: when ``stop`` is set (the command sets it on Ctrl-C, together with
+:func:`cgfs.teaching.sandbox.interrupt`), no further submission starts, the
+ones running end without a record, and the gradebook and summary of what is
+done are written.
 """
 
 from __future__ import annotations
@@ -22,35 +37,44 @@ import hashlib
 import io
 import json
 import math
+import os
 import queue
+import shutil
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import asdict, dataclass, field
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 from .. import __version__
 from ..errors import CgfsError
 from ..files import write_atomically
+from ..safetext import csv_cell, visible
+from . import sandbox
 from .checks import Checker, CheckReport
 from .material import Chapter, Exercise
 from .sandbox import Limits
-from .submission import CONTRACT
-from .submissions import Submission
+from .submission import CONTRACT, SOURCE_NAME
+from .submissions import GRADEBOOK_MARKER, Submission, duplicates
 from .views import dumps, write_images
 
 #: The gradebook's status values.
 STATUSES = ("graded", "error", "timeout", "memory", "rejected")
 RECORD = "grade.json"
+#: The folder of ``DIR`` that holds one folder of results per submission.
+SUBMISSIONS = "submissions"
+#: The identity columns of grades.csv, before the scores.
+IDENTITY = ("submission", "source", "student", "student_id", "email")
 
 
 @dataclass
 class Record:
     """One submission's line in the gradebook, plus what is needed to resume."""
 
-    submission: str
-    key: str
+    submission: str  #: the key: the row's and its folder's name
+    digest: str  #: SHA-256 of the graded source and the setup: unchanged means nothing to regrade
     status: str
     score: float
     max_score: float
@@ -58,9 +82,13 @@ class Record:
     mistakes: list = field(default_factory=list)
     seconds: float = 0.0
     sandbox: str = ""
+    source: str = ""  #: the hand-in's name on disk
+    student: str = ""
+    student_id: str = ""
+    email: str = ""
     origin: str = ""
-    file: str = ""
-    reason: str = ""
+    file: str = ""  #: the file graded inside a folder or zip
+    reason: str = ""  #: why it is rejected, did not load, or was stopped
 
     @classmethod
     def read(cls, path: Path) -> Record | None:
@@ -70,6 +98,11 @@ class Record:
         except (OSError, ValueError, TypeError, KeyError):
             return None
 
+    def identified(self, s: Submission) -> Record:
+        """This record with the identity ``s`` has now (an export's metadata may have changed)."""
+        who = s.identity
+        return replace(self, source=s.source, student=who.student, student_id=who.student_id, email=who.email)
+
 
 @dataclass
 class BatchResult:
@@ -78,6 +111,8 @@ class BatchResult:
     kept: int
     seconds: float
     sandbox: str
+    duplicates: dict = field(default_factory=dict)  #: key -> the key of the same student's counted hand-in
+    interrupted: bool = False  #: stopped before every submission was graded
 
 
 def functions_of(exercises: list[Exercise]) -> list[str]:
@@ -95,6 +130,82 @@ def setup_key(chapter: Chapter, exercises: list[Exercise], limits: Limits) -> st
     return digest.hexdigest()
 
 
+# ---- The --out folder ----
+
+
+def check_out_folder(out: Path, inputs: list[Path] = ()) -> Path:
+    """``--out``: refused (a one-line :class:`CgfsError`, nothing changed) unless cgfs grade may write there.
+
+    It must be a folder that exists or can be made, must not be one of the
+    ``inputs`` or hold one (the next run would grade the results), and, if
+    it exists and is not empty, must be one that ``cgfs grade`` wrote (it
+    holds :data:`GRADEBOOK_MARKER`): an instructor's own folder is never
+    written into.  An ``--out`` inside an input folder is fine: discovery
+    leaves it out.
+    """
+    out = Path(out)
+    shown = visible(out, newlines=False)
+    if out.exists() and not out.is_dir():
+        raise CgfsError(f"{shown}: exists and is not a folder")
+    if not out.exists() and str(out.parent) and not out.parent.is_dir():
+        raise CgfsError(f"{shown}: its parent folder does not exist")
+    real = Path(os.path.realpath(out))
+    for given in inputs:
+        source = Path(os.path.realpath(given))
+        if source == real:
+            raise CgfsError(f"{shown}: is also the input {visible(given, newlines=False)}; name another --out folder")
+        if source.is_relative_to(real):
+            raise CgfsError(
+                f"{shown}: holds the input {visible(given, newlines=False)}; name an --out folder outside it"
+            )
+    if out.is_dir() and any(out.iterdir()) and not (out / GRADEBOOK_MARKER).is_file():
+        raise CgfsError(
+            f"{shown}: exists, is not empty and was not written by cgfs grade (it has no {GRADEBOOK_MARKER}); "
+            "name a new or empty folder"
+        )
+    return out
+
+
+def prepare_out_folder(out: Path) -> None:
+    """Make ``out`` (0700) with its marker, and make everything already in it private (0700, 0600)."""
+    out.mkdir(mode=0o700, exist_ok=True)
+    for folder, folders, files in os.walk(out):  # links are neither followed nor changed
+        os.chmod(folder, 0o700)
+        for name in files:
+            path = os.path.join(folder, name)
+            if not os.path.islink(path):
+                os.chmod(path, 0o600)
+        folders[:] = [f for f in folders if not os.path.islink(os.path.join(folder, f))]
+    marker = {"written_by": "cgfs grade", "version": __version__}
+    write_atomically(out / GRADEBOOK_MARKER, (json.dumps(marker) + "\n").encode())
+    (out / SUBMISSIONS).mkdir(mode=0o700, exist_ok=True)
+
+
+@contextmanager
+def private_files() -> Iterator[None]:
+    """Files and folders made in the block are the user's only (umask 077), whichever thread makes them."""
+    previous = os.umask(0o077)
+    try:
+        yield
+    finally:
+        os.umask(previous)
+
+
+def _remove_stale(out: Path, keys: set[str]) -> None:
+    """Remove the results folders of hand-ins that are no longer given."""
+    folder = out / SUBMISSIONS
+    for entry in os.scandir(folder):
+        if entry.name in keys:
+            continue
+        if entry.is_dir(follow_symlinks=False):
+            shutil.rmtree(entry.path)
+        else:
+            os.unlink(entry.path)
+
+
+# ---- Grading ----
+
+
 def grade_batch(
     submissions: list[Submission],
     out: Path,
@@ -103,99 +214,119 @@ def grade_batch(
     checker: Checker,
     jobs: int = 2,
     progress: Callable[[int, int], None] | None = None,
+    stop: threading.Event | None = None,
 ) -> BatchResult:
-    """Grade ``submissions`` into ``out``; returns every record (kept and new)."""
+    """Grade ``submissions`` into ``out``; returns every record (kept and new).
+
+    ``out`` should have passed :func:`check_out_folder`.  Setting ``stop``
+    (and calling :func:`cgfs.teaching.sandbox.interrupt`) ends the batch
+    early; see the module docstring.
+    """
     start = time.perf_counter()
     out = Path(out)
-    out.mkdir(exist_ok=True)
-    setup = setup_key(checker.chapter, exercises, checker.limits)
-    functions = functions_of(exercises)
-    records: dict[str, Record] = {}
-    todo = []
-    for s in submissions:
-        key = hashlib.sha256(f"{s.digest}\n{setup}".encode()).hexdigest()
-        old = Record.read(out / s.name / RECORD)
-        if old is not None and old.key == key:
-            records[s.name] = old
-        else:
-            todo.append((s, key))
-    order = [s.name for s in submissions]
-    lock = threading.Lock()
-    slots: queue.Queue = queue.Queue()
-    for slot in range(max(1, jobs)):
-        slots.put(slot)
-    done = len(records)
-    if progress:
-        progress(done, len(submissions))
-    _write_gradebook(out, [records[n] for n in order if n in records], functions)
-
-    def one(item):
-        nonlocal done
-        s, key = item
-        slot = slots.get()
-        try:
-            record = grade_one(s, key, out / s.name, exercises, checker, slot=slot)
-        finally:
+    stop = stop or threading.Event()
+    with private_files():
+        prepare_out_folder(out)
+        setup = setup_key(checker.chapter, exercises, checker.limits)
+        functions = functions_of(exercises)
+        doubles = duplicates(submissions)
+        _remove_stale(out, {s.key for s in submissions})
+        records: dict[str, Record] = {}
+        todo = []
+        for s in submissions:
+            digest = hashlib.sha256(f"{s.digest}\n{setup}".encode()).hexdigest()
+            old = Record.read(out / SUBMISSIONS / s.key / RECORD)
+            if old is not None and old.digest == digest:
+                records[s.key] = old.identified(s)
+            else:
+                todo.append((s, digest))
+        order = [s.key for s in submissions]
+        lock = threading.Lock()
+        slots: queue.Queue = queue.Queue()
+        for slot in range(max(1, jobs)):
             slots.put(slot)
-        with lock:
-            records[s.name] = record
-            done += 1
-            _write_gradebook(out, [records[n] for n in order if n in records], functions)
-            if progress:
-                progress(done, len(submissions))
+        done = len(records)
+        if progress:
+            progress(done, len(submissions))
 
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        for future in [pool.submit(one, item) for item in todo]:
-            future.result()
-    final = [records[n] for n in order]
-    from .summary import write_summary
+        def write_gradebook() -> None:
+            _write_gradebook(out, [records[k] for k in order if k in records], functions, doubles)
 
-    write_summary(out, final, functions, checker.chapter)
-    sandbox = next((r.sandbox for r in final if r.sandbox), "")
-    return BatchResult(final, len(todo), len(submissions) - len(todo), time.perf_counter() - start, sandbox)
+        write_gradebook()
+
+        def one(item) -> None:
+            nonlocal done
+            s, digest = item
+            if stop.is_set():
+                return
+            slot = slots.get()
+            try:
+                record = grade_one(s, digest, out / SUBMISSIONS / s.key, exercises, checker, slot=slot)
+            except sandbox.Interrupted:
+                return  # stopped midway: no record, so the next run grades it
+            except BaseException:
+                stop.set()  # the batch fails: start nothing more
+                raise
+            finally:
+                slots.put(slot)
+            with lock:
+                records[s.key] = record
+                done += 1
+                write_gradebook()
+                if progress:
+                    progress(done, len(submissions))
+
+        pool = ThreadPoolExecutor(max_workers=max(1, jobs))
+        try:
+            for future in [pool.submit(one, item) for item in todo]:
+                future.result()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        final = [records[k] for k in order if k in records]
+        from .summary import write_summary
+
+        interrupted = len(final) < len(order)
+        write_summary(out, final, functions, checker.chapter, doubles, missing=len(order) - len(final))
+    graded = len(final) - (len(submissions) - len(todo))
+    sandbox_level = next((r.sandbox for r in final if r.sandbox), "")
+    return BatchResult(
+        final,
+        graded,
+        len(submissions) - len(todo),
+        time.perf_counter() - start,
+        sandbox_level,
+        doubles,
+        interrupted,
+    )
 
 
 def grade_one(
-    s: Submission, key: str, folder: Path, exercises: list[Exercise], checker: Checker, slot: int = 0
+    s: Submission, digest: str, folder: Path, exercises: list[Exercise], checker: Checker, slot: int = 0
 ) -> Record:
     """Grade one submission into ``folder``: images, feedback, results.json, then the record."""
     from .summary import write_feedback
 
-    folder.mkdir(exist_ok=True)
     max_score = sum(e.max_points for e in exercises)
     functions = functions_of(exercises)
-    if s.source is None:
+    who = s.identity
+    identity = dict(source=s.source, student=who.student, student_id=who.student_id, email=who.email)
+    if s.code is None:
+        folder.mkdir(exist_ok=True)
         record = Record(
-            s.name,
-            key,
-            "rejected",
-            0.0,
-            max_score,
-            {f: 0.0 for f in functions},
-            [],
-            0.0,
-            "",
-            s.origin,
-            s.file,
-            s.reason,
-        )
+            s.key, digest, "rejected", 0.0, max_score, {f: 0.0 for f in functions}, [], 0.0, "",
+            **identity, origin=s.origin, file=s.file, reason=s.reason,
+        )  # fmt: skip
         report = None
     else:
-        report = checker.check(s.source, exercises, name=s.name, slot=slot)
+        report = checker.check(s.code, exercises, name=s.key, slot=slot)
+        folder.mkdir(exist_ok=True)
         points = report.points_by_function()
+        status = _status(report)
         record = Record(
-            s.name,
-            key,
-            _status(report),
-            report.score,
-            report.max_score,
-            {f: points.get(f, 0.0) for f in functions},
-            list(report.mistakes),
-            round(report.seconds, 3),
-            report.sandbox,
-            s.origin,
-            s.file,
-        )
+            s.key, digest, status, report.score, report.max_score, {f: points.get(f, 0.0) for f in functions},
+            list(report.mistakes), round(report.seconds, 3), report.sandbox,
+            **identity, origin=s.origin, file=s.file, reason=_reason(status, report, s.file, checker.limits),
+        )  # fmt: skip
         (folder / "images").mkdir(exist_ok=True)
         write_images(report, folder / "images")
     write_atomically(
@@ -212,32 +343,52 @@ def _status(report: CheckReport) -> str:
     return "graded" if report.loaded else "error"
 
 
+def _reason(status: str, report: CheckReport, file: str, limits: Limits) -> str:
+    """Why a submission that ran is not simply graded, in one line (the child's words escaped)."""
+    if status == "error":
+        error = report.load_error or "it did not load"
+        if error.startswith(SOURCE_NAME):  # the child compiles the file under this name
+            error = error[len(SOURCE_NAME) :].lstrip(",: ")
+        return visible(f"{Path(file).name or 'the file'} did not load: {error}", 500, newlines=False)
+    if status == "timeout":
+        return f"its process ran out of time ({limits.timeout_s:g} s in all); the checks that finished count"
+    if status == "memory":
+        return f"its process ran out of memory ({limits.memory_mb} MB); the checks that finished count"
+    return ""
+
+
 def gradescope_results(record: Record, report: CheckReport | None) -> dict:
-    """Gradescope's autograder results (``results.json``) for one submission."""
+    """Gradescope's autograder results (``results.json``) for one submission; every string made safe."""
     if report is None:
-        return {"score": 0.0, "execution_time": 0, "output": f"Not graded: {record.reason}", "tests": []}
+        return {"score": 0.0, "execution_time": 0, "output": f"Not graded: {visible(record.reason)}", "tests": []}
+    loaded = report.loaded
     tests = []
     numbers: dict[str, int] = {}
     for r in report.results:
         numbers[r.exercise] = numbers.get(r.exercise, 0) + 1
-        output = r.message if r.passed else f"{r.message}\nHint: {r.hint}" if r.hint else r.message
+        if not loaded:
+            output = "Not run: your file did not load (see the message at the top)."
+        else:
+            output = r.message if r.passed else f"{r.message}\nHint: {r.hint}" if r.hint else r.message
         tests.append(
             {
-                "name": r.title,
+                "name": visible(r.title),
                 "number": f"{r.exercise}.{numbers[r.exercise]}",
                 "score": r.points,
                 "max_score": r.max_points,
                 "status": "passed" if r.passed else "failed",
-                "output": output,
+                "output": visible(output),
                 "tags": [r.function, f"listing {r.listing}"],
                 "visibility": r.visibility,
             }
         )
-    lines = [f"Score {record.score:g} of {record.max_score:g}."]
+    lines = [record.reason] if not loaded else []  # the load error, once, at the top
+    lines.append(f"Score {record.score:g} of {record.max_score:g}.")
     if record.mistakes:
         lines.append("Mistakes found: " + ", ".join(record.mistakes) + " (see each failed test's hint).")
     if record.status != "graded":
-        lines.append(f"Status: {record.status}.")
+        why = f": {record.reason}" if loaded and record.reason else ""
+        lines.append(f"Status: {record.status}{why}.")
     lines.append(
         f"Your code ran in a separate process ({record.sandbox} sandbox); only the values your functions "
         "returned were scored."
@@ -245,37 +396,39 @@ def gradescope_results(record: Record, report: CheckReport | None) -> dict:
     return {
         "score": record.score,
         "execution_time": math.ceil(record.seconds),
-        "output": "\n".join(lines),
+        "output": visible("\n".join(lines)),
         "tests": tests,
     }
 
 
-def _write_gradebook(out: Path, records: list[Record], functions: list[str]) -> None:
+def _write_gradebook(out: Path, records: list[Record], functions: list[str], doubles: dict[str, str]) -> None:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["submission", "score", "max_score", "status", *functions, "mistakes"])
+    writer.writerow([*IDENTITY, "score", "max_score", "status", *functions, "mistakes", "duplicate_of", "reason"])
     for r in records:
         writer.writerow(
             [
-                r.submission,
+                *(csv_cell(getattr(r, column)) for column in IDENTITY),
                 f"{r.score:g}",
                 f"{r.max_score:g}",
                 r.status,
                 *(f"{r.points.get(f, 0.0):g}" for f in functions),
                 ";".join(r.mistakes),
+                csv_cell(doubles.get(r.submission, "")),
+                csv_cell(r.reason),
             ]
         )
     write_atomically(out / "grades.csv", buffer.getvalue().encode())
 
 
-def check_out_folder(out: Path) -> Path:
-    """``--out``: a folder that exists or can be made in an existing parent."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise CgfsError(f"{out}: exists and is not a folder")
-    if not out.exists() and str(out.parent) and not out.parent.is_dir():
-        raise CgfsError(f"{out}: its parent folder does not exist")
-    return out
-
-
-__all__ = ["BatchResult", "Record", "STATUSES", "check_out_folder", "grade_batch", "grade_one", "gradescope_results"]
+__all__ = [
+    "BatchResult",
+    "Record",
+    "STATUSES",
+    "SUBMISSIONS",
+    "check_out_folder",
+    "grade_batch",
+    "grade_one",
+    "gradescope_results",
+    "prepare_out_folder",
+]

@@ -74,6 +74,39 @@ class SandboxError(CgfsError):
     exit_code = 1  # not the user's input: the batch cannot run here
 
 
+class Interrupted(KeyboardInterrupt):
+    """:func:`interrupt` stopped this run: its child was killed, or never started."""
+
+
+# ---- Stopping every child at once (Ctrl-C) ----
+
+_live: dict[int, subprocess.Popen] = {}  # pid -> children running now (each leads its own session)
+_live_lock = threading.RLock()  # re-entrant: interrupt() may run in a signal handler of a thread holding it
+_interrupted = threading.Event()
+
+
+def interrupt() -> None:
+    """Kill every child running now (their whole process groups) and start no new one.
+
+    Every :func:`run` then raises :class:`Interrupted`, including the ones
+    whose child was killed, so no half-run result is ever returned.  Safe to
+    call from a signal handler.  :func:`resume` allows runs again.
+    """
+    _interrupted.set()
+    with _live_lock:
+        running = list(_live.values())
+    for proc in running:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)  # for bubblewrap this ends its pid namespace too
+        except (ProcessLookupError, PermissionError):
+            pass
+
+
+def resume() -> None:
+    """Allow runs again after :func:`interrupt`."""
+    _interrupted.clear()
+
+
 @dataclass(frozen=True)
 class Limits:
     """What one child may use.  Defaults fit inside Gradescope's 768 MB container."""
@@ -366,6 +399,8 @@ def run(
     must use different slots, since a slot's uid is its own.  ``sandbox``
     picks a level (default: :func:`probe`).
     """
+    if _interrupted.is_set():
+        raise Interrupted("the sandbox was interrupted; no new child is started")
     level = sandbox or probe()
     if level not in LEVELS:
         raise ValueError(f"unknown sandbox level {level!r}; the levels are {', '.join(LEVELS)}")
@@ -471,6 +506,10 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r, reply_w) ->
         cwd="/",
     )
     reply_w.close()  # the child holds the only write end now
+    with _live_lock:
+        _live[proc.pid] = proc
+    if _interrupted.is_set():
+        interrupt()
     streams = _Streams(proc, request, reply_r.fileno(), limits)
     deadline = start + limits.timeout_s
     timed_out = False
@@ -494,8 +533,12 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r, reply_w) ->
         if not ended:
             _end_tree(proc, plan)
         streams.close()
+        with _live_lock:
+            _live.pop(proc.pid, None)
         if plan.uid is not None and not plan.label.startswith("bubblewrap"):
             _remove_files_of(plan.uid)  # bubblewrap's /tmp was private
+    if _interrupted.is_set():
+        raise Interrupted("the sandbox was interrupted while this child ran")
     seconds = time.monotonic() - start
     status_word, rusage = exited
     returncode = _returncode(status_word, plan.label)

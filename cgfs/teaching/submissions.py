@@ -1,164 +1,344 @@
-"""What counts as one submission in a batch: a ``.py`` file, a student's folder, or a ``.zip``.
+"""What counts as one submission in a batch, and who handed it in.
 
-A folder or zip is one student's hand-in (an LMS export, a Gradescope
-upload).  The Python file graded from it is the only ``.py`` file in it, or
-else the one named ``chapter4.py``, or else the one that defines the most
-contract functions; a hand-in with no usable file is *rejected* with the
-reason.  Zips are read in memory with caps on member count and sizes, never
-extracted, so a zip bomb or a ``../`` member cannot harm anything.
+:func:`discover` turns the paths of a ``cgfs grade`` command line into
+submissions.  A ``.py`` file or a ``.zip`` is one; a folder is an export, in
+which every entry is one hand-in and gets a row:
+
+- a ``.py`` file (any case: ``.PY`` too), a student's folder, or a ``.zip``
+  is graded; from a folder or zip, the file graded is its only ``.py`` file,
+  or else the one named ``chapter4.py``, or else the one that defines the
+  most contract functions;
+- anything else (``chapter4.py.txt``, a notebook, a PDF, a link, a FIFO, a
+  hand-in holding a link) is *rejected*, with the reason in its row;
+- only what is not a hand-in is left out, and counted in
+  :attr:`Discovery.ignored`: litter of operating systems and tools
+  (``__MACOSX``, ``.DS_Store``), the ``--out`` folder, an earlier gradebook
+  (a folder with :data:`GRADEBOOK_MARKER`), and a Gradescope export's
+  ``submission_metadata.yml``.
+
+Every file is read as :mod:`cgfs.teaching.handin` reads it: no link followed,
+limits checked before anything is read.  Each submission carries the
+student's identity from the export's naming convention
+(:mod:`cgfs.teaching.lms`) and its key, derived from its own name.
 """
 
 from __future__ import annotations
 
-import ast
 import hashlib
+import io
+import os
 import re
-import zipfile
-from dataclasses import dataclass
+import stat
+from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import CgfsError
-from .submission import CONTRACT, MAX_SOURCE_BYTES, SubmissionError, read_source
+from .handin import MAX_BYTES, MAX_FILE_BYTES, File, Rejected, folder_files, is_litter, open_plain, read_plain
+from .handin import zip_files as _zip_files
+from .lms import GRADESCOPE_METADATA, Identity, gradescope_metadata, identity, name_hash, shown_name, submission_key
+from .submission import CONTRACT
 
 #: The preferred file name inside a hand-in with several Python files.
 PREFERRED = "chapter4.py"
-#: Caps on a zip hand-in.
-MAX_ZIP_MEMBERS = 2000
-MAX_ZIP_BYTES = 50_000_000
+#: Beyond this many ``.py`` files (none of them chapter4.py), a hand-in is rejected unread.
+MAX_CANDIDATES = 20
+#: Entries an export folder may hold.
+MAX_EXPORT_ENTRIES = 20_000
+#: The file by which ``cgfs grade`` marks an ``--out`` folder as its own.
+GRADEBOOK_MARKER = ".cgfs-grade"
+#: The largest Gradescope metadata file read.
+MAX_METADATA_BYTES = 20_000_000
+
+#: What discovery leaves out, by kind (the keys of :attr:`Discovery.ignored`).
+IGNORED_LITTER = "litter of operating systems and tools (__MACOSX, .DS_Store, ...)"
+IGNORED_OUT = "the --out folder"
+IGNORED_GRADEBOOK = "an earlier cgfs gradebook"
+IGNORED_METADATA = "Gradescope's " + GRADESCOPE_METADATA
+
+NOTEBOOK_HELP = (
+    "the grader needs a .py file with your functions: in Jupyter, File > Save and Export Notebook As > "
+    "Executable Script (or run: jupyter nbconvert --to script NOTEBOOK.ipynb), check that the .py file runs, "
+    f"and hand in that file (named {PREFERRED})"
+)
+
+_CONTRACT_DEF = re.compile(r"^(?:async\s+)?def\s+(" + "|".join(CONTRACT) + r")\s*\(", re.MULTILINE)
 
 
 @dataclass(frozen=True)
 class Submission:
-    """One hand-in: its name in the gradebook, where it came from, and the source graded (or why none)."""
+    """One hand-in: its key, its name on disk, the student, and the source graded (or why none)."""
 
-    name: str
-    origin: str
-    source: str | None
-    reason: str = ""  #: why it is rejected (``source`` is None)
-    file: str = ""  #: the file inside a folder or zip that is graded
+    key: str  #: the row's key and its results folder's name: stable, unique, readable
+    source: str  #: the hand-in's name, exactly as on disk (bytes that are not UTF-8 shown as \\xNN)
+    origin: str  #: its path
+    code: str | None  #: the Python text graded; None when rejected
+    reason: str = ""  #: why it is rejected
+    file: str = ""  #: the file graded, inside a folder or zip
+    identity: Identity = field(default_factory=Identity)
 
     @property
     def digest(self) -> str:
         """SHA-256 of what is graded (or of the rejection), for resuming a batch."""
-        text = self.source if self.source is not None else f"rejected: {self.reason}"
+        text = self.code if self.code is not None else f"rejected: {self.reason}"
         return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
 
 
-def discover(paths: list[Path]) -> list[Submission]:
-    """The submissions named on a command line; a path that does not exist is bad input."""
-    found = []
+@dataclass
+class Discovery:
+    """The submissions of a command line, and what was left out (kind -> how many)."""
+
+    submissions: list[Submission]
+    ignored: Counter = field(default_factory=Counter)
+
+
+def discover(paths: list[Path], exclude: list[Path] = ()) -> Discovery:
+    """The submissions named on a command line; a path that does not exist is bad input.
+
+    ``exclude`` names folders that are not hand-ins wherever they appear
+    (the ``--out`` folder).
+    """
+    excluded = {os.path.realpath(p) for p in exclude}
+    found: list[Submission] = []
+    ignored: Counter = Counter()
     for path in paths:
         path = Path(path)
-        if not path.exists():
-            raise CgfsError(f"{path}: no such file or folder")
-        if path.is_file() and path.suffix == ".py":
-            found.append(_from_file(path))
-        elif path.is_dir():
-            entries = sorted(p for p in path.iterdir() if not p.name.startswith((".", "__")))
-            for entry in entries:
-                if entry.is_file() and entry.suffix == ".py":
-                    found.append(_from_file(entry))
-                elif entry.is_dir():
-                    found.append(_from_folder(entry))
-                elif entry.is_file() and entry.suffix.lower() == ".zip":
-                    found.append(_from_zip(entry))
-        elif path.is_file() and path.suffix.lower() == ".zip":
-            found.append(_from_zip(path))
-        else:
-            raise CgfsError(f"{path}: not a .py file, a .zip or a folder of submissions")
-    return _unique_names(found)
+        if not os.path.lexists(path):
+            raise CgfsError(f"{shown_name(str(path))}: no such file or folder")
+        if path.is_dir() and not _is_handin_name(path.name):
+            found += _export(path, excluded, ignored)
+        else:  # one hand-in named on the command line: a .py file, a zip (or a link, which is rejected)
+            folder = str(path.parent) if str(path.parent) else "."
+            fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+            try:
+                found.append(_handin(fd, path.name, path, identity(path.name)))
+            finally:
+                os.close(fd)
+    return Discovery(_unique(found), ignored)
 
 
 def single(folder: Path) -> Submission:
     """A folder that is one hand-in (Gradescope's ``/autograder/submission``)."""
-    return _unique_names([_from_folder(Path(folder))])[0]
+    folder = Path(folder)
+    return _unique([_handin(None, str(folder), folder, Identity(), key=folder.name)])[0]
 
 
-def _from_file(path: Path) -> Submission:
+def _is_handin_name(name: str) -> bool:
+    return name.lower().endswith((".py", ".zip"))
+
+
+def _export(folder: Path, excluded: set[str], ignored: Counter) -> list[Submission]:
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     try:
-        return Submission(path.stem, str(path), read_source(path), file=path.name)
-    except SubmissionError as exc:
-        return Submission(path.stem, str(path), None, reason=str(exc))
+        with os.scandir(fd) as entries:
+            names = sorted(e.name for e in entries)
+        if len(names) > MAX_EXPORT_ENTRIES:
+            raise CgfsError(f"{shown_name(str(folder))}: more than {MAX_EXPORT_ENTRIES} entries; not an export")
+        people = _gradescope_people(fd, names, folder)
+        found = []
+        for name in names:
+            if is_litter(name):
+                ignored[IGNORED_LITTER] += 1
+            elif people is not None and name == GRADESCOPE_METADATA:
+                ignored[IGNORED_METADATA] += 1
+            elif os.path.realpath(folder / name) in excluded:
+                ignored[IGNORED_OUT] += 1
+            elif _is_gradebook(fd, name):
+                ignored[IGNORED_GRADEBOOK] += 1
+            else:
+                who = people.get(name, Identity()) if people is not None else identity(name)
+                found.append(_handin(fd, name, folder / name, who))
+        return found
+    finally:
+        os.close(fd)
 
 
-def _from_folder(folder: Path) -> Submission:
-    files = sorted(
-        p for p in folder.rglob("*.py") if not any(part.startswith((".", "__")) for part in p.relative_to(folder).parts)
-    )
-    texts = {}
-    for p in files[:200]:
-        try:
-            texts[str(p.relative_to(folder))] = read_source(p)
-        except SubmissionError:
-            continue
-    return _choose(folder.name, str(folder), texts, f"{len(files)} .py files")
-
-
-def _from_zip(path: Path) -> Submission:
-    name = path.stem
+def _gradescope_people(fd: int, names: list[str], folder: Path) -> dict[str, Identity] | None:
+    """The students of a Gradescope export's folders, or None when ``folder`` is not one."""
+    if GRADESCOPE_METADATA not in names:
+        return None
     try:
-        with zipfile.ZipFile(path) as archive:
-            members = archive.infolist()
-            if len(members) > MAX_ZIP_MEMBERS or sum(m.file_size for m in members) > MAX_ZIP_BYTES:
-                return Submission(name, str(path), None, reason=f"{path.name}: the zip is too large to be a hand-in")
-            texts = {}
-            for m in members:
-                parts = Path(m.filename).parts
-                if m.is_dir() or not m.filename.endswith(".py") or any(p.startswith((".", "__")) for p in parts):
-                    continue
-                if m.file_size > MAX_SOURCE_BYTES:
-                    continue
-                with archive.open(m) as f:
-                    raw = f.read(MAX_SOURCE_BYTES + 1)
-                try:
-                    texts[m.filename] = raw.decode("utf-8-sig")
-                except UnicodeDecodeError:
-                    continue
-    except (zipfile.BadZipFile, OSError, RuntimeError, NotImplementedError, EOFError) as exc:
-        return Submission(name, str(path), None, reason=f"{path.name}: not a readable zip ({exc.__class__.__name__})")
-    return _choose(name, str(path), texts, "its .py files")
+        fd_meta, info = open_plain(GRADESCOPE_METADATA, fd)
+    except Rejected as exc:
+        raise CgfsError(f"{shown_name(str(folder))}: {exc}") from None
+    try:
+        if info.st_size > MAX_METADATA_BYTES:
+            raise CgfsError(f"{shown_name(str(folder / GRADESCOPE_METADATA))}: larger than 20 MB")
+        with os.fdopen(os.dup(fd_meta), "rb") as f:
+            text = f.read(MAX_METADATA_BYTES).decode("utf-8", "replace")
+    finally:
+        os.close(fd_meta)
+    return gradescope_metadata(text)
 
 
-def _choose(name: str, origin: str, texts: dict[str, str], what: str) -> Submission:
-    if not texts:
-        return Submission(name, origin, None, reason=f"{Path(origin).name}: no readable .py file in it")
-    if len(texts) == 1:
-        ((file, source),) = texts.items()
-        return Submission(name, origin, source, file=file)
-    preferred = [f for f in texts if Path(f).name == PREFERRED]
-    if len(preferred) == 1:
-        return Submission(name, origin, texts[preferred[0]], file=preferred[0])
-    counts = {f: _contract_count(t) for f, t in texts.items()}
-    best = max(counts.values())
-    leaders = [f for f, c in counts.items() if c == best]
-    if best == 0 or len(leaders) > 1:
+def _is_gradebook(fd: int, name: str) -> bool:
+    """Whether the entry ``name`` is a folder that ``cgfs grade`` wrote (it holds the marker)."""
+    try:
+        if not stat.S_ISDIR(os.stat(name, dir_fd=fd, follow_symlinks=False).st_mode):
+            return False
+        sub = os.open(name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW | os.O_CLOEXEC, dir_fd=fd)
+    except OSError:
+        return False
+    try:
+        return stat.S_ISREG(os.stat(GRADEBOOK_MARKER, dir_fd=sub, follow_symlinks=False).st_mode)
+    except OSError:
+        return False
+    finally:
+        os.close(sub)
+
+
+def _handin(dir_fd: int | None, name: str, path: Path, who: Identity, key: str | None = None) -> Submission:
+    """One hand-in, the entry ``name`` of the folder open as ``dir_fd``: graded or rejected."""
+    what = shown_name(name if dir_fd is not None else path.name)
+
+    def made(code: str | None, reason: str = "", file: str = "") -> Submission:
         return Submission(
-            name,
-            origin,
-            None,
-            reason=f"{Path(origin).name}: several .py files and none is {PREFERRED}; name the one to grade {PREFERRED}",
+            key or submission_key(path.name), shown_name(path.name), shown_name(str(path)), code, reason, file, who
         )
-    return Submission(name, origin, texts[leaders[0]], file=leaders[0])
 
-
-def _contract_count(source: str) -> int:
     try:
-        tree = ast.parse(source)
-    except (SyntaxError, ValueError, RecursionError, MemoryError):
-        return 0
-    return sum(isinstance(n, ast.FunctionDef) and n.name in CONTRACT for n in tree.body)
+        try:
+            mode = os.stat(name, dir_fd=dir_fd, follow_symlinks=False).st_mode
+        except OSError as exc:
+            raise Rejected(f"{what}: cannot be read ({exc.strerror or exc})") from None
+        if stat.S_ISDIR(mode):
+            with folder_files(name, what, dir_fd) as files:
+                file, code = _choose(files, what)
+            return made(code, file=file)
+        if not stat.S_ISREG(mode):
+            read_plain(name, dir_fd, what)  # raises: names what it is (a link, a FIFO, a device)
+        lower = name.lower()
+        if lower.endswith(".py"):
+            return made(_text(read_plain(name, dir_fd, what), what), file=path.name)
+        if lower.endswith(".zip"):
+            file, code = _choose(_zip_files(_zip_bytes(name, dir_fd, what), what), what)
+            return made(code, file=file)
+        raise Rejected(_not_python(what, [], alone=True))
+    except Rejected as exc:
+        return made(None, str(exc))
 
 
-def _unique_names(found: list[Submission]) -> list[Submission]:
-    """Names safe as folder names and unique (a repeated stem gets ``-2``, ``-3``, ...)."""
-    seen: dict[str, int] = {}
+def _zip_bytes(name: str, dir_fd: int | None, what: str) -> io.BytesIO:
+    fd, info = open_plain(name, dir_fd, what)
+    try:
+        if info.st_size > MAX_BYTES:
+            raise Rejected(f"{what}: a zip of more than {MAX_BYTES // 1_000_000} MB; too large to be a hand-in")
+        chunks, left = [], MAX_BYTES + 1
+        while left > 0:
+            chunk = os.read(fd, min(left, 1 << 20))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+        return io.BytesIO(b"".join(chunks))
+    finally:
+        os.close(fd)
+
+
+def _choose(files: list[File], what: str) -> tuple[str, str]:
+    """The file to grade among a folder's or zip's files, and its text; or :class:`Rejected`."""
+    python = [f for f in files if f.name.lower().endswith(".py")]
+    if not python:
+        raise Rejected(_not_python(what, [f.path for f in files]))
+    if len(python) == 1:
+        return python[0].path, _read_text(python[0], what)
+    preferred = [f for f in python if f.name.lower() == PREFERRED]
+    if len(preferred) == 1:
+        return preferred[0].path, _read_text(preferred[0], what)
+    several = f"{what}: {len(python)} .py files and {'several' if preferred else 'none'} named {PREFERRED}"
+    if len(python) > MAX_CANDIDATES:
+        raise Rejected(f"{several}; name the one to grade {PREFERRED}")
+    counts = {}
+    for f in python:
+        try:
+            text = _read_text(f, what)
+        except Rejected:
+            continue
+        counts[f.path] = (len(set(_CONTRACT_DEF.findall(text))), text)
+    best = max((n for n, _ in counts.values()), default=0)
+    leaders = [path for path, (n, _) in counts.items() if n == best]
+    if best == 0 or len(leaders) > 1:
+        raise Rejected(f"{several}, and no one of them defines the most chapter functions; name it {PREFERRED}")
+    return leaders[0], counts[leaders[0]][1]
+
+
+def _read_text(f: File, what: str) -> str:
+    if f.size > MAX_FILE_BYTES:
+        raise Rejected(f"{what}: {f.path} is larger than {MAX_FILE_BYTES // 1000} KB; a submission is one .py file")
+    return _text(f.read(), f"{what}: {f.path}" if f.path != what else what)
+
+
+def _text(raw: bytes, what: str) -> str:
+    if len(raw) > MAX_FILE_BYTES:
+        raise Rejected(f"{what}: larger than {MAX_FILE_BYTES // 1000} KB; a submission is one .py file")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise Rejected(f"{what}: not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
+
+
+def _not_python(what: str, names: list[str], alone: bool = False) -> str:
+    """Why a hand-in without a ``.py`` file cannot be graded, and what would fix it.
+
+    ``names`` are the files of a folder or zip; ``alone``: the hand-in is the one file ``what``.
+    """
+    names = [what] if alone else names
+    lower = [n.lower() for n in names]
+    renamed = [n for n, low in zip(names, lower) if re.search(r"\.py\.[a-z0-9]+$", low) or low.endswith(".py ")]
+    where = "" if alone else f"{what}: "
+    if renamed:
+        ending = Path(renamed[0]).suffix
+        return f"{where}{renamed[0]}: not a .py file (its name ends in {ending}); rename it to end in .py"
+    notebooks = [n for n, low in zip(names, lower) if low.endswith(".ipynb")]
+    if notebooks:
+        return f"{where}{notebooks[0]}: a Jupyter notebook, and no .py file is in the hand-in; " + NOTEBOOK_HELP
+    if alone:
+        return f"{what}: not a .py file, a folder or a .zip; hand in the .py file with your functions"
+    if not names:
+        return f"{what}: holds no files"
+    shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+    return f"{what}: no .py file in it (it holds {shown}); hand in the .py file with your functions"
+
+
+def _unique(found: list[Submission]) -> list[Submission]:
+    """Keys made unique across several command-line paths: a repeated key gets a hash of its path."""
+    counts = Counter(s.key for s in found)
     unique = []
     for s in found:
-        base = re.sub(r"[^A-Za-z0-9._-]+", "_", s.name).strip("._") or "submission"
-        name, k = base, 1
-        while name in seen:
-            k += 1
-            name = f"{base}-{k}"
-        seen[name] = 1
-        unique.append(Submission(name, s.origin, s.source, s.reason, s.file))
+        if counts[s.key] > 1:
+            s = Submission(f"{s.key}-{name_hash(s.origin)}", s.source, s.origin, s.code, s.reason, s.file, s.identity)
+        unique.append(s)
+    if len({s.key for s in unique}) != len(unique):  # only by a collision of hashes
+        raise CgfsError("two hand-ins have the same name and path hash; rename one of them")
     return unique
+
+
+def duplicates(submissions: list[Submission]) -> dict[str, str]:
+    """Hand-ins that are not their student's counted one: key -> the key of the one that counts.
+
+    A student (the same convention and ``student_id``) with several hand-ins
+    is counted once, by the latest: the largest ``attempt`` (Canvas's
+    submission id, Gradescope's submission number).  Among the files of one
+    attempt (a Canvas or Moodle submission of several files), a gradable one
+    is preferred to a rejected one, then the one named ``chapter4.py``, then
+    the first key in order.
+    """
+    groups: dict[tuple[str, str], list[Submission]] = {}
+    for s in submissions:
+        if s.identity.student_id:
+            groups.setdefault((s.identity.convention, s.identity.student_id), []).append(s)
+    result = {}
+    for group in groups.values():
+        if len(group) < 2:
+            continue
+        counted = min(
+            group,
+            key=lambda s: (
+                -s.identity.attempt,
+                s.code is None,
+                not s.source.lower().endswith(PREFERRED),
+                s.key,
+            ),
+        )
+        result.update({s.key: counted.key for s in group if s is not counted})
+    return result

@@ -2,25 +2,42 @@
 
 Both are built from :mod:`cgfs.report` (self-contained pages, every piece of
 text escaped: a submission's name, its messages and its output are shown as
-text, never as markup).
+text, never as markup), after :func:`cgfs.safetext.visible` has written out
+any control character.  The summary's plots need matplotlib; without it the
+page says so and shows the tables alone (a Gradescope image writes no
+summary and does without it).
 """
 
 from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
+from urllib.parse import quote
 
 from .. import report as html
+from ..safetext import visible
 from .views import image_name
+
+#: Where ``DIR/summary.html`` finds each submission's folder (``grade.SUBMISSIONS``).
+_SUBMISSIONS = "submissions"
+
+
+def _text(value, limit: int | None = None) -> str:
+    return visible(value, limit)
 
 
 def write_feedback(path: Path, record, check_report, chapter) -> Path:
     """``feedback.html`` for one submission: the checks, the messages, the images, the mistakes."""
     parts = []
     subtitle = f"score {record.score:g} of {record.max_score:g} · status {record.status}"
+    title = f"Chapter 4 feedback: {_text(record.submission)}"
     if check_report is None:
-        parts.append(html.section("Not graded", [html.paragraph(record.reason)]))
-        return html.write_page(path, html.page(f"Chapter 4 feedback: {record.submission}", parts, subtitle))
+        parts.append(html.section("Not graded", [html.paragraph(_text(record.reason))]))
+        return html.write_page(path, html.page(title, parts, subtitle))
+    if not check_report.loaded:
+        return html.write_page(path, html.page(title, _not_loaded(record, check_report), subtitle))
+    if record.reason:
+        parts.append(html.paragraph(html.status(False, record.status), " ", _text(record.reason)))
     points = check_report.points_by_function()
     maxima: dict[str, float] = {}
     for r in check_report.results:
@@ -41,7 +58,7 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
         items = []
         for mistake_id in check_report.mistakes:
             m = chapter.mistake(mistake_id)
-            items.append([html.code(m.id), m.title, m.symptom, m.hint])
+            items.append([html.code(m.id, wrap=False), m.title, m.symptom, m.hint])
         parts.append(
             html.section("Mistakes your answers match", [html.table(["id", "mistake", "in the image", "hint"], items)])
         )
@@ -68,66 +85,100 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
         parts.append(html.section("Images", [html.gallery(figures, columns=2)]))
     rows = []
     for r in check_report.results:
-        words = html.paragraph(r.message)
+        words = html.paragraph(_text(r.message))
         if r.hint and not r.passed:
-            words = words + html.note("Hint: ", r.hint)
-        rows.append([html.status(r.passed), r.title, html.Cell(words), r.points, r.max_points])
+            words = words + html.note("Hint: ", _text(r.hint))
+        rows.append([html.status(r.passed), _text(r.title), html.Cell(words), r.points, r.max_points])
     parts.append(html.section("Checks", [html.table(["", "check", "what happened", "points", "of"], rows)]))
-    if check_report.output.strip():
-        parts.append(
-            html.section(
-                "What your program printed",
-                [html.note("Shown for your information; it does not count."), html.code(check_report.output[:4000])],
-            )
-        )
+    parts += _printed(check_report)
     parts.append(
         html.note(
             f"Your code ran in a separate process ({check_report.sandbox} sandbox). Each function was "
             "scored with the reference's versions of the others."
         )
     )
-    return html.write_page(path, html.page(f"Chapter 4 feedback: {record.submission}", parts, subtitle))
+    return html.write_page(path, html.page(title, parts, subtitle))
 
 
-def write_summary(out: Path, records: list, functions: list[str], chapter) -> Path:
-    """``summary.html``: score histogram, mean per function, most common mistakes, a link to each feedback."""
+def _not_loaded(record, check_report) -> list:
+    """A file that did not load: the error once, at the top, then the points it missed by function."""
+    graded = _text(Path(record.file).name or record.source or "your file")
+    maxima: dict[str, float] = {}
+    for r in check_report.results:
+        maxima[r.function] = maxima.get(r.function, 0.0) + r.max_points
+    parts = [
+        html.section(
+            "Your file did not load",
+            [
+                html.paragraph("The file graded was ", html.code(graded), "."),
+                html.paragraph(_text(record.reason)),
+                html.note(
+                    f"None of the {len(check_report.results)} checks could run, so each scores 0. Run the file "
+                    "yourself (",
+                    html.code(f"python {graded}"),
+                    " or ",
+                    html.code(f"cgfs check {graded}"),
+                    ") to see the same error, fix it, and hand it in again.",
+                ),
+            ],
+        ),
+        html.section(
+            "The points it missed",
+            [
+                html.table(
+                    ["function", "points", "of"], [[html.code(f), 0.0, m] for f, m in maxima.items()], compact=True
+                )
+            ],
+        ),
+    ]
+    return parts + _printed(check_report)
+
+
+def _printed(check_report) -> list:
+    if not check_report.output.strip():
+        return []
+    return [
+        html.section(
+            "What your program printed",
+            [html.note("Shown for your information; it does not count."), html.code(_text(check_report.output, 4000))],
+        )
+    ]
+
+
+def write_summary(out: Path, records: list, functions: list[str], chapter, duplicates=None, missing: int = 0) -> Path:
+    """``summary.html``: score histogram, mean per function, most common mistakes, a row linking each feedback.
+
+    ``duplicates`` (key -> the key of the same student's counted hand-in)
+    are listed but left out of the figures; ``missing`` submissions were
+    not graded (the batch was stopped).
+    """
     out = Path(out)
+    duplicates = duplicates or {}
+    counted = [r for r in records if r.submission not in duplicates]
     parts = []
-    if records:
-        statuses = Counter(r.status for r in records)
-        scores = [r.score for r in records]
-        top = max(r.max_score for r in records)
+    if missing:
         parts.append(
             html.paragraph(
-                f"{len(records)} submissions; mean score ",
+                html.status(False, "stopped"),
+                f" The batch was stopped before {missing} submissions were graded; "
+                "run the same command again to grade them.",
+            )
+        )
+    if counted:
+        statuses = Counter(r.status for r in counted)
+        scores = [r.score for r in counted]
+        top = max(r.max_score for r in counted)
+        parts.append(
+            html.paragraph(
+                f"{len(counted)} submissions; mean score ",
                 html.number(sum(scores) / len(scores)),
                 f" of {top:g}; ",
                 ", ".join(f"{n} {s}" for s, n in sorted(statuses.items())),
+                f"; {len(duplicates)} earlier hand-ins of the same students not counted" if duplicates else "",
             )
         )
-        html.plot(out / "scores.png", lambda fig: _histogram(fig, scores, top))
-        figures = [html.figure("scores.png", "Scores: how many submissions got each score", pixelated=False)]
-        means = [sum(r.points.get(f, 0.0) for r in records) / len(records) for f in functions]
-        maxima = [_max_points(chapter, f) for f in functions]
-        html.plot(
-            out / "functions.png",
-            lambda fig: _bars(
-                fig, functions, [m / x if x else 0 for m, x in zip(means, maxima)], "mean share of points"
-            ),
-        )
-        figures.append(html.figure("functions.png", "Mean share of each function's points earned", pixelated=False))
-        mistakes = Counter(m for r in records for m in r.mistakes).most_common(10)
-        if mistakes:
-            html.plot(
-                out / "mistakes.png",
-                lambda fig: _bars(
-                    fig, [m for m, _ in mistakes], [n for _, n in mistakes], "submissions", horizontal=True
-                ),
-            )
-            figures.append(
-                html.figure("mistakes.png", "The most common mistakes: how many submissions make each", pixelated=False)
-            )
-        parts.append(html.section("The class at a glance", [html.gallery(figures, columns=2)]))
+        parts += _figures(out, counted, functions, chapter)
+        mistakes = Counter(m for r in counted for m in r.mistakes).most_common(10)
         if mistakes:
             parts.append(
                 html.section(
@@ -135,28 +186,13 @@ def write_summary(out: Path, records: list, functions: list[str], chapter) -> Pa
                     [
                         html.table(
                             ["mistake", "submissions", "what it is"],
-                            [[html.code(m), n, chapter.mistake(m).title] for m, n in mistakes],
+                            [[html.code(m, wrap=False), n, chapter.mistake(m).title] for m, n in mistakes],
                         )
                     ],
                 )
             )
-        rows = [
-            [
-                html.Markup(f'<a href="{html.escape(r.submission)}/feedback.html">{html.escape(r.submission)}</a>'),
-                r.score,
-                r.max_score,
-                html.status(r.status == "graded", r.status),
-                *(r.points.get(f, 0.0) for f in functions),
-                "; ".join(r.mistakes),
-            ]
-            for r in records
-        ]
-        parts.append(
-            html.section(
-                "Submissions",
-                [html.table(["submission", "score", "of", "status", *functions, "mistakes"], rows, compact=True)],
-            )
-        )
+    if records:
+        parts.append(html.section("Submissions", [_submissions_table(records, functions, duplicates)]))
     else:
         parts.append(html.paragraph("No submissions were graded."))
     sandbox = next((r.sandbox for r in records if r.sandbox), "none")
@@ -164,6 +200,71 @@ def write_summary(out: Path, records: list, functions: list[str], chapter) -> Pa
         out / "summary.html",
         html.page("Chapter 4: the class at a glance", parts, f"student code ran in the {sandbox} sandbox"),
     )
+
+
+def _figures(out: Path, records: list, functions: list[str], chapter) -> list:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return [html.note("The plots need matplotlib, which is not installed; the tables below have every figure.")]
+    scores = [r.score for r in records]
+    top = max(r.max_score for r in records)
+    html.plot(out / "scores.png", lambda fig: _histogram(fig, scores, top))
+    figures = [html.figure("scores.png", "Scores: how many submissions got each score", pixelated=False)]
+    means = [sum(r.points.get(f, 0.0) for r in records) / len(records) for f in functions]
+    maxima = [_max_points(chapter, f) for f in functions]
+    html.plot(
+        out / "functions.png",
+        lambda fig: _bars(fig, functions, [m / x if x else 0 for m, x in zip(means, maxima)], "mean share of points"),
+    )
+    figures.append(html.figure("functions.png", "Mean share of each function's points earned", pixelated=False))
+    mistakes = Counter(m for r in records for m in r.mistakes).most_common(10)
+    if mistakes:
+        html.plot(
+            out / "mistakes.png",
+            lambda fig: _bars(fig, [m for m, _ in mistakes], [n for _, n in mistakes], "submissions", horizontal=True),
+        )
+        figures.append(
+            html.figure("mistakes.png", "The most common mistakes: how many submissions make each", pixelated=False)
+        )
+    return [html.section("The class at a glance", [html.gallery(figures, columns=2)])]
+
+
+def _submissions_table(records: list, functions: list[str], duplicates: dict) -> html.Markup:
+    """One row per submission, narrow enough for a 1366-pixel screen.
+
+    The key (which may wrap anywhere) with the hand-in's name and the student
+    under it; the reason under the status of a row that is not simply graded.
+    """
+    rows = []
+    for r in records:
+        href = f"{_SUBMISSIONS}/{quote(r.submission, safe='')}/feedback.html"
+        who = html.link(html.code(_text(r.submission)), href)
+        if r.source and r.source != r.submission:
+            who = who + html.note("handed in as ", html.code(_text(r.source)))
+        if r.student or r.student_id:
+            who = who + html.note(_text(r.student) + (f" ({_text(r.student_id)})" if r.student_id else ""))
+        state = html.status(r.status == "graded", r.status)
+        if r.submission in duplicates:
+            state = state + html.note("not counted: a later hand-in is ", html.code(_text(duplicates[r.submission])))
+        if r.reason:
+            state = state + html.note(_text(r.reason, 300))
+        rows.append(
+            [
+                html.Cell(who),
+                html.Cell(html.Markup(f"{html.number(r.score)}&nbsp;/&nbsp;{html.number(r.max_score)}"), numeric=True),
+                html.Cell(state),
+                *(r.points.get(f, 0.0) for f in functions),
+                html.Markup(" ".join(html.code(m, wrap=False) for m in r.mistakes)),
+            ]
+        )
+    header = ["submission", "score", "status", *(_breakable(f) for f in functions), "mistakes"]
+    return html.table(header, rows, compact=True)
+
+
+def _breakable(name: str) -> html.Markup:
+    """A function name that may wrap after its underscores, and nowhere else (a narrow column heading)."""
+    return html.Markup("_<wbr>".join(html.escape(part) for part in name.split("_")))
 
 
 def _max_points(chapter, function: str) -> float:
