@@ -178,6 +178,40 @@ def test_a_batch_killed_midway_resumes_without_losing_or_repeating_rows(tmp_path
     assert not list(out.rglob("*.tmp"))
 
 
+def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uninterrupted_run(tmp_path):
+    folder = tmp_path / "in"
+    folder.mkdir()
+    slow = (  # a second's sleep at its first call, then a formula that is right only for some rays
+        "import time\nSLEPT = []\ndef reflect_ray(R, N):\n    SLEPT or SLEPT.append(time.sleep(1))\n"
+        "    return tuple(2 * N[1] * R[1] * n - r for n, r in zip(N, R))\n"
+    )
+    for k in range(6):
+        (folder / f"s{k}.py").write_text(slow if k % 2 else BOOK)
+    args = [str(folder), "--jobs", "2", "--exercise", "reflect-ray"]
+    out = tmp_path / "out"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "cgfs", "grade", *args, "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(out.glob("submissions/*/grade.json")):
+        time.sleep(0.02)
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=10)  # stopped within 10 s, or this raises
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted" in stderr and "run the same command again" in stderr
+    done = len(list(out.glob("submissions/*/grade.json")))
+    assert 1 <= done < 6 and len(rows(out)) == done
+    assert "The batch was stopped before" in (out / "summary.html").read_text()
+    again = grade(*args, "--out", out)
+    assert again.returncode == 0, again.stderr
+    whole = tmp_path / "whole"
+    assert grade(*args, "--out", whole).returncode == 0
+    assert (out / "grades.csv").read_text() == (whole / "grades.csv").read_text()
+
+
 def test_discovery_of_folders_and_zips(tmp_path):
     (tmp_path / "two").mkdir()
     (tmp_path / "two" / "a.py").write_text("def reflect_ray(R, N):\n    return R\n")
