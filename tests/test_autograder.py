@@ -99,7 +99,7 @@ class Image:
         (self.root / "submission" / "chapter4.py").write_text(source)
         start = time.monotonic()
         run = subprocess.run(["bash", str(self.root / "source" / "run_autograder")], capture_output=True, text=True,
-                             env=self.env, cwd=self.root, timeout=600)  # fmt: skip
+                             env=self.env, cwd=ROOT, timeout=600)  # fmt: skip
         seconds = time.monotonic() - start
         return json.loads((self.root / "results" / "results.json").read_text()), run, seconds
 
@@ -109,8 +109,9 @@ def _prepare(autograder_zip: Path, root: Path, first_on_path: Path | None) -> Im
     subprocess.run(["unzip", "-q", str(autograder_zip), "-d", str(root / "source")], check=True, timeout=60)
     env = _image_environment(root, first_on_path)
     start = time.monotonic()
+    # run from the checkout, whose cgfs/ folder must not be what the image's Python imports
     setup = subprocess.run(["bash", str(root / "source" / "setup.sh")], capture_output=True, text=True, env=env,
-                           cwd=root, timeout=1800)  # fmt: skip
+                           cwd=ROOT, timeout=1800)  # fmt: skip
     image = Image(root, env, setup, time.monotonic() - start)
     assert setup.returncode == 0, setup.stdout[-2000:] + setup.stderr[-3000:]
     return image
@@ -206,3 +207,17 @@ def test_a_submission_folder_without_python_still_gets_results(tmp_path):
     assert results["score"] == 0 and "a Jupyter notebook" in results["output"]
     assert "File > Save and Export Notebook As > Executable Script" in results["output"]
 
+
+
+def test_a_linked_upload_is_not_followed(tmp_path):
+    token = tmp_path / "token.txt"
+    token.write_text("cgfs-secret-token-9b2d\n")
+    token.chmod(0o600)
+    root = tmp_path / "autograder"
+    (root / "submission").mkdir(parents=True)
+    (root / "submission" / "chapter4.py").symlink_to(token)
+    from cgfs.teaching.autograder import main as autograder
+
+    assert autograder(["--root", str(root), "--exercise", "4.3"]) == 0
+    text = (root / "results" / "results.json").read_text()
+    assert "contains a symbolic link, chapter4.py" in text and "cgfs-secret-token" not in text

@@ -312,9 +312,14 @@ def test_links_devices_and_fifos_are_rejected_with_the_reason_and_read_nothing(t
         link.create_system = 3
         link.external_attr = (stat.S_IFLNK | 0o777) << 16
         z.writestr(link, "../alice/chapter4.py")
+    with zipfile.ZipFile(export / "hugo.zip", "w") as z:
+        link = zipfile.ZipInfo("work/chapter4.py")
+        link.create_system = 3
+        link.external_attr = (stat.S_IFLNK | 0o777) << 16
+        z.writestr(link, str(secret))  # what unzip would make a link to the token
     with zipfile.ZipFile(export / "ivan.zip", "w") as z:
         z.writestr("../../chapter4.py", RIGHT_REFLECT)
-    made = ["alice", "bob", "carol.py", "dave", "erin", "frank", "gina.py", "harry.zip", "ivan.zip"]
+    made = ["alice", "bob", "carol.py", "dave", "erin", "frank", "gina.py", "harry.zip", "hugo.zip", "ivan.zip"]
     try:
         os.mknod(export / "jack.py", stat.S_IFCHR | 0o600, os.makedev(1, 3))
         made.append("jack.py")
@@ -334,6 +339,7 @@ def test_links_devices_and_fifos_are_rejected_with_the_reason_and_read_nothing(t
         "frank": "contains a FIFO, chapter4.py",
         "gina.py": "is a FIFO, not a plain file",
         "harry.zip": "contains a symbolic link, chapter4.py",
+        "hugo.zip": "contains a symbolic link, work/chapter4.py",
         "ivan.zip": "lies outside the zip's folder",
         "jack.py": "is a device, not a plain file",
     }

@@ -104,8 +104,9 @@ if ! [ -x "$venv/bin/python" ]; then
         "$python" -m venv "$venv" || fail "$python cannot make a virtual environment"
     fi
 fi
-"$venv/bin/python" -m pip install --disable-pip-version-check --no-input -q -r "$here/requirements.txt"
-"$venv/bin/python" -m pip install --disable-pip-version-check --no-input -q --no-deps --force-reinstall \
+cd "$here"  # and every Python below runs isolated (-I): nothing of the working folder is imported
+"$venv/bin/python" -I -m pip install --disable-pip-version-check --no-input -q -r "$here/requirements.txt"
+"$venv/bin/python" -I -m pip install --disable-pip-version-check --no-input -q --no-deps --force-reinstall \
     "$here"/cgfs-*.whl
 chmod -R go+rX "$venv"  # sandboxed children run as other users and must be able to run this Python
 say "installed cgfs into $venv ($(du -sh "$venv" | cut -f1))"
@@ -113,7 +114,8 @@ say "installed cgfs into $venv ($(du -sh "$venv" | cut -f1))"
 # The compiled kernel is built once here and loaded by every run (a cache private to root).
 mkdir -p -m 700 "$cache"
 work="$(mktemp -d)"
-scene="$("$venv/bin/python" -c 'from cgfs.chapters import scenes_dir; print(scenes_dir())')/official-shadows-demo.toml"
+scenes="$("$venv/bin/python" -I -c 'from cgfs.chapters import scenes_dir; print(scenes_dir())')"
+scene="$scenes/official-shadows-demo.toml"
 if CGFS_CACHE_DIR="$cache" "$venv/bin/cgfs" render "$scene" --backend compiled --size 8x8 -o "$work/kernel.png" -q; then
     say "built the compiled kernel into $cache"
 else
@@ -128,7 +130,7 @@ RUN_AUTOGRADER = """#!/usr/bin/env bash
 set -uo pipefail
 root="${{CGFS_AUTOGRADER_ROOT:-/autograder}}"
 export CGFS_CACHE_DIR="$root/cgfs-cache"
-exec "$root/cgfs-venv/bin/python" -m cgfs.teaching.autograder --root "$root" {exercises}
+exec "$root/cgfs-venv/bin/python" -I -m cgfs.teaching.autograder --root "$root" {exercises}
 """
 
 
