@@ -212,6 +212,30 @@ def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uni
     assert (out / "grades.csv").read_text() == (whole / "grades.csv").read_text()
 
 
+def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one():
+    from concurrent.futures import ThreadPoolExecutor
+
+    from cgfs.teaching import sandbox
+
+    limits = sandbox.Limits(timeout_s=60, cpu_s=60)
+    with ThreadPoolExecutor(1) as pool:
+        running = pool.submit(sandbox.run, [sys.executable, "-c", "import time; time.sleep(50)"], b"", limits)
+        deadline = time.monotonic() + 60
+        while not sandbox._live and time.monotonic() < deadline:  # the child has started
+            time.sleep(0.01)
+        start = time.monotonic()
+        sandbox.interrupt()
+        try:
+            with pytest.raises(sandbox.Interrupted):
+                running.result(timeout=30)
+            assert time.monotonic() - start < 20  # killed, not waited for (it sleeps 50 s)
+            with pytest.raises(sandbox.Interrupted):
+                sandbox.run([sys.executable, "-c", "pass"], b"", limits)
+        finally:
+            sandbox.resume()
+    assert sandbox.run([sys.executable, "-c", "pass"], b"", limits).status == "ok"
+
+
 def test_discovery_of_folders_and_zips(tmp_path):
     (tmp_path / "two").mkdir()
     (tmp_path / "two" / "a.py").write_text("def reflect_ray(R, N):\n    return R\n")

@@ -125,10 +125,11 @@ class _Budget:
             raise Rejected(f"{self.what}: took more than {MAX_SECONDS:g} s to list; too slow to be a hand-in")
 
 
-def _read_fd(fd: int) -> bytes:
-    chunks, left = [], MAX_FILE_BYTES + 1
+def _read_fd(fd: int, limit: int = MAX_FILE_BYTES) -> bytes:
+    """At most ``limit + 1`` bytes from ``fd`` (one more than allowed shows that there were more)."""
+    chunks, left = [], limit + 1
     while left > 0:
-        chunk = os.read(fd, min(left, 1 << 16))
+        chunk = os.read(fd, min(left, 1 << 20))
         if not chunk:
             break
         chunks.append(chunk)
@@ -258,13 +259,23 @@ def _reader(root: int, parts: tuple[str, ...], listed: os.stat_result, what: str
     return read
 
 
-def zip_files(data: io.BufferedIOBase, what: str) -> list[File]:
-    """The plain-file members of a zip (litter skipped), read in memory when asked.
+def zip_files(name: str, dir_fd: int | None = None, what: str | None = None) -> list[File]:
+    """The plain-file members of the zip file ``name`` (litter skipped), read in memory when asked.
 
-    Raises :class:`Rejected` for a zip that is not readable, passes a limit,
-    or holds a member stored as a link, FIFO or device, or named outside the
-    zip's folder (``../x``, ``/x``).
+    The zip is read whole into memory (at most :data:`MAX_BYTES`), through
+    :func:`open_plain`, and never extracted.  Raises :class:`Rejected` for a
+    zip that is not a plain file or not readable, passes a limit, or holds a
+    member stored as a link, FIFO or device, or named outside the zip's
+    folder (``../x``, ``/x``).
     """
+    what = what or name
+    fd, info = open_plain(name, dir_fd, what)
+    try:
+        if info.st_size > MAX_BYTES:
+            raise Rejected(f"{what}: a zip of more than {MAX_BYTES // 1_000_000} MB; too large to be a hand-in")
+        data = io.BytesIO(_read_fd(fd, MAX_BYTES))
+    finally:
+        os.close(fd)
     try:
         archive = zipfile.ZipFile(data)
         members = archive.infolist()

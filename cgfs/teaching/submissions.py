@@ -25,7 +25,6 @@ student's identity from the export's naming convention
 from __future__ import annotations
 
 import hashlib
-import io
 import os
 import re
 import stat
@@ -34,8 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import CgfsError
-from .handin import MAX_BYTES, MAX_FILE_BYTES, File, Rejected, folder_files, is_litter, open_plain, read_plain
-from .handin import zip_files as _zip_files
+from .handin import MAX_FILE_BYTES, File, Rejected, folder_files, is_litter, open_plain, read_plain, zip_files
 from .lms import GRADESCOPE_METADATA, Identity, gradescope_metadata, identity, name_hash, shown_name, submission_key
 from .submission import CONTRACT
 
@@ -211,28 +209,11 @@ def _handin(dir_fd: int | None, name: str, path: Path, who: Identity, key: str |
         if lower.endswith(".py"):
             return made(_text(read_plain(name, dir_fd, what), what), file=path.name)
         if lower.endswith(".zip"):
-            file, code = _choose(_zip_files(_zip_bytes(name, dir_fd, what), what), what)
+            file, code = _choose(zip_files(name, dir_fd, what), what)
             return made(code, file=file)
         raise Rejected(_not_python(what, [], alone=True))
     except Rejected as exc:
         return made(None, str(exc))
-
-
-def _zip_bytes(name: str, dir_fd: int | None, what: str) -> io.BytesIO:
-    fd, info = open_plain(name, dir_fd, what)
-    try:
-        if info.st_size > MAX_BYTES:
-            raise Rejected(f"{what}: a zip of more than {MAX_BYTES // 1_000_000} MB; too large to be a hand-in")
-        chunks, left = [], MAX_BYTES + 1
-        while left > 0:
-            chunk = os.read(fd, min(left, 1 << 20))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            left -= len(chunk)
-        return io.BytesIO(b"".join(chunks))
-    finally:
-        os.close(fd)
 
 
 def _choose(files: list[File], what: str) -> tuple[str, str]:
