@@ -109,7 +109,8 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
             if not address.startswith(("#", "data:")):
                 assert (page.parent / address).exists(), address
     summary = (out / "summary.html").read_text()
-    assert "cl-shadow-t-min-zero" in summary and 'href="submissions/acne/feedback.html"' in summary
+    assert 'href="submissions/acne/feedback.html"' in summary
+    assert '<code class="nowrap">cl-shadow-t-min-zero</code>' in summary  # an id never wraps at its hyphens
     assert "empty: holds no files" in summary and "invalid syntax (SyntaxError)" in summary  # the reasons
     assert "Shadow rays start at t = 0" in (out / "submissions" / "acne" / "feedback.html").read_text()
     broken = (out / "submissions" / "broken.py" / "feedback.html").read_text()
