@@ -83,10 +83,23 @@ def run_source(source: str, source_name: str) -> dict:
         raise SubmissionError(f"{source_name}: exits while it is loaded (SystemExit {exc.code!r})") from None
     except Exception as exc:
         line = submission_line(exc.__traceback__, source_name)
+        advice = ""
+        if isinstance(exc, ModuleNotFoundError) and (exc.name or "").startswith("cgfs"):
+            advice = f"; a graded file may import only the student API ({', '.join(student_api())})"
         raise SubmissionError(
-            f"{source_name}{line}: raises {exc.__class__.__name__} while it is loaded: {exc}"
+            f"{source_name}{line}: raises {exc.__class__.__name__} while it is loaded: {exc}{advice}"
         ) from None
     return module_globals
+
+
+def student_api() -> list[str]:
+    """The modules of cgfs this process can import besides the child's own (inside the sandbox: the student API)."""
+    import pkgutil
+
+    import cgfs
+
+    names = sorted(m.name for m in pkgutil.iter_modules(cgfs.__path__) if m.name != "child")
+    return [f"cgfs.{n}" for n in names]
 
 
 def submitted_functions(module_globals: Mapping[str, object], source: str, contract: Contract) -> tuple[dict, dict]:

@@ -204,12 +204,17 @@ class _Sink(io.TextIOBase):
 
 
 class _NoInput(io.TextIOBase):
-    """Standard input while grading: ``input()`` says plainly that there is none."""
+    """Standard input while grading: reading it (``input()``) raises an EOFError that explains."""
+
+    MESSAGE = (
+        "input() waits for the keyboard, and a graded file has none: the checks call your functions "
+        'directly, so remove the input() calls (or put them under if __name__ == "__main__":)'
+    )
 
     def readable(self) -> bool:
         return True
 
     def readline(self, size=-1) -> str:
-        raise EOFError("input() cannot be used while grading: the checks give a submission no keyboard input")
+        raise EOFError(self.MESSAGE)
 
     read = readline

@@ -122,6 +122,7 @@ class CheckReport:
     integrated: ImageComparison | None = None
     problems: dict = field(default_factory=dict)
     loaded: bool = True  #: whether the file loaded at all (False: a syntax error, an exit or a crash at import)
+    load_error: str = ""  #: why it did not load, when it did not (the child's words, shown escaped)
 
     @property
     def passed(self) -> bool:
@@ -289,6 +290,7 @@ class Checker:
             integrated,
             dict(run.problems),
             loaded=bool(run.defined),
+            load_error="" if run.defined else run.load_error,
         )
 
     def _consistent_mistakes(self, function: str, specs: list[CheckSpec], run: RunResult, by_id: dict) -> set:
@@ -307,7 +309,8 @@ class Checker:
         result = self._judge_answers(spec, run, by_id, consistent, name)
         note = run.reuse.get(spec.function)
         if note:  # a friendly word only: the child held no implementation of this function but the student's
-            return replace(result, reuse=f"{spec.function} {note}; it was graded on what your code computed")
+            note = f"{spec.function} {note}; it was graded on what your own code computed"
+            return replace(result, reuse=note, hint=f"Note: {note}. {result.hint}".strip())
         return result
 
     def _judge_answers(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set, name: str) -> CheckResult:

@@ -140,6 +140,7 @@ def run_tasks(
             result.status = _worse(result.status, status)
             message = _death_message(outcome, status)
             if replies.loaded is None:
+                result.load_error = f"it {message} while it was being loaded"
                 for task_id in pending:
                     result.answers[task_id] = Answer(False, error=f"the file {message} while it was being loaded",
                                                      status=status)
