@@ -21,12 +21,13 @@ the student's code can answer for it.
 from __future__ import annotations
 
 import ast
+import functools
 import inspect
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 
 from ..errors import CgfsError
-from .contract import Contract
+from .contract import CONTEXT, Contract
 
 
 class SubmissionError(CgfsError):
@@ -49,6 +50,8 @@ class Listings:
     source: str = "the reference"
     module_globals: dict | None = field(default=None, repr=False)  #: the submission's own namespace
     contract_names: tuple[str, ...] = ()
+    #: the scene and options of the task being run, for stand-ins that fill a dropped parameter
+    context: dict = field(default_factory=dict, repr=False)
 
     def rebind(self, name: str, function: Callable) -> Callable | None:
         """Put ``function`` in force for ``name`` everywhere; returns the one it replaces."""
@@ -216,14 +219,48 @@ def bind_functions(
     reference's, where the reference holds one.
     """
     namespace.update(functions)
+    context: dict = {}
     if module_globals is not None:
         for name in contract.names:
+            broken = module_globals.get(name) if name in (problems or {}) else None
             if name in namespace:
-                module_globals[name] = namespace[name]
+                module_globals[name] = _stand_in(broken, namespace[name], contract, context) or namespace[name]
             else:
                 module_globals.pop(name, None)
     defined = tuple(n for n in contract.names if n in functions)
-    return Listings(namespace, defined, dict(problems or {}), source, module_globals, contract.names)
+    return Listings(namespace, defined, dict(problems or {}), source, module_globals, contract.names, context)
+
+
+def _stand_in(broken, reference: Callable, contract: Contract, context: dict) -> Callable | None:
+    """The reference in place of a student's function whose only fault is a dropped scene or options.
+
+    The student's other functions call it the way they wrote it; the stand-in
+    takes those arguments by the student's parameter names and fills what was
+    dropped from the task being run, so a signature mistake costs only the
+    function that has it.  ``None`` where the student's parameters are not a
+    subset of the contract's missing only scene or options.
+    """
+    try:
+        theirs = inspect.signature(broken)
+    except (TypeError, ValueError):
+        return None
+    name = getattr(reference, "__name__", "")
+    if name not in contract.names:
+        return None
+    wanted = contract.parameters(name)
+    given = tuple(theirs.parameters)
+    if not set(given) <= set(wanted) or not set(wanted) - set(given) <= set(CONTEXT):
+        return None
+
+    @functools.wraps(reference)
+    def stand_in(*args, **kwargs):
+        values = theirs.bind(*args, **kwargs).arguments
+        missing = [p for p in wanted if p not in values and p not in context]
+        if missing:
+            raise TypeError(f"{name}() is missing {', '.join(missing)} (the contract is {name}({', '.join(wanted)}))")
+        return reference(*(values[p] if p in values else context[p] for p in wanted))
+
+    return stand_in
 
 
 def submission_line(tb, source_name: str) -> str:

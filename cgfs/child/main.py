@@ -117,6 +117,7 @@ def _run(listings, contract: Contract, task, seconds: float, capture, source_nam
     if task.kind == "render" and task.target is not None:
         kind = contract.function(task.target).result
         strict = listings.rebind(task.target, checked(listings.namespace[task.target], kind, task.scene))
+    listings.context.update(scene=task.scene, options=task.options)
     signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
         with capture:
