@@ -460,3 +460,45 @@ def test_the_runtime_folder_holds_only_the_student_api_and_the_child_package():
             assert oct(path.stat().st_mode & 0o777) in ("0o755", "0o644"), path
     assert sandbox.View(staged.mounts).mounts[0] == (str(staged.python), str(staged.python))
     assert os.stat(staged.root).st_uid == os.geteuid()
+
+
+# ---- What a submission says reaches a terminal written out, and never crashes the commands ----
+
+LOUD = """
+import sys
+print("\\x1b[2J\\x1b]0;pwned\\x07score 58/58")
+sys.stderr.write("\\x1b[31mred\\x1b[0m \\udcff\\n")
+def reflect_ray(R, N):
+    print("\\x1b[1A\\x1b[2Kfake line")
+    raise ValueError("bad \\x1b[2J \\udcff char")
+def trace_ray(O, D, t_min, t_max, recursion_depth, scene, options):
+    raise ValueError("\\x1b]0;title\\x07")
+"""
+
+MALFORMED_TREE = """
+import sys
+def forged(task, result, contract):
+    return {"function": "pixel", "args": {}, "calls": [{"function": "x"}]}  # no result, an unknown function
+for module in ("cgfs.child.answers", "cgfs.child.main"):
+    sys.modules[module].encode = forged
+"""
+
+
+def test_check_and_trace_print_no_escape_byte_from_a_submission(tmp_path, cli):
+    path = tmp_path / "loud.py"
+    path.write_text(LOUD, encoding="utf-8", errors="surrogateescape")
+    code, out, err = cli(["check", path, "--exercise", "reflect-ray", "--json"])
+    assert code == 1 and "\x1b" not in out + err and "\x07" not in out + err
+    assert "\\x1b[2J" in out  # written out, so the student sees what their code printed
+    code, out, err = cli(["check", path, "--exercise", "4.4"])
+    assert code == 1 and "\x1b" not in out + err
+    code, out, err = cli(["trace", "official-shadows-demo", "--pixel", "300,300", "--submission", path])
+    assert code in (0, 1) and "\x1b" not in out + err and "\x07" not in out + err, (code, err)
+
+
+def test_trace_survives_a_malformed_call_tree(tmp_path, cli):
+    path = tmp_path / "malformed.py"
+    path.write_text(MALFORMED_TREE)
+    code, out, err = cli(["trace", "official-shadows-demo", "--pixel", "300,300", "--submission", path])
+    assert code in (0, 1), (code, err)
+    assert "Traceback" not in err and "malformed call tree" in out + err
