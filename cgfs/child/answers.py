@@ -79,13 +79,24 @@ def encode_result(kind: str, result, scene) -> object:
 def checked(f, kind: str, scene):
     """``f``, whose every return value must pass :func:`encode_result` (for renders)."""
 
+    size = {"vector": 3, "roots": 2}.get(kind)
+
     @functools.wraps(f)
     def strict(*args, **kwargs):
         result = f(*args, **kwargs)
+        if size is not None and type(result) is tuple and len(result) == size and _plain(result):
+            return result  # the common case, without the messages' work
         encode_result(kind, result, scene)
         return result
 
     return strict
+
+
+def _plain(values) -> bool:
+    for v in values:
+        if type(v) is not float or v != v:
+            return False
+    return True
 
 
 def encode_canvas(canvas, width: int, height: int) -> str:

@@ -162,6 +162,20 @@ def stub_definitions(source: str, names: Iterable[str]) -> set[tuple[str, int]]:
     return stubs
 
 
+def defined_functions(source: str, contract: Contract) -> set[str]:
+    """The contract functions ``source`` defines at its top level with a body that is not a stub (no code runs)."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return set()
+    names = set(contract.names)
+    return {
+        node.name
+        for node in tree.body
+        if isinstance(node, ast.FunctionDef) and node.name in names and not _is_stub(node.body)
+    }
+
+
 def _is_stub(body: list[ast.stmt]) -> bool:
     if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
         body = body[1:]  # the docstring

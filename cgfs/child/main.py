@@ -56,27 +56,26 @@ def main() -> int:
     tasks = tasks_from_wire(request["tasks"])
     target = request["target"]
     seconds = request["task_seconds"]
-    source_name = request["source_name"]
-    namespace = reference_namespace(request["reference"])
-    namespace["new_canvas"] = new_flat_canvas  # the child draws without numpy
+    source, source_name, reference = request["source"], request["source_name"], request["reference"]
     capture = _Capture(request.get("output_bytes", MAX_TEXT))
-
-    try:
-        with capture:
-            listings = bind_source(
-                request["source"],
-                namespace,
-                contract,
-                only=None if target is None else [target],
-                source_name=source_name,
-            )
-    except BaseException as exc:  # SubmissionError, or SystemExit and friends while loading
-        text = str(exc) if isinstance(exc, SubmissionError) else exception_text(exc, source_name)
-        write("load-failed", message=text, output=capture.text())
-        return 0
-    write("loaded", defined=list(listings.defined), problems=dict(listings.problems), output=capture.text())
     del request
 
+    def bind(only):
+        namespace = reference_namespace(reference)
+        namespace["new_canvas"] = new_flat_canvas  # the child draws without numpy
+        with capture:
+            return bind_source(source, namespace, contract, only=only, source_name=source_name)
+
+    try:
+        listings = bind(None if target is None else [target])
+    except BaseException as exc:  # SubmissionError, or SystemExit and friends while loading
+        write("load-failed", message=_load_error(exc, source_name), output=capture.text())
+        return 0
+    write("loaded", defined=list(listings.defined), problems=dict(listings.problems), output=capture.text())
+
+    # Tasks of the whole pipeline (target None) may ride along in the child of a function the file defines:
+    # bound a second time, with all of the file's functions, among the same reference functions.
+    whole = listings if target is None else None
     timeouts = 0
     for task in tasks:
         if timeouts >= MAX_TIMEOUTS:
@@ -87,10 +86,24 @@ def main() -> int:
             write("failed", id=task.id, reason="not-implemented", output="",
                   message=f"not implemented: {task.target} is not defined (or still raises NotImplementedError)")
             continue
-        kind, fields = _run(listings, contract, task, seconds, capture, source_name)
+        bound = listings
+        if task.target is None:
+            if whole is None:
+                try:
+                    whole = bind(None)
+                except BaseException as exc:
+                    write("failed", id=task.id, reason="exception", message=_load_error(exc, source_name),
+                          output=capture.text())
+                    continue
+            bound = whole
+        kind, fields = _run(bound, contract, task, seconds, capture, source_name)
         timeouts += fields.get("reason") == "timeout"
         write(kind, id=task.id, output=capture.text(), **fields)
     return 0
+
+
+def _load_error(exc: BaseException, source_name: str) -> str:
+    return str(exc) if isinstance(exc, SubmissionError) else exception_text(exc, source_name)
 
 
 def reference_namespace(reference: dict) -> dict:

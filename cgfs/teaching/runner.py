@@ -24,6 +24,7 @@ import json
 import time
 from dataclasses import dataclass, field, replace
 
+from ..child.binding import defined_functions
 from ..child.protocol import read_replies
 from ..child.wire import Task, tasks_to_wire
 from ..safetext import visible
@@ -75,10 +76,7 @@ def run_tasks(
     result = RunResult(answers={})
     budget = _Output()
     deadline = time.monotonic() + limits.timeout_s
-    groups: dict = {}
-    for task in tasks:
-        groups.setdefault(task.target, []).append(task)
-    for target, group in groups.items():
+    for target, group in _groups(source, tasks, chapter).items():
         by_id = {t.id: t for t in group}
         pending = [t.id for t in group]
         deaths = 0
@@ -165,6 +163,25 @@ def run_tasks(
             result.answers[task_id] = Answer(False, error=f"not run: {why}", status=status)
             result.status = _worse(result.status, status)
     return result
+
+
+def _groups(source: str, tasks: list[Task], chapter: ChapterContract) -> dict:
+    """Tasks by the child that runs them: one child per graded function, first seen first.
+
+    The whole pipeline's tasks (target ``None``, never scored) ride in the
+    last child whose function the file plainly defines, which holds every
+    reference function but that one; where the file defines none, they get a
+    child of their own.
+    """
+    groups: dict = {}
+    for task in tasks:
+        groups.setdefault(task.target, []).append(task)
+    if None in groups and len(groups) > 1:
+        defined = defined_functions(source, chapter.contract)
+        host = next((t for t in reversed(list(groups)) if t in defined), None)
+        if host is not None:
+            groups[host] = groups[host] + groups.pop(None)
+    return groups
 
 
 def _lines(outcome: sandbox.SandboxResult) -> list[tuple[bytes, float]]:
