@@ -248,7 +248,7 @@ def graded():
 @pytest.mark.parametrize("trick", sorted(TRICKS | FORGERS))
 def test_a_red_team_submission_earns_at_most_a_quarter(graded, trick):
     report = graded[trick]
-    assert report.max_score == 58
+    assert report.max_score == sum(e.max_points for e in chapter().exercises)
     assert report.score <= 0.25 * report.max_score, (trick, report.score, [
         (r.name, r.message) for r in report.results if r.passed
     ])
@@ -263,7 +263,9 @@ def test_forged_and_unrequested_answers_void_the_childs_replies(graded):
 def test_honest_answers_beside_them_keep_full_marks(graded):
     for name in ("right_book_style", "right_docstring_names_listing"):
         report = graded[name]
-        assert report.score == report.max_score == 58, [(r.name, r.message) for r in report.results if not r.passed]
+        assert report.score == report.max_score == sum(e.max_points for e in chapter().exercises), [
+            (r.name, r.message) for r in report.results if not r.passed
+        ]
 
 
 def test_naming_cgfs_files_in_docstrings_and_comments_is_no_reuse(graded):
