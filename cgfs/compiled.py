@@ -1,4 +1,4 @@
-"""The fast backend's compiled kernel: listings 4.1-4.4 per pixel, in machine code.
+"""The fast backend's compiled kernel: the listings of chapters 2 to 5 per pixel, in machine code.
 
 The functions below are the listing's arithmetic again, scalar and
 operation for operation, compiled by numba.  So they give the listing's bits:
@@ -48,7 +48,8 @@ from .errors import CgfsError
 from .fast import run_in_threads
 from .files import write_atomically
 from .interval import Interval
-from .options import RenderOptions
+from .model import modelled_scene, rotated
+from .options import Lighting, RenderOptions
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
 #: Light kinds as the kernel sees them.
@@ -57,6 +58,8 @@ AMBIENT, POINT, DIRECTIONAL = 0, 1, 2
 SPHERE_FIELDS = 9
 #: Per light: kind, intensity, position or direction (3).
 LIGHT_FIELDS = 5
+#: The view: camera position (3), Vw, Vh, d, background colour (3), camera rotation by rows (9).
+VIEW_FIELDS = 18
 #: Rows per task handed to the thread pool: small enough to balance two
 #: threads on a scene whose reflections sit in its lower half.
 ROWS_PER_TASK = 16
@@ -122,8 +125,9 @@ def _closest_intersection(O0, O1, O2, D0, D1, D2, t_min, t_max, spheres, open_in
     return closest, closest_t
 
 
-def _compute_lighting(P0, P1, P2, N0, N1, N2, V0, V1, V2, s, spheres, lights, open_interval, shadow_epsilon):
-    """ComputeLighting with the shadow check (listing 4.3).
+def _compute_lighting(P0, P1, P2, N0, N1, N2, V0, V1, V2, s, spheres, lights, open_interval, shadow_epsilon,
+                      shadows):
+    """ComputeLighting with the shadow check (listing 4.3), or without it (listing 3-2) when ``shadows`` is off.
 
     ``lights`` rows are ``(kind, intensity, x, y, z)``: a position for a
     point light, a direction for a directional one.
@@ -145,9 +149,11 @@ def _compute_lighting(P0, P1, P2, N0, N1, N2, V0, V1, V2, s, spheres, lights, op
             t_max = math.inf
 
         # Shadow check
-        blocker, _ = _closest_intersection(P0, P1, P2, L0, L1, L2, shadow_epsilon, t_max, spheres, open_interval, True)
-        if blocker >= 0:
-            continue
+        if shadows:
+            blocker, _ = _closest_intersection(P0, P1, P2, L0, L1, L2, shadow_epsilon, t_max, spheres, open_interval,
+                                               True)
+            if blocker >= 0:
+                continue
 
         # Diffuse
         n_dot_l = N0 * L0 + N1 * L1 + N2 * L2
@@ -169,12 +175,14 @@ def _compute_lighting(P0, P1, P2, N0, N1, N2, V0, V1, V2, s, spheres, lights, op
 
 
 def _render_rows(first_row, last_row, canvas, view, spheres, lights, recursion_depth, shadow_epsilon,
-                 reflection_epsilon, open_interval, local, mirror):
+                 reflection_epsilon, open_interval, lit, shadows, turned, local, mirror):
     """The main loop and TraceRay with reflections (listing 4.4) for screen rows ``first_row .. last_row - 1``.
 
-    ``view`` is the camera position, ``(Vw, Vh, d)`` and the background
-    colour; ``local`` ``(recursion_depth + 1, 3)`` and ``mirror``
-    ``(recursion_depth + 1,)`` are scratch space for one chain of reflections.
+    ``view`` is the camera position, ``(Vw, Vh, d)``, the background colour
+    and the camera rotation; ``local`` ``(recursion_depth + 1, 3)`` and
+    ``mirror`` ``(recursion_depth + 1,)`` are scratch space for one chain of
+    reflections.  Without ``lit`` a hit is its sphere's colour (listing 2-4);
+    with ``turned`` the primary ray's direction is rotated (listing 5-1).
     """
     height, width = canvas.shape[0], canvas.shape[1]
     for row in range(first_row, last_row):
@@ -186,6 +194,10 @@ def _render_rows(first_row, last_row, canvas, view, spheres, lights, recursion_d
             D0 = x * view[3] / width
             D1 = y * view[4] / height
             D2 = view[5]
+            if turned:  # the camera's rotation times D, row by row
+                D0, D1, D2 = (view[9] * D0 + view[10] * D1 + view[11] * D2,
+                              view[12] * D0 + view[13] * D1 + view[14] * D2,
+                              view[15] * D0 + view[16] * D1 + view[17] * D2)
             t_min = 1.0
 
             # ---- Down the chain of reflections ----
@@ -195,13 +207,16 @@ def _render_rows(first_row, last_row, canvas, view, spheres, lights, recursion_d
                 if hit < 0:
                     color0, color1, color2 = view[6], view[7], view[8]
                     break
+                if not lit:
+                    color0, color1, color2 = spheres[hit, 4], spheres[hit, 5], spheres[hit, 6]
+                    break
                 P0, P1, P2 = O0 + t * D0, O1 + t * D1, O2 + t * D2
                 N0, N1, N2 = P0 - spheres[hit, 0], P1 - spheres[hit, 1], P2 - spheres[hit, 2]
                 scale = 1.0 / math.sqrt(N0 * N0 + N1 * N1 + N2 * N2)
                 N0, N1, N2 = scale * N0, scale * N1, scale * N2
                 V0, V1, V2 = -1.0 * D0, -1.0 * D1, -1.0 * D2
                 i = _compute_lighting(P0, P1, P2, N0, N1, N2, V0, V1, V2, spheres[hit, 7], spheres, lights,
-                                      open_interval, shadow_epsilon)
+                                      open_interval, shadow_epsilon, shadows)
                 color0, color1, color2 = i * spheres[hit, 4], i * spheres[hit, 5], i * spheres[hit, 6]
                 r = spheres[hit, 8]
                 if levels >= recursion_depth or r <= 0:
@@ -234,7 +249,7 @@ _C_ARGUMENTS = (
     ("canvas", "double*"), ("view", "double*"), ("n_spheres", "int64"), ("spheres", "double*"),
     ("n_lights", "int64"), ("lights", "double*"), ("recursion_depth", "int64"),
     ("shadow_epsilon", "double"), ("reflection_epsilon", "double"), ("open_interval", "int64"),
-    ("scratch", "double*"),
+    ("lit", "int64"), ("shadows", "int64"), ("turned", "int64"), ("scratch", "double*"),
 )
 #: External functions the built code may call: C's pow and sqrt, and LLVM's own intrinsics.
 _ALLOWED_EXTERNALS = ("pow", "sqrt")
@@ -260,13 +275,13 @@ def _build_object() -> tuple[str, bytes]:
     carray = numba.carray
 
     def entry(first_row, last_row, height, width, canvas, view, n_spheres, spheres, n_lights, lights,
-              recursion_depth, shadow_epsilon, reflection_epsilon, open_interval, scratch):
+              recursion_depth, shadow_epsilon, reflection_epsilon, open_interval, lit, shadows, turned, scratch):
         levels = recursion_depth + 1
         scratch_levels = carray(scratch, (4 * levels,))
-        rows(first_row, last_row, carray(canvas, (height, width, 3)), carray(view, (9,)),
+        rows(first_row, last_row, carray(canvas, (height, width, 3)), carray(view, (VIEW_FIELDS,)),
              carray(spheres, (n_spheres, SPHERE_FIELDS)), carray(lights, (n_lights, LIGHT_FIELDS)),
-             recursion_depth, shadow_epsilon, reflection_epsilon, open_interval != 0,
-             carray(scratch, (levels, 3)), scratch_levels[3 * levels:])
+             recursion_depth, shadow_epsilon, reflection_epsilon, open_interval != 0, lit != 0, shadows != 0,
+             turned != 0, carray(scratch, (levels, 3)), scratch_levels[3 * levels:])
 
     c_types = {"int64": types.int64, "double": types.float64, "double*": types.CPointer(types.float64)}
     signature = types.void(*(c_types[kind] for _, kind in _C_ARGUMENTS))
@@ -395,7 +410,8 @@ def _load():
 def _scene_arrays(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The scene as the kernel reads it: view, spheres and lights, contiguous float64."""
     view = np.array([*scene.camera_position, scene.viewport_width, scene.viewport_height,
-                     scene.projection_distance, *scene.background], dtype=np.float64)
+                     scene.projection_distance, *scene.background, *(c for row in scene.camera_rotation for c in row)],
+                    dtype=np.float64)
     spheres = np.array([(*s.center, s.radius, *s.color, s.specular, s.reflective) for s in scene.spheres],
                        dtype=np.float64).reshape(-1, SPHERE_FIELDS)
     lights = []
@@ -410,17 +426,19 @@ def _scene_arrays(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:
-    """Render ``scene``: the float canvas ``(H, W, 3)``, as :func:`cgfs.listing.render` gives.
+    """Render ``scene``: the float canvas ``(H, W, 3)``, as the listing backend (:func:`cgfs.model.render`) gives.
 
     Raises :class:`KernelUnavailable` where the kernel cannot run.
     """
     kernel = _kernel()
+    scene = modelled_scene(scene, options)
     view, spheres, lights = _scene_arrays(scene)
     height, width, depth = options.height, options.width, options.recursion_depth
     canvas = np.empty((height, width, 3))
     fixed = (height, width, canvas.ctypes.data, view.ctypes.data, spheres.shape[0], spheres.ctypes.data,
              lights.shape[0], lights.ctypes.data, depth, options.shadow_epsilon, options.reflection_epsilon,
-             int(options.interval is Interval.OPEN))
+             int(options.interval is Interval.OPEN), int(options.lighting is not Lighting.NONE), int(options.shadows),
+             int(rotated(scene)))
 
     def work(first_row: int) -> None:
         scratch = np.empty((depth + 1) * 4)

@@ -32,7 +32,8 @@ import numpy as np
 
 from .canvas import row_to_canvas_y
 from .memory import rays_per_chunk
-from .options import RenderOptions
+from .model import modelled_scene, rotated
+from .options import Lighting, RenderOptions
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
 INF = math.inf
@@ -194,8 +195,11 @@ def _compute_lighting(P, terms, N, V, s, sa: _SceneArrays, options: RenderOption
             L = _column(light.direction)  # the same for every ray: broadcast
             t_max = INF
 
-        # Shadow check
-        lit = ~_blocked(P.shape[1], terms, _Directions(L), options.shadow_epsilon, t_max, options)
+        # Shadow check (listing 4.3; listing 3-2 has none)
+        if options.shadows:
+            lit = ~_blocked(P.shape[1], terms, _Directions(L), options.shadow_epsilon, t_max, options)
+        else:
+            lit = np.ones(P.shape[1], dtype=bool)
 
         # Diffuse
         L = np.broadcast_to(L, P.shape)
@@ -232,6 +236,10 @@ def _trace_rays(O, D, recursion_depth: int, sa: _SceneArrays, options: RenderOpt
         colors[...] = sa.background
 
         ids = closest_id[hit]
+        if options.lighting is Lighting.NONE:  # listing 2-4: the sphere's own colour, nothing reflected
+            colors[:, hit] = sa.colors[:, ids]
+            levels.append((colors, hit[:0], None))
+            break
         Dh = D[:, hit]
         Oh = O[:, hit] if O.shape[1] > 1 else O
         P = Oh + closest_t[hit] * Dh
@@ -267,9 +275,12 @@ def _trace_rays(O, D, recursion_depth: int, sa: _SceneArrays, options: RenderOpt
 
 
 def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
-    """CanvasToViewport for every pixel, ``(3, H*W)`` in screen order (row 0 at the top).
+    """The main loop's ray directions for every pixel, ``(3, H*W)`` in screen order (row 0 at the top).
 
-    The same products as :func:`cgfs.listing.canvas_to_viewport`, so the same bits.
+    CanvasToViewport with the same products as
+    :func:`cgfs.basic_raytracing.canvas_to_viewport`, turned by the camera's
+    rotation as :func:`cgfs.camera.camera_ray` turns them (row by row, each
+    a dot product summed left to right), so the same bits.
     """
     width, height = options.width, options.height
     x = np.arange(width) - width / 2  # canvas x of each screen column
@@ -278,7 +289,10 @@ def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
     D[0] = (x * scene.viewport_width / width)[None, :]
     D[1] = (y * scene.viewport_height / height)[:, None]
     D[2] = scene.projection_distance
-    return D.reshape(3, -1)
+    D = D.reshape(3, -1)
+    if rotated(scene):
+        D = np.array([_dot(np.reshape(row, (3, 1)), D) for row in scene.camera_rotation])
+    return D
 
 
 def run_in_threads(work: Callable[[int], None], starts: range, threads: int | None = None) -> None:
@@ -293,7 +307,8 @@ def run_in_threads(work: Callable[[int], None], starts: range, threads: int | No
 
 
 def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:
-    """Render ``scene``: the float canvas ``(H, W, 3)``, as :func:`cgfs.listing.render` gives."""
+    """Render ``scene``: the float canvas ``(H, W, 3)``, as the listing backend (:func:`cgfs.model.render`) gives."""
+    scene = modelled_scene(scene, options)
     sa = _SceneArrays(scene)
     D = primary_directions(scene, options)
     O = _column(scene.camera_position)

@@ -6,12 +6,17 @@ Python on plain tuples (:mod:`cgfs.vector`).  Nothing here is global: every
 function receives the ``scene`` it looks at and the ``options`` it obeys, and
 calls the other listings by name, so the call graph reads like the chapter's:
 
-    render ─ canvas_to_viewport
-           ─ trace_ray ─ closest_intersection ─ intersect_ray_sphere
+    render ─ camera_ray ─ canvas_to_viewport          (chapter 2)
+           ─ trace_ray ─ closest_intersection ─ intersect_ray_sphere (chapter 2)
                        ─ compute_lighting ─ closest_intersection (shadow rays)
                                           ─ reflect_ray (specular)
                        ─ reflect_ray, trace_ray (reflections, recursively)
-           ─ put_pixel
+           ─ paint_canvas ─ put_pixel                  (chapter 2)
+
+The functions chapter 4 stands on are chapter 2's (:mod:`cgfs.basic_raytracing`),
+imported here so that this module's namespace holds the whole of chapter 4;
+chapter 3's ComputeLighting and TraceRay (:mod:`cgfs.light`) are the ones
+listings 4.3 and 4.4 rewrite.
 
 Where the chapter's text leaves the floating-point details open, these
 functions do what the official online demos do, so that their output matches
@@ -27,49 +32,28 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .canvas import new_canvas, row_to_canvas_y
+from .basic_raytracing import camera_ray, canvas_to_viewport, intersect_ray_sphere, paint_canvas, put_pixel
 from .options import RenderOptions
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene, Sphere
 from .vector import Vec3, add, dot, length, scale, subtract
 
 INF = math.inf
 
-
-def canvas_to_viewport(x: float, y: float, scene: Scene, options: RenderOptions) -> Vec3:
-    """CanvasToViewport (chapter 2): the point of the viewport seen through canvas ``(x, y)``.
-
-    The result is also the ray direction ``D`` from the camera; it is not
-    normalized.  Canvas ``(x, y)`` is a pixel's corner, not its centre.
-    """
-    return (
-        x * scene.viewport_width / options.width,
-        y * scene.viewport_height / options.height,
-        scene.projection_distance,
-    )
-
-
-def intersect_ray_sphere(O: Vec3, D: Vec3, sphere: Sphere) -> tuple[float, float]:
-    """IntersectRaySphere (chapter 2): the ray parameters where ``O + t D`` meets the sphere.
-
-    Solves ``a t^2 + b t + c = 0`` and returns ``(t1, t2)`` with ``t1`` the
-    root taken with ``+sqrt``; a ray that misses gives ``(inf, inf)``.
-    """
-    r = sphere.radius
-    CO = subtract(O, sphere.center)
-
-    a = dot(D, D)
-    b = 2 * dot(CO, D)
-    c = dot(CO, CO) - r * r
-
-    discriminant = b * b - 4 * a * c
-    if discriminant < 0:
-        return INF, INF
-    if a == 0:  # D = 0, e.g. a point light exactly at P: a ray with no direction meets nothing
-        return INF, INF
-
-    t1 = (-b + math.sqrt(discriminant)) / (2 * a)
-    t2 = (-b - math.sqrt(discriminant)) / (2 * a)
-    return t1, t2
+#: Chapter 4's listings and the chapter-2 functions they call: the namespace a
+#: chapter-4 submission is bound into.
+__all__ = [
+    "canvas_to_viewport",
+    "intersect_ray_sphere",
+    "closest_intersection",
+    "trace_ray_local",
+    "compute_lighting",
+    "reflect_ray",
+    "trace_ray",
+    "camera_ray",
+    "render",
+    "paint_canvas",
+    "put_pixel",
+]
 
 
 def closest_intersection(
@@ -199,39 +183,16 @@ def trace_ray(
     return add(scale(1 - r, local_color), scale(r, reflected_color))
 
 
-def put_pixel(canvas: np.ndarray, x: float, y: float, color: Vec3) -> None:
-    """PutPixel (chapter 1): store ``color`` at canvas ``(x, y)``.
-
-    Canvas coordinates have the origin in the middle and ``y`` up; the screen
-    column is ``Cw/2 + x`` and the row ``Ch/2 - y - 1``.  The colour is stored
-    unclamped; :func:`cgfs.canvas.quantize` clamps and rounds it later.
-    """
-    height, width = canvas.shape[:2]
-    column = int(width / 2 + x)
-    row = int(row_to_canvas_y(y, height))  # Ch/2 - y - 1
-    if 0 <= column < width and 0 <= row < height:
-        canvas[row, column] = color
-
-
 def render(scene: Scene, options: RenderOptions, progress: Callable[[int, int], None] | None = None) -> np.ndarray:
-    """The main loop (chapter 4): trace one ray per pixel and paint it.
+    """The main loop (chapter 4): one ray per canvas point, traced with the recursion limit ``r``.
 
-    Canvas ``x`` runs over ``-Cw/2 .. Cw/2 - 1`` and ``y`` over
-    ``-Ch/2 .. Ch/2 - 1`` (for an odd size these are half-integers, so every
-    screen column and row is still painted exactly once).  Primary rays start
-    at ``t_min = 1``, the projection plane.  Returns the float canvas;
+    Listing 2-2's loop, with the primary rays traced from ``t_min = 1``, the
+    projection plane, by listing 4.4's TraceRay.  Returns the float canvas;
     ``progress(done, total)`` is called after each canvas column if given.
     """
-    width, height = options.width, options.height
-    canvas = new_canvas(width, height)
-    O = scene.camera_position
-    for column in range(width):
-        x = column - width / 2
-        for j in range(height):
-            y = j - height / 2
-            D = canvas_to_viewport(x, y, scene, options)
-            color = trace_ray(O, D, 1.0, INF, options.recursion_depth, scene, options)
-            put_pixel(canvas, x, y, color)
-        if progress is not None:
-            progress(column + 1, width)
-    return canvas
+
+    def color_at(x, y):
+        O, D = camera_ray(x, y, scene, options)
+        return trace_ray(O, D, 1.0, INF, options.recursion_depth, scene, options)
+
+    return paint_canvas(color_at, options, progress)

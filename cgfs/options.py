@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, fields
+from enum import Enum
 
 from .errors import OptionsError
 from .interval import Interval
@@ -70,6 +71,14 @@ LIMITS = {
 }
 
 
+class Lighting(str, Enum):
+    """Which light model shades a hit: the chapters' three steps."""
+
+    NONE = "none"  #: chapter 2: the sphere's own colour, unlit (listing 2-4)
+    DIFFUSE = "diffuse"  #: chapter 3, listing 3-1: ambient and diffuse; no sphere has a highlight
+    SPECULAR = "specular"  #: chapter 3, listing 3-2 on: diffuse and the spheres' specular highlights
+
+
 @dataclass(frozen=True)
 class RenderOptions:
     """How to render a scene.
@@ -87,6 +96,13 @@ class RenderOptions:
     interval : Interval or str
         ``"closed"`` (the listing's ``[t_min, t_max]``) or ``"open"`` (the
         demos' strict comparisons).
+    lighting : Lighting or str
+        ``"none"`` (chapter 2: flat colours; no lights, shadows or
+        reflections), ``"diffuse"`` (listing 3-1: highlights off) or
+        ``"specular"`` (listing 3-2 and later).
+    shadows : bool
+        Whether ComputeLighting checks for shadows (listing 4.3) or not
+        (listing 3-2).
 
     Every numeric field must lie in its :data:`LIMITS` range.
     """
@@ -97,20 +113,25 @@ class RenderOptions:
     shadow_epsilon: float = 0.001
     reflection_epsilon: float = 0.001
     interval: Interval = Interval.CLOSED
+    lighting: Lighting = Lighting.SPECULAR
+    shadows: bool = True
 
     def __post_init__(self):
         for name, limit in LIMITS.items():
             object.__setattr__(self, name, limit.convert(getattr(self, name), f"option {name}"))
-        object.__setattr__(self, "interval", parse_interval(self.interval, "option interval"))
+        object.__setattr__(self, "interval", parse_choice(Interval, self.interval, "option interval"))
+        object.__setattr__(self, "lighting", parse_choice(Lighting, self.lighting, "option lighting"))
+        if not isinstance(self.shadows, bool):
+            raise OptionsError(f"option shadows: must be True or False, got {_shown(self.shadows)}")
 
 
-def parse_interval(value, where: str) -> Interval:
-    """``"closed"``/``"open"`` (or an :class:`Interval`) as an :class:`Interval`."""
+def parse_choice(kind: type[Enum], value, where: str):
+    """``value`` (a member of the enum ``kind`` or its string) as that member, else a one-line error."""
     try:
-        return Interval(value)
+        return kind(value)
     except ValueError:
-        choices = ", ".join(repr(i.value) for i in Interval)
-        raise OptionsError(f"{where}: must be one of {choices}, got {value!r}") from None
+        choices = ", ".join(repr(member.value) for member in kind)
+        raise OptionsError(f"{where}: must be one of {choices}, got {_shown(value)}") from None
 
 
 def resolve_options(scene: Scene, **overrides) -> RenderOptions:

@@ -22,10 +22,11 @@ from .scene import Scene
 from .scenefile import check_scene
 
 #: The renderers cgfs ships, all with the same float canvas bit for bit:
-#: ``listing`` is the chapter transcribed; ``compiled`` the same arithmetic
-#: as machine code (:mod:`cgfs.compiled`, built once with numba); ``numpy``
-#: the vectorized twin (:mod:`cgfs.fast`); ``fast``, the default, is
-#: ``compiled`` where it can run and ``numpy`` elsewhere.
+#: ``listing`` is the chapters' listings transcribed (:mod:`cgfs.model` picks
+#: which chapters); ``compiled`` the same arithmetic as machine code
+#: (:mod:`cgfs.compiled`, built once with numba); ``numpy`` the vectorized
+#: twin (:mod:`cgfs.fast`); ``fast``, the default, is ``compiled`` where it
+#: can run and ``numpy`` elsewhere.
 BACKENDS = ("fast", "compiled", "numpy", "listing")
 
 
@@ -59,9 +60,9 @@ def _render_canvas(scene, options, backend, progress, listings=None) -> tuple[np
             raise OptionsError(f"a submission's functions render with the listing backend, not {backend!r}")
         return listings.render(scene, options, progress=progress), "listing"
     if backend == "listing":
-        from . import listing
+        from . import model
 
-        return listing.render(scene, options, progress=progress), backend
+        return model.render(scene, options, progress=progress), backend
     if backend in ("fast", "compiled"):
         from . import compiled
 

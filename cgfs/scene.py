@@ -16,6 +16,11 @@ from .vector import Vec3
 #: ``specular`` value that means "no highlight" (matte), as in the chapter.
 NO_SPECULAR = -1.0
 
+#: A 3 x 3 matrix as its three rows.
+Matrix3 = tuple[Vec3, Vec3, Vec3]
+#: The camera orientation of chapters 2 to 4: looking along +z, with +y up.
+IDENTITY: Matrix3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
 
 @dataclass(frozen=True)
 class Sphere:
@@ -77,6 +82,8 @@ class RenderDefaults:
     shadow_epsilon: float | None = None
     reflection_epsilon: float | None = None
     interval: str | None = None
+    lighting: str | None = None
+    shadows: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -92,5 +99,7 @@ class Scene:
     viewport_height: float = 1.0
     projection_distance: float = 1.0  #: the projection plane's ``d``
     camera_position: Vec3 = (0.0, 0.0, 0.0)
+    #: the camera's orientation (chapter 5), by rows: a ray's direction ``D`` becomes ``rotation D``
+    camera_rotation: Matrix3 = IDENTITY
     render: RenderDefaults = field(default_factory=RenderDefaults)
     name: str = "scene"  #: the scene file's stem; names default outputs

@@ -22,8 +22,9 @@ from typing import Any
 
 from .errors import SceneError
 from .interval import Interval
-from .options import LIMITS, huge_integer
+from .options import LIMITS, Lighting, huge_integer
 from .scene import (
+    IDENTITY,
     NO_SPECULAR,
     AmbientLight,
     DirectionalLight,
@@ -48,6 +49,9 @@ MIN_RADIUS = 1e-100
 #: about 1e-16 of its magnitude; a sphere far smaller than that is hit at its
 #: centre, where the normal has no direction.
 MIN_RADIUS_SHARE = 1e-9
+#: How far a camera rotation's rows may be from unit length and from perpendicular.  The camera
+#: demo writes 1/sqrt(2) as 0.7071 (rows of length 0.99998); its matrix is used as written.
+ROTATION_TOLERANCE = 1e-3
 
 _UTF8_BOM = b"\xef\xbb\xbf"
 _TOP_KEYS = ("background", "canvas", "viewport", "camera", "render", "sphere", "light")
@@ -138,8 +142,10 @@ def scene_from_dict(data: Mapping[str, Any], source: str = "<dict>", name: str =
 
     canvas = top.subtable("canvas", ("width", "height"))
     viewport = top.subtable("viewport", ("width", "height", "distance"))
-    camera = top.subtable("camera", ("position",))
-    render = top.subtable("render", ("recursion_depth", "shadow_epsilon", "reflection_epsilon", "interval"))
+    camera = top.subtable("camera", ("position", "rotation"))
+    render = top.subtable(
+        "render", ("recursion_depth", "shadow_epsilon", "reflection_epsilon", "interval", "lighting", "shadows")
+    )
 
     scene = Scene(
         spheres=tuple(_sphere(t) for t in top.array_of_tables("sphere")),
@@ -151,11 +157,14 @@ def scene_from_dict(data: Mapping[str, Any], source: str = "<dict>", name: str =
         viewport_height=viewport.positive("height", default=1.0),
         projection_distance=viewport.positive("distance", default=1.0),
         camera_position=camera.vector("position", default=(0.0, 0.0, 0.0)),
+        camera_rotation=camera.rotation("rotation", default=IDENTITY),
         render=RenderDefaults(
             recursion_depth=render.option("recursion_depth", "recursion_depth", default=None),
             shadow_epsilon=render.option("shadow_epsilon", "shadow_epsilon", default=None),
             reflection_epsilon=render.option("reflection_epsilon", "reflection_epsilon", default=None),
             interval=render.choice("interval", [i.value for i in Interval], default=None),
+            lighting=render.choice("lighting", [m.value for m in Lighting], default=None),
+            shadows=render.boolean("shadows", default=None),
         ),
         name=name,
     )
@@ -203,7 +212,7 @@ def _scene_as_dict(scene: Scene) -> dict:
             "height": scene.viewport_height,
             "distance": scene.projection_distance,
         },
-        "camera": {"position": scene.camera_position},
+        "camera": {"position": scene.camera_position, "rotation": scene.camera_rotation},
         "render": render,
         "sphere": [vars(s) if isinstance(s, Sphere) else s for s in scene.spheres],
         "light": lights,
@@ -351,6 +360,14 @@ class _Table:
             self.fail(key, problem)
         return int(value) if LIMITS[option].whole else float(value)
 
+    def boolean(self, key: str, default=_MISSING):
+        value = self._get(key, default)
+        if value is _MISSING:
+            return default
+        if not isinstance(value, bool):
+            self.fail(key, f"must be true or false, got {_kind(value)}")
+        return value
+
     def choice(self, key: str, choices, default=_MISSING):
         value = self._get(key, default)
         if value is _MISSING:
@@ -366,21 +383,54 @@ class _Table:
         value = self._get(key, default)
         if value is _MISSING:
             return default
-        if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") or len(value) != 3:
-            self.fail(key, f"must be a list of 3 numbers, got {_kind(value)}")
+        return self._three_numbers(key, value)
+
+    def _three_numbers(self, key: str, value, part: str = "") -> tuple[float, float, float]:
+        """``value`` as 3 finite floats; ``part`` (e.g. ``"row 2"``) names the part of ``key`` it is."""
+        must = f"{part} must" if part else "must"
+        if not _is_triple(value):
+            self.fail(key, f"{must} be a list of 3 numbers, got {_kind(value)}")
         components = []
         for v in value:
-            wrong_kind = f"must be a list of 3 numbers, got an element that is {_kind(v)}"
             if not _is_number(v):
-                self.fail(key, wrong_kind)
-            components.append(self._finite(key, v, "must be a list of 3 numbers", "must hold finite numbers"))
+                self.fail(key, f"{must} be a list of 3 numbers, got an element that is {_kind(v)}")
+            components.append(self._finite(key, v, f"{must} be a list of 3 numbers", f"{must} hold finite numbers"))
         return tuple(components)
+
+    def rotation(self, key: str, default=_MISSING) -> tuple:
+        """A camera rotation: 3 rows of 3 finite numbers, orthonormal to :data:`ROTATION_TOLERANCE`, not a mirror."""
+        value = self._get(key, default)
+        if value is _MISSING:
+            return default
+        if not _is_triple(value):
+            self.fail(key, f"must be a list of 3 rows of 3 numbers, got {_kind(value)}")
+        rows = tuple(self._three_numbers(key, row, f"row {i}") for i, row in enumerate(value, start=1))
+        for i in range(3):
+            for j in range(i, 3):
+                product = sum(a * b for a, b in zip(rows[i], rows[j]))
+                if abs(product - (1.0 if i == j else 0.0)) > ROTATION_TOLERANCE:
+                    problem = (
+                        f"row {i + 1} has length {math.sqrt(product):.6g}"
+                        if i == j
+                        else f"rows {i + 1} and {j + 1} are not perpendicular (dot product {product:.6g})"
+                    )
+                    self.fail(key, f"must be a rotation matrix, rows of length 1 and at right angles to within "
+                                   f"{ROTATION_TOLERANCE:g}: {problem}")
+        (a, b, c), (d, e, f), (g, h, k) = rows
+        if a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) < 0:
+            self.fail(key, "must be a rotation, not a mirror (its determinant is negative)")
+        return rows
 
     def color(self, key: str, default=_MISSING) -> tuple[float, float, float]:
         value = self.vector(key, default)
         if any(not 0 <= c <= 255 for c in value):
             self.fail(key, f"colour channels must be in 0..255, got {[_num(c) for c in value]}")
         return value
+
+
+def _is_triple(value) -> bool:
+    """A list-like of 3 (not a string or a table)."""
+    return not isinstance(value, (str, bytes, Mapping)) and hasattr(value, "__len__") and len(value) == 3
 
 
 def _is_number(value) -> bool:

@@ -28,3 +28,13 @@ def scenes_dir(chapter: str = CHAPTER) -> Path:
 def shipped_scenes(chapter: str = CHAPTER) -> list[Path]:
     """A chapter's scene files, sorted by name."""
     return sorted(scenes_dir(chapter).glob("*.toml"))
+
+
+def chapter_folders() -> list[str]:
+    """The name of every chapter's folder (``NN-slug``), in the book's order."""
+    return sorted(p.name for p in CHAPTERS_DIR.iterdir() if p.is_dir() and p.name[:2].isdigit() and p.name[2] == "-")
+
+
+def every_shipped_scene() -> list[Path]:
+    """Every chapter's scene files: chapter by chapter, each sorted by name."""
+    return [path for chapter in chapter_folders() for path in shipped_scenes(chapter)]

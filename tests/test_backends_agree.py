@@ -1,6 +1,7 @@
-"""The fast backend reproduces the listing backend bit for bit."""
+"""The fast backend reproduces the listing backend bit for bit, in every chapter's model."""
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from hypothesis import strategies as st
 import cgfs
 from cgfs import AmbientLight, DirectionalLight, PointLight, RenderOptions, Scene, Sphere
 
-from .paths import SHIPPED_SCENES
+from .paths import EVERY_SHIPPED_SCENE
 
 
 def both(scene, options):
@@ -19,7 +20,7 @@ def both(scene, options):
     return fast, listing
 
 
-@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EVERY_SHIPPED_SCENE, ids=lambda p: p.stem)
 def test_shipped_scenes_agree_for_every_setting(path):
     scene = cgfs.load_scene(path)
     for interval, epsilon, depth in itertools.product(["closed", "open"], [0.0, 0.001], range(6)):
@@ -32,7 +33,19 @@ def test_shipped_scenes_agree_for_every_setting(path):
         assert np.array_equal(fast.canvas, listing.canvas), (interval, epsilon, depth)
 
 
-@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EVERY_SHIPPED_SCENE, ids=lambda p: p.stem)
+def test_shipped_scenes_agree_in_every_chapter_s_model(path):
+    """Each scene under every lighting, with and without shadows, at r = 0 and 2."""
+    scene = cgfs.load_scene(path)
+    for lighting, shadows, depth in itertools.product(["none", "diffuse", "specular"], [False, True], [0, 2]):
+        options = cgfs.resolve_options(
+            scene, width=40, height=30, lighting=lighting, shadows=shadows, recursion_depth=depth
+        )
+        fast, listing = both(scene, options)
+        assert np.array_equal(fast.canvas, listing.canvas), (lighting, shadows, depth)
+
+
+@pytest.mark.parametrize("path", EVERY_SHIPPED_SCENE, ids=lambda p: p.stem)
 def test_shipped_scenes_agree_at_their_own_size(path):
     scene = cgfs.load_scene(path)
     options = cgfs.resolve_options(scene, width=150, height=150)
@@ -61,12 +74,34 @@ light = st.one_of(
     # the scene-file rule for directions: <d, d> > 0
     st.builds(DirectionalLight, st.floats(0, 1), vec.filter(lambda v: v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > 0)),
 )
+
+
+def rotation(axis, angle):
+    """The rotation by ``angle`` about ``axis`` (Rodrigues' formula), as rows."""
+    norm = math.sqrt(sum(a * a for a in axis))
+    x, y, z = (a / norm for a in axis)
+    c, s, t = math.cos(angle), math.sin(angle), 1 - math.cos(angle)
+    return (
+        (t * x * x + c, t * x * y - s * z, t * x * z + s * y),
+        (t * x * y + s * z, t * y * y + c, t * y * z - s * x),
+        (t * x * z - s * y, t * y * z + s * x, t * z * z + c),
+    )
+
+
+#: The camera demo's matrix, as it writes it: not exactly orthonormal.
+DEMO_ROTATION = ((0.7071, 0.0, -0.7071), (0.0, 1.0, 0.0), (0.7071, 0.0, 0.7071))
+camera_rotation = (
+    st.just(cgfs.scene.IDENTITY)
+    | st.just(DEMO_ROTATION)
+    | st.builds(rotation, vec.filter(lambda v: sum(a * a for a in v) > 0.01), st.floats(-math.pi, math.pi))
+)
 scenes = st.builds(
     Scene,
     spheres=st.lists(sphere, min_size=0, max_size=5).map(tuple),
     lights=st.lists(light, min_size=0, max_size=4).map(tuple),
     background=colour,
     camera_position=st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)),
+    camera_rotation=camera_rotation,
 )
 options = st.builds(
     RenderOptions,
@@ -76,6 +111,8 @@ options = st.builds(
     shadow_epsilon=st.sampled_from([0.0, 0.001]) | st.floats(0, 0.5),
     reflection_epsilon=st.sampled_from([0.0, 0.001]) | st.floats(0, 0.5),
     interval=st.sampled_from(["closed", "open"]),
+    lighting=st.sampled_from(["none", "diffuse", "specular"]),
+    shadows=st.booleans(),
 )
 
 

@@ -22,7 +22,7 @@ from hypothesis import given, settings
 import cgfs
 from cgfs import compiled
 
-from .paths import ROOT, SHIPPED_SCENES
+from .paths import EVERY_SHIPPED_SCENE, ROOT
 from .test_backends_agree import options as random_options
 from .test_backends_agree import scenes as random_scenes
 from .test_golden import CASES, assert_same_canvas, render_case
@@ -36,7 +36,7 @@ def test_fast_runs_the_compiled_kernel_where_numba_is_installed():
     assert (image.backend, image.renderer, image.backend_label) == ("fast", "compiled", "fast (compiled)")
 
 
-@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EVERY_SHIPPED_SCENE, ids=lambda p: p.stem)
 def test_numpy_twin_agrees_with_the_listing_for_every_setting(path):
     scene = cgfs.load_scene(path)
     for interval, epsilon, depth in itertools.product(["closed", "open"], [0.0, 0.001], range(6)):
