@@ -20,26 +20,29 @@ from . import __version__
 from .cliargs import CliParser, add_render_flags, options_from_flags
 from .errors import CgfsError
 from .files import check_output
+from .model import describe
 from .progress import ProgressBar
 from .rendering import BACKENDS, render
 from .scenefile import load_scene
 
 DESCRIPTION = """\
-Chapter 4 of Computer Graphics from Scratch, "Shadows and Reflections":
-render the chapter's scenes with a raytracer that follows the book's
-listings, and cross-check it against Mitsuba 3."""
+The raytracer of Computer Graphics from Scratch, chapters 2 to 5: render the
+chapters' scenes with a raytracer that follows the book's listings, and
+cross-check it against Mitsuba 3."""
 
 #: Modules whose ``register(commands)`` adds a group of subcommands, in help order.
 COMMAND_GROUPS = ("cgfs.cli", "cgfs.teaching.cli", "cgfs.reference.cli")
 
 RENDER_EPILOG = """\
 Flags override the scene file's [render] and [canvas] tables, which override
-the defaults (600x600, recursion depth 3, epsilons 0.001, closed interval).
+the defaults (600x600, recursion depth 3, epsilons 0.001, closed interval,
+specular lighting with shadows: chapter 4's model).
 
 examples:
   cgfs render chapters/04-shadows-and-reflections/scenes/book-online.toml
   cgfs render scene.toml -o acne.png --shadow-epsilon 0 --interval open
-  cgfs render scene.toml --backend listing --size 200x200 --recursion-depth 1"""
+  cgfs render scene.toml --backend listing --size 200x200 --recursion-depth 1
+  cgfs render scene.toml --lighting diffuse --no-shadows --recursion-depth 0   # chapter 3's model"""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -102,8 +105,7 @@ def _run_render(args) -> int:
     if not args.quiet:
         print(
             f"wrote {path} ({options.width}x{options.height}, {rendering.backend_label} backend, "
-            f"r={options.recursion_depth}, shadow eps={options.shadow_epsilon:g}, "
-            f"{options.interval.value} interval, {rendering.seconds:.2f} s)"
+            f"{describe(scene, options)}, {options.interval.value} interval, {rendering.seconds:.2f} s)"
         )
     return 0
 

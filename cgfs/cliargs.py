@@ -123,8 +123,9 @@ RENDER_FLAGS = {
 
 
 def add_render_flags(parser: argparse.ArgumentParser, interval_help: str | None = None) -> None:
-    """``--size``, ``--recursion-depth``, the two epsilons and ``--interval``, as ``cgfs render`` has them."""
+    """``--size``, ``--recursion-depth``, the two epsilons, ``--interval``, ``--lighting`` and ``--[no-]shadows``."""
     from .interval import Interval
+    from .options import Lighting
 
     parser.add_argument("--size", metavar="WxH", type=parse_size, help="canvas size in pixels, e.g. 600x600")
     for name, (flag, metavar, text) in RENDER_FLAGS.items():
@@ -134,6 +135,16 @@ def add_render_flags(parser: argparse.ArgumentParser, interval_help: str | None 
         choices=[i.value for i in Interval],
         help=interval_help or "closed: t in [t_min, t_max] as the listing; open: t_min < t < t_max as the demos",
     )
+    parser.add_argument(
+        "--lighting",
+        choices=[m.value for m in Lighting],
+        help="none: flat colours (chapter 2); diffuse: no highlights (listing 3-1); specular: with highlights (3-2)",
+    )
+    parser.add_argument(
+        "--shadows",
+        action=argparse.BooleanOptionalAction,
+        help="whether lit points check for shadows (listing 4.3) or not (chapter 3)",
+    )
 
 
 def options_from_flags(scene, args):
@@ -141,5 +152,5 @@ def options_from_flags(scene, args):
     from .options import resolve_options
 
     width, height = args.size if args.size else (None, None)
-    flags = {name: getattr(args, name) for name in (*RENDER_FLAGS, "interval")}
+    flags = {name: getattr(args, name) for name in (*RENDER_FLAGS, "interval", "lighting", "shadows")}
     return resolve_options(scene, width=width, height=height, **flags)

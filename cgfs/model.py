@@ -142,6 +142,19 @@ def listing_layers(scene: Scene, options: RenderOptions) -> list:
     return layers
 
 
+def describe(scene: Scene, options: RenderOptions) -> str:
+    """The model in a few words, for a command's report: ``r=3, shadow eps=0.001`` for chapter 4's."""
+    if options.lighting is Lighting.NONE:
+        words = ["flat colours (lighting none)"]
+    else:
+        words = [] if options.lighting is Lighting.SPECULAR else [f"{options.lighting.value} lighting"]
+        words.append(f"r={options.recursion_depth}")
+        words.append(f"shadow eps={options.shadow_epsilon:g}" if options.shadows else "no shadows")
+    if rotated(scene):
+        words.append("turned camera")
+    return ", ".join(words)
+
+
 def modelled_scene(scene: Scene, options: RenderOptions) -> Scene:
     """``scene`` as the options' model sees it: with ``lighting = "diffuse"``, no sphere has a highlight.
 

@@ -64,8 +64,29 @@ def test_flags_override_the_scene_file(tmp_path, cli):
 
 
 @pytest.mark.parametrize(
+    "flags, options, words",
+    [
+        (["--lighting", "none"], dict(lighting="none"), "flat colours (lighting none)"),
+        (["--lighting", "diffuse", "--no-shadows"], dict(lighting="diffuse", shadows=False),
+         "diffuse lighting, r=3, no shadows"),
+        (["--no-shadows", "--recursion-depth", "1"], dict(shadows=False, recursion_depth=1), "r=1, no shadows"),
+    ],
+)
+def test_the_chapters_models_are_flags_too(tmp_path, cli, flags, options, words):
+    out_png = tmp_path / "o.png"
+    code, out, _ = cli(["render", DEMO, "-o", out_png, "--size", "32x24", *flags])
+    assert code == 0 and f"{words}, open interval" in out
+    scene = cgfs.load_scene(DEMO)
+    expected = cgfs.render(scene, width=32, height=24, **options).pixels
+    assert np.array_equal(cgfs.read_png(out_png), expected)
+    assert not np.array_equal(expected, cgfs.render(scene, width=32, height=24).pixels)
+
+
+@pytest.mark.parametrize(
     "argv, message",
     [
+        (["render", DEMO, "--lighting", "dim"], "argument --lighting: invalid choice: 'dim'"),
+        (["render", DEMO, "--shadows=no"], "argument --shadows/--no-shadows: ignored explicit argument 'no'"),
         (["render", "missing.toml"], "missing.toml: no such scene file"),
         (["render", DEMO, "--size", "600"], "argument --size: size must look like WIDTHxHEIGHT"),
         (["render", DEMO, "--size", "0x10"], "argument --size: width must be a whole number from 1 to 16384, got 0"),

@@ -5,7 +5,7 @@ import pytest
 import cgfs
 from cgfs import SceneError
 
-from .paths import SHIPPED_SCENES
+from .paths import EVERY_SHIPPED_SCENE, SHIPPED_SCENES
 
 GOOD = """
 background = [0, 0, 0]
@@ -52,6 +52,36 @@ def test_every_shipped_scene_loads_and_says_where_it_comes_from():
         scene = cgfs.load_scene(path)
         assert len(scene.spheres) == 4 and len(scene.lights) == 3
         assert path.read_text().startswith("#"), f"{path.name} should open with a comment on its origin"
+
+
+def test_every_chapter_s_scene_loads_and_says_where_it_comes_from():
+    assert {p.parent.parent.name[:2] for p in EVERY_SHIPPED_SCENE} == {"02", "03", "04", "05"}
+    for path in EVERY_SHIPPED_SCENE:
+        cgfs.load_scene(path)
+        assert path.read_text().startswith("#"), f"{path.name} should open with a comment on its origin"
+
+
+def test_the_chapters_keys_round_trip(scene_file):
+    text = (
+        '[render]\nlighting = "diffuse"\nshadows = false\n'
+        "[camera]\nposition = [3, 0, 1]\nrotation = [[0.7071, 0, -0.7071], [0, 1, 0], [0.7071, 0, 0.7071]]\n"
+    )
+    scene = cgfs.load_scene(scene_file(text))
+    assert scene.camera_rotation == ((0.7071, 0.0, -0.7071), (0.0, 1.0, 0.0), (0.7071, 0.0, 0.7071))
+    options = cgfs.resolve_options(scene)
+    assert (options.lighting, options.shadows) == (cgfs.options.Lighting.DIFFUSE, False)
+    assert cgfs.resolve_options(scene, lighting="none", shadows=True).shadows is True
+    plain = cgfs.loads_scene("")
+    assert plain.camera_rotation == cgfs.scene.IDENTITY
+    assert (cgfs.resolve_options(plain).lighting.value, cgfs.resolve_options(plain).shadows) == ("specular", True)
+
+
+def test_a_scene_built_in_python_is_held_to_the_camera_rule():
+    from dataclasses import replace
+
+    skewed = replace(cgfs.loads_scene(""), camera_rotation=((1.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 1.0)))
+    with pytest.raises(SceneError, match=r"<Scene>: \[camera\], key 'rotation': must be a rotation matrix"):
+        cgfs.render(skewed, width=4, height=4)
 
 
 def test_full_schema_round_trip(scene_file):
@@ -130,6 +160,24 @@ BAD = [
         "[render], key 'recursion_depth': must be a whole number from 0 to 100, got -1",
     ),
     ("[render]\nshadow_epsilon = -0.1\n", "[render], key 'shadow_epsilon': must be a finite number >= 0, got -0.1"),
+    ('[render]\nlighting = "flat"\n', "[render], key 'lighting': must be one of 'none', 'diffuse', 'specular'"),
+    ("[render]\nshadows = 0\n", "[render], key 'shadows': must be true or false, got the number 0"),
+    ('[render]\nshadows = "off"\n', "[render], key 'shadows': must be true or false, got the string 'off'"),
+    ("[camera]\nrotation = [1, 0, 0]\n", "key 'rotation': row 1 must be a list of 3 numbers, got the number 1"),
+    ("[camera]\nrotation = [[1, 0, 0], [0, 1, 0]]\n", "key 'rotation': must be a list of 3 rows of 3 numbers"),
+    (
+        "[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, inf]]\n",
+        "[camera], key 'rotation': row 3 must hold finite numbers, got inf",
+    ),
+    (
+        "[camera]\nrotation = [[0.7, 0, -0.7], [0, 1, 0], [0.7, 0, 0.7]]\n",  # 0.7 for 0.7071: rows of length 0.99
+        "key 'rotation': must be a rotation matrix, rows of length 1 and at right angles to within 0.001: row 1",
+    ),
+    (
+        "[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0.1, 1]]\n",
+        "rows 2 and 3 are not perpendicular (dot product 0.1)",
+    ),
+    ("[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\n", "must be a rotation, not a mirror"),
 ]
 
 
