@@ -53,6 +53,13 @@ CHAPTER_MODULES = {
     4: "cgfs.listing",
     5: "cgfs.camera",
 }
+#: The book's title of each of those chapters.
+CHAPTER_TITLES = {
+    2: "Basic Raytracing",
+    3: "Light",
+    4: "Shadows and Reflections",
+    5: "Extending the Raytracer",
+}
 
 
 def defined_functions(module: types.ModuleType) -> dict[str, types.FunctionType]:

@@ -93,12 +93,13 @@ def register(subparsers) -> None:
         "conform",
         help="per-feature conformance of cgfs against Mitsuba 3",
         description="Check cgfs against Mitsuba 3 feature by feature (matched SSIM, shadows, acne, "
-        "epsilon sweep, reflections, geometry, physical differences).",
+        "epsilon sweep, reflections, geometry, physical differences, and each chapter's own: flat colours, "
+        "lighting terms, the turned camera).",
         epilog=CONFORM_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
-        "scenes", metavar="SCENE", type=Path, nargs="*", help="scene files (default: the chapter's shipped scenes)"
+        "scenes", metavar="SCENE", type=Path, nargs="*", help="scene files (default: every chapter's shipped scenes)"
     )
     p.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder for conformance.json and figures")
     p.add_argument(
@@ -139,6 +140,7 @@ def run_reference(args) -> int:
     """``cgfs reference``: render with Mitsuba, write the PNG (and the XML)."""
     require("mitsuba", "drjit")
     from cgfs.memory import check_render_memory
+    from cgfs.model import describe
     from cgfs.scenefile import load_scene
 
     scene = load_scene(args.scene)
@@ -149,6 +151,9 @@ def run_reference(args) -> int:
         check_output(args.export_xml, ".xml", inputs=[args.scene, output])
     if args.spp is not None and args.mode != "physical":
         raise CgfsError("--spp applies to --mode physical only (the matched mode traces one ray per pixel)")
+    if args.mode == "physical" and (args.lighting is not None or args.shadows is not None):
+        raise CgfsError("--lighting and --shadows apply to --mode matched only (stock Mitsuba lights, and shadows, "
+                        "as physics does)")
     from .physical import DEFAULT_SPP  # no Mitsuba import yet
 
     _check_samples(options.width, options.height, (args.spp or DEFAULT_SPP) if args.mode == "physical" else 1)
@@ -175,9 +180,10 @@ def run_reference(args) -> int:
     if args.export_xml is not None:
         translate.export_xml(mitsuba_dict, args.export_xml)
     xml_note = f", scene XML {args.export_xml}" if args.export_xml is not None else ""
+    model = describe(scene, options) if args.mode == "matched" else f"r={options.recursion_depth}"
     print(
         f"wrote {path} ({options.width}x{options.height}, {args.mode} mode, {variant}, "
-        f"r={options.recursion_depth}, {spp} spp, {rendering.seconds:.2f} s{xml_note})"
+        f"{model}, {spp} spp, {rendering.seconds:.2f} s{xml_note})"
     )
     return 0
 
@@ -215,13 +221,13 @@ def run_compare(args) -> int:
 def run_conform(args) -> int:
     """``cgfs conform``: every feature of every scene; 0 all pass, 1 some fail."""
     require("mitsuba", "drjit", "skimage")
-    from cgfs.chapters import scenes_dir, shipped_scenes
+    from cgfs.chapters import CHAPTERS_DIR, every_shipped_scene
     from cgfs.options import resolve_options
     from cgfs.scenefile import load_scene
 
-    paths = list(args.scenes) or shipped_scenes()
+    paths = list(args.scenes) or every_shipped_scene()
     if not paths:
-        raise CgfsError(f"no scenes given and none found in {scenes_dir()} (is the cgfs install complete?)")
+        raise CgfsError(f"no scenes given and none found in {CHAPTERS_DIR} (is the cgfs install complete?)")
     scenes = [(str(path), load_scene(path)) for path in paths]  # all validated before anything is written
     names = [scene.name for _, scene in scenes]
     duplicate = next((n for n in names if names.count(n) > 1), None)

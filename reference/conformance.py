@@ -23,6 +23,18 @@ Features
 ``geometry``      primary-hit sphere ids and depths against Mitsuba's.
 ``physical``      stock Mitsuba: SSIM, and each modelling difference shown
                   (:func:`difference_studies`).
+
+And one check for each chapter's own feature:
+
+``flat_colors``     chapter 2: the unlit image, pixel for pixel.
+``lighting_terms``  chapter 3: the light without highlights (listing 3-1) and
+                    the highlights alone (3-2), each against Mitsuba's.
+``camera``          chapter 5: the turned camera sees what an unturned one at
+                    the origin sees of the scene turned the other way.
+
+A feature a scene's model cannot exercise (shadows without shadow rays,
+reflections where nothing reflects, ...) is not applicable there, with the
+reason.
 """
 
 from __future__ import annotations
@@ -36,12 +48,13 @@ from pathlib import Path
 
 import numpy as np
 
+from cgfs import model
 from cgfs.canvas import quantize
 from cgfs.files import write_atomically
 from cgfs.interval import Interval
-from cgfs.options import RenderOptions
+from cgfs.options import Lighting, RenderOptions
 from cgfs.rendering import render_canvas
-from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene
+from cgfs.scene import NO_SPECULAR, AmbientLight, DirectionalLight, PointLight, Scene
 
 from . import chapter_queries, compare
 
@@ -62,6 +75,15 @@ GEOMETRY_AGREEMENT_MIN = 0.999
 SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX = 0.01
 #: Relative depth tolerance: float32's t on the radius-5000 ground is good to ~5e-4.
 DEPTH_RELATIVE_TOLERANCE = 1e-3
+#: Share of pixels an unlit image must have exactly as Mitsuba's (the rest on silhouettes).
+FLAT_AGREEMENT_MIN = 0.999
+#: Largest median relative difference of a lighting term (diffuse, highlights) tolerated:
+#: float32 normals and hit points put it near 1e-6; a wrong term is off by far more.
+TERM_RELATIVE_DIFFERENCE_MAX = 1e-3
+#: A pixel's highlight is compared where it is worth at least this many 8-bit levels.
+HIGHLIGHT_LEVELS_MIN = 1.0
+#: How far the sensor's matrix may be from the scene's rotation: float32's rounding of it.
+SENSOR_MATRIX_TOLERANCE = 1e-6
 #: Recursion depths of the matched and reflections features.
 MATCHED_DEPTHS = (0, 1, 2, 3)
 REFLECTION_DEPTHS = (0, 1, 2, 3, 4, 5)
@@ -163,9 +185,14 @@ class Renders:
             self._kept[key] = make()
         return self._kept[key]
 
-    def cgfs(self, options: RenderOptions, scene: Scene | None = None) -> np.ndarray:
+    def cgfs_canvas(self, options: RenderOptions, scene: Scene | None = None) -> np.ndarray:
+        """The fast backend's float canvas (cgfs units)."""
         scene = scene or self.scene
-        return self._keep(("cgfs", scene, options), lambda: quantize(render_canvas(scene, options, backend="fast")))
+        return self._keep(("cgfs", scene, options), lambda: render_canvas(scene, options, backend="fast"))
+
+    def cgfs(self, options: RenderOptions, scene: Scene | None = None) -> np.ndarray:
+        """The fast backend's 8-bit image."""
+        return quantize(self.cgfs_canvas(options, scene))
 
     def matched(self, options: RenderOptions, scene: Scene | None = None):
         from .matched import render_matched
@@ -200,11 +227,40 @@ class Feature:
     threshold: float
     comparison: str
     measure: Callable[..., Measurement]
-    needs_shadow_rays: bool = False  #: not applicable to scenes without point/directional lights or spheres
+    #: ``(scene, options)`` -> why the feature cannot be checked there, or ``None`` where it can
+    inapplicable: Callable[[Scene, RenderOptions], str | None] = lambda scene, options: None
 
 
-def _casts_shadow_rays(scene: Scene) -> bool:
-    return bool(scene.spheres) and any(not isinstance(light, AmbientLight) for light in scene.lights)
+def _without_shadow_rays(scene: Scene, options: RenderOptions) -> str | None:
+    if not model.shadows(options):
+        return "the scene's model checks no shadows (chapter 2 or 3): no shadow rays to compare"
+    if not scene.spheres or all(isinstance(light, AmbientLight) for light in scene.lights):
+        return "the scene has no point or directional light (or no sphere): no shadow rays to compare"
+    return None
+
+
+def _without_reflections(scene: Scene, options: RenderOptions) -> str | None:
+    if options.lighting is Lighting.NONE or not any(sphere.reflective > 0 for sphere in scene.spheres):
+        return "nothing in the scene's model reflects: every recursion limit gives the same image"
+    return None
+
+
+def _unlit(scene: Scene, options: RenderOptions) -> str | None:
+    if options.lighting is Lighting.NONE or not scene.lights:
+        return "the scene's model is unlit (chapter 2): there is no light transport to compare"
+    return None
+
+
+def _lit(scene: Scene, options: RenderOptions) -> str | None:
+    if options.lighting is not Lighting.NONE:
+        return "the scene's model is lit: its flat colours are not chapter 2's"
+    return None
+
+
+def _unturned(scene: Scene, options: RenderOptions) -> str | None:
+    if not model.rotated(scene):
+        return "the scene's camera is not turned (no [camera] rotation)"
+    return None
 
 
 def check(name: str, scene: Scene, options: RenderOptions, renders: Renders | None = None, **params) -> FeatureResult:
@@ -215,8 +271,8 @@ def check(name: str, scene: Scene, options: RenderOptions, renders: Renders | No
     """
     feature = FEATURES[name]
     start = time.perf_counter()
-    if feature.needs_shadow_rays and not _casts_shadow_rays(scene):
-        reason = "the scene has no point or directional light (or no sphere): no shadow rays to compare"
+    reason = feature.inapplicable(scene, options)
+    if reason is not None:
         measurement, applicable = Measurement(math.nan, {"not_applicable": reason}), False
     else:
         measurement, applicable = feature.measure(renders or Renders(scene, options), **params), True
@@ -234,6 +290,11 @@ def check(name: str, scene: Scene, options: RenderOptions, renders: Renders | No
     )
 
 
+def _side_by_side(ours: np.ndarray, theirs: np.ndarray) -> np.ndarray:
+    """Two 8-bit images and the heat map of their difference, as one figure."""
+    return compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)])
+
+
 def _share(mask: np.ndarray, where: np.ndarray, empty: float) -> float:
     """The share of ``where``'s pixels in ``mask`` (``empty`` when ``where`` holds none)."""
     return float(mask[where].mean()) if where.any() else empty
@@ -243,13 +304,19 @@ def _share(mask: np.ndarray, where: np.ndarray, empty: float) -> float:
 
 
 def measure_matched(renders: Renders) -> Measurement:
-    """Matched-mode SSIM against cgfs at epsilon 0.001, per recursion depth; the residual located."""
+    """Matched-mode SSIM against cgfs at epsilon 0.001, per recursion depth; the residual located.
+
+    Where nothing reflects every recursion depth gives the same image, and r = 0 alone is compared.
+    """
     queries = renders.queries
     ids, _ = queries.primary_hits()
     edges = chapter_queries.silhouette_pixels(ids)  # where residuals are expected, the same for every r
-    shadow_edges = _shadow_edges(queries.light_visibility(CHAPTER_EPSILON), ids.shape) & ~edges
+    shadow_edges = np.zeros(ids.shape, dtype=bool)
+    if model.shadows(renders.options):
+        shadow_edges = _shadow_edges(queries.light_visibility(CHAPTER_EPSILON), ids.shape) & ~edges
     per_depth, figures = {}, {}
-    for r in MATCHED_DEPTHS:
+    depths = MATCHED_DEPTHS if _without_reflections(renders.scene, renders.options) is None else MATCHED_DEPTHS[:1]
+    for r in depths:
         ours = renders.cgfs(renders.at(r))
         reference = renders.matched(renders.at(r))
         theirs = reference.pixels
@@ -263,7 +330,7 @@ def measure_matched(renders: Renders) -> Measurement:
             "render_seconds": reference.seconds,
         }
         figures[f"r{r}"] = Figure(
-            compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
+            _side_by_side(ours, theirs),
             f"r = {r}: SSIM {result.ssim:.4f}; pixels that differ: {per_depth[str(r)]['differing_pixels']} "
             f"({100 * result.share_differing:.3g} %), {per_depth[str(r)]['differing_on_silhouettes']:.0%} of them on "
             f"silhouettes; white in the heat map = {result.max_abs_difference} levels.",
@@ -472,6 +539,151 @@ def measure_geometry(renders: Renders) -> Measurement:
     )
 
 
+# ---- flat_colors (chapter 2): the unlit image, pixel for pixel ----
+
+
+def measure_flat_colors(renders: Renders) -> Measurement:
+    """Chapter 2's TraceRay returns the sphere's colour: Mitsuba's image must be cgfs's, off the silhouettes."""
+    options = renders.at(0)
+    ours, reference = renders.cgfs(options), renders.matched(options)
+    theirs = reference.pixels
+    ids, _ = renders.queries.primary_hits()
+    edges = chapter_queries.silhouette_pixels(ids)
+    same = (ours == theirs).all(axis=2)
+    palette = {tuple(quantize(np.array(c, dtype=np.float64))) for c in (renders.scene.background,)}
+    palette |= {tuple(quantize(np.array(s.color, dtype=np.float64))) for s in renders.scene.spheres}
+    colours = {tuple(int(c) for c in pixel) for pixel in theirs.reshape(-1, 3)}
+    details = {
+        "pixels_identical": float(same.mean()),
+        "pixels_differing": int((~same).sum()),
+        "differing_on_silhouettes": _share(edges, ~same, 1.0),
+        "mitsuba_colours": len(colours),
+        "figure_panels": f"cgfs (left), the matched reference (middle), |difference| (right; {HEAT_LEGEND})",
+    }
+    figure = Figure(
+        _side_by_side(ours, theirs),
+        f"Unlit: {100 * same.mean():.4g} % of the pixels are identical; {int((~same).sum())} differ, "
+        f"{details['differing_on_silhouettes']:.0%} of them on silhouettes.",
+    )
+    requires = {
+        "differences_only_on_silhouettes": details["differing_on_silhouettes"] == 1.0,
+        "only_the_scene_s_colours": colours <= {tuple(int(c) for c in p) for p in palette},
+    }
+    return Measurement(float(same.mean()), details, {"images": figure}, requires)
+
+
+# ---- lighting_terms (chapter 3): diffuse light and highlights, each on its own ----
+
+
+def _term_difference(ours: np.ndarray, theirs: np.ndarray, where: np.ndarray, floor: float) -> dict:
+    """Relative difference ``|theirs - ours| / max(ours, floor)`` over ``where``: median, 99th percentile, count."""
+    relative = np.abs(theirs[where] - ours[where]) / np.maximum(ours[where], floor)
+    if relative.size == 0:
+        return {"pixels": 0, "median": math.nan, "p99": math.nan}
+    return {
+        "pixels": int(relative.size),
+        "median": float(np.median(relative)),
+        "p99": float(np.percentile(relative, 99)),
+    }
+
+
+def measure_lighting_terms(renders: Renders) -> Measurement:
+    """ComputeLighting's terms one by one: the light without highlights (3-1) and the highlights alone (3-2).
+
+    Both models are rendered by cgfs and by the matched reference at r = 0;
+    the highlight term is the specular render minus the diffuse one.  They
+    are compared on the pixels where both hit the same sphere, off its
+    silhouette (channel maximum, cgfs units).
+    """
+    diffuse_options = renders.at(0, lighting=Lighting.DIFFUSE)
+    specular_options = renders.at(0, lighting=Lighting.SPECULAR)
+    ours_diffuse = renders.cgfs_canvas(diffuse_options).max(axis=2)
+    ours_specular = renders.cgfs_canvas(specular_options).max(axis=2)
+    reference_diffuse = renders.matched(diffuse_options)
+    theirs_diffuse = reference_diffuse.canvas.max(axis=2)
+    theirs_specular = renders.matched(specular_options).canvas.max(axis=2)
+    ids, _ = renders.queries.primary_hits()
+    compared = (ids >= 0) & (ids == reference_diffuse.sphere_index) & ~chapter_queries.silhouette_pixels(ids)
+    ours_highlight, theirs_highlight = ours_specular - ours_diffuse, theirs_specular - theirs_diffuse
+    terms = {"diffuse": _term_difference(ours_diffuse, theirs_diffuse, compared, 1.0)}
+    highlights = compared & (ours_highlight >= HIGHLIGHT_LEVELS_MIN)
+    if any(sphere.specular != NO_SPECULAR for sphere in renders.scene.spheres):
+        terms["specular"] = _term_difference(ours_highlight, theirs_highlight, highlights, HIGHLIGHT_LEVELS_MIN)
+
+    def grey(values):
+        return quantize(np.repeat(values[:, :, None], 3, axis=2))
+
+    figures = {
+        "diffuse": Figure(
+            _side_by_side(grey(ours_diffuse), grey(theirs_diffuse)),
+            f"Without highlights (listing 3-1), brightest channel: cgfs, matched, |difference|. Median relative "
+            f"difference {terms['diffuse']['median']:.2g} over {terms['diffuse']['pixels']} pixels.",
+        )
+    }
+    if "specular" in terms:
+        boost = 255.0 / max(float(ours_highlight.max()), 1.0)  # the highlights alone are faint: full scale
+        figures["specular"] = Figure(
+            _side_by_side(grey(boost * ours_highlight), grey(boost * theirs_highlight)),
+            f"The highlights alone (specular minus diffuse render), scaled to full brightness: cgfs, matched, "
+            f"|difference|. Median relative difference {terms['specular']['median']:.2g} over "
+            f"{terms['specular']['pixels']} pixels of at least {HIGHLIGHT_LEVELS_MIN:g} level.",
+        )
+    details = {
+        "terms": terms,
+        "figure_panels": f"cgfs (left), the matched reference (middle), |difference| (right; {HEAT_LEGEND})",
+    }
+    medians = [term["median"] for term in terms.values()]
+    return Measurement(max(medians), details, figures, {"terms_compared": all(t["pixels"] > 0 for t in terms.values())})
+
+
+# ---- camera (chapter 5): the turned camera against the turned scene ----
+
+
+def measure_camera(renders: Renders) -> Measurement:
+    """Listing 5-1's camera sees what chapter 2's camera sees of the scene in the camera's frame.
+
+    Three images at the scene's recursion limit: cgfs with the turned camera,
+    the matched reference with the sensor carrying the scene's matrix, and
+    the matched reference of :func:`cgfs.model.camera_frame` (camera at the
+    origin, looking along +z, the scene moved and turned by the inverse).
+    Also: the sensor Mitsuba built holds the matrix as written.
+    """
+    scene = renders.scene
+    options = renders.at(renders.options.recursion_depth)
+    ours = renders.cgfs(options)
+    sensor = renders.matched(options)
+    framed = renders.matched(options, model.camera_frame(scene))
+    rotation = np.array(scene.camera_rotation, dtype=np.float64)
+    # Mitsuba's to_world is translate(O) R scale(-1, 1, 1): undo the mirror to read R back.
+    held = sensor.sensor_to_world[:3, :3] @ np.diag([-1.0, 1.0, 1.0])
+    turned = {"cgfs_vs_framed": ours, "sensor_vs_framed": sensor.pixels}
+    ssims = {name: compare.ssim(image, framed.pixels) for name, image in turned.items()}
+    differing = {name: int((image != framed.pixels).any(axis=2).sum()) for name, image in turned.items()}
+    details = {
+        "ssim": ssims,
+        "pixels_differing": differing,
+        "rotation": rotation.tolist(),
+        "deviation_from_orthonormal": float(np.abs(rotation @ rotation.T - np.eye(3)).max()),
+        "sensor_matrix_error": float(np.abs(held - rotation).max()),
+        "camera_position": list(scene.camera_position),
+        "figure_panels": f"the turned camera (left), the turned scene (middle), |difference| (right; {HEAT_LEGEND})",
+    }
+    labels = {
+        "cgfs_vs_framed": "cgfs's turned camera (listing 5-1)",
+        "sensor_vs_framed": "Mitsuba's sensor, carrying the matrix,",
+    }
+    figures = {
+        name: Figure(
+            _side_by_side(image, framed.pixels),
+            f"{labels[name]} against the unturned camera's view of the turned scene (matched): SSIM "
+            f"{ssims[name]:.4f}, {differing[name]} pixels differ.",
+        )
+        for name, image in turned.items()
+    }
+    requires = {"sensor_holds_the_matrix_as_written": details["sensor_matrix_error"] <= SENSOR_MATRIX_TOLERANCE}
+    return Measurement(min(ssims.values()), details, figures, requires)
+
+
 # ---- physical: stock Mitsuba, and each difference isolated ----
 
 
@@ -548,7 +760,9 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
         only) against ``max_depth = 5``: the difference is interreflection.
     """
     scene = renders.scene
-    opts0 = replace(renders.options, recursion_depth=0)
+    # Every study compares chapter 4's lit model, shadows included, with what stock Mitsuba does
+    # (which always has shadows), whatever model the scene itself asks for.
+    opts0 = replace(renders.options, recursion_depth=0, lighting=Lighting.SPECULAR, shadows=True)
     studies = []
 
     def exact_physical(reduced):
@@ -602,7 +816,13 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
             )
         )
 
+    if any(isinstance(light, DirectionalLight) for light in scene.lights) and any(
+        sphere.specular != NO_SPECULAR for sphere in scene.spheres
+    ):
         # ---- Phong lobe: no stock counterpart ----
+        reduced = replace(_only(scene, DirectionalLight), background=(0.0, 0.0, 0.0))
+        matched = renders.matched(opts0, reduced)
+        physical = exact_physical(reduced)
         with_phong = replace(_only(scene, DirectionalLight, specular=True), background=(0.0, 0.0, 0.0))
         matched_phong = renders.matched(opts0, with_phong)
         phong_term = (matched_phong.canvas - matched.canvas).max(axis=2)
@@ -692,7 +912,7 @@ def measure_physical(renders: Renders, spp: int = PHYSICAL_SPP) -> Measurement:
     ssim_vs_cgfs = compare.ssim(ours, theirs)
     figures = {
         "cgfs_physical": Figure(
-            compare.panels([ours, theirs, compare.difference_heatmap(ours, theirs)]),
+            _side_by_side(ours, theirs),
             f"cgfs (left) and stock Mitsuba, path tracing with max_depth {options.recursion_depth + 2} at {spp} spp "
             f"(middle), and |difference| (right). SSIM {ssim_vs_cgfs:.3f}: the chapter's model is not physics.",
         )
@@ -701,7 +921,7 @@ def measure_physical(renders: Renders, spp: int = PHYSICAL_SPP) -> Measurement:
     for study in studies:
         left, right = quantize(study.left), quantize(study.right)
         figures[study.name] = Figure(
-            compare.panels([left, right, compare.difference_heatmap(left, right)]),
+            _side_by_side(left, right),
             f"{study.panels}, and |difference|. {study.claim[0].upper()}{study.claim[1:]}.",
         )
         table[study.name] = {key: getattr(study, key) for key in ("claim", "metric", "value", "expected", "holds")}
@@ -721,7 +941,7 @@ FEATURES = {
     for feature in (
         Feature(
             "matched",
-            "min SSIM(cgfs, matched) over r = " + ", ".join(map(str, MATCHED_DEPTHS)),
+            f"min SSIM(cgfs, matched) over r = {', '.join(map(str, MATCHED_DEPTHS))} (r = 0 where nothing reflects)",
             MATCHED_SSIM_MIN,
             ">=",
             measure_matched,
@@ -732,7 +952,7 @@ FEATURES = {
             MASK_AGREEMENT_MIN,
             ">=",
             measure_shadows,
-            needs_shadow_rays=True,
+            _without_shadow_rays,
         ),
         Feature(
             "shadow_acne",
@@ -740,7 +960,7 @@ FEATURES = {
             ACNE_DISAGREEMENT_MIN,
             ">=",
             measure_shadow_acne,
-            needs_shadow_rays=True,
+            _without_shadow_rays,
         ),
         Feature(
             "epsilon_sweep",
@@ -748,7 +968,7 @@ FEATURES = {
             SWEEP_ERROR_AT_CHAPTER_EPSILON_MAX,
             "<=",
             measure_epsilon_sweep,
-            needs_shadow_rays=True,
+            _without_shadow_rays,
         ),
         Feature(
             "reflections",
@@ -756,6 +976,7 @@ FEATURES = {
             MATCHED_SSIM_MIN,
             ">=",
             measure_reflections,
+            _without_reflections,
         ),
         Feature(
             "geometry",
@@ -765,7 +986,36 @@ FEATURES = {
             measure_geometry,
         ),
         Feature(
-            "physical", "share of the modelling differences whose demonstration holds", 1.0, ">=", measure_physical
+            "physical",
+            "share of the modelling differences whose demonstration holds",
+            1.0,
+            ">=",
+            measure_physical,
+            _unlit,
+        ),
+        Feature(
+            "flat_colors",
+            "share of pixels identical to Mitsuba's (every difference must lie on a silhouette)",
+            FLAT_AGREEMENT_MIN,
+            ">=",
+            measure_flat_colors,
+            _lit,
+        ),
+        Feature(
+            "lighting_terms",
+            "largest median relative difference, diffuse light (3-1) and highlights alone (3-2), cgfs against matched",
+            TERM_RELATIVE_DIFFERENCE_MAX,
+            "<=",
+            measure_lighting_terms,
+            _unlit,
+        ),
+        Feature(
+            "camera",
+            "min SSIM of the turned camera (cgfs, and Mitsuba's sensor) against the turned scene seen unturned",
+            MATCHED_SSIM_MIN,
+            ">=",
+            measure_camera,
+            _unturned,
         ),
     )
 }
@@ -806,6 +1056,7 @@ def run_conformance(scenes: list[tuple[str, Scene]], options_for, out_dir: Path,
         scene_dir.mkdir(parents=True, exist_ok=True)
         entry = {
             "file": source,
+            "chapter": model.model_chapter(scene, options),
             "size": [options.width, options.height],
             "interval": options.interval.value,
             "features": {},

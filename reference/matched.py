@@ -1,8 +1,10 @@
-"""Mode ``matched``: the chapter's light model as a Mitsuba 3 integrator.
+"""Mode ``matched``: the chapters' light models as a Mitsuba 3 integrator.
 
-:class:`ChapterIntegrator` (plugin name ``cgfs_matched``) evaluates listing
-4.4's TraceRay with listing 4.3's ComputeLighting, but asks Mitsuba for
-everything Mitsuba knows:
+:class:`ChapterIntegrator` (plugin name ``cgfs_matched``) evaluates the
+model a scene's options ask for (:mod:`cgfs.model`): chapter 2's flat
+colours, chapter 3's ComputeLighting without shadows, chapter 4's with the
+shadow check and reflections, chapter 5's turned camera.  It asks Mitsuba
+for everything Mitsuba knows:
 
 * which sphere a ray meets first: ``Scene.ray_intersect``;
 * whether a shadow ray is blocked: ``Scene.ray_test``;
@@ -13,7 +15,10 @@ everything Mitsuba knows:
 * the reflected direction: Mitsuba's ``reflect`` in the hit's shading frame,
   which is what its smooth ``conductor`` samples (no BSDF call, so scenes with
   different materials share one compiled kernel);
-* the surface normal: the intersection record's ``n``.
+* the surface normal: the intersection record's ``n``;
+* the camera: the ``perspective`` sensor, whose transform carries the
+  scene's rotation matrix as written (:mod:`cgfs.reference.translate`); its
+  rays say which canvas point each pixel is.
 
 What it adds is the chapter's arithmetic: no distance falloff, no ``1/pi``,
 the Phong lobe tinted by the sphere colour, ambient everywhere, the
@@ -27,12 +32,13 @@ deterministic: one ray per pixel (through the pixel corner, see
 
 The scene goes to the integrator as data (:class:`ChapterFacts`: the
 float64 sphere table, light lengths, background, camera), with the occluder
-scenes, when :func:`load_matched_scene` builds it.  It traces in one of two
-ways: on the JIT variants all rays at once, one masked level per recursion
-step (:meth:`ChapterIntegrator.trace_wavefront`); on the scalar variants one
-ray at a time, stopping as soon as it escapes
-(:meth:`ChapterIntegrator.trace_scalar`).  Importing this module registers
-the plugin for the active variant, as Mitsuba's own Python integrators do
+scenes, when :func:`load_matched_scene` builds it.  The light transport is
+written once, with masks, as Mitsuba's own integrators are
+(:meth:`ChapterIntegrator.trace`): on the JIT variants it traces all rays
+at once, one masked level per recursion step; on the scalar variants the
+same code traces one ray, its masks plain booleans, and stops as soon as
+the ray escapes.  Importing this module registers the plugin for the active
+variant, as Mitsuba's own Python integrators do
 (:func:`cgfs.reference.variants.activate` re-imports it when the variant
 changes).
 
@@ -68,12 +74,13 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from cgfs.options import RenderOptions
+from cgfs.model import modelled_scene
+from cgfs.options import Lighting, RenderOptions
 from cgfs.rendering import Rendering
-from cgfs.scene import AmbientLight, DirectionalLight, Scene
+from cgfs.scene import IDENTITY, AmbientLight, DirectionalLight, Scene
 
 from . import translate
-from .pixels import canvas_direction, ray_through
+from .pixels import camera_turn, canvas_direction, ray_through
 
 if mi.variant() is None:
     raise ImportError("cgfs.reference.matched defines a Mitsuba plugin: set a variant first (cgfs.reference.variants)")
@@ -103,7 +110,8 @@ class ChapterFacts:
     point or directional light's index to ``|L|`` for a directional light
     (the shadow ray's ``t_min = epsilon`` is measured in units of the
     unnormalized ``L``) and ``None`` for a point light.  Also the background
-    colour, the camera, the projection distance, viewport and canvas size.
+    colour, the camera's position and rotation (rows, as the scene gives
+    them), the projection distance, viewport and canvas size.
     """
 
     centers: tuple
@@ -114,6 +122,7 @@ class ChapterFacts:
     lights: dict = field(default_factory=dict)
     background: tuple = (0.0, 0.0, 0.0)
     camera: tuple = (0.0, 0.0, 0.0)
+    rotation: tuple = IDENTITY
     projection_distance: float = 1.0
     viewport: tuple = (1.0, 1.0)  #: ``(Vw, Vh)``
     canvas: tuple = (600, 600)  #: ``(Cw, Ch)``
@@ -136,6 +145,7 @@ class ChapterFacts:
             lights=lights,
             background=tuple(scene.background),
             camera=tuple(scene.camera_position),
+            rotation=tuple(scene.camera_rotation),
             projection_distance=scene.projection_distance,
             viewport=(scene.viewport_width, scene.viewport_height),
             canvas=(options.width, options.height),
@@ -155,6 +165,7 @@ class ChapterFacts:
             values[f"light_{j}_direction_length"] = -1.0 if length is None else float(length)
         for name, triple in (("background", self.background), ("camera", self.camera)):
             values.update({f"{name}_{axis}": float(c) for axis, c in zip("xyz", triple)})
+        values.update({f"camera_rotation_{i}{j}": float(self.rotation[i][j]) for i in range(3) for j in range(3)})
         values.update(
             projection_distance=float(self.projection_distance),
             viewport_width=float(self.viewport[0]),
@@ -186,6 +197,8 @@ class ChapterFacts:
             lights=lights,
             background=triple("background"),
             camera=triple("camera"),
+            rotation=tuple(tuple(props.get(f"camera_rotation_{i}{j}", IDENTITY[i][j]) for j in range(3))
+                           for i in range(3)),
             projection_distance=props.get("projection_distance"),
             viewport=(props.get("viewport_width"), props.get("viewport_height")),
             canvas=(props.get("width"), props.get("height")),
@@ -193,8 +206,10 @@ class ChapterFacts:
 
 
 def integrator_properties(options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()) -> dict:
-    """The integrator's plain properties: recursion limit, epsilons, precision measures."""
+    """The integrator's plain properties: the model, recursion limit, epsilons, precision measures."""
     return {
+        "lit": options.lighting is not Lighting.NONE,
+        "shadows": bool(options.shadows),
         "recursion_depth": int(options.recursion_depth),
         "shadow_epsilon": float(options.shadow_epsilon),
         "reflection_epsilon": float(options.reflection_epsilon),
@@ -214,7 +229,7 @@ def integrator_dict(scene: Scene, options: RenderOptions, measures: PrecisionMea
     return {
         "type": PLUGIN_NAME,
         **integrator_properties(options, measures),
-        **ChapterFacts.of(scene, options).properties(),
+        **ChapterFacts.of(modelled_scene(scene, options), options).properties(),
     }
 
 
@@ -248,16 +263,24 @@ class MatchedRender(Rendering):
         (Mitsuba's visibility query); False where nothing is hit.
     variant : str
         The Mitsuba variant used.
+    sensor_to_world : ndarray
+        ``(4, 4)``: the camera-to-world transform of the sensor Mitsuba built.
     """
 
     sphere_index: np.ndarray = field(repr=False, default=None)
     depth: np.ndarray = field(repr=False, default=None)
     sees_light: dict = field(repr=False, default_factory=dict)
     variant: str = ""
+    sensor_to_world: np.ndarray = field(repr=False, default=None)
 
 
 def load_matched_scene(scene: Scene, options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()):
-    """The Mitsuba scene of the matched mode: its integrator built with the scene's facts and occluders."""
+    """The Mitsuba scene of the matched mode: its integrator built with the scene's facts and occluders.
+
+    The scene is taken as the options' model sees it (:func:`cgfs.model.modelled_scene`: no
+    highlights with diffuse lighting).
+    """
+    scene = modelled_scene(scene, options)
     occluders = []
     if measures.exclude_origin:
         occluders = [mi.load_dict(translate.occluder_dict(scene, skip=k)) for k in range(len(scene.spheres))]
@@ -302,7 +325,14 @@ def render_matched(
         depth=np.where(sphere_index >= 0, aov["depth"], np.inf),
         sees_light=sees,
         variant=mi.variant(),
+        sensor_to_world=_sensor_to_world(mitsuba_scene),
     )
+
+
+def _sensor_to_world(mitsuba_scene) -> np.ndarray:
+    """The ``(4, 4)`` camera-to-world matrix of the scene's sensor, as Mitsuba holds it."""
+    matrix = mitsuba_scene.sensors()[0].world_transform().matrix
+    return np.array(matrix, dtype=np.float64).reshape(-1, 4, 4)[0]
 
 
 # ---- Arithmetic shared by both kinds of variant ----
@@ -362,7 +392,10 @@ class ChapterIntegrator(mi.SamplingIntegrator):
             if "sphere_count" not in props:
                 raise ValueError(f"{PLUGIN_NAME} needs the chapter's scene facts: build it with load_matched_scene()")
             facts = ChapterFacts.from_properties(props)
-        self.recursion_depth = props.get("recursion_depth", 3)
+        self.lit = props.get("lit", True)
+        self.shadows = props.get("shadows", True)
+        depth = props.get("recursion_depth", 3)  # read either way: Mitsuba refuses a property never read
+        self.recursion_depth = depth if self.lit else 0  # chapter 2 reflects nothing
         self.shadow_epsilon = props.get("shadow_epsilon", 1e-3)
         self.reflection_epsilon = props.get("reflection_epsilon", 1e-3)
         self.hit_refinement = props.get("hit_refinement", "float64")
@@ -379,6 +412,8 @@ class ChapterIntegrator(mi.SamplingIntegrator):
         self.background = mi.Vector3d(*map(number, facts.background))
         self.camera = mi.Point3d(*map(number, facts.camera))
         self.geometry = tuple(map(number, (*facts.viewport, *facts.canvas, facts.projection_distance)))
+        turn = camera_turn(facts.rotation)  # the rotation as written, and its inverse (into the camera's frame)
+        self.turn = None if turn is None else tuple(tuple(tuple(map(number, row)) for row in m) for m in turn)
         self.direction_lengths = {j: number(n) for j, n in facts.lights.items() if n is not None}
         self._aov_names = ["sphere", "depth"] + [f"sees_{translate.light_key(j)}" for j in sorted(facts.lights)]
         if self.jit:
@@ -392,15 +427,15 @@ class ChapterIntegrator(mi.SamplingIntegrator):
         return self._aov_names
 
     def to_string(self):
-        return f"ChapterIntegrator[recursion_depth={self.recursion_depth}, hit_refinement={self.hit_refinement}]"
+        return (f"ChapterIntegrator[lit={self.lit}, shadows={self.shadows}, recursion_depth={self.recursion_depth}, "
+                f"hit_refinement={self.hit_refinement}]")
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
         lights = self._lights(scene)
         ambient = self._ambient(scene)
         # ---- Primary ray in the chapter's terms: O + t D, t >= 1 ----
-        D = canvas_direction(ray.d, *self.geometry)
-        trace = self.trace_wavefront if self.jit else self.trace_scalar
-        rgb, aovs = trace(scene, D, lights, ambient, mi.Bool(active))
+        D = canvas_direction(ray.d, *self.geometry, turn=self.turn)
+        rgb, aovs = self.trace(scene, D, lights, ambient, mi.Bool(active))
         return mi.Color3f(mi.Float(rgb.x), mi.Float(rgb.y), mi.Float(rgb.z)), mi.Bool(active), aovs
 
     # ---- Lights: where (Mitsuba's emitters), how strong, and the shadow ray ----
@@ -461,70 +496,16 @@ class ChapterIntegrator(mi.SamplingIntegrator):
         ray = mi.Ray3f(mi.Point3f(P + self.reflection_epsilon * R), mi.Vector3f(mirror_direction))
         return R, ray, mi.Float64(self.reflection_epsilon), P
 
-    # ---- TraceRay (listing 4.4), one ray at a time: the scalar variants ----
+    # ---- TraceRay: listing 2-4, 3-3 or 4.4, for every ray at once ----
 
-    def trace_scalar(self, scene, D, lights, ambient, active):
-        """Listing 4.4 for one ray: a loop over the recursion levels that stops when the ray escapes."""
-        facts = self.facts
-        O = self.camera
-        mitsuba_ray, t_offset = ray_through(self.camera, D), mi.Float64(1.0)
-        result, weight = mi.Vector3d(0.0), 1.0
-        origin, outgoing = -1, False
-        aovs = None
-        for depth_left in range(self.recursion_depth, -1, -1):
-            # ---- Closest intersection (Mitsuba), under the exclusion rule ----
-            si = self._scalar_scene(scene, origin, outgoing).ray_intersect(mitsuba_ray)
-            index = translate.sphere_index_of(si.shape.id()) if si.is_valid() else None
-            if index is None:
-                result += weight * self.background  # escaping rays see the background
-                break
-            center, radius = mi.Point3d(*facts.centers[index]), facts.radii[index]
-            t_estimate, P = self._hit_point(si, O, D, t_offset, center, radius)
-            N, V = mi.Vector3d(si.n), -D
-            seen = []
+    def trace(self, scene, D, lights, ambient, active):
+        """The model's TraceRay for the rays ``camera + t D``: their colours and the film's extra channels.
 
-            # ---- Local colour: ComputeLighting (listing 4.3) ----
-            intensity, s = ambient, facts.speculars[index]
-            for j, emitter, is_point, i in lights:
-                L, shadow_ray = self._shadow_ray(emitter, j, is_point, si, P, True)
-                n_dot_l = dr.dot(N, L)
-                blocked = self._scalar_scene(scene, index, n_dot_l > 0.0).ray_test(shadow_ray)
-                seen.append(0.0 if blocked else 1.0)
-                if blocked:
-                    continue
-                if n_dot_l > 0.0:
-                    intensity += i * n_dot_l / (dr.norm(N) * dr.norm(L))
-                R = 2.0 * N * n_dot_l - L
-                r_dot_v = dr.dot(R, V)
-                if s != -1.0 and r_dot_v > 0.0:
-                    intensity += i * math.pow(r_dot_v / (dr.norm(R) * dr.norm(V)), s)
-            if aovs is None:
-                aovs = [float(index), float(t_estimate)] + seen  # Mitsuba's own primary hit
-            local = intensity * mi.Vector3d(*facts.colors[index])
-
-            # ---- Reflection: local (1 - r) + reflected r, up to the recursion limit ----
-            r = facts.reflectives[index]
-            if r <= 0.0 or depth_left == 0:
-                result += weight * local
-                break
-            result += weight * (1.0 - r) * local
-            weight *= r
-            R, mitsuba_ray, t_offset, O = self._reflected_ray(si, P, D)
-            origin, outgoing = index, dr.dot(N, R) > 0.0
-            D = R
-        aovs = aovs or [-1.0, 0.0]
-        return result, [mi.Float(a) for a in aovs + [0.0] * (len(self._aov_names) - len(aovs))]
-
-    def _scalar_scene(self, scene, origin: int, outgoing: bool):
-        """The scene that answers a query from sphere ``origin``: without it if the ray leaves it outwards."""
-        if self.occluders and origin >= 0 and outgoing:
-            return self.occluders[origin]
-        return scene
-
-    # ---- TraceRay (listing 4.4), all rays at once: the JIT variants ----
-
-    def trace_wavefront(self, scene, D, lights, ambient, active):
-        """Listing 4.4 for every ray: the recursion unrolled into masked levels."""
+        The recursion is unrolled into masked levels: a lane stays ``alive``
+        while its ray still reflects.  On the JIT variants every lane runs
+        every level; on the scalar variants (one ray, masks that are plain
+        booleans) the loop stops as soon as the ray escapes.
+        """
         O = mi.Point3d(self.camera)
         mitsuba_ray, t_offset = ray_through(self.camera, D), mi.Float64(1.0)
         result, weight = mi.Vector3d(0.0), mi.Float64(1.0)
@@ -532,13 +513,13 @@ class ChapterIntegrator(mi.SamplingIntegrator):
         origin_index, outgoing = mi.Int32(-1), mi.Bool(False)
         aovs = None
         for depth_left in range(self.recursion_depth, -1, -1):
-            # ---- Closest intersection (Mitsuba) ----
+            # ---- Closest intersection (Mitsuba), under the exclusion rule ----
             si = self._intersect(scene, mitsuba_ray, origin_index, outgoing, alive)
             index = self._sphere_index(scene, si, alive)
             hit = alive & (index >= 0)
 
             # ---- Escaping rays see the background ----
-            result += dr.select(alive & ~hit, weight, 0.0) * self.background
+            result += dr.select(alive & negate(hit), weight, 0.0) * self.background
 
             # ---- Hit point: Mitsuba's, or re-solved in float64 on Mitsuba's sphere ----
             center = mi.Point3d(*self._gather("center", index, hit))
@@ -547,14 +528,20 @@ class ChapterIntegrator(mi.SamplingIntegrator):
             if aovs is None:
                 # Mitsuba's own hit (index and float32 t), for the geometry check.
                 aovs = [mi.Float(dr.select(hit, mi.Float(index), -1.0)), mi.Float(dr.select(hit, t_estimate, 0.0))]
+            if not self.jit and not hit:
+                break
+            color = mi.Vector3d(*self._gather("color", index, hit))
 
-            # ---- Local colour: ComputeLighting (listing 4.3) ----
+            # ---- Local colour: the sphere's own (listing 2-4), or lit by ComputeLighting (3-2, 4.3) ----
+            if not self.lit:
+                result += dr.select(hit, weight, 0.0) * color
+                break
             intensity = dr.select(hit, mi.Float64(ambient), 0.0)
             s = self._gather("specular", index, hit)
             for j, emitter, is_point, i in lights:
                 L, shadow_ray = self._shadow_ray(emitter, j, is_point, si, P, hit)
                 n_dot_l = dr.dot(N, L)
-                lit = hit & ~self._blocked(scene, shadow_ray, index, n_dot_l > 0.0, hit)
+                lit = hit & negate(self._blocked(scene, shadow_ray, index, n_dot_l > 0.0, hit)) if self.shadows else hit
                 diffuse = dr.select(lit & (n_dot_l > 0.0), i * safe_divide(n_dot_l, dr.norm(N) * dr.norm(L)), 0.0)
                 R = 2.0 * N * n_dot_l - L
                 r_dot_v = dr.dot(R, V)
@@ -564,16 +551,16 @@ class ChapterIntegrator(mi.SamplingIntegrator):
                 intensity += diffuse + specular
                 if len(aovs) < len(self._aov_names):
                     aovs.append(mi.Float(dr.select(lit, 1.0, 0.0)))
-            local = intensity * mi.Vector3d(*self._gather("color", index, hit))
+            local = intensity * color
 
             # ---- Reflection: local (1 - r) + reflected r, up to the recursion limit ----
             r = self._gather("reflective", index, hit)
             reflects = hit & (r > 0.0) & (depth_left > 0)
-            result += dr.select(hit & ~reflects, weight, 0.0) * local
+            result += dr.select(hit & negate(reflects), weight, 0.0) * local
             result += dr.select(reflects, weight * (1.0 - r), 0.0) * local
             weight = dr.select(reflects, weight * r, weight)
             alive = reflects
-            if depth_left == 0:
+            if depth_left == 0 or (not self.jit and not alive):
                 break
 
             # ---- The reflected ray: the mirror direction in Mitsuba's shading frame ----
@@ -584,8 +571,14 @@ class ChapterIntegrator(mi.SamplingIntegrator):
             aovs.append(mi.Float(0.0))
         return result, aovs
 
+    # ---- Per-sphere facts and Mitsuba's queries, for both kinds of variant ----
+
     def _gather(self, name, index, active):
         """The per-sphere value ``name`` of each lane's sphere (a list of three for vectors)."""
+        if not self.jit:  # one ray: plain indexing (sphere 0's value where nothing is hit, masked off)
+            values = getattr(self.facts, _FACT_FIELDS[name])
+            value = values[max(index, 0)] if values else (0.0, 0.0, 0.0) if name in _VECTOR_FACTS else 0.0
+            return list(value) if name in _VECTOR_FACTS else value
         table = self._tables[name]
         at = mi.UInt32(dr.maximum(index, 0))
         if isinstance(table, list):
@@ -594,6 +587,9 @@ class ChapterIntegrator(mi.SamplingIntegrator):
 
     def _sphere_index(self, scene, si, active):
         """Which of the scene's spheres ``si`` lies on (-1 for none), through a shape-pointer table."""
+        if not self.jit:
+            found = translate.sphere_index_of(si.shape.id()) if active and si.is_valid() else None
+            return -1 if found is None else found
         if self._shape_lookup is None:
             pairs = []
             for s in [scene] + self.occluders:
@@ -610,14 +606,15 @@ class ChapterIntegrator(mi.SamplingIntegrator):
         """``(mitsuba_scene, mask)`` pairs that together answer a query for the ``active`` lanes.
 
         A lane whose ray leaves sphere ``k`` outwards asks the scene without
-        sphere ``k``; every other lane asks the full scene.
+        sphere ``k``; every other lane asks the full scene.  On the scalar
+        variants only the one pair whose mask holds is kept.
         """
         if not self.occluders:
             return [(scene, active)]
         leaving = active & outgoing & (origin_index >= 0)
-        pairs = [(scene, active & ~leaving)]
+        pairs = [(scene, active & negate(leaving))]
         pairs += [(occluder, leaving & (origin_index == k)) for k, occluder in enumerate(self.occluders)]
-        return pairs
+        return pairs if self.jit else [pair for pair in pairs if pair[1]] or [(scene, False)]
 
     def _intersect(self, scene, ray, origin_index, outgoing, active):
         """Closest hit (``Scene.ray_intersect``) under the exclusion rule."""
@@ -635,19 +632,33 @@ class ChapterIntegrator(mi.SamplingIntegrator):
         return blocked
 
 
+def negate(mask):
+    """``~mask`` for a Dr.Jit mask, ``not mask`` for the scalar variants' plain booleans (where ``~True`` is -2)."""
+    return not mask if isinstance(mask, bool) else ~mask
+
+
+#: Which :class:`ChapterFacts` field each per-sphere table comes from; the vectors among them.
+_FACT_FIELDS = {
+    "center": "centers",
+    "radius": "radii",
+    "color": "colors",
+    "specular": "speculars",
+    "reflective": "reflectives",
+}
+_VECTOR_FACTS = ("center", "color")
+
+
 def _gather_tables(facts: ChapterFacts) -> dict:
     """The per-sphere values as Dr.Jit arrays, to gather by each lane's sphere index."""
 
     def array(values):
         return mi.Float64(list(values) or [0.0])  # a scene without spheres still gathers (masked off)
 
-    return {
-        "center": [array(c[i] for c in facts.centers) for i in range(3)],
-        "radius": array(facts.radii),
-        "color": [array(c[i] for c in facts.colors) for i in range(3)],
-        "specular": array(facts.speculars),
-        "reflective": array(facts.reflectives),
-    }
+    tables = {}
+    for name, field_name in _FACT_FIELDS.items():
+        values = getattr(facts, field_name)
+        tables[name] = [array(v[i] for v in values) for i in range(3)] if name in _VECTOR_FACTS else array(values)
+    return tables
 
 
 mi.register_integrator(PLUGIN_NAME, lambda props: ChapterIntegrator(props))

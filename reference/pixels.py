@@ -26,6 +26,9 @@ from __future__ import annotations
 
 import drjit as dr
 import mitsuba as mi
+import numpy as np
+
+from cgfs.scene import IDENTITY
 
 if mi.variant() is None:
     raise ImportError("cgfs.reference.pixels defines a Mitsuba plugin: set a variant first (cgfs.reference.variants)")
@@ -34,18 +37,39 @@ if mi.variant() is None:
 PLUGIN_NAME = "cgfs_stretched_pixels"
 
 
-def canvas_direction(sensor_direction, viewport_width, viewport_height, width, height, distance):
-    """CanvasToViewport's ``D`` (float64) for the pixel corner a sensor ray passes through.
+def canvas_direction(sensor_direction, viewport_width, viewport_height, width, height, distance, turn=None):
+    """The main loop's ``D`` (float64) for the pixel corner a sensor ray passes through.
 
     The sensor's pixels are square, ``Vw / Cw`` wide, so the ray meets the
     projection plane at canvas ``(x, y) = (D.x, D.y) Cw / Vw``; each is a
     whole or half number (half for odd sizes), recovered by rounding.
+    ``D`` is CanvasToViewport's for that point.  For a turned camera
+    (listing 5-1) ``turn`` is ``(rotation, inverse)``, each three rows: the
+    sensor's world direction is taken back into the camera's frame with the
+    inverse, and ``D`` is the rotation times CanvasToViewport's.
     """
     d = mi.Vector3d(sensor_direction)
+    if turn is not None:
+        d = rows_times(turn[1], d)
     on_plane = d * (distance / d.z)
     x = dr.round(2.0 * (on_plane.x * width / viewport_width)) * 0.5
     y = dr.round(2.0 * (on_plane.y * width / viewport_width)) * 0.5
-    return mi.Vector3d(x * viewport_width / width, y * viewport_height / height, mi.Float64(distance))
+    D = mi.Vector3d(x * viewport_width / width, y * viewport_height / height, mi.Float64(distance))
+    return D if turn is None else rows_times(turn[0], D)
+
+
+def rows_times(rows, v) -> mi.Vector3d:
+    """The matrix given by its ``rows`` times ``v``: each component a row's dot product, summed left to right."""
+    return mi.Vector3d(*(row[0] * v.x + row[1] * v.y + row[2] * v.z for row in rows))
+
+
+def camera_turn(rotation):
+    """``(rotation, inverse)`` as rows of floats, for :func:`canvas_direction`; ``None`` for an unturned camera."""
+    rows = tuple(tuple(float(c) for c in row) for row in rotation)
+    if rows == IDENTITY:
+        return None
+    inverse = np.linalg.inv(np.array(rows, dtype=np.float64))
+    return rows, tuple(tuple(float(c) for c in row) for row in inverse)
 
 
 def ray_through(camera, D) -> mi.Ray3f:
@@ -66,6 +90,7 @@ def stretch_dict(integrator: dict, scene, options) -> dict:
         "camera_x": camera[0],
         "camera_y": camera[1],
         "camera_z": camera[2],
+        **{f"camera_rotation_{i}{j}": float(scene.camera_rotation[i][j]) for i in range(3) for j in range(3)},
         "integrator": integrator,
     }
 
@@ -80,10 +105,12 @@ class StretchedPixels(mi.SamplingIntegrator):
             props.get(key) for key in ("viewport_width", "viewport_height", "width", "height", "projection_distance")
         )
         self.camera = mi.Point3d(props.get("camera_x", 0.0), props.get("camera_y", 0.0), props.get("camera_z", 0.0))
+        self.turn = camera_turn([[props.get(f"camera_rotation_{i}{j}", IDENTITY[i][j]) for j in range(3)]
+                                 for i in range(3)])
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
         # ---- CanvasToViewport's ray through the sensor ray's pixel corner, then the wrapped integrator ----
-        D = canvas_direction(ray.d, *self.geometry)
+        D = canvas_direction(ray.d, *self.geometry, turn=self.turn)
         stretched = mi.RayDifferential3f(ray_through(self.camera, D))
         stretched.time, stretched.wavelengths = ray.time, ray.wavelengths
         return self.inner.sample(scene, sampler, stretched, medium, active)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from cgfs import report as html
 from cgfs.errors import CgfsError
+from cgfs.model import CHAPTER_TITLES
 
 from .conformance import SCHEMA
 
@@ -65,6 +66,20 @@ FEATURE_TITLES = {
         "Physical mode",
         "Stock Mitsuba plugins only: how far the chapter's model is from light transport, "
         "each difference isolated and measured.",
+    ),
+    "flat_colors": (
+        "Flat colours",
+        "Chapter 2's TraceRay returns the colour of the sphere hit: Mitsuba's image against cgfs's, pixel for pixel.",
+    ),
+    "lighting_terms": (
+        "Lighting terms",
+        "Chapter 3's ComputeLighting one term at a time: the light without highlights (listing 3-1) and the "
+        "highlights alone (listing 3-2), cgfs against the matched reference.",
+    ),
+    "camera": (
+        "Turned camera",
+        "Chapter 5's camera (listing 5-1): what it sees against what an unturned camera at the origin sees of the "
+        "scene moved and turned the other way.",
     ),
 }
 COMPARISON_SIGNS = {">=": "\u2265", "<=": "\u2264"}
@@ -144,15 +159,18 @@ class _Builder:
             f"{html.number(doc.get('seconds'), 's', 3)} \u00b7 created {html.escape(doc.get('created_utc', '?'))}"
         )
         parts = [self._summary(), self._plots()]
-        parts += [self._scene(name, entry) for name, entry in scenes.items()]
+        for chapter, names in _by_chapter(scenes).items():
+            sections = [self._scene(name, scenes[name]) for name in names]
+            parts.append(html.section(_chapter_title(chapter), sections, anchor=html.anchor_id(f"chapter-{chapter}")))
         return html.page("cgfs against Mitsuba 3: conformance", parts, subtitle=subtitle)
 
     def _summary(self):
         scenes = self.document["scenes"]
         features = list(dict.fromkeys(f for entry in scenes.values() for f in entry["features"]))
         rows = []
-        for name, entry in scenes.items():
-            row = [html.link(name, "#" + html.anchor_id(name))]
+        for name in [name for names in _by_chapter(scenes).values() for name in names]:
+            entry = scenes[name]
+            row = [_chapter_title(_chapter_of(entry)), html.link(name, "#" + html.anchor_id(name))]
             for feature in features:
                 result = entry["features"].get(feature)
                 if result is None:
@@ -165,7 +183,7 @@ class _Builder:
                     )
                 )
             rows.append(row)
-        header = ["scene"] + [FEATURE_TITLES.get(f, (f,))[0] for f in features]
+        header = ["chapter", "scene"] + [FEATURE_TITLES.get(f, (f,))[0] for f in features]
         explain = html.note(
             "Each cell: the verdict, then the feature's value against its threshold. The metric of each feature is "
             "stated in its section below; shares are of the pixels a feature compares."
@@ -191,14 +209,14 @@ class _Builder:
         ]
         for feature, result in entry["features"].items():
             parts.append(self._feature(name, feature, result))
-        return html.section(f"Scene {name}", parts, anchor=html.anchor_id(name))
+        return html.section(f"Scene {name}", parts, level=3, anchor=html.anchor_id(name))
 
     def _feature(self, scene: str, feature: str, result: dict):
         title, intro = FEATURE_TITLES.get(feature, (feature, ""))
         parts = [html.paragraph(intro)] if intro else []
         if not result.get("applicable", True):
             parts.append(html.paragraph(html.status(None), " ", result.get("details", {}).get("not_applicable", "")))
-            return html.section(html.Markup(f"{html.escape(title)} {html.status(None)}"), parts, level=3)
+            return html.section(html.Markup(f"{html.escape(title)} {html.status(None)}"), parts, level=4)
         parts.append(
             html.paragraph(
                 "Metric: ",
@@ -227,7 +245,7 @@ class _Builder:
         body = getattr(self, f"_{feature}", None)
         parts += body(details, figures) if body else self._gallery(figures.values())
         heading = html.Markup(f"{html.escape(title)} {html.status(result['pass'])}")
-        return html.section(heading, parts, level=3, anchor=html.anchor_id(f"{scene}-{feature}"))
+        return html.section(heading, parts, level=4, anchor=html.anchor_id(f"{scene}-{feature}"))
 
     def _gallery(self, entries, columns=None, width=None):
         entries = list(entries)
@@ -293,7 +311,7 @@ class _Builder:
         convergence = {
             name: e["features"]["reflections"]["details"].get("convergence", [])
             for name, e in self.document["scenes"].items()
-            if "reflections" in e["features"]
+            if e["features"].get("reflections", {}).get("applicable", False)
         }
         parts = []
         if sweeps:
@@ -396,6 +414,46 @@ class _Builder:
         table = html.table(["difference", "claim", "metric", "value", "expected", "holds"], rows)
         return [intro, table] + self._gallery(figures.values(), columns=2)
 
+    def _flat_colors(self, details, figures):
+        rows = [
+            ["pixels identical", html.number(100 * details.get("pixels_identical", 0), "%", 5)],
+            ["pixels differing", details.get("pixels_differing")],
+            ["of those on silhouettes", html.number(100 * details.get("differing_on_silhouettes", 0), "%", 4)],
+            ["colours in Mitsuba's image", details.get("mitsuba_colours")],
+        ]
+        legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
+        return [html.table(["measure", "value"], rows, compact=True), legend] + self._gallery(figures.values())
+
+    def _lighting_terms(self, details, figures):
+        names = {"diffuse": "without highlights (listing 3-1)", "specular": "highlights alone (listing 3-2)"}
+        rows = [
+            [names.get(term, term), entry["pixels"], html.number(entry["median"]), html.number(entry["p99"])]
+            for term, entry in details.get("terms", {}).items()
+        ]
+        header = ["term", "pixels compared", "median relative difference", "99th percentile"]
+        legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
+        return [html.table(header, rows, compact=True), legend] + self._gallery(figures.values(), columns=2)
+
+    def _camera(self, details, figures):
+        ssim, differing = details.get("ssim", {}), details.get("pixels_differing", {})
+        labels = {"cgfs_vs_framed": "cgfs's turned camera", "sensor_vs_framed": "Mitsuba's sensor with the matrix"}
+        rows = [[labels.get(k, k), ssim[k], differing.get(k)] for k in ssim]
+        matrix = "; ".join(", ".join(f"{c:g}" for c in row) for row in details.get("rotation", []))
+        intro = html.paragraph(
+            "Camera at ",
+            html.code(", ".join(f"{c:g}" for c in details.get("camera_position", []))),
+            ", rotation (rows) ",
+            html.code(matrix),
+            ", used as written: its rows are off orthonormal by up to ",
+            html.number(details.get("deviation_from_orthonormal")),
+            "; the sensor Mitsuba built holds it to ",
+            html.number(details.get("sensor_matrix_error")),
+            ".",
+        )
+        table = html.table(["turned camera", "SSIM against the turned scene", "pixels differing"], rows, compact=True)
+        legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
+        return [intro, table, legend] + self._gallery(figures.values(), columns=2)
+
 
 _LINE_STYLES = ("o-", "s--", "^-.", "D:", "v-", "P--")
 
@@ -446,6 +504,24 @@ def _draw_convergence(fig, convergence: dict) -> None:
         ax.set_xlabel("recursion limit r (change from r \u2212 1)")
         ax.grid(True, alpha=0.3)
     share.legend(frameon=False, fontsize=8)
+
+
+def _chapter_of(entry: dict) -> int | None:
+    """A scene entry's chapter, if it names one of the book's (older documents name none)."""
+    chapter = entry.get("chapter")
+    return chapter if isinstance(chapter, int) and chapter in CHAPTER_TITLES else None
+
+
+def _by_chapter(scenes: dict) -> dict:
+    """Scene names grouped by chapter (in the book's order; scenes of none last), each group in document order."""
+    groups: dict = {}
+    for name, entry in scenes.items():
+        groups.setdefault(_chapter_of(entry), []).append(name)
+    return dict(sorted(groups.items(), key=lambda item: (item[0] is None, item[0] or 0)))
+
+
+def _chapter_title(chapter: int | None) -> str:
+    return f"Chapter {chapter}: {CHAPTER_TITLES[chapter]}" if chapter is not None else "Scenes of no chapter"
 
 
 def _badge(result: dict):

@@ -9,7 +9,9 @@ Camera
     ``fov = 2 atan(Vw / 2d)``.  Mitsuba's camera frame is right-handed with
     local ``+x`` to the *left* of the image; the book's frame has ``+x`` to the
     right.  The sensor's ``to_world`` therefore mirrors ``x``
-    (``scale(-1, 1, 1)``); everything else keeps the book's coordinates.
+    (``scale(-1, 1, 1)``); everything else keeps the book's coordinates.  A
+    turned camera (listing 5-1) puts the scene's rotation matrix, as written,
+    between the two: ``translate(O) R scale(-1, 1, 1)``.
     ``near_clip = d`` starts primary rays on the projection plane, which is
     the chapter's ``t_min = 1``.  Mitsuba samples pixel *centres*;
     CanvasToViewport samples the corner at canvas ``(x, y)``, which is the
@@ -91,7 +93,6 @@ def field_of_view_degrees(scene: Scene) -> float:
 
 def sensor_dict(scene: Scene, options: RenderOptions, spp: int = 1, jitter: bool = False) -> dict:
     """The perspective sensor, film and sampler for ``scene`` at ``options``' size."""
-    import mitsuba as mi
 
     width, height = options.width, options.height
     return {
@@ -105,7 +106,7 @@ def sensor_dict(scene: Scene, options: RenderOptions, spp: int = 1, jitter: bool
         # the mirrored camera's film x runs against Mitsuba's local x.
         "principal_point_offset_x": -0.5 / width,
         "principal_point_offset_y": 0.5 / height,
-        "to_world": mi.ScalarTransform4f().translate(list(scene.camera_position)).scale([-1.0, 1.0, 1.0]),
+        "to_world": camera_to_world(scene),
         "film": {
             "type": "hdrfilm",
             "width": width,
@@ -119,6 +120,15 @@ def sensor_dict(scene: Scene, options: RenderOptions, spp: int = 1, jitter: bool
         if spp == 1 and not jitter
         else {"type": "independent", "sample_count": spp},
     }
+
+
+def camera_to_world(scene: Scene):
+    """The sensor's ``to_world``: ``translate(O) R scale(-1, 1, 1)``, ``R`` the camera's rotation as written."""
+    import mitsuba as mi
+
+    rotation = [[float(c) for c in row] + [0.0] for row in scene.camera_rotation] + [[0.0, 0.0, 0.0, 1.0]]
+    move = mi.ScalarTransform4f().translate(list(scene.camera_position))
+    return move @ mi.ScalarTransform4f(rotation) @ mi.ScalarTransform4f().scale([-1.0, 1.0, 1.0])
 
 
 def bsdf_dict(color, reflective: float) -> dict:

@@ -8,10 +8,14 @@ import pytest
 import cgfs
 from cgfs.cli import main
 
+from .paths import EVERY_SHIPPED_SCENE, scene_path
 from .paths import SHIPPED_SCENES as SCENES
 
 SHADOWS = next(p for p in SCENES if p.stem == "official-shadows-demo")
 REFLECTIONS = next(p for p in SCENES if p.stem == "official-reflections-demo")
+BASIC, DIFFUSE, SPECULAR, CAMERA = (
+    scene_path(f"official-{name}-demo") for name in ("basic", "diffuse", "specular", "camera")
+)
 SIZE = 80
 
 
@@ -136,7 +140,9 @@ def _check_report(path, document, linked=True):
                 if linked:
                     assert f'src="{figure["path"]}"' in page
                 assert report.escape(figure["caption"]) in page
-    assert 'src="plots/epsilon_sweep.svg"' in page and 'src="plots/reflections_convergence.svg"' in page
+    for feature, plot in (("epsilon_sweep", "epsilon_sweep"), ("reflections", "reflections_convergence")):
+        shown = any(e["features"].get(feature, {}).get("applicable") for e in document["scenes"].values())
+        assert (f'src="plots/{plot}.svg"' in page) == shown, plot
 
 
 def test_conform_exits_nonzero_when_a_feature_fails(conformance, tmp_path, monkeypatch):
@@ -340,8 +346,9 @@ def test_each_image_is_rendered_once_per_scene(conformance, monkeypatch):
         conformance.check(name, scene, options, renders, **({"spp": 4} if name == "physical" else {}))
     for name, made in calls.items():
         assert len(made) == len(set(made)), f"{name}: an image was rendered twice"
-    # r = 0..5 at epsilon 0.001, the sweep's truth at epsilon 0, and four reduced scenes of the studies
-    assert len(calls["matched"]) == len(conformance.REFLECTION_DEPTHS) + 1 + 4
+    # r = 0..5 at epsilon 0.001, the sweep's truth at epsilon 0, four reduced scenes of the studies, and
+    # the lighting terms' render without highlights
+    assert len(calls["matched"]) == len(conformance.REFLECTION_DEPTHS) + 1 + 4 + 1
 
 
 def test_conform_passes_on_a_non_square_canvas(conformance, tmp_path):
@@ -350,3 +357,115 @@ def test_conform_passes_on_a_non_square_canvas(conformance, tmp_path):
     assert main(["conform", str(REFLECTIONS), "--out", str(out), "--size", "96x64"]) == 0
     document = json.loads((out / "conformance.json").read_text())
     assert document["scenes"]["official-reflections-demo"]["size"] == [96, 64]
+
+
+# ---- each chapter's own checks, and every chapter's scenes ----
+
+
+def test_chapter_2_s_flat_colours_are_mitsuba_s_pixel_for_pixel(conformance):
+    scene, options = _setup(BASIC)
+    result = conformance.check("flat_colors", scene, options)
+    assert result.passed, result.details
+    assert result.requires == {"differences_only_on_silhouettes": True, "only_the_scene_s_colours": True}
+    assert result.details["mitsuba_colours"] == 5  # four spheres and the background
+    lit_scene, lit_options = _setup(REFLECTIONS)
+    assert not conformance.check("flat_colors", lit_scene, lit_options).applicable
+
+
+@pytest.mark.parametrize("path, terms", [(DIFFUSE, {"diffuse"}), (SPECULAR, {"diffuse", "specular"})])
+def test_chapter_3_s_lighting_terms_each_match(conformance, path, terms):
+    scene, options = _setup(path)
+    result = conformance.check("lighting_terms", scene, options)
+    assert result.passed, result.details
+    assert set(result.details["terms"]) == terms and result.value <= 1e-3
+    assert all(term["pixels"] > 0 for term in result.details["terms"].values())
+    assert not conformance.check("lighting_terms", *_setup(BASIC)).applicable
+
+
+def test_the_lighting_terms_tell_a_wrong_exponent_apart(conformance):
+    """The check can fail: Mitsuba's highlights for s = 500 are not cgfs's for s = 250."""
+    from dataclasses import replace
+
+    scene, options = _setup(SPECULAR)
+    renders = conformance.Renders(scene, options)
+    halved = replace(scene, spheres=tuple(replace(s, specular=s.specular / 2) for s in scene.spheres))
+    theirs = renders.matched(renders.at(0), halved).canvas.max(axis=2)
+    ours = renders.cgfs_canvas(renders.at(0)).max(axis=2)
+    diffuse = renders.cgfs_canvas(renders.at(0, lighting="diffuse")).max(axis=2)
+    highlight = (ours - diffuse) >= 1.0
+    term = conformance._term_difference(ours - diffuse, theirs - diffuse, highlight, 1.0)
+    assert term["median"] > 0.1
+
+
+def test_chapter_5_s_turned_camera_sees_the_turned_scene(conformance):
+    scene, options = _setup(CAMERA)
+    result = conformance.check("camera", scene, options)
+    assert result.passed, result.details
+    assert result.requires == {"sensor_holds_the_matrix_as_written": True}
+    assert result.details["sensor_matrix_error"] < 1e-7  # float32's 0.7071
+    assert 1e-5 < result.details["deviation_from_orthonormal"] < 1e-4  # kept as the demo writes it
+    assert min(result.details["ssim"].values()) >= 0.99
+    assert not conformance.check("camera", *_setup(REFLECTIONS)).applicable
+
+
+def test_the_camera_check_tells_a_transposed_rotation_apart(conformance):
+    """The check can fail: the scene turned by the transposed matrix is not what the camera sees."""
+    from dataclasses import replace
+
+    from cgfs import model
+    from cgfs.reference import compare
+
+    scene, options = _setup(CAMERA)
+    renders = conformance.Renders(scene, options)
+    transposed = replace(scene, camera_rotation=tuple(zip(*scene.camera_rotation)))
+    wrong = renders.matched(renders.at(3), model.camera_frame(transposed))
+    assert compare.ssim(renders.cgfs(renders.at(3)), wrong.pixels) < 0.9
+
+
+@pytest.mark.parametrize(
+    "path, inapplicable",
+    [
+        (BASIC, {"shadows", "shadow_acne", "epsilon_sweep", "reflections", "physical", "lighting_terms", "camera"}),
+        (DIFFUSE, {"shadows", "shadow_acne", "epsilon_sweep", "reflections", "flat_colors", "camera"}),
+        (SHADOWS, {"reflections", "flat_colors", "camera"}),
+        (CAMERA, {"flat_colors"}),
+    ],
+    ids=["chapter-2", "chapter-3", "chapter-4-no-mirrors", "chapter-5"],
+)
+def test_each_feature_applies_where_the_model_has_it(conformance, path, inapplicable):
+    scene, options = _setup(path)
+    for name, feature in conformance.FEATURES.items():
+        reason = feature.inapplicable(scene, options)
+        assert (reason is not None) == (name in inapplicable), (name, reason)
+
+
+def test_conform_covers_every_chapter_s_scenes_grouped_by_chapter(conformance, tmp_path, monkeypatch):
+    """Without scene arguments: every chapter's shipped scenes, each with its chapter; the report in chapters.
+
+    The two slowest features (physical, reflections) are left out here; the tests above run them.
+    """
+    for slow in ("physical", "reflections"):
+        monkeypatch.delitem(conformance.FEATURES, slow)
+    out = tmp_path / "all"
+    assert main(["conform", "--out", str(out), "--size", "96x96"]) == 0
+    document = json.loads((out / "conformance.json").read_text())
+    chapters = {path.stem: int(path.parent.parent.name[:2]) for path in EVERY_SHIPPED_SCENE}
+    assert {name: entry["chapter"] for name, entry in document["scenes"].items()} == chapters
+    assert document["passed"]
+    page = (out / "report.html").read_text(encoding="utf-8")
+    positions = [page.index(f'id="chapter-{n}"') for n in (2, 3, 4, 5)]
+    assert positions == sorted(positions)
+    for name, chapter in chapters.items():  # each scene's section lies in its chapter's
+        later = [p for n, p in zip((2, 3, 4, 5), positions) if n > chapter]
+        assert positions[chapter - 2] < page.index(f'id="{name}"') < min(later, default=len(page))
+
+
+def test_reference_takes_the_chapters_models_in_matched_mode_only(tmp_path, capsys):
+    out = tmp_path / "flat.png"
+    assert main(["reference", str(REFLECTIONS), "-o", str(out), "--size", "40x40", "--lighting", "none"]) == 0
+    assert "flat colours (lighting none)" in capsys.readouterr().out
+    scene = cgfs.load_scene(REFLECTIONS)
+    flat = cgfs.render(scene, width=40, height=40, lighting="none").pixels
+    assert (cgfs.read_png(out) != flat).any(axis=2).mean() < 0.01
+    assert main(["reference", str(REFLECTIONS), "-o", str(out), "--mode", "physical", "--no-shadows"]) == 2
+    assert "--lighting and --shadows apply to --mode matched only" in capsys.readouterr().err

@@ -65,6 +65,28 @@ def _canvas_to_viewport_directions(scene, options):
 
 
 @pytest.mark.parametrize("side", [12, 13], ids=["even", "odd"])
+def test_a_turned_sensor_s_rays_are_listing_5_1_s(mi, side):
+    """The sensor carries the camera's matrix as written: its rays are rotation times CanvasToViewport's."""
+    from cgfs.camera import camera_ray
+
+    scene = cgfs.load_scene(scene_path("official-camera-demo"))
+    options = cgfs.RenderOptions(width=side, height=side)
+    theirs = _sensor_rays(mi, scene, options)
+    ours = np.zeros_like(theirs)
+    for row in range(side):
+        for column in range(side):
+            _, D = camera_ray(column - side / 2, side / 2 - row - 1, scene, options)
+            ours[row, column] = np.array(D) / math.sqrt(sum(c * c for c in D))
+    lengths = np.linalg.norm(theirs, axis=2)  # the matrix as written scales directions by up to 0.99999
+    assert np.abs(ours - theirs / lengths[:, :, None]).max() < 1e-6
+    assert 1e-6 < np.abs(lengths - 1).max() < 2e-5
+    sensor = mi.load_dict(translate.sensor_dict(scene, options))
+    held = np.array(sensor.world_transform().matrix, dtype=np.float64).reshape(-1, 4, 4)[0]
+    assert np.abs(held[:3, :3] @ np.diag([-1.0, 1.0, 1.0]) - np.array(scene.camera_rotation)).max() < 1e-7
+    assert held[:3, 3].tolist() == [3.0, 0.0, 1.0]
+
+
+@pytest.mark.parametrize("side", [12, 13], ids=["even", "odd"])
 def test_sensor_rays_pass_through_the_pixel_corners(mi, side):
     scene = asymmetric_scene()
     options = cgfs.RenderOptions(width=side, height=side)
@@ -134,17 +156,25 @@ def test_exported_xml_loads_and_renders_like_the_dictionary(mi, tmp_path):
     assert np.array_equal(from_xml, from_dict)
 
 
-def test_matched_xml_loads_once_the_plugin_is_registered(mi, tmp_path):
+@pytest.mark.parametrize(
+    "stem, changes",
+    [("", {}), ("official-camera-demo", {}), ("official-basic-demo", {}),
+     ("official-reflections-demo", dict(lighting="diffuse", shadows=False))],
+    ids=["asymmetric", "turned-camera", "unlit", "diffuse-no-shadows"],
+)
+def test_matched_xml_loads_once_the_plugin_is_registered(mi, tmp_path, stem, changes):
     from cgfs.reference import matched
 
-    scene = asymmetric_scene()
-    options = cgfs.RenderOptions(width=16, height=16, recursion_depth=0)
+    scene = cgfs.load_scene(scene_path(stem)) if stem else asymmetric_scene()
+    options = cgfs.resolve_options(scene, width=16, height=16, recursion_depth=1, **changes)
     path = translate.export_xml(
         translate.scene_dict(scene, options, matched.integrator_dict(scene, options)), tmp_path / "matched.xml"
     )
     loaded = mi.load_file(str(path))
     image = np.array(mi.render(loaded, spp=1))[:, :, :3]
-    assert np.allclose(image, matched.render_matched(scene, options).canvas, atol=1e-3)
+    # a scene loaded from XML has no occluder scenes: every ray asks the full scene
+    without_occluders = matched.PrecisionMeasures(exclude_origin=False)
+    assert np.allclose(image, matched.render_matched(scene, options, without_occluders).canvas, atol=1e-3)
 
 
 @pytest.mark.parametrize(

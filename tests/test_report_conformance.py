@@ -79,3 +79,18 @@ def test_every_referenced_file_exists_and_nothing_loads_from_elsewhere(tmp_path)
         if not address.startswith(("data:", "#")):
             assert (tmp_path / address).is_file(), address
     assert "#plain" in addresses  # the summary links to the scene's section
+
+
+def test_the_page_groups_scenes_by_chapter_and_tolerates_any_chapter_value(tmp_path):
+    path = _document(tmp_path, name="plain")
+    document = json.loads(path.read_text())
+    entry = document["scenes"].pop("plain")
+    for name, chapter in (("late", 5), ("early", 2), ("odd", [HOSTILE]), ("older", None)):
+        document["scenes"][name] = dict(entry, chapter=chapter) if chapter is not None else dict(entry)
+    path.write_text(json.dumps(document))
+    assert main(["report", str(path)]) == 0
+    page = (tmp_path / "report.html").read_text(encoding="utf-8")
+    order = [page.index(f'id="{anchor}"') for anchor in ("chapter-2", "early", "chapter-5", "late", "odd", "older")]
+    assert order == sorted(order)
+    assert "Chapter 2: Basic Raytracing" in page and "Scenes of no chapter" in page
+    assert "onerror=" not in page.replace("onerror=&quot;", "")
