@@ -5,7 +5,7 @@
 1. The matched mode at 600 x 600, r = 3, once Mitsuba is warm: the scene is
    loaded and rendered once (JIT compilation, kernel cache), then the render
    alone is timed ``--repeat`` times.  Target: under 1 s on llvm_ad_rgb.
-2. The whole ``cgfs conform`` over the four shipped scenes at its default
+2. The whole ``cgfs conform`` over every chapter's shipped scenes at its default
    200 x 200, as a user runs it: a fresh process, so Python's and Mitsuba's
    start-up, the variant probe and writing the report all count.  Twice:
    with Dr.Jit's on-disk kernel cache as it is after one run (``warm``, what
@@ -112,7 +112,7 @@ def main() -> int:
             runs.append(("cold (empty kernel cache)", bench_conform(kernel_cache_home=home)))
     bench_conform()  # fills the kernel cache if it was empty
     runs.append(("warm (kernel cache filled)", bench_conform()))
-    print("cgfs conform, the four shipped scenes at 200x200, whole process:")
+    print("cgfs conform, every chapter's shipped scenes at 200x200, whole process:")
     for name, run in runs:
         print(
             f"  {name}: {run['seconds']:.1f} s wall, {run['cpu_s']:.1f} s CPU (all cores), "
