@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .cliargs import CliParser, add_render_flags, options_from_flags
+from .cliargs import CliParser, add_render_flags, options_from_flags, scene_from_flags
 from .errors import CgfsError
 from .files import check_output
 from .model import describe
@@ -90,7 +90,7 @@ def _add_render(commands) -> None:
 
 
 def _run_render(args) -> int:
-    scene = load_scene(args.scene)
+    scene = scene_from_flags(load_scene(args.scene), args)
     options = options_from_flags(scene, args)
     output = args.output if args.output is not None else Path(f"{scene.name}.png")
     check_output(output, ".png", inputs=[args.scene])

@@ -10,6 +10,7 @@ This module imports nothing from the commands, so each command group
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import sys
 
@@ -123,7 +124,7 @@ RENDER_FLAGS = {
 
 
 def add_render_flags(parser: argparse.ArgumentParser, interval_help: str | None = None) -> None:
-    """``--size``, ``--recursion-depth``, the two epsilons, ``--interval``, ``--lighting`` and ``--[no-]shadows``."""
+    """``--size``, ``--recursion-depth``, the two epsilons, ``--interval``, the chapters' models, the camera."""
     from .interval import Interval
     from .options import Lighting
 
@@ -145,6 +146,52 @@ def add_render_flags(parser: argparse.ArgumentParser, interval_help: str | None 
         action=argparse.BooleanOptionalAction,
         help="whether lit points check for shadows (listing 4.3) or not (chapter 3)",
     )
+    parser.add_argument(
+        "--camera-position", metavar="X,Y,Z", type=finite_numbers(3), help="where the camera is (listing 5-1)"
+    )
+    parser.add_argument(
+        "--camera-rotation",
+        metavar="R11,...,R33",
+        type=camera_rotation,
+        help="the camera's rotation matrix, 9 numbers row by row, e.g. 0,0,1,0,1,0,-1,0,0 (listing 5-1)",
+    )
+
+
+def finite_numbers(count: int):
+    """An argument type: ``count`` finite numbers separated by commas, as a tuple of floats."""
+
+    def parse(text: str) -> tuple[float, ...]:
+        parts = text.split(",")
+        try:
+            values = tuple(float(part) for part in parts)
+        except ValueError:
+            values = ()
+        if len(parts) != count or len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"must be {count} finite numbers separated by commas, got {text!r}")
+        return values
+
+    parse.__name__ = "numbers"
+    return parse
+
+
+def camera_rotation(text: str) -> tuple[tuple[float, float, float], ...]:
+    """``--camera-rotation``: 9 numbers, row by row, that the scene file would accept as ``[camera] rotation``."""
+    from .scenefile import rotation_problem
+
+    values = finite_numbers(9)(text)
+    rows = (values[0:3], values[3:6], values[6:9])
+    problem = rotation_problem(rows)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return rows
+
+
+def scene_from_flags(scene, args):
+    """``scene`` with the camera of ``--camera-position`` and ``--camera-rotation`` where given."""
+    from dataclasses import replace
+
+    changes = {"camera_position": args.camera_position, "camera_rotation": args.camera_rotation}
+    return replace(scene, **{name: value for name, value in changes.items() if value is not None})
 
 
 def options_from_flags(scene, args):

@@ -405,20 +405,9 @@ class _Table:
         if not _is_triple(value):
             self.fail(key, f"must be a list of 3 rows of 3 numbers, got {_kind(value)}")
         rows = tuple(self._three_numbers(key, row, f"row {i}") for i, row in enumerate(value, start=1))
-        for i in range(3):
-            for j in range(i, 3):
-                product = sum(a * b for a, b in zip(rows[i], rows[j]))
-                if abs(product - (1.0 if i == j else 0.0)) > ROTATION_TOLERANCE:
-                    problem = (
-                        f"row {i + 1} has length {math.sqrt(product):.6g}"
-                        if i == j
-                        else f"rows {i + 1} and {j + 1} are not perpendicular (dot product {product:.6g})"
-                    )
-                    self.fail(key, f"must be a rotation matrix, rows of length 1 and at right angles to within "
-                                   f"{ROTATION_TOLERANCE:g}: {problem}")
-        (a, b, c), (d, e, f), (g, h, k) = rows
-        if a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) < 0:
-            self.fail(key, "must be a rotation, not a mirror (its determinant is negative)")
+        problem = rotation_problem(rows)
+        if problem:
+            self.fail(key, problem)
         return rows
 
     def color(self, key: str, default=_MISSING) -> tuple[float, float, float]:
@@ -426,6 +415,29 @@ class _Table:
         if any(not 0 <= c <= 255 for c in value):
             self.fail(key, f"colour channels must be in 0..255, got {[_num(c) for c in value]}")
         return value
+
+
+def rotation_problem(rows) -> str | None:
+    """``None`` when 3 rows of 3 finite floats are a camera rotation, else what is wrong: ``"must be ..."``.
+
+    Rows of length 1 and at right angles to within :data:`ROTATION_TOLERANCE`
+    (Mitsuba's sensor accepts the same), and a positive determinant (not a mirror).
+    """
+    for i in range(3):
+        for j in range(i, 3):
+            product = sum(a * b for a, b in zip(rows[i], rows[j]))
+            if abs(product - (1.0 if i == j else 0.0)) > ROTATION_TOLERANCE:
+                problem = (
+                    f"row {i + 1} has length {math.sqrt(product):.6g}"
+                    if i == j
+                    else f"rows {i + 1} and {j + 1} are not perpendicular (dot product {product:.6g})"
+                )
+                return (f"must be a rotation matrix, rows of length 1 and at right angles to within "
+                        f"{ROTATION_TOLERANCE:g}: {problem}")
+    (a, b, c), (d, e, f), (g, h, k) = rows
+    if a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) < 0:
+        return "must be a rotation, not a mirror (its determinant is negative)"
+    return None
 
 
 def _is_triple(value) -> bool:

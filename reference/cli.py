@@ -16,7 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cgfs.cliargs import Limit, add_render_flags, limited, options_from_flags, size_at_least
+from cgfs.cliargs import Limit, add_render_flags, limited, options_from_flags, scene_from_flags, size_at_least
 from cgfs.errors import CgfsError
 from cgfs.files import check_output, staged_folder
 
@@ -143,7 +143,7 @@ def run_reference(args) -> int:
     from cgfs.model import describe
     from cgfs.scenefile import load_scene
 
-    scene = load_scene(args.scene)
+    scene = scene_from_flags(load_scene(args.scene), args)
     options = options_from_flags(scene, args)
     output = args.output if args.output is not None else Path(f"{scene.name}-{args.mode}.png")
     check_output(output, ".png", inputs=[args.scene])

@@ -10,7 +10,7 @@ import pytest
 import cgfs
 from cgfs.cli import main
 
-from .paths import SCENES_DIR
+from .paths import GOLDEN_DIR, SCENES_DIR
 
 DEMO = SCENES_DIR / "official-reflections-demo.toml"
 
@@ -82,9 +82,26 @@ def test_the_chapters_models_are_flags_too(tmp_path, cli, flags, options, words)
     assert not np.array_equal(expected, cgfs.render(scene, width=32, height=24).pixels)
 
 
+def test_the_camera_flags_turn_chapter_4_s_demo_into_chapter_5_s(tmp_path, cli):
+    """The reflections demo's scene seen from the camera demo's camera is the camera demo's canvas."""
+    out_png = tmp_path / "turned.png"
+    rotation = "0.7071,0,-0.7071,0,1,0,0.7071,0,0.7071"
+    code, out, _ = cli(["render", DEMO, "-o", out_png, "--camera-position", "3,0,1", "--camera-rotation", rotation])
+    assert code == 0 and "turned camera" in out
+    assert np.array_equal(cgfs.read_png(out_png), cgfs.read_png(GOLDEN_DIR / "demo-camera.png"))
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
+        (["render", DEMO, "--camera-position", "1,2"], "argument --camera-position: must be 3 finite numbers"),
+        (["render", DEMO, "--camera-position", "1,2,nan"], "argument --camera-position: must be 3 finite numbers"),
+        (["render", DEMO, "--camera-rotation", "1,0,0,0,1,0,0,0"], "argument --camera-rotation: must be 9 finite"),
+        (
+            ["render", DEMO, "--camera-rotation", "0.7,0,-0.7,0,1,0,0.7,0,0.7"],
+            "argument --camera-rotation: must be a rotation matrix, rows of length 1 and at right angles",
+        ),
+        (["render", DEMO, "--camera-rotation", "1,0,0,0,1,0,0,0,-1"], "must be a rotation, not a mirror"),
         (["render", DEMO, "--lighting", "dim"], "argument --lighting: invalid choice: 'dim'"),
         (["render", DEMO, "--shadows=no"], "argument --shadows/--no-shadows: ignored explicit argument 'no'"),
         (["render", "missing.toml"], "missing.toml: no such scene file"),

@@ -469,3 +469,9 @@ def test_reference_takes_the_chapters_models_in_matched_mode_only(tmp_path, caps
     assert (cgfs.read_png(out) != flat).any(axis=2).mean() < 0.01
     assert main(["reference", str(REFLECTIONS), "-o", str(out), "--mode", "physical", "--no-shadows"]) == 2
     assert "--lighting and --shadows apply to --mode matched only" in capsys.readouterr().err
+    turned = ["--camera-position", "3,0,1", "--camera-rotation", "0.7071,0,-0.7071,0,1,0,0.7071,0,0.7071"]
+    assert main(["reference", str(REFLECTIONS), "-o", str(out), "--size", "40x40", *turned]) == 0
+    assert "turned camera" in capsys.readouterr().out
+    camera_demo = cgfs.load_scene(CAMERA)
+    ours = cgfs.render(camera_demo, width=40, height=40).pixels
+    assert (cgfs.read_png(out) != ours).any(axis=2).mean() < 0.01
