@@ -135,6 +135,24 @@ def _roots(CO: np.ndarray, c: np.ndarray, rays: _Directions):
     return idx, t1, t2
 
 
+def sphere_roots(O, D: np.ndarray, scene: Scene) -> list[tuple[np.ndarray, np.ndarray]]:
+    """IntersectRaySphere for many rays and every sphere: per sphere ``(t1, t2)``, ``inf`` where a ray misses.
+
+    ``O`` is a 3-tuple or a ``(3, n)`` array, ``D`` a ``(3, n)`` array; the
+    roots are the listing's bits (those :func:`_roots` gives the renderer).
+    """
+    rays = _Directions(np.asarray(D, dtype=np.float64).reshape(3, -1))
+    origin = np.asarray(O, dtype=np.float64).reshape(3, -1)
+    (n,) = np.broadcast_shapes(rays.D.shape[1:], origin.shape[1:])
+    roots = []
+    for CO, c in _origin_terms(origin, _SceneArrays(scene)):
+        idx, t1, t2 = _roots(CO, c, rays)
+        full1, full2 = np.full(n, INF), np.full(n, INF)
+        full1[idx], full2[idx] = t1, t2
+        roots.append((full1, full2))
+    return roots
+
+
 def _closest_intersection(terms, rays: _Directions, t_min, t_max, options: RenderOptions):
     """Per ray: the id of the nearest sphere hit (-1 for none) and its ``t``.
 

@@ -6,8 +6,8 @@ directional light, whether listing 4.3's shadow ray from that hit reaches
 the light, for any shadow epsilon and interval convention.
 
 The decisions are the listing's, computed for all pixels at once: the
-roots of IntersectRaySphere with the same operations in the same order
-(the :mod:`cgfs.vector` functions, applied to ``(3, n)`` arrays), then
+roots of IntersectRaySphere as the fast backend computes them (the same
+operations in the same order, :func:`cgfs.fast.sphere_roots`), then
 ClosestIntersection's choices.  ``tests/test_reference_queries.py`` holds
 them to :func:`cgfs.listing.closest_intersection`, pixel by pixel.
 
@@ -27,31 +27,10 @@ import numpy as np
 from cgfs import fast
 from cgfs.interval import Interval
 from cgfs.options import RenderOptions
-from cgfs.scene import AmbientLight, Scene, Sphere, shadow_ray
-from cgfs.vector import add, dot, scale, subtract
+from cgfs.scene import AmbientLight, Scene, shadow_ray
+from cgfs.vector import add, scale
 
 INF = math.inf
-
-
-def sphere_roots(O, D: np.ndarray, sphere: Sphere) -> tuple[np.ndarray, np.ndarray]:
-    """IntersectRaySphere (chapter 2) for many rays: ``(t1, t2)``, ``inf`` where a ray misses.
-
-    ``O`` is a 3-tuple or a ``(3, n)`` array, ``D`` a ``(3, n)`` array; the
-    arithmetic is :func:`cgfs.listing.intersect_ray_sphere`'s, operation by
-    operation.
-    """
-    r = sphere.radius
-    CO = subtract(O, sphere.center)
-    a = dot(D, D)
-    b = 2 * dot(CO, D)
-    c = dot(CO, CO) - r * r
-    discriminant = b * b - 4 * a * c
-    misses = (discriminant < 0) | (a == 0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        root = np.sqrt(np.where(misses, 0.0, discriminant))
-        t1 = np.where(misses, INF, (-b + root) / (2 * a))
-        t2 = np.where(misses, INF, (-b - root) / (2 * a))
-    return t1, t2
 
 
 class ChapterQueries:
@@ -89,9 +68,9 @@ class ChapterQueries:
             index = np.full(D.shape[1], -1, dtype=int)
             closest_t = np.full(D.shape[1], INF)
             contains = self.options.interval.contains
-            for k, sphere in enumerate(self.scene.spheres):
+            for k, roots in enumerate(fast.sphere_roots(self.scene.camera_position, D, self.scene)):
                 # ClosestIntersection's two tests, t1 then t2, in its order
-                for t in sphere_roots(self.scene.camera_position, D, sphere):
+                for t in roots:
                     better = contains(t, 1.0, INF) & (t < closest_t)
                     closest_t = np.where(better, t, closest_t)
                     index = np.where(better, k, index)
@@ -111,7 +90,7 @@ class ChapterQueries:
                     continue
                 L, t_max = shadow_ray(light, P)
                 L = np.array(np.broadcast_arrays(*L))
-                roots = [root for sphere in self.scene.spheres for root in sphere_roots(P, L, sphere)]
+                roots = [root for pair in fast.sphere_roots(P, L, self.scene) for root in pair]
                 self._shadow_roots[j] = (hit, roots, t_max)
         return self._shadow_roots
 

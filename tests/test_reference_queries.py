@@ -7,12 +7,13 @@ import pytest
 
 import cgfs
 from cgfs import listing
+from cgfs.camera import camera_ray
 from cgfs.interval import Interval
 from cgfs.reference import chapter_queries
 from cgfs.scene import AmbientLight, shadow_ray
 from cgfs.vector import add, scale
 
-from .paths import SHIPPED_SCENES
+from .paths import EVERY_SHIPPED_SCENE, SHIPPED_SCENES
 
 SIZE = 24
 
@@ -29,7 +30,7 @@ def _listing_answers(scene, options, epsilon, interval):
     visible = {j: np.zeros((height, width), dtype=bool) for j, _ in lights}
     for row in range(height):
         for column in range(width):
-            D = listing.canvas_to_viewport(column - width / 2, height / 2 - row - 1, scene, options)
+            _, D = camera_ray(column - width / 2, height / 2 - row - 1, scene, options)  # turned or not
             sphere, closest_t = listing.closest_intersection(scene.camera_position, D, 1.0, math.inf, scene, options)
             if sphere is None:
                 continue
@@ -43,7 +44,7 @@ def _listing_answers(scene, options, epsilon, interval):
     return index, t, visible
 
 
-@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", EVERY_SHIPPED_SCENE, ids=lambda p: p.stem)
 def test_vectorized_queries_equal_the_listing(path):
     scene = cgfs.load_scene(path)
     options = cgfs.resolve_options(scene, width=SIZE, height=SIZE)
