@@ -687,6 +687,42 @@ def measure_camera(renders: Renders) -> Measurement:
 # ---- physical: stock Mitsuba, and each difference isolated ----
 
 
+#: The physical studies' bounds and pixel levels, named once: each study's verdict and the words
+#: that state what it expects are both made from these (:class:`Bound`).
+STUDY_TOLERANCE = 1e-3  #: falloff, 1/pi and Phong residuals
+STUDY_LIT_LEVELS_MIN = 20.0  #: a pixel counts as lit from this many 8-bit levels (matched, cgfs units)
+STUDY_HIGHLIGHT_LEVELS_MIN = 8.0  #: the Phong study's highlights: worth at least this many levels
+STUDY_HIT_LEVELS_MIN = 1.0  #: the ambient study's hit pixels: brighter than this
+OCCLUDED_AMBIENT_MAX = 0.7  #: the 5th percentile of physical / matched ambient lies below ...
+AMBIENT_NEVER_ABOVE = 1.1  #: ... and its 99th percentile below this: occlusion only ever takes light away
+INDIRECT_GAIN_MIN = 0.01  #: interreflection brightens the matte scene by more than this
+
+
+@dataclass(frozen=True)
+class Bound:
+    """What a study's measurement must be: below, above, or within ``tolerance`` of ``around``.
+
+    The verdict (:meth:`holds`) and the words (:meth:`text`) come from the
+    same numbers.  A NaN (nothing to measure) never holds.
+    """
+
+    below: float | None = None
+    above: float | None = None
+    around: float | None = None  #: with ``tolerance``: ``|value - around| < tolerance``
+    tolerance: float | None = None
+
+    def holds(self, value: float) -> bool:
+        if self.around is not None:
+            return bool(abs(value - self.around) < self.tolerance)
+        return bool((self.below is None or value < self.below) and (self.above is None or value > self.above))
+
+    def text(self) -> str:
+        if self.around is not None:
+            return f"{self.around:g} +- {self.tolerance:g}"
+        limits = (("<", self.below), (">", self.above))
+        return " and ".join(f"{sign} {bound:g}" for sign, bound in limits if bound is not None)
+
+
 @dataclass(frozen=True)
 class DifferenceStudy:
     """One way the chapter's model departs from light transport, shown.
@@ -702,27 +738,49 @@ class DifferenceStudy:
         What ``value`` measures.
     value : float
         The measurement.
-    expected : str
-        What the value should be if the claim holds.
-    holds : bool
-        Whether it does.
+    bound : Bound
+        What ``value`` must be if the claim holds.
     left, right : ndarray
         The two float canvases compared (cgfs units); ``left`` is the
         chapter's model (matched mode) or the simpler physical render,
         ``right`` the physical one.
     panels : str
         What ``left`` and ``right`` are, for the figure's caption.
+    also : tuple
+        Further conditions, ``(what, value, Bound)`` each, that must hold too.
+    note : str
+        Words added to what is expected (for example what the value would be otherwise).
     """
 
     name: str
     claim: str
     metric: str
     value: float
-    expected: str
-    holds: bool
+    bound: Bound
     left: np.ndarray
     right: np.ndarray
     panels: str = ""
+    also: tuple = ()
+    note: str = ""
+
+    @property
+    def holds(self) -> bool:
+        return self.bound.holds(self.value) and all(bound.holds(value) for _, value, bound in self.also)
+
+    @property
+    def expected(self) -> str:
+        parts = [self.bound.text()] + [f"{what} {value:.3f} {bound.text()}" for what, value, bound in self.also]
+        return "; ".join(parts) + (f" {self.note}" if self.note else "")
+
+    def record(self) -> dict:
+        """The study as ``conformance.json`` holds it."""
+        return {
+            "claim": self.claim,
+            "metric": self.metric,
+            "value": self.value,
+            "expected": self.expected,
+            "holds": self.holds,
+        }
 
 
 def _only(scene: Scene, *kinds, specular: bool = False, reflective: bool = False) -> Scene:
@@ -733,6 +791,10 @@ def _only(scene: Scene, *kinds, specular: bool = False, reflective: bool = False
     )
     lights = tuple(light for light in scene.lights if isinstance(light, kinds))
     return replace(scene, spheres=spheres, lights=lights)
+
+
+def _median_or_nan(values: np.ndarray) -> float:
+    return float(np.median(values)) if values.size else math.nan
 
 
 def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[DifferenceStudy]:
@@ -750,7 +812,7 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
     ``phong_lobe``
         Directional light only, with highlights in the matched mode: inside
         the highlights the difference is the Phong term, which no stock BSDF
-        has.
+        has.  (Only where some sphere has a highlight.)
     ``ambient_occlusion``
         Ambient only, matte.  The chapter adds it everywhere; the constant
         environment reaches a point only through the unoccluded part of its
@@ -758,95 +820,76 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
     ``indirect_light``
         All lights, matte, physical with ``max_depth = 2`` (direct light
         only) against ``max_depth = 5``: the difference is interreflection.
+
+    Every study compares chapter 4's lit model, shadows on, with stock
+    Mitsuba (which always has shadows), whatever model the scene asks for.
     """
     scene = renders.scene
-    # Every study compares chapter 4's lit model, shadows included, with what stock Mitsuba does
-    # (which always has shadows), whatever model the scene itself asks for.
     opts0 = replace(renders.options, recursion_depth=0, lighting=Lighting.SPECULAR, shadows=True)
+    black = (0.0, 0.0, 0.0)
     studies = []
 
     def exact_physical(reduced):
         return renders.physical(opts0, reduced, spp=1, max_depth=2, jitter=False).canvas
 
+    def brightest(canvas):
+        return canvas.max(axis=2)
+
     # ---- Falloff: the point light's 1 / d^2 ----
     point_lights = [light for light in scene.lights if isinstance(light, PointLight)]
     if point_lights:
-        reduced = replace(_only(scene, PointLight), lights=(point_lights[0],), background=(0.0, 0.0, 0.0))
-        matched = renders.matched(opts0, reduced)
-        physical = exact_physical(reduced)
+        reduced = replace(_only(scene, PointLight), lights=(point_lights[0],), background=black)
+        matched, physical = renders.matched(opts0, reduced), exact_physical(reduced)
         P = _primary_points(scene, opts0, matched.depth)
         d2 = np.sum((P - np.asarray(point_lights[0].position)) ** 2, axis=2)
-        lit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 20.0)
-        ratio = physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit]
-        error = float(np.median(np.abs(ratio * d2[lit] - 1.0))) if lit.any() else float("nan")
-        studies.append(
-            DifferenceStudy(
-                "falloff",
-                "a Mitsuba point light dims as 1/d^2; the chapter's does not dim at all",
-                "median |physical/matched * d^2 - 1| over lit pixels",
-                error,
-                "< 1e-3",
-                bool(error < 1e-3),
-                matched.canvas,
-                physical,
-                "the first point light alone, matte: the chapter's model (matched) | stock Mitsuba",
-            )
-        )
+        lit = (matched.sphere_index >= 0) & (brightest(matched.canvas) > STUDY_LIT_LEVELS_MIN)
+        ratio = brightest(physical)[lit] / brightest(matched.canvas)[lit]
+        studies.append(DifferenceStudy(
+            "falloff",
+            "a Mitsuba point light dims as 1/d^2; the chapter's does not dim at all",
+            "median |physical/matched * d^2 - 1| over lit pixels",
+            _median_or_nan(np.abs(ratio * d2[lit] - 1.0)),
+            Bound(below=STUDY_TOLERANCE),
+            matched.canvas,
+            physical,
+            "the first point light alone, matte: the chapter's model (matched) | stock Mitsuba",
+        ))
 
+    directional = replace(_only(scene, DirectionalLight), background=black)
     if any(isinstance(light, DirectionalLight) for light in scene.lights):
         # ---- 1/pi: E = pi i cancels the Lambertian 1/pi ----
-        reduced = replace(_only(scene, DirectionalLight), background=(0.0, 0.0, 0.0))
-        matched = renders.matched(opts0, reduced)
-        physical = exact_physical(reduced)
-        lit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 20.0)
-        ratio_pi = (
-            float(np.median(physical.max(axis=2)[lit] / matched.canvas.max(axis=2)[lit])) if lit.any() else float("nan")
-        )
-        studies.append(
-            DifferenceStudy(
-                "one_over_pi",
-                "a diffuse BSDF returns rho/pi; with irradiance E = pi i the physical render equals the chapter's",
-                "median physical/matched over lit pixels (E = pi i)",
-                ratio_pi,
-                "1 +- 1e-3 (E = i would give 1/pi = 0.318)",
-                bool(abs(ratio_pi - 1.0) < 1e-3),
-                physical / np.pi,
-                physical,  # what E = i (no pi) would give: linear in E
-                "directional light alone, matte: stock Mitsuba with E = i | with E = pi i",
-            )
-        )
+        matched, physical = renders.matched(opts0, directional), exact_physical(directional)
+        lit = (matched.sphere_index >= 0) & (brightest(matched.canvas) > STUDY_LIT_LEVELS_MIN)
+        studies.append(DifferenceStudy(
+            "one_over_pi",
+            "a diffuse BSDF returns rho/pi; with irradiance E = pi i the physical render equals the chapter's",
+            "median physical/matched over lit pixels (E = pi i)",
+            _median_or_nan(brightest(physical)[lit] / brightest(matched.canvas)[lit]),
+            Bound(around=1.0, tolerance=STUDY_TOLERANCE),
+            physical / np.pi,
+            physical,  # what E = i (no pi) would give: linear in E
+            "directional light alone, matte: stock Mitsuba with E = i | with E = pi i",
+            note="(E = i would give 1/pi = 0.318)",
+        ))
 
-    if any(isinstance(light, DirectionalLight) for light in scene.lights) and any(
-        sphere.specular != NO_SPECULAR for sphere in scene.spheres
-    ):
         # ---- Phong lobe: no stock counterpart ----
-        reduced = replace(_only(scene, DirectionalLight), background=(0.0, 0.0, 0.0))
-        matched = renders.matched(opts0, reduced)
-        physical = exact_physical(reduced)
-        with_phong = replace(_only(scene, DirectionalLight, specular=True), background=(0.0, 0.0, 0.0))
-        matched_phong = renders.matched(opts0, with_phong)
-        phong_term = (matched_phong.canvas - matched.canvas).max(axis=2)
-        unexplained = (matched_phong.canvas - physical).max(axis=2) - phong_term
-        highlight = phong_term > 8.0
-        residual = (
-            float(np.median(np.abs(unexplained[highlight]) / phong_term[highlight]))
-            if highlight.any()
-            else float("nan")
-        )
-        studies.append(
-            DifferenceStudy(
+        if any(sphere.specular != NO_SPECULAR for sphere in scene.spheres):
+            with_phong = replace(_only(scene, DirectionalLight, specular=True), background=black)
+            matched_phong = renders.matched(opts0, with_phong)
+            phong_term = brightest(matched_phong.canvas - matched.canvas)
+            unexplained = brightest(matched_phong.canvas - physical) - phong_term
+            highlight = phong_term > STUDY_HIGHLIGHT_LEVELS_MIN
+            studies.append(DifferenceStudy(
                 "phong_lobe",
                 "the chapter's highlight has no stock BSDF: in the highlights, "
                 "matched minus physical is the Phong term",
                 "median |(matched - physical) - Phong term| / Phong term over highlight pixels",
-                residual,
-                "< 1e-3",
-                bool(residual < 1e-3),
+                _median_or_nan(np.abs(unexplained[highlight]) / phong_term[highlight]),
+                Bound(below=STUDY_TOLERANCE),
                 matched_phong.canvas,
                 physical,
                 "directional light alone: the chapter's model with highlights | stock Mitsuba (no highlight)",
-            )
-        )
+            ))
 
     # ---- Ambient: added everywhere vs occlusion-weighted ----
     if any(isinstance(light, AmbientLight) for light in scene.lights):
@@ -857,41 +900,36 @@ def difference_studies(renders: Renders, spp: int = PHYSICAL_SPP) -> list[Differ
         reduced = replace(_only(scene, AmbientLight), background=(sky, sky, sky))
         matched = renders.matched(opts0, reduced)
         physical = renders.physical(opts0, reduced, spp=spp, max_depth=2).canvas
-        hit = (matched.sphere_index >= 0) & (matched.canvas.max(axis=2) > 1.0)
-        ratio = physical.max(axis=2)[hit] / matched.canvas.max(axis=2)[hit]
-        low, high = np.percentile(ratio, [5, 99]) if hit.any() else (float("nan"), float("nan"))
-        studies.append(
-            DifferenceStudy(
-                "ambient_occlusion",
-                "a constant environment lights a point only through its unoccluded hemisphere",
-                "5th percentile of physical/matched over hit pixels (99th in the expectation)",
-                float(low),
-                f"< 0.7 (contacts, undersides), never above 1 (99th percentile {high:.3f} < 1.1)",
-                bool(low < 0.7 and high < 1.1),
-                matched.canvas,
-                physical,
-                "ambient light alone: the chapter's model (everywhere) | stock Mitsuba (occluded)",
-            )
-        )
+        hit = (matched.sphere_index >= 0) & (brightest(matched.canvas) > STUDY_HIT_LEVELS_MIN)
+        ratio = brightest(physical)[hit] / brightest(matched.canvas)[hit]
+        low, high = np.percentile(ratio, [5, 99]) if hit.any() else (math.nan, math.nan)
+        studies.append(DifferenceStudy(
+            "ambient_occlusion",
+            "a constant environment lights a point only through its unoccluded hemisphere",
+            "5th percentile of physical/matched over hit pixels (99th in the expectation)",
+            float(low),
+            Bound(below=OCCLUDED_AMBIENT_MAX),
+            matched.canvas,
+            physical,
+            "ambient light alone: the chapter's model (everywhere) | stock Mitsuba (occluded)",
+            also=(("its 99th percentile", float(high), Bound(below=AMBIENT_NEVER_ABOVE)),),
+            note="(contacts and undersides are occluded; occlusion never adds light)",
+        ))
 
     # ---- Indirect light: interreflection between matte spheres ----
     reduced = _only(scene, AmbientLight, PointLight, DirectionalLight)
     direct = renders.physical(opts0, reduced, spp=spp, max_depth=2).canvas
     bounced = renders.physical(opts0, reduced, spp=spp, max_depth=5).canvas
-    gain = float(np.mean(bounced) / max(np.mean(direct), 1e-9) - 1.0)
-    studies.append(
-        DifferenceStudy(
-            "indirect_light",
-            "light bounces between surfaces; the chapter counts only direct light (and ambient for the rest)",
-            "mean brightness gain from max_depth 2 to 5",
-            gain,
-            "> 0.01",
-            bool(gain > 0.01),
-            direct,
-            bounced,
-            "all lights, matte, stock Mitsuba: direct light only (max_depth 2) | with interreflection (max_depth 5)",
-        )
-    )
+    studies.append(DifferenceStudy(
+        "indirect_light",
+        "light bounces between surfaces; the chapter counts only direct light (and ambient for the rest)",
+        "mean brightness gain from max_depth 2 to 5",
+        float(np.mean(bounced) / max(np.mean(direct), 1e-9) - 1.0),
+        Bound(above=INDIRECT_GAIN_MIN),
+        direct,
+        bounced,
+        "all lights, matte, stock Mitsuba: direct light only (max_depth 2) | with interreflection (max_depth 5)",
+    ))
     return studies
 
 
@@ -924,7 +962,7 @@ def measure_physical(renders: Renders, spp: int = PHYSICAL_SPP) -> Measurement:
             _side_by_side(left, right),
             f"{study.panels}, and |difference|. {study.claim[0].upper()}{study.claim[1:]}.",
         )
-        table[study.name] = {key: getattr(study, key) for key in ("claim", "metric", "value", "expected", "holds")}
+        table[study.name] = study.record()
     details = {
         "ssim_vs_cgfs": ssim_vs_cgfs,
         "spp": spp,

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from cgfs import report as html
@@ -36,52 +38,6 @@ CONVERGENCE_PLOT_CAPTION = (
     "Reflection convergence, every scene: how much cgfs's image changes when the recursion limit goes from r \u2212 1 "
     "to r. Left: mean absolute change in 8-bit levels (log axis); right: the share of pixels that change at all."
 )
-#: How each feature is introduced on the page: what it shows, in a sentence.
-FEATURE_TITLES = {
-    "matched": ("Matched reference", "The chapter's light model implemented as a Mitsuba integrator, against cgfs."),
-    "shadows": (
-        "Shadows",
-        "Per light: which primary hits see it, cgfs's shadow rays against Mitsuba's visibility "
-        "queries, at the chapter's epsilon 0.001.",
-    ),
-    "shadow_acne": (
-        "Shadow acne",
-        "The same masks with cgfs at t_min = 0: acne must show, in both interval conventions.",
-    ),
-    "epsilon_sweep": (
-        "Epsilon sweep",
-        "cgfs's shadow decisions for each shadow epsilon against exact visibility: "
-        "acne at the small end, lost shadows at the large end.",
-    ),
-    "reflections": (
-        "Reflections",
-        "cgfs against the matched reference for recursion limits r = 0 to 5, and how much "
-        "each further level changes cgfs's image.",
-    ),
-    "geometry": (
-        "Geometry",
-        "Which sphere each primary ray hits and at which t: cgfs against Mitsuba's own float32 intersections.",
-    ),
-    "physical": (
-        "Physical mode",
-        "Stock Mitsuba plugins only: how far the chapter's model is from light transport, "
-        "each difference isolated and measured.",
-    ),
-    "flat_colors": (
-        "Flat colours",
-        "Chapter 2's TraceRay returns the colour of the sphere hit: Mitsuba's image against cgfs's, pixel for pixel.",
-    ),
-    "lighting_terms": (
-        "Lighting terms",
-        "Chapter 3's ComputeLighting one term at a time: the light without highlights (listing 3-1) and the "
-        "highlights alone (listing 3-2), cgfs against the matched reference.",
-    ),
-    "camera": (
-        "Turned camera",
-        "Chapter 5's camera (listing 5-1): what it sees against what an unturned camera at the origin sees of the "
-        "scene moved and turned the other way.",
-    ),
-}
 COMPARISON_SIGNS = {">=": "\u2265", "<=": "\u2264"}
 
 
@@ -183,7 +139,7 @@ class _Builder:
                     )
                 )
             rows.append(row)
-        header = ["chapter", "scene"] + [FEATURE_TITLES.get(f, (f,))[0] for f in features]
+        header = ["chapter", "scene"] + [_section_of(f).title for f in features]
         explain = html.note(
             "Each cell: the verdict, then the feature's value against its threshold. The metric of each feature is "
             "stated in its section below; shares are of the pixels a feature compares."
@@ -212,7 +168,8 @@ class _Builder:
         return html.section(f"Scene {name}", parts, level=3, anchor=html.anchor_id(name))
 
     def _feature(self, scene: str, feature: str, result: dict):
-        title, intro = FEATURE_TITLES.get(feature, (feature, ""))
+        section = _section_of(feature)
+        title, intro = section.title, section.intro
         parts = [html.paragraph(intro)] if intro else []
         if not result.get("applicable", True):
             parts.append(html.paragraph(html.status(None), " ", result.get("details", {}).get("not_applicable", "")))
@@ -242,8 +199,7 @@ class _Builder:
             )
         details = result.get("details", {})
         figures = self._figures(feature, result)
-        body = getattr(self, f"_{feature}", None)
-        parts += body(details, figures) if body else self._gallery(figures.values())
+        parts += section.body(self, details, figures) if section.body else self._gallery(figures.values())
         heading = html.Markup(f"{html.escape(title)} {html.status(result['pass'])}")
         return html.section(heading, parts, level=4, anchor=html.anchor_id(f"{scene}-{feature}"))
 
@@ -453,6 +409,82 @@ class _Builder:
         table = html.table(["turned camera", "SSIM against the turned scene", "pixels differing"], rows, compact=True)
         legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
         return [intro, table, legend] + self._gallery(figures.values(), columns=2)
+
+
+@dataclass(frozen=True)
+class FeatureSection:
+    """How one feature is shown: its title, what it shows in a sentence, and the tables of its details."""
+
+    title: str
+    intro: str = ""
+    #: ``body(builder, details, figures)``: the feature's tables and figures; ``None``: its figures alone
+    body: Callable | None = None
+
+
+#: Every feature the page knows, in one place: title, introduction and body.
+SECTIONS = {
+    "matched": FeatureSection(
+        "Matched reference",
+        "The chapter's light model implemented as a Mitsuba integrator, against cgfs.",
+        _Builder._matched,
+    ),
+    "shadows": FeatureSection(
+        "Shadows",
+        "Per light: which primary hits see it, cgfs's shadow rays against Mitsuba's visibility "
+        "queries, at the chapter's epsilon 0.001.",
+        _Builder._shadows,
+    ),
+    "shadow_acne": FeatureSection(
+        "Shadow acne",
+        "The same masks with cgfs at t_min = 0: acne must show, in both interval conventions.",
+        _Builder._shadow_acne,
+    ),
+    "epsilon_sweep": FeatureSection(
+        "Epsilon sweep",
+        "cgfs's shadow decisions for each shadow epsilon against exact visibility: "
+        "acne at the small end, lost shadows at the large end.",
+        _Builder._epsilon_sweep,
+    ),
+    "reflections": FeatureSection(
+        "Reflections",
+        "cgfs against the matched reference for recursion limits r = 0 to 5, and how much "
+        "each further level changes cgfs's image.",
+        _Builder._reflections,
+    ),
+    "geometry": FeatureSection(
+        "Geometry",
+        "Which sphere each primary ray hits and at which t: cgfs against Mitsuba's own float32 intersections.",
+        _Builder._geometry,
+    ),
+    "physical": FeatureSection(
+        "Physical mode",
+        "Stock Mitsuba plugins only: how far the chapter's model is from light transport, "
+        "each difference isolated and measured.",
+        _Builder._physical,
+    ),
+    "flat_colors": FeatureSection(
+        "Flat colours",
+        "Chapter 2's TraceRay returns the colour of the sphere hit: Mitsuba's image against cgfs's, pixel for pixel.",
+        _Builder._flat_colors,
+    ),
+    "lighting_terms": FeatureSection(
+        "Lighting terms",
+        "Chapter 3's ComputeLighting one term at a time: the light without highlights (listing 3-1) and the "
+        "highlights alone (listing 3-2), cgfs against the matched reference.",
+        _Builder._lighting_terms,
+    ),
+    "camera": FeatureSection(
+        "Turned camera",
+        "Chapter 5's camera (listing 5-1): what it sees against what an unturned camera at the origin sees of the "
+        "scene moved and turned the other way.",
+        _Builder._camera,
+    ),
+}
+
+
+def _section_of(feature: str) -> FeatureSection:
+    """The section of ``feature``; one the page does not know is shown by its name, with its figures."""
+    return SECTIONS.get(feature) or FeatureSection(feature)
 
 
 _LINE_STYLES = ("o-", "s--", "^-.", "D:", "v-", "P--")

@@ -94,3 +94,19 @@ def test_the_page_groups_scenes_by_chapter_and_tolerates_any_chapter_value(tmp_p
     assert order == sorted(order)
     assert "Chapter 2: Basic Raytracing" in page and "Scenes of no chapter" in page
     assert "onerror=" not in page.replace("onerror=&quot;", "")
+
+
+def test_a_study_s_verdict_and_its_words_come_from_one_bound():
+    import math
+
+    from cgfs.reference.conformance import Bound, DifferenceStudy
+
+    below, around = Bound(below=1e-3), Bound(around=1.0, tolerance=1e-3)
+    assert below.holds(2e-4) and not below.holds(2e-3) and not below.holds(math.nan)
+    assert around.holds(1.0004) and not around.holds(0.318) and not around.holds(math.nan)
+    assert (below.text(), around.text(), Bound(above=0.01).text()) == ("< 0.001", "1 +- 0.001", "> 0.01")
+    image = np.zeros((2, 2, 3))
+    study = DifferenceStudy("s", "a claim", "a metric", 0.1, Bound(below=0.7), image, image,
+                            also=(("its 99th percentile", 1.2, Bound(below=1.1)),), note="(why)")
+    assert study.record() == {"claim": "a claim", "metric": "a metric", "value": 0.1,
+                              "expected": "< 0.7; its 99th percentile 1.200 < 1.1 (why)", "holds": False}
