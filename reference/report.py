@@ -17,10 +17,13 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from cgfs import report as html
 from cgfs.errors import CgfsError
+from cgfs.model import CHAPTER_TITLES
 
 from .conformance import SCHEMA
 
@@ -35,38 +38,6 @@ CONVERGENCE_PLOT_CAPTION = (
     "Reflection convergence, every scene: how much cgfs's image changes when the recursion limit goes from r \u2212 1 "
     "to r. Left: mean absolute change in 8-bit levels (log axis); right: the share of pixels that change at all."
 )
-#: How each feature is introduced on the page: what it shows, in a sentence.
-FEATURE_TITLES = {
-    "matched": ("Matched reference", "The chapter's light model implemented as a Mitsuba integrator, against cgfs."),
-    "shadows": (
-        "Shadows",
-        "Per light: which primary hits see it, cgfs's shadow rays against Mitsuba's visibility "
-        "queries, at the chapter's epsilon 0.001.",
-    ),
-    "shadow_acne": (
-        "Shadow acne",
-        "The same masks with cgfs at t_min = 0: acne must show, in both interval conventions.",
-    ),
-    "epsilon_sweep": (
-        "Epsilon sweep",
-        "cgfs's shadow decisions for each shadow epsilon against exact visibility: "
-        "acne at the small end, lost shadows at the large end.",
-    ),
-    "reflections": (
-        "Reflections",
-        "cgfs against the matched reference for recursion limits r = 0 to 5, and how much "
-        "each further level changes cgfs's image.",
-    ),
-    "geometry": (
-        "Geometry",
-        "Which sphere each primary ray hits and at which t: cgfs against Mitsuba's own float32 intersections.",
-    ),
-    "physical": (
-        "Physical mode",
-        "Stock Mitsuba plugins only: how far the chapter's model is from light transport, "
-        "each difference isolated and measured.",
-    ),
-}
 COMPARISON_SIGNS = {">=": "\u2265", "<=": "\u2264"}
 
 
@@ -144,15 +115,18 @@ class _Builder:
             f"{html.number(doc.get('seconds'), 's', 3)} \u00b7 created {html.escape(doc.get('created_utc', '?'))}"
         )
         parts = [self._summary(), self._plots()]
-        parts += [self._scene(name, entry) for name, entry in scenes.items()]
+        for chapter, names in _by_chapter(scenes).items():
+            sections = [self._scene(name, scenes[name]) for name in names]
+            parts.append(html.section(_chapter_title(chapter), sections, anchor=html.anchor_id(f"chapter-{chapter}")))
         return html.page("cgfs against Mitsuba 3: conformance", parts, subtitle=subtitle)
 
     def _summary(self):
         scenes = self.document["scenes"]
         features = list(dict.fromkeys(f for entry in scenes.values() for f in entry["features"]))
         rows = []
-        for name, entry in scenes.items():
-            row = [html.link(name, "#" + html.anchor_id(name))]
+        for name in [name for names in _by_chapter(scenes).values() for name in names]:
+            entry = scenes[name]
+            row = [_chapter_title(_chapter_of(entry)), html.link(name, "#" + html.anchor_id(name))]
             for feature in features:
                 result = entry["features"].get(feature)
                 if result is None:
@@ -165,7 +139,7 @@ class _Builder:
                     )
                 )
             rows.append(row)
-        header = ["scene"] + [FEATURE_TITLES.get(f, (f,))[0] for f in features]
+        header = ["chapter", "scene"] + [_section_of(f).title for f in features]
         explain = html.note(
             "Each cell: the verdict, then the feature's value against its threshold. The metric of each feature is "
             "stated in its section below; shares are of the pixels a feature compares."
@@ -191,14 +165,15 @@ class _Builder:
         ]
         for feature, result in entry["features"].items():
             parts.append(self._feature(name, feature, result))
-        return html.section(f"Scene {name}", parts, anchor=html.anchor_id(name))
+        return html.section(f"Scene {name}", parts, level=3, anchor=html.anchor_id(name))
 
     def _feature(self, scene: str, feature: str, result: dict):
-        title, intro = FEATURE_TITLES.get(feature, (feature, ""))
+        section = _section_of(feature)
+        title, intro = section.title, section.intro
         parts = [html.paragraph(intro)] if intro else []
         if not result.get("applicable", True):
             parts.append(html.paragraph(html.status(None), " ", result.get("details", {}).get("not_applicable", "")))
-            return html.section(html.Markup(f"{html.escape(title)} {html.status(None)}"), parts, level=3)
+            return html.section(html.Markup(f"{html.escape(title)} {html.status(None)}"), parts, level=4)
         parts.append(
             html.paragraph(
                 "Metric: ",
@@ -224,10 +199,9 @@ class _Builder:
             )
         details = result.get("details", {})
         figures = self._figures(feature, result)
-        body = getattr(self, f"_{feature}", None)
-        parts += body(details, figures) if body else self._gallery(figures.values())
+        parts += section.body(self, details, figures) if section.body else self._gallery(figures.values())
         heading = html.Markup(f"{html.escape(title)} {html.status(result['pass'])}")
-        return html.section(heading, parts, level=3, anchor=html.anchor_id(f"{scene}-{feature}"))
+        return html.section(heading, parts, level=4, anchor=html.anchor_id(f"{scene}-{feature}"))
 
     def _gallery(self, entries, columns=None, width=None):
         entries = list(entries)
@@ -293,7 +267,7 @@ class _Builder:
         convergence = {
             name: e["features"]["reflections"]["details"].get("convergence", [])
             for name, e in self.document["scenes"].items()
-            if "reflections" in e["features"]
+            if e["features"].get("reflections", {}).get("applicable", False)
         }
         parts = []
         if sweeps:
@@ -396,6 +370,122 @@ class _Builder:
         table = html.table(["difference", "claim", "metric", "value", "expected", "holds"], rows)
         return [intro, table] + self._gallery(figures.values(), columns=2)
 
+    def _flat_colors(self, details, figures):
+        rows = [
+            ["pixels identical", html.number(100 * details.get("pixels_identical", 0), "%", 5)],
+            ["pixels differing", details.get("pixels_differing")],
+            ["of those on silhouettes", html.number(100 * details.get("differing_on_silhouettes", 0), "%", 4)],
+            ["colours in Mitsuba's image", details.get("mitsuba_colours")],
+        ]
+        legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
+        return [html.table(["measure", "value"], rows, compact=True), legend] + self._gallery(figures.values())
+
+    def _lighting_terms(self, details, figures):
+        names = {"diffuse": "without highlights (listing 3-1)", "specular": "highlights alone (listing 3-2)"}
+        rows = [
+            [names.get(term, term), entry["pixels"], html.number(entry["median"]), html.number(entry["p99"])]
+            for term, entry in details.get("terms", {}).items()
+        ]
+        header = ["term", "pixels compared", "median relative difference", "99th percentile"]
+        legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
+        return [html.table(header, rows, compact=True), legend] + self._gallery(figures.values(), columns=2)
+
+    def _camera(self, details, figures):
+        ssim, differing = details.get("ssim", {}), details.get("pixels_differing", {})
+        labels = {"cgfs_vs_framed": "cgfs's turned camera", "sensor_vs_framed": "Mitsuba's sensor with the matrix"}
+        rows = [[labels.get(k, k), ssim[k], differing.get(k)] for k in ssim]
+        matrix = "; ".join(", ".join(f"{c:g}" for c in row) for row in details.get("rotation", []))
+        intro = html.paragraph(
+            "Camera at ",
+            html.code(", ".join(f"{c:g}" for c in details.get("camera_position", []))),
+            ", rotation (rows) ",
+            html.code(matrix),
+            ", used as written: its rows are off orthonormal by up to ",
+            html.number(details.get("deviation_from_orthonormal")),
+            "; the sensor Mitsuba built holds it to ",
+            html.number(details.get("sensor_matrix_error")),
+            ".",
+        )
+        table = html.table(["turned camera", "SSIM against the turned scene", "pixels differing"], rows, compact=True)
+        legend = html.note("Panels: ", details.get("figure_panels", ""), ".")
+        return [intro, table, legend] + self._gallery(figures.values(), columns=2)
+
+
+@dataclass(frozen=True)
+class FeatureSection:
+    """How one feature is shown: its title, what it shows in a sentence, and the tables of its details."""
+
+    title: str
+    intro: str = ""
+    #: ``body(builder, details, figures)``: the feature's tables and figures; ``None``: its figures alone
+    body: Callable | None = None
+
+
+#: Every feature the page knows, in one place: title, introduction and body.
+SECTIONS = {
+    "matched": FeatureSection(
+        "Matched reference",
+        "The chapter's light model implemented as a Mitsuba integrator, against cgfs.",
+        _Builder._matched,
+    ),
+    "shadows": FeatureSection(
+        "Shadows",
+        "Per light: which primary hits see it, cgfs's shadow rays against Mitsuba's visibility "
+        "queries, at the chapter's epsilon 0.001.",
+        _Builder._shadows,
+    ),
+    "shadow_acne": FeatureSection(
+        "Shadow acne",
+        "The same masks with cgfs at t_min = 0: acne must show, in both interval conventions.",
+        _Builder._shadow_acne,
+    ),
+    "epsilon_sweep": FeatureSection(
+        "Epsilon sweep",
+        "cgfs's shadow decisions for each shadow epsilon against exact visibility: "
+        "acne at the small end, lost shadows at the large end.",
+        _Builder._epsilon_sweep,
+    ),
+    "reflections": FeatureSection(
+        "Reflections",
+        "cgfs against the matched reference for recursion limits r = 0 to 5, and how much "
+        "each further level changes cgfs's image.",
+        _Builder._reflections,
+    ),
+    "geometry": FeatureSection(
+        "Geometry",
+        "Which sphere each primary ray hits and at which t: cgfs against Mitsuba's own float32 intersections.",
+        _Builder._geometry,
+    ),
+    "physical": FeatureSection(
+        "Physical mode",
+        "Stock Mitsuba plugins only: how far the chapter's model is from light transport, "
+        "each difference isolated and measured.",
+        _Builder._physical,
+    ),
+    "flat_colors": FeatureSection(
+        "Flat colours",
+        "Chapter 2's TraceRay returns the colour of the sphere hit: Mitsuba's image against cgfs's, pixel for pixel.",
+        _Builder._flat_colors,
+    ),
+    "lighting_terms": FeatureSection(
+        "Lighting terms",
+        "Chapter 3's ComputeLighting one term at a time: the light without highlights (listing 3-1) and the "
+        "highlights alone (listing 3-2), cgfs against the matched reference.",
+        _Builder._lighting_terms,
+    ),
+    "camera": FeatureSection(
+        "Turned camera",
+        "Chapter 5's camera (listing 5-1): what it sees against what an unturned camera at the origin sees of the "
+        "scene moved and turned the other way.",
+        _Builder._camera,
+    ),
+}
+
+
+def _section_of(feature: str) -> FeatureSection:
+    """The section of ``feature``; one the page does not know is shown by its name, with its figures."""
+    return SECTIONS.get(feature) or FeatureSection(feature)
+
 
 _LINE_STYLES = ("o-", "s--", "^-.", "D:", "v-", "P--")
 
@@ -446,6 +536,24 @@ def _draw_convergence(fig, convergence: dict) -> None:
         ax.set_xlabel("recursion limit r (change from r \u2212 1)")
         ax.grid(True, alpha=0.3)
     share.legend(frameon=False, fontsize=8)
+
+
+def _chapter_of(entry: dict) -> int | None:
+    """A scene entry's chapter, if it names one of the book's (older documents name none)."""
+    chapter = entry.get("chapter")
+    return chapter if isinstance(chapter, int) and chapter in CHAPTER_TITLES else None
+
+
+def _by_chapter(scenes: dict) -> dict:
+    """Scene names grouped by chapter (in the book's order; scenes of none last), each group in document order."""
+    groups: dict = {}
+    for name, entry in scenes.items():
+        groups.setdefault(_chapter_of(entry), []).append(name)
+    return dict(sorted(groups.items(), key=lambda item: (item[0] is None, item[0] or 0)))
+
+
+def _chapter_title(chapter: int | None) -> str:
+    return f"Chapter {chapter}: {CHAPTER_TITLES[chapter]}" if chapter is not None else "Scenes of no chapter"
 
 
 def _badge(result: dict):

@@ -10,7 +10,7 @@ import pytest
 import cgfs
 from cgfs.cli import main
 
-from .paths import SCENES_DIR
+from .paths import GOLDEN_DIR, SCENES_DIR
 
 DEMO = SCENES_DIR / "official-reflections-demo.toml"
 
@@ -64,8 +64,46 @@ def test_flags_override_the_scene_file(tmp_path, cli):
 
 
 @pytest.mark.parametrize(
+    "flags, options, words",
+    [
+        (["--lighting", "none"], dict(lighting="none"), "flat colours (lighting none)"),
+        (["--lighting", "diffuse", "--no-shadows"], dict(lighting="diffuse", shadows=False),
+         "diffuse lighting, r=3, no shadows"),
+        (["--no-shadows", "--recursion-depth", "1"], dict(shadows=False, recursion_depth=1), "r=1, no shadows"),
+    ],
+)
+def test_the_chapters_models_are_flags_too(tmp_path, cli, flags, options, words):
+    out_png = tmp_path / "o.png"
+    code, out, _ = cli(["render", DEMO, "-o", out_png, "--size", "32x24", *flags])
+    assert code == 0 and f"{words}, open interval" in out
+    scene = cgfs.load_scene(DEMO)
+    expected = cgfs.render(scene, width=32, height=24, **options).pixels
+    assert np.array_equal(cgfs.read_png(out_png), expected)
+    assert not np.array_equal(expected, cgfs.render(scene, width=32, height=24).pixels)
+
+
+def test_the_camera_flags_turn_chapter_4_s_demo_into_chapter_5_s(tmp_path, cli):
+    """The reflections demo's scene seen from the camera demo's camera is the camera demo's canvas."""
+    out_png = tmp_path / "turned.png"
+    rotation = "0.7071,0,-0.7071,0,1,0,0.7071,0,0.7071"
+    code, out, _ = cli(["render", DEMO, "-o", out_png, "--camera-position", "3,0,1", "--camera-rotation", rotation])
+    assert code == 0 and "turned camera" in out
+    assert np.array_equal(cgfs.read_png(out_png), cgfs.read_png(GOLDEN_DIR / "demo-camera.png"))
+
+
+@pytest.mark.parametrize(
     "argv, message",
     [
+        (["render", DEMO, "--camera-position", "1,2"], "argument --camera-position: must be 3 finite numbers"),
+        (["render", DEMO, "--camera-position", "1,2,nan"], "argument --camera-position: must be 3 finite numbers"),
+        (["render", DEMO, "--camera-rotation", "1,0,0,0,1,0,0,0"], "argument --camera-rotation: must be 9 finite"),
+        (
+            ["render", DEMO, "--camera-rotation", "0.7,0,-0.7,0,1,0,0.7,0,0.7"],
+            "argument --camera-rotation: must be a rotation matrix, rows of length 1 and at right angles",
+        ),
+        (["render", DEMO, "--camera-rotation", "1,0,0,0,1,0,0,0,-1"], "must be a rotation, not a mirror"),
+        (["render", DEMO, "--lighting", "dim"], "argument --lighting: invalid choice: 'dim'"),
+        (["render", DEMO, "--shadows=no"], "argument --shadows/--no-shadows: ignored explicit argument 'no'"),
         (["render", "missing.toml"], "missing.toml: no such scene file"),
         (["render", DEMO, "--size", "600"], "argument --size: size must look like WIDTHxHEIGHT"),
         (["render", DEMO, "--size", "0x10"], "argument --size: width must be a whole number from 1 to 16384, got 0"),

@@ -16,7 +16,6 @@ import ast
 import importlib
 import inspect
 import tomllib
-import types
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -24,6 +23,7 @@ from pathlib import Path
 from ..chapters import CHAPTER, chapter_dir
 from ..child.contract import RESULT_KINDS, Contract, Function
 from ..errors import CgfsError
+from ..model import namespace
 
 
 class ContractError(CgfsError):
@@ -63,22 +63,22 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
     if not listings or not all(isinstance(m, str) for m in listings):
         raise ContractError(f"{path}: [chapter] listings must name the reference's modules")
     try:
-        namespace = _merged_globals(listings)
+        functions_of = namespace([importlib.import_module(m) for m in listings])
     except ImportError as exc:
         raise ContractError(f"{path}: [chapter] listings: {exc}") from None
     functions, hides = [], {}
     for k, row in enumerate(data.get("function", ())):
         where = f"{path}: [[function]] {k + 1}"
         name, parameters, result = row.get("name"), row.get("parameters"), row.get("result")
-        if not isinstance(name, str) or not callable(namespace.get(name)):
+        if not isinstance(name, str) or not callable(functions_of.get(name)):
             raise ContractError(f"{where}: name {name!r} is not a function of {', '.join(listings)}")
-        actual = tuple(inspect.signature(namespace[name]).parameters)
+        actual = tuple(inspect.signature(functions_of[name]).parameters)
         if not isinstance(parameters, list) or tuple(parameters) != actual:
             raise ContractError(f"{where}: parameters {parameters!r} differ from the listing's {list(actual)}")
         if result not in RESULT_KINDS:
             raise ContractError(f"{where}: result must be one of {', '.join(RESULT_KINDS)}, got {result!r}")
         hidden = tuple(row.get("hides", ()))
-        missing = [h for h in hidden if not callable(namespace.get(h))]
+        missing = [h for h in hidden if not callable(functions_of.get(h))]
         if missing:
             raise ContractError(f"{where}: hides {missing[0]!r}, which is not a listing function")
         unknown = sorted(set(row) - {"name", "parameters", "result", "hides"})
@@ -90,21 +90,40 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         raise ContractError(f"{path}: no [[function]] tables: a chapter grades at least one function")
     recorded_extra = tuple(chapter.get("recorded", ()))
     for name in recorded_extra:
-        if not callable(namespace.get(name)):
+        if not callable(functions_of.get(name)):
             raise ContractError(f"{path}: [chapter] recorded: {name!r} is not a listing function")
-    signatures = tuple((n, tuple(inspect.signature(namespace[n]).parameters)) for n in recorded_extra)
+    signatures = tuple((n, tuple(inspect.signature(functions_of[n]).parameters)) for n in recorded_extra)
     contract = Contract(tuple(functions), recorded_extra + tuple(f.name for f in functions), signatures)
     return ChapterContract(contract, listings, hides, str(chapter.get("starter", "submission.py")), path)
 
 
 def reference_units(chapter: ChapterContract, target: str | None) -> dict:
-    """The reference a child grading ``target`` is sent: every module's preamble and its allowed functions."""
+    """The reference a child grading ``target`` is sent: every module's preamble and its allowed functions.
+
+    A function that a later listing module of the chapter replaces is not
+    sent, nor are the graded function and those it hides: the child holds one
+    implementation of each name, and none of the one it grades.  A module's
+    imports from the chapter's other listing modules are left out of its
+    preamble: those names are the units themselves.
+    """
     hidden = chapter.hidden(target)
-    return {"modules": [_module_units(name, hidden) for name in chapter.listings]}
+    modules, later = [], set()
+    for name in reversed(chapter.listings):
+        package, preamble, functions = _module_source(name, chapter.listings)
+        modules.append(
+            {
+                "name": name,
+                "package": package,
+                "preamble": preamble,
+                "functions": [[f, text] for f, text in functions if f not in hidden and f not in later],
+            }
+        )
+        later |= {f for f, _ in functions}
+    return {"modules": modules[::-1]}
 
 
 @cache
-def _module_source(name: str) -> tuple[str, str, tuple]:
+def _module_source(name: str, listings: tuple[str, ...]) -> tuple[str, str, tuple]:
     module = importlib.import_module(name)
     source = inspect.getsource(module)
     lines = source.splitlines(keepends=True)
@@ -118,40 +137,20 @@ def _module_source(name: str) -> tuple[str, str, tuple]:
             functions.append((node.name, padded))
         elif isinstance(node, ast.ClassDef):
             raise ContractError(f"{name}: a listing module defines functions and constants only, not {node.name}")
+        elif isinstance(node, ast.ImportFrom) and _resolve(node, module.__package__) in listings:
+            continue  # a name of another listing module: sent as a unit of its own
         elif not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)):  # not the docstring
             preamble.append(padded)
     return module.__package__, "\n".join(p.lstrip("\n") for p in preamble), tuple(functions)
 
 
-def _module_units(name: str, hidden: frozenset[str]) -> dict:
-    package, preamble, functions = _module_source(name)
-    return {
-        "name": name,
-        "package": package,
-        "preamble": preamble,
-        "functions": [[f, text] for f, text in functions if f not in hidden],
-    }
-
-
-def _merged_globals(listings: tuple[str, ...]) -> dict:
-    namespace: dict = {}
-    for name in listings:
-        namespace.update(vars(importlib.import_module(name)))
-    return namespace
+def _resolve(node: ast.ImportFrom, package: str) -> str:
+    if not node.level:
+        return node.module or ""
+    base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+    return f"{base}.{node.module}" if node.module else base
 
 
 def reference_namespace(chapter: ChapterContract) -> dict:
     """A fresh namespace of every reference function (copies that look names up in it), in this process."""
-    namespace = _merged_globals(chapter.listings)
-    for name in chapter.listings:
-        for key, value in vars(importlib.import_module(name)).items():
-            if isinstance(value, types.FunctionType) and value.__module__ == name:
-                copy = types.FunctionType(value.__code__, namespace, key, value.__defaults__, value.__closure__)
-                copy.__kwdefaults__ = value.__kwdefaults__
-                copy.__doc__ = value.__doc__
-                copy.__qualname__ = value.__qualname__
-                copy.__module__ = value.__module__
-                namespace[key] = copy
-    return namespace
-
-
+    return namespace([importlib.import_module(name) for name in chapter.listings])
