@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # Set up if needed, lint, then run the whole test suite. Extra arguments go to pytest,
 # e.g. `bash scripts/test.sh -m "not mitsuba"` for the core tests alone.
+#
+# The tests run on CGFS_TEST_WORKERS pytest-xdist workers (default 3: most of the suite's
+# time is spent waiting on child processes, so one more worker than this machine's two cores
+# keeps both busy); `-n 0` runs them in this process. The 15 slowest are listed at the end.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/setup.sh"
 cd "$root"
 .venv/bin/ruff check .
-exec .venv/bin/python -m pytest "$@"
+exec .venv/bin/python -m pytest -n "${CGFS_TEST_WORKERS:-3}" --dist loadgroup --durations=15 "$@"

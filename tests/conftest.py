@@ -1,13 +1,51 @@
-"""Fixtures shared by the cgfs test suite, and the ``mitsuba`` marker.
+"""Fixtures shared by the cgfs test suite, the ``mitsuba`` marker, and each worker's uid range.
 
 Paths to the project's files are in :mod:`tests.paths`.  Every test in a
 ``test_reference_*.py`` module is marked ``mitsuba`` (it runs Mitsuba 3), so
 ``pytest -m "not mitsuba"`` runs the core tests alone.
+
+Under pytest-xdist (``scripts/test.sh`` runs the suite on several workers) each
+worker runs its sandboxed children under uids of its own: worker ``gwN`` takes
+``CGFS_SANDBOX_UID_BASE`` (as inherited, default 64000) plus ``100 * N``, set
+here before anything imports :mod:`cgfs.teaching.sandbox`, which reads it once.
+The suite uses slots 0-7 and the probe's slot 999, so up to ten workers stay
+apart from each other and from a checkout run with a base 1000 higher.
 """
 
+import os
+import sys
 from pathlib import Path
 
 import pytest
+
+#: uids between two xdist workers' sandbox ranges.
+UIDS_PER_WORKER = 100
+
+
+def _worker_uid_base() -> None:
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    if not worker.startswith("gw"):
+        return
+    assert "cgfs.teaching.sandbox" not in sys.modules, "the sandbox read its uid base before the worker set it"
+    inherited = int(os.environ.get("CGFS_SANDBOX_UID_BASE", "64000"))
+    os.environ["CGFS_SANDBOX_UID_BASE"] = str(inherited + UIDS_PER_WORKER * int(worker[2:]))
+
+
+_worker_uid_base()
+
+
+def pytest_sessionstart(session):
+    """Under xdist, build the compiled kernel once, here, before the workers start.
+
+    The kernel is kept in the user's cache folder (:func:`cgfs.compiled.cache_dir`), where every
+    worker then finds it; without this, each worker would build its own on its first render.
+    Where it is kept already this only loads it; where numba is missing it renders with numpy.
+    """
+    if getattr(session.config.option, "numprocesses", None) and not hasattr(session.config, "workerinput"):
+        import cgfs
+
+        scene = cgfs.Scene(spheres=(cgfs.Sphere((0.0, 0.0, 3.0), 1.0, (255.0, 0.0, 0.0)),), lights=())
+        cgfs.render(scene, width=1, height=1)
 
 
 def pytest_collection_modifyitems(config, items):

@@ -14,13 +14,21 @@ def chapter():
     return load_chapter()
 
 
+#: How long a task may run in the checker of tests that only need one that never ends.
+SHORT_TASK_SECONDS = 0.5
+
+
 @cache
-def checker():
-    """One checker for the whole test run, so the trusted answers are computed once."""
+def checker(task_seconds: float | None = None):
+    """One checker for the whole test run, so the trusted answers are computed once.
+
+    ``task_seconds`` (e.g. :data:`SHORT_TASK_SECONDS`) gives a second checker whose child stops
+    each task sooner, for tests of code that never finishes.
+    """
     from cgfs.teaching.checks import Checker
 
-    return Checker(chapter())
+    return Checker(chapter()) if task_seconds is None else Checker(chapter(), task_seconds=task_seconds)
 
 
-def check_text(source: str, *exercise_ids: str, integrated: bool = False):
-    return checker().check(source, chapter().select(list(exercise_ids)), name="test", integrated=integrated)
+def check_text(source: str, *exercise_ids: str, integrated: bool = False, task_seconds: float | None = None):
+    return checker(task_seconds).check(source, chapter().select(list(exercise_ids)), name="test", integrated=integrated)

@@ -34,10 +34,19 @@ def assert_same_canvas(got, golden_name):
     )
 
 
-@pytest.mark.parametrize("backend", ["fast", "listing"])
 @pytest.mark.parametrize("scene_name, overrides, golden_name", CASES, ids=[c[2] for c in CASES])
-def test_matches_official_demo(scene_name, overrides, golden_name, backend):
-    assert_same_canvas(render_case(scene_name, overrides, backend), golden_name)
+def test_matches_official_demo(scene_name, overrides, golden_name):
+    assert_same_canvas(render_case(scene_name, overrides, "fast"), golden_name)
+
+
+def test_listing_matches_the_acne_demo():
+    """The listing backend at full size on the canvas most sensitive to the last bit (shadow acne).
+
+    The other canvases follow: the fast backend matches them all (above) and equals the listing
+    bit for bit on every shipped scene and setting (tests/test_backends_agree.py).
+    """
+    scene_name, overrides, golden_name = CASES[1]
+    assert_same_canvas(render_case(scene_name, overrides, "listing"), golden_name)
 
 
 def test_golden_canvases_are_distinct():

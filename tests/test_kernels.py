@@ -7,6 +7,7 @@ installed, that the twin it falls back to is held to the same bits, and how
 the kernel is built, cached and loaded.
 """
 
+import functools
 import hashlib
 import itertools
 import json
@@ -70,6 +71,10 @@ def test_compiled_kernel_gives_the_same_canvas_on_any_number_of_threads():
 
 
 # ---- building, caching and loading the kernel (each in a fresh process) ----
+#
+# A build costs seconds, so it happens once here (``first_build``) and again only where a test
+# is about building: a damaged file, a cache folder that cannot be made.  The tests that share
+# the build run on one xdist worker (``--dist loadgroup`` in scripts/test.sh).
 
 _CHILD = """
 import hashlib, json, sys
@@ -82,6 +87,7 @@ print(json.dumps({"renderer": image.renderer, "numba_imported": sys.modules.get(
 """
 
 
+@functools.cache
 def _digest_of_listing() -> str:
     listing = cgfs.render(cgfs.load_scene(DEMO), width=40, height=30, backend="listing").canvas
     return hashlib.sha256(listing.tobytes()).hexdigest()
@@ -89,27 +95,38 @@ def _digest_of_listing() -> str:
 
 def _render_in_child(cache: Path, mode: str = "normal") -> dict:
     env = dict(os.environ, CGFS_CACHE_DIR=str(cache))
-    done = subprocess.run([sys.executable, "-c", _CHILD, mode, str(DEMO)], env=env, capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-c", _CHILD, mode, str(DEMO)], env=env, capture_output=True, text=True,
+                          timeout=300)
     assert done.returncode == 0, done.stderr
     return dict(json.loads(done.stdout), stderr=done.stderr)
 
 
-def test_kernel_is_built_once_then_loaded_without_numba(tmp_path):
+@pytest.fixture(scope="module")
+def first_build(tmp_path_factory):
+    """A child that rendered with an empty cache folder: the folder, the one file it kept, what it said."""
     pytest.importorskip("numba")
-    first = _render_in_child(tmp_path)
-    (kept,) = tmp_path.glob("kernel-*.o")
-    second = _render_in_child(tmp_path)
+    cache = tmp_path_factory.mktemp("kernel-cache")
+    child = _render_in_child(cache)
+    (kept,) = cache.glob("kernel-*.o")
+    return cache, kept, child
+
+
+@pytest.mark.xdist_group("kernel-build")
+def test_kernel_is_built_once_then_loaded_without_numba(first_build):
+    cache, kept, first = first_build
+    built = kept.read_bytes()
+    second = _render_in_child(cache)
     assert first["renderer"] == second["renderer"] == "compiled"
     assert first["numba_imported"] and not second["numba_imported"]  # built, then only loaded
     assert first["canvas"] == second["canvas"] == _digest_of_listing()
-    assert list(tmp_path.glob("kernel-*.o")) == [kept]
+    assert list(cache.glob("kernel-*.o")) == [kept] and kept.read_bytes() == built
 
 
-def test_damaged_kernel_file_is_built_again(tmp_path):
-    pytest.importorskip("numba")
-    first = _render_in_child(tmp_path)
-    (kept,) = tmp_path.glob("kernel-*.o")
-    data = bytearray(kept.read_bytes())
+@pytest.mark.xdist_group("kernel-build")
+def test_damaged_kernel_file_is_built_again(first_build, tmp_path):
+    _, built, first = first_build
+    kept = tmp_path / built.name
+    data = bytearray(built.read_bytes())
     data[-20] ^= 0xFF  # one flipped byte in the machine code
     kept.write_bytes(bytes(data))
     again = _render_in_child(tmp_path)

@@ -4,7 +4,7 @@ import pytest
 
 from cgfs.teaching.submission import CONTRACT
 
-from .teaching import RIGHT_ANSWERS, SUBMISSIONS, chapter, check_text
+from .teaching import RIGHT_ANSWERS, SHORT_TASK_SECONDS, SUBMISSIONS, chapter, check_text
 
 
 @pytest.mark.parametrize("path", RIGHT_ANSWERS, ids=lambda p: p.stem)
@@ -75,7 +75,8 @@ BROKEN = {
 @pytest.mark.parametrize("case", sorted(BROKEN), ids=str)
 def test_broken_code_gives_a_failed_check_with_a_clear_message(case):
     source, words = BROKEN[case]
-    report = check_text(source, "reflect-ray")
+    # The loop needs only a task that never ends: each of its two tasks is stopped after 0.5 s, not 5 s.
+    report = check_text(source, "reflect-ray", task_seconds=SHORT_TASK_SECONDS if "loop" in case else None)
     formula = next(r for r in report.results if r.name == "the formula")
     assert not formula.passed
     assert words in formula.message

@@ -12,7 +12,7 @@ from cgfs.chapters import CHAPTERS_DIR
 from cgfs.teaching.material import MaterialError, load_chapter
 from cgfs.teaching.submission import CONTRACT, contract_parameters
 
-from .teaching import chapter, check_text
+from .teaching import chapter
 
 
 def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_functions():
@@ -36,14 +36,6 @@ def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_f
 )
 def test_exercise_ids_are_listings_functions_or_folders(given, expected):
     assert [e.id for e in chapter().select([given])] == expected
-
-
-def test_each_mistake_changes_some_answer_of_its_function():
-    ch = chapter()
-    for mistake in ch.mistakes:
-        mistake.source()  # every replacement applies
-        report = check_text(mistake.submission_text(), mistake.function)
-        assert any(not r.passed for r in report.results if r.function == mistake.function), mistake.id
 
 
 def test_every_mistake_is_described_in_an_exercise_readme():

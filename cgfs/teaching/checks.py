@@ -36,7 +36,7 @@ from ..rendering import render_canvas
 from ..scenefile import load_scene
 from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
 from .reuse import static_reuse
-from .runner import RunResult, run_tasks
+from .runner import TASK_SECONDS, RunResult, run_tasks
 from .sandbox import Limits
 from .submission import CONTRACT, reference_listings, signature_text
 from .tasks import Answer, AnswerError, Task, answers_match, decode, encode, evaluate
@@ -178,11 +178,15 @@ class Checker:
         The material (default: chapter 4 from the installed package).
     limits : Limits, optional
         The child process's limits (time, memory, processes, output).
+    task_seconds : float, optional
+        How long one task may run in the child before it is stopped as not finishing.
     """
 
-    def __init__(self, chapter: Chapter | None = None, limits: Limits | None = None):
+    def __init__(self, chapter: Chapter | None = None, limits: Limits | None = None,
+                 task_seconds: float = TASK_SECONDS):
         self.chapter = chapter or load_chapter()
         self.limits = limits or Limits()
+        self.task_seconds = task_seconds
         self._reference = reference_listings()
         self._mistake_listings = {}
         self._outcomes: dict = {}
@@ -256,7 +260,7 @@ class Checker:
     ) -> CheckReport:
         """Run ``exercises``' checks on submission text ``source`` in a child process."""
         tasks = self.tasks(exercises, integrated)
-        run = run_tasks(source, tasks, self.limits, slot=slot)
+        run = run_tasks(source, tasks, self.limits, task_seconds=self.task_seconds, slot=slot)
         run.reuse = {**static_reuse(source), **run.reuse}
         return self.judge(run, exercises, name=name, tasks=tasks)
 
