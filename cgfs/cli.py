@@ -20,6 +20,7 @@ from . import __version__
 from .cliargs import CliParser, add_render_flags, options_from_flags
 from .errors import CgfsError
 from .files import check_output
+from .options import RenderOptions
 from .progress import ProgressBar
 from .rendering import BACKENDS, render
 from .scenefile import load_scene
@@ -32,9 +33,12 @@ listings, and cross-check it against Mitsuba 3."""
 #: Modules whose ``register(commands)`` adds a group of subcommands, in help order.
 COMMAND_GROUPS = ("cgfs.cli", "cgfs.teaching.cli", "cgfs.reference.cli")
 
-RENDER_EPILOG = """\
+_DEFAULTS = RenderOptions()
+RENDER_EPILOG = f"""\
 Flags override the scene file's [render] and [canvas] tables, which override
-the defaults (600x600, recursion depth 3, epsilons 0.001, closed interval).
+the defaults ({_DEFAULTS.width}x{_DEFAULTS.height}, recursion depth {_DEFAULTS.recursion_depth}, \
+shadow epsilon {_DEFAULTS.shadow_epsilon:g},
+reflection epsilon {_DEFAULTS.reflection_epsilon:g}, {_DEFAULTS.interval.value} interval).
 
 examples:
   cgfs render chapters/04-shadows-and-reflections/scenes/book-online.toml

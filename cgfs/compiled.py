@@ -45,10 +45,10 @@ from pathlib import Path
 import numpy as np
 
 from .errors import CgfsError
-from .fast import run_in_threads
 from .files import write_atomically
 from .interval import Interval
 from .options import RenderOptions
+from .parallel import run_in_threads
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
 #: Light kinds as the kernel sees them.

@@ -24,15 +24,13 @@ recursion returns.  Rays are processed in chunks, in parallel threads
 from __future__ import annotations
 
 import math
-import os
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from .canvas import row_to_canvas_y
 from .memory import rays_per_chunk
 from .options import RenderOptions
+from .parallel import run_in_threads
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
 INF = math.inf
@@ -279,17 +277,6 @@ def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
     D[1] = (y * scene.viewport_height / height)[:, None]
     D[2] = scene.projection_distance
     return D.reshape(3, -1)
-
-
-def run_in_threads(work: Callable[[int], None], starts: range, threads: int | None = None) -> None:
-    """``work(start)`` for every start, on ``threads`` threads (default: one per core, at most one per start)."""
-    workers = threads or min(len(starts), os.cpu_count() or 1)
-    if workers <= 1:
-        for start in starts:
-            work(start)
-    else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(work, starts))
 
 
 def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:

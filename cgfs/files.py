@@ -2,7 +2,8 @@
 
 Every file cgfs writes (PNG images, conformance reports, Mitsuba XML) goes
 through :func:`write_atomically`, so a failure never leaves half a file
-behind; commands call :func:`check_output` first, so a wrong path is
+behind; commands call :func:`check_output` (a file) or
+:func:`check_output_folder` (a folder of results) first, so a wrong path is
 reported before a render spends any time.
 """
 
@@ -42,6 +43,20 @@ def check_output(path: str | Path, suffix: str, inputs=()) -> Path:
         raise CgfsError(f"{path}: cannot write in folder '{folder}': {exc.strerror or exc}") from None
     os.close(fd)
     os.unlink(probe)
+    return path
+
+
+def check_output_folder(path: str | Path) -> Path:
+    """``path`` if it can be a folder of results: one that exists, or can be made in an existing parent.
+
+    Checked before any work starts, like :func:`check_output`; the folder
+    itself is made by the command that fills it.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise CgfsError(f"{path}: exists and is not a folder")
+    if not path.exists() and str(path.parent) and not path.parent.is_dir():
+        raise CgfsError(f"{path}: its parent folder does not exist")
     return path
 
 

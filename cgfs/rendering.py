@@ -43,12 +43,15 @@ def render_canvas(
     is checked by the scene file's rules and the memory the render needs
     against the budget (:mod:`cgfs.memory`) before anything is allocated.
     """
+    check_scene(scene)
     return _render_canvas(scene, options, backend, progress, listings)[0]
 
 
 def _render_canvas(scene, options, backend, progress, listings=None) -> tuple[np.ndarray, str]:
-    """The float canvas and the renderer that made it: ``compiled``, ``numpy`` or ``listing``."""
-    check_scene(scene)
+    """The float canvas and the renderer that made it: ``compiled``, ``numpy`` or ``listing``.
+
+    ``scene`` has passed :func:`check_scene` (each public entry point checks it once, first).
+    """
     if not isinstance(options, RenderOptions):
         raise OptionsError(f"options must be a cgfs RenderOptions, got {type(options).__name__}")
     if backend not in BACKENDS:

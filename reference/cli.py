@@ -18,7 +18,7 @@ from pathlib import Path
 
 from cgfs.cliargs import Limit, add_render_flags, limited, options_from_flags, size_at_least
 from cgfs.errors import CgfsError
-from cgfs.files import check_output, staged_folder
+from cgfs.files import check_output, check_output_folder, staged_folder
 
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
 #: and silhouettes to mean something, small enough for a quick run.
@@ -232,11 +232,7 @@ def run_conform(args) -> int:
     def options_for(scene):
         return resolve_options(scene, width=width, height=height)
 
-    out = args.out
-    if out.exists() and not out.is_dir():
-        raise CgfsError(f"{out}: exists and is not a folder")
-    if not out.parent.is_dir():
-        raise CgfsError(f"{out}: parent folder '{out.parent}' does not exist")
+    out = check_output_folder(args.out)
 
     from .variants import activate
 

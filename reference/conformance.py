@@ -48,7 +48,7 @@ from . import chapter_queries, compare
 #: Version tag of the JSON layout written by :func:`run_conformance`.
 SCHEMA = "cgfs-conformance/1"
 #: The chapter's epsilon, at which cgfs and Mitsuba must agree.
-CHAPTER_EPSILON = 0.001
+CHAPTER_EPSILON = RenderOptions.shadow_epsilon
 #: The epsilon sweep of the acne study.
 EPSILON_SWEEP = (0.0, 1e-9, 1e-6, 1e-4, 1e-3, 1e-2, 1e-1, 0.5)
 #: Thresholds, named once.

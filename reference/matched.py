@@ -362,9 +362,9 @@ class ChapterIntegrator(mi.SamplingIntegrator):
             if "sphere_count" not in props:
                 raise ValueError(f"{PLUGIN_NAME} needs the chapter's scene facts: build it with load_matched_scene()")
             facts = ChapterFacts.from_properties(props)
-        self.recursion_depth = props.get("recursion_depth", 3)
-        self.shadow_epsilon = props.get("shadow_epsilon", 1e-3)
-        self.reflection_epsilon = props.get("reflection_epsilon", 1e-3)
+        self.recursion_depth = props.get("recursion_depth", RenderOptions.recursion_depth)
+        self.shadow_epsilon = props.get("shadow_epsilon", RenderOptions.shadow_epsilon)
+        self.reflection_epsilon = props.get("reflection_epsilon", RenderOptions.reflection_epsilon)
         self.hit_refinement = props.get("hit_refinement", "float64")
         self.exclude_origin = props.get("exclude_origin", True)
         self.continuation = props.get("continuation", "chapter")

@@ -159,3 +159,23 @@ def test_the_wheel_ships_the_chapter_scenes(tmp_path):
         assert f"cgfs/chapters/04-shadows-and-reflections/scenes/{scene.name}" in names
     assert "cgfs/chapters/__init__.py" in names and "cgfs/reference/cli.py" in names and "cgfs/cliargs.py" in names
     assert not any(name.startswith("reference/") for name in names), "no bare top-level 'reference' package"
+
+
+@pytest.mark.parametrize("entry", ["render", "render_canvas"])
+def test_each_render_checks_its_scene_once(entry, monkeypatch):
+    from cgfs import rendering
+
+    scene = cgfs.load_scene(SCENES_DIR / "book-online.toml")
+    checked = []
+
+    def check_scene(s):
+        checked.append(s)
+        return real(s)
+
+    real = rendering.check_scene
+    monkeypatch.setattr(rendering, "check_scene", check_scene)
+    if entry == "render":
+        cgfs.render(scene, width=4, height=4)
+    else:
+        cgfs.render_canvas(scene, cgfs.resolve_options(scene, width=4, height=4))
+    assert checked == [scene]

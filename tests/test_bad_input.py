@@ -350,6 +350,24 @@ def test_a_failed_write_names_the_users_file_and_leaves_the_old_one(tmp_path):
     assert target.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["keep.png"]
 
 
+#: Every command that fills a folder of results, with ``{out}`` for that folder.
+FOLDER_COMMANDS = {
+    "check": ["check", ROOT / "tests" / "submissions" / "right_book_style.py", "--out", "{out}"],
+    "grade": ["grade", ROOT / "tests" / "submissions" / "right_book_style.py", "--out", "{out}"],
+    "exercise start": ["exercise", "start", "{out}"],
+    "conform": ["conform", DEMO, "--out", "{out}", "--size", "7x7"],
+}
+
+
+@pytest.mark.parametrize("command", sorted(FOLDER_COMMANDS))
+@pytest.mark.parametrize("where, message", [("a-file", "exists and is not a folder"),
+                                            ("missing/out", "its parent folder does not exist")])
+def test_a_results_folder_that_cannot_be_is_refused_before_any_work(command, where, message, tmp_path, cli):
+    (tmp_path / "a-file").write_text("not a folder")
+    argv = [str(a).replace("{out}", str(tmp_path / where)) for a in FOLDER_COMMANDS[command]]
+    assert_refused(argv, f"{tmp_path / where}: {message}", cli, tmp_path)
+
+
 def test_conform_too_small_a_size_is_refused_before_any_folder(tmp_path, cli):
     err = assert_refused(
         ["conform", DEMO, "--out", tmp_path / "report", "--size", "5x5"], "each side must be at least 7", cli, tmp_path

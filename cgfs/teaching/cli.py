@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from ..errors import CgfsError
+from ..files import check_output_folder
 from .starter import STARTER_NAME
 
 CHECK_EPILOG = """\
@@ -229,11 +230,7 @@ def run_check(args) -> int:
     source = read_source(args.submission)
     chapter = load_chapter()
     exercises = chapter.select(args.exercise)
-    out = args.out if args.out is not None else Path(f"check-{args.submission.stem}")
-    if out.exists() and not out.is_dir():
-        raise CgfsError(f"{out}: exists and is not a folder")
-    if not out.parent.is_dir() and str(out.parent):
-        raise CgfsError(f"{out}: its parent folder does not exist")
+    out = check_output_folder(args.out if args.out is not None else Path(f"check-{args.submission.stem}"))
     report = Checker(chapter).check(source, exercises, name=str(args.submission))
     out.mkdir(exist_ok=True)
     images = write_images(report, out)
@@ -308,12 +305,12 @@ def run_trace(args) -> int:
 def run_grade(args) -> int:
     from ..progress import ProgressBar
     from .checks import Checker
-    from .grade import check_out_folder, grade_batch
+    from .grade import grade_batch
     from .material import load_chapter
     from .sandbox import Limits
     from .submissions import discover
 
-    out = check_out_folder(args.out)
+    out = check_output_folder(args.out)
     submissions = discover(args.submissions)
     if not submissions:
         raise CgfsError("no submissions found (.py files, folders or .zip files)")

@@ -31,7 +31,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .. import __version__
-from ..errors import CgfsError
 from ..files import write_atomically
 from .checks import Checker, CheckReport
 from .material import Chapter, Exercise
@@ -268,14 +267,4 @@ def _write_gradebook(out: Path, records: list[Record], functions: list[str]) -> 
     write_atomically(out / "grades.csv", buffer.getvalue().encode())
 
 
-def check_out_folder(out: Path) -> Path:
-    """``--out``: a folder that exists or can be made in an existing parent."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise CgfsError(f"{out}: exists and is not a folder")
-    if not out.exists() and str(out.parent) and not out.parent.is_dir():
-        raise CgfsError(f"{out}: its parent folder does not exist")
-    return out
-
-
-__all__ = ["BatchResult", "Record", "STATUSES", "check_out_folder", "grade_batch", "grade_one", "gradescope_results"]
+__all__ = ["BatchResult", "Record", "STATUSES", "grade_batch", "grade_one", "gradescope_results"]

@@ -26,6 +26,7 @@ from pathlib import Path
 from .. import listing
 from ..chapters import CHAPTER, chapter_dir
 from ..errors import CgfsError
+from ..options import RenderOptions
 from .submission import CONTRACT, Listings, bind_listings
 
 #: Who sees a check's result on Gradescope (its ``visibility`` values).
@@ -43,8 +44,8 @@ class ImageSetup:
     scene: str
     size: int = 64
     recursion_depth: int = 0
-    shadow_epsilon: float = 0.001
-    reflection_epsilon: float = 0.001
+    shadow_epsilon: float = RenderOptions.shadow_epsilon
+    reflection_epsilon: float = RenderOptions.reflection_epsilon
     max_differing: float = 0.005  #: share of pixels allowed to differ by more than one level
 
 
@@ -299,8 +300,8 @@ def _image(raw: dict, path: Path, k: int) -> ImageSetup:
         scene=t.get("scene", str),
         size=t.get("size", int, 64),
         recursion_depth=t.get("recursion_depth", int, 0),
-        shadow_epsilon=t.get("shadow_epsilon", float, 0.001),
-        reflection_epsilon=t.get("reflection_epsilon", float, 0.001),
+        shadow_epsilon=t.get("shadow_epsilon", float, ImageSetup.shadow_epsilon),
+        reflection_epsilon=t.get("reflection_epsilon", float, ImageSetup.reflection_epsilon),
         max_differing=t.get("max_differing", float, 0.005),
     )
     if not 8 <= setup.size <= 256:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import CgfsError
-from ..files import write_atomically
+from ..files import check_output_folder, write_atomically
 from .material import Chapter
 
 #: The starter's name in the student's folder.
@@ -25,10 +25,7 @@ def write_starter(chapter: Chapter, folder: Path) -> list[Path]:
     starter = folder / STARTER_NAME
     if starter.exists():
         raise CgfsError(f"{starter}: already exists; not overwriting your work (choose another folder)")
-    if folder.exists() and not folder.is_dir():
-        raise CgfsError(f"{folder}: exists and is not a folder")
-    if not folder.exists() and str(folder.parent) and not folder.parent.is_dir():
-        raise CgfsError(f"{folder}: its parent folder does not exist")
+    check_output_folder(folder)
     files = {
         folder / "README.md": chapter.exercises_dir / "README.md",
         folder / NOTEBOOK_NAME: chapter.exercises_dir / NOTEBOOK_NAME,
