@@ -9,6 +9,7 @@ differences), :mod:`~cgfs.reference.float32` (the single-precision study),
 :mod:`~cgfs.reference.pixels` (primary rays through the canvas, square pixels or
 not), :mod:`~cgfs.reference.compare` (SSIM, heatmaps),
 :mod:`~cgfs.reference.conformance` (per-feature checks),
+:mod:`~cgfs.reference.schema` (the layout of ``conformance.json``, read back),
 :mod:`~cgfs.reference.report` (the conformance report page) and
 :mod:`~cgfs.reference.cli` (the subcommands).
 

@@ -257,7 +257,8 @@ def run_conform(args) -> int:
 
 def run_report(args) -> int:
     """``cgfs report``: the HTML page of a conformance run, from its JSON."""
-    from .report import default_page_path, load_document, write_report
+    from .report import default_page_path, write_report
+    from .schema import load_document
 
     output = check_output(args.output if args.output is not None else default_page_path(args.document), ".html")
     document = load_document(args.document)

@@ -44,9 +44,8 @@ from cgfs.rendering import render_canvas
 from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene
 
 from . import chapter_queries, compare
+from .schema import SCHEMA
 
-#: Version tag of the JSON layout written by :func:`run_conformance`.
-SCHEMA = "cgfs-conformance/1"
 #: The chapter's epsilon, at which cgfs and Mitsuba must agree.
 CHAPTER_EPSILON = RenderOptions.shadow_epsilon
 #: The epsilon sweep of the acne study.

@@ -15,14 +15,10 @@ written beside the page, in ``plots/``.  Nothing reads Mitsuba here.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 from cgfs import report as html
-from cgfs.errors import CgfsError
-
-from .conformance import SCHEMA
 
 #: Captions of the plots across the scenes.
 SWEEP_PLOT_CAPTION = (
@@ -68,22 +64,6 @@ FEATURE_TITLES = {
     ),
 }
 COMPARISON_SIGNS = {">=": "\u2265", "<=": "\u2264"}
-
-
-def load_document(path: Path) -> dict:
-    """Read a ``conformance.json``; one-line errors for a missing, unreadable or foreign file."""
-    try:
-        document = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CgfsError(f"{path}: no such file (give the conformance.json that 'cgfs conform' wrote)") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CgfsError(f"{path}: not a readable conformance.json ({exc.__class__.__name__})") from None
-    if not isinstance(document, dict) or document.get("schema") != SCHEMA:
-        found = document.get("schema") if isinstance(document, dict) else type(document).__name__
-        raise CgfsError(f"{path}: not a conformance report of schema {SCHEMA!r} (found {found!r})")
-    if not isinstance(document.get("scenes"), dict):
-        raise CgfsError(f"{path}: has no 'scenes' table")
-    return document
 
 
 def write_report(document: dict, page_path: Path, figures_dir: Path | None = None) -> Path:

@@ -8,7 +8,7 @@ import numpy as np
 import cgfs
 from cgfs import report
 from cgfs.cli import main
-from cgfs.reference.conformance import SCHEMA
+from cgfs.reference.schema import SCHEMA
 
 HOSTILE = '<img src=x onerror="alert(1)">'
 

@@ -1,0 +1,198 @@
+"""The package's doors: the import graph has no cycle, and ``import cgfs`` offers its names lazily.
+
+The graph is read from the source, not from a running interpreter: every ``import`` statement of
+every module, at module level or inside a function, is an edge.  A function-level import hides a
+cycle from Python (it runs after both modules have loaded) but not from a reader, so it counts.
+The packages and their folders come from ``pyproject.toml`` (``cgfs.reference`` is ``reference/``,
+``cgfs.chapters`` is ``chapters/``).  A name a package hands out through a ``lazy_loader`` stub
+(``cgfs/__init__.pyi``) is an edge of whoever imports that name, to the module that defines it:
+importing the package itself loads nothing behind its names.
+"""
+
+import ast
+import importlib.metadata
+import json
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import cgfs
+
+from .paths import ROOT
+
+#: Cycles that remain, each as the set of its modules: the test fails on any other, and once one
+#: of these is gone (then strike it here).  runner -> tasks -> trace -> runner goes when the
+#: child's protocol moves into a package of its own.
+KNOWN_CYCLES = {
+    frozenset({"cgfs.teaching.runner", "cgfs.teaching.tasks", "cgfs.teaching.trace"}),
+}
+
+
+def package_folders() -> dict[str, Path]:
+    """Each top-level package folder of the project, by package name, as pyproject.toml maps them."""
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    return {package: ROOT / folder for package, folder in setuptools["package-dir"].items()}
+
+
+def module_files() -> dict[str, list[Path]]:
+    """Every module of the project by dotted name: its ``.py`` file and, for a package, its ``.pyi`` stub."""
+    modules: dict[str, list[Path]] = {}
+    for package, folder in package_folders().items():
+        for path in sorted([*folder.rglob("*.py"), *folder.rglob("*.pyi")]):
+            parts = list(path.relative_to(folder).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts.pop()
+            modules.setdefault(".".join([package, *parts]), []).append(path)
+    return modules
+
+
+def lazy_names(stub: Path, package: str) -> dict[str, str]:
+    """The names a ``lazy_loader`` stub hands out, each with the module that defines it."""
+    names = {}
+    for node in ast.parse(stub.read_text()).body:
+        if isinstance(node, ast.ImportFrom):
+            assert node.level == 1 and node.module, f"{stub}: lazy_loader takes only 'from .module import name'"
+            names.update({alias.name: f"{package}.{node.module}" for alias in node.names})
+    return names
+
+
+def _absolute(module: str, is_package: bool, level: int, name: str | None) -> str:
+    """The absolute module name of ``from <level dots><name> import ...`` written in ``module``."""
+    if level == 0:
+        return name or ""
+    parts = module.split(".") if is_package else module.split(".")[:-1]
+    parts = parts[: len(parts) - (level - 1)]
+    return ".".join([*parts, *([name] if name else [])])
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the project's modules it imports anywhere in its source."""
+    files = module_files()
+    lazy = {
+        package: lazy_names(stub, package)
+        for package, paths in files.items()
+        for stub in paths
+        if stub.suffix == ".pyi"
+    }
+
+    def target(module: str, name: str) -> str | None:
+        """What ``from module import name`` loads: a submodule, a lazily handed-out name's module, or the module."""
+        if f"{module}.{name}" in files:
+            return f"{module}.{name}"
+        if name in lazy.get(module, {}):
+            return lazy[module][name]
+        return module if module in files else None
+
+    graph = {}
+    for module, paths in files.items():
+        edges = set()
+        for path in paths:
+            if path.suffix == ".pyi":
+                continue  # its imports are lazy: edges of whoever uses the names (above)
+            tree = ast.parse(path.read_text(), filename=str(path))
+            bound = {}  # local name -> a package with lazy names, as bound by `import cgfs`
+            for node in ast.walk(tree):
+                if isinstance(node, ast.Import):
+                    for alias in node.names:
+                        if alias.name in files:
+                            edges.add(alias.name)
+                        if alias.name in lazy and alias.asname is None and "." not in alias.name:
+                            bound[alias.name] = alias.name
+                        elif alias.name in lazy and alias.asname:
+                            bound[alias.asname] = alias.name
+                elif isinstance(node, ast.ImportFrom):
+                    source = _absolute(module, path.name == "__init__.py", node.level, node.module)
+                    edges.update(t for alias in node.names if (t := target(source, alias.name)))
+            for node in ast.walk(tree):  # `cgfs.render(...)` after `import cgfs` imports cgfs.rendering
+                if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in bound:
+                    edges.add(target(bound[node.value.id], node.attr))
+        graph[module] = edges - {module, None}
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> set[frozenset[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm, iterative)."""
+    index, low, on_stack, stack, found = {}, {}, set(), [], set()
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, successors = work[-1]
+            step = next(successors, None)
+            if step is not None:
+                if step not in index:
+                    index[step] = low[step] = len(index)
+                    stack.append(step)
+                    on_stack.add(step)
+                    work.append((step, iter(sorted(graph.get(step, ())))))
+                elif step in on_stack:
+                    low[node] = min(low[node], index[step])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                component = set()
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    component.add(member)
+                    if member == node:
+                        break
+                if len(component) > 1:
+                    found.add(frozenset(component))
+    return found
+
+
+def test_the_import_graph_has_no_cycle_but_the_known_ones():
+    found = cycles(import_graph())
+    new = [sorted(c) for c in found - KNOWN_CYCLES]
+    gone = [sorted(c) for c in KNOWN_CYCLES - found]
+    assert not new, f"import cycles (function-level imports count): {new}"
+    assert not gone, f"these cycles are gone: strike them from KNOWN_CYCLES: {gone}"
+
+
+def test_the_graph_sees_every_kind_of_import():
+    """The walk finds what it must: package folders, relative and function-level imports, lazy names."""
+    files = module_files()
+    assert {"cgfs.reference.report", "cgfs.chapters", "cgfs.teaching.sandbox", "cgfs.parallel"} <= set(files)
+    graph = import_graph()
+    assert "cgfs.reference.report" in graph["cgfs.reference.conformance"]  # inside run_conformance
+    assert "cgfs.rendering" in graph["cgfs.reference.conformance"]  # from cgfs.rendering import ...
+    assert "cgfs.teaching.runner" in graph["cgfs.teaching.checks"]  # from .runner import ...
+    assert "cgfs" in graph["cgfs.cli"]  # from . import __version__: the package, not what it hands out
+    assert graph["cgfs"] == set()  # import cgfs loads nothing behind its names
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == {frozenset("abc")}
+    assert cycles({"a": {"b"}, "b": set()}) == set()
+
+
+def test_the_stub_is_the_front_door():
+    """Every name of ``cgfs.__all__`` is in the stub, and resolves to the object its module defines."""
+    stub = lazy_names(Path(cgfs.__file__).with_suffix(".pyi"), "cgfs")
+    assert sorted(cgfs.__all__) == sorted(stub) and sorted(dir(cgfs)) == sorted(stub)
+    for name, module in stub.items():
+        assert getattr(cgfs, name) is getattr(importlib.import_module(module), name), name
+    with pytest.raises(AttributeError):
+        cgfs.no_such_name  # noqa: B018
+
+
+def test_import_cgfs_loads_nothing_behind_its_names():
+    code = (
+        "import json, sys; before = set(sys.modules); import cgfs; "
+        "print(json.dumps(sorted(m for m in set(sys.modules) - before if m == 'numpy' or m.startswith('cgfs.'))))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert json.loads(done.stdout) == []
+
+
+def test_the_version_is_written_once():
+    assert importlib.metadata.version("cgfs") == cgfs.__version__
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert "version" not in project and "version" in project["dynamic"]
