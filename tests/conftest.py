@@ -48,10 +48,46 @@ def pytest_sessionstart(session):
         cgfs.render(scene, width=1, height=1)
 
 
+#: Test modules whose tests run on one xdist worker, one after another, and why.
+ONE_WORKER = {
+    # its cleanup removes every sandbox workdir of slot 7 that appeared while it ran
+    "test_sandbox.py": "sandbox-slots",
+    # a module fixture builds the autograder zip once
+    "test_autograder.py": "autograder-zip",
+}
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name.startswith("test_reference_"):
             item.add_marker(pytest.mark.mitsuba)
+            # one process starts Mitsuba and probes its variants, not one per worker
+            item.add_marker(pytest.mark.xdist_group("mitsuba"))
+        elif item.path.name in ONE_WORKER:
+            item.add_marker(pytest.mark.xdist_group(ONE_WORKER[item.path.name]))
+
+
+@pytest.fixture(scope="session")
+def wheel(tmp_path_factory) -> Path:
+    """cgfs's wheel, built once per worker from a copy of the checkout, so the build leaves nothing here.
+
+    Tests that use it are marked ``xdist_group("wheel")``, so one worker builds it.
+    """
+    import shutil
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    source = tmp_path_factory.mktemp("source")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(root / name, source / name)
+    for folder in ("cgfs", "reference", "chapters"):
+        shutil.copytree(root / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    wheels = tmp_path_factory.mktemp("wheels")
+    pip = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels), "."]
+    done = subprocess.run(pip, cwd=source, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    (built,) = wheels.glob("cgfs-*.whl")
+    return built
 
 
 @pytest.fixture

@@ -135,29 +135,18 @@ def test_write_atomically_leaves_nothing_behind_on_failure(tmp_path):
     assert target.read_bytes() == b"{}\n"
 
 
-def test_the_wheel_ships_the_chapter_scenes(tmp_path):
+@pytest.mark.xdist_group("wheel")
+def test_the_wheel_ships_the_chapter_scenes(wheel):
     """``pip install .`` must carry chapters/ as ``cgfs.chapters``, so ``cgfs conform`` finds its scenes."""
-    import shutil
-    import subprocess
-    import sys
     import zipfile
 
-    from .paths import ROOT, SHIPPED_SCENES
+    from .paths import SHIPPED_SCENES
 
-    source = tmp_path / "source"  # a copy, so that the build leaves nothing in the checkout
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md"):
-        shutil.copy2(ROOT / name, source / name)
-    for folder in ("cgfs", "reference", "chapters"):
-        shutil.copytree(ROOT / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    wheels = tmp_path / "wheels"
-    pip = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels), "."]
-    subprocess.run(pip, cwd=source, check=True, capture_output=True)
-    (wheel,) = wheels.glob("cgfs-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     for scene in SHIPPED_SCENES:
         assert f"cgfs/chapters/04-shadows-and-reflections/scenes/{scene.name}" in names
     assert "cgfs/chapters/__init__.py" in names and "cgfs/reference/cli.py" in names and "cgfs/cliargs.py" in names
+    assert "cgfs/__init__.pyi" in names  # the front door: lazy_loader reads cgfs's names from it
     assert not any(name.startswith("reference/") for name in names), "no bare top-level 'reference' package"
 
 

@@ -1,4 +1,4 @@
-"""The fast backend reproduces the listing backend bit for bit."""
+"""The fast backend reproduces the listing backend bit for bit (and so does the numpy twin it falls back to)."""
 
 import itertools
 
@@ -21,6 +21,7 @@ def both(scene, options):
 
 @pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
 def test_shipped_scenes_agree_for_every_setting(path):
+    """``fast`` (the compiled kernel where numba is installed) and the numpy twin, each against the listing."""
     scene = cgfs.load_scene(path)
     for interval, epsilon, depth in itertools.product(["closed", "open"], [0.0, 0.001], range(6)):
         options = cgfs.resolve_options(
@@ -28,8 +29,11 @@ def test_shipped_scenes_agree_for_every_setting(path):
             reflection_epsilon=epsilon or 0.001, recursion_depth=depth,
         )
         fast, listing = both(scene, options)
-        assert np.array_equal(fast.pixels, listing.pixels), (interval, epsilon, depth)
-        assert np.array_equal(fast.canvas, listing.canvas), (interval, epsilon, depth)
+        twin = cgfs.render(scene, options, backend="numpy")
+        assert twin.renderer == "numpy"
+        for other in (fast, twin):
+            assert np.array_equal(other.pixels, listing.pixels), (other.renderer, interval, epsilon, depth)
+            assert np.array_equal(other.canvas, listing.canvas), (other.renderer, interval, epsilon, depth)
 
 
 @pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)

@@ -3,10 +3,12 @@
 The graph is read from the source, not from a running interpreter: every ``import`` statement of
 every module, at module level or inside a function, is an edge.  A function-level import hides a
 cycle from Python (it runs after both modules have loaded) but not from a reader, so it counts.
-The packages and their folders come from ``pyproject.toml`` (``cgfs.reference`` is ``reference/``,
-``cgfs.chapters`` is ``chapters/``).  A name a package hands out through a ``lazy_loader`` stub
-(``cgfs/__init__.pyi``) is an edge of whoever imports that name, to the module that defines it:
-importing the package itself loads nothing behind its names.
+A module that calls ``importlib.import_module`` imports each of the project's modules it names in
+a string (``cgfs.cli``'s command groups).  A name a package hands out through a ``lazy_loader``
+stub (``cgfs/__init__.pyi``) is an edge of whoever imports that name, to the module that defines
+it: importing the package itself loads nothing behind its names.  The packages and their folders
+come from ``pyproject.toml`` (``cgfs.reference`` is ``reference/``, ``cgfs.chapters`` is
+``chapters/``); a chapter's ``probes.py``, which the harness loads by its path, is read too.
 """
 
 import ast
@@ -109,8 +111,17 @@ def import_graph() -> dict[str, set[str]]:
             for node in ast.walk(tree):  # `cgfs.render(...)` after `import cgfs` imports cgfs.rendering
                 if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in bound:
                     edges.add(target(bound[node.value.id], node.attr))
+            if _calls_import_module(tree):  # the modules it may load by name: every one it names in a string
+                edges.update(n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and n.value in files)
         graph[module] = edges - {module, None}
     return graph
+
+
+def _calls_import_module(tree: ast.AST) -> bool:
+    return any(
+        isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", None)) == "import_module"
+        for node in ast.walk(tree)
+    )
 
 
 def cycles(graph: dict[str, set[str]]) -> set[frozenset[str]]:
@@ -168,6 +179,7 @@ def test_the_graph_sees_every_kind_of_import():
     assert "cgfs.rendering" in graph["cgfs.reference.conformance"]  # from cgfs.rendering import ...
     assert "cgfs.teaching.runner" in graph["cgfs.teaching.checks"]  # from .runner import ...
     assert "cgfs" in graph["cgfs.cli"]  # from . import __version__: the package, not what it hands out
+    assert {"cgfs.teaching.cli", "cgfs.reference.cli"} <= graph["cgfs.cli"]  # importlib.import_module(name)
     assert graph["cgfs"] == set()  # import cgfs loads nothing behind its names
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == {frozenset("abc")}
     assert cycles({"a": {"b"}, "b": set()}) == set()

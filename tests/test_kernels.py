@@ -2,14 +2,14 @@
 
 ``fast`` runs the compiled kernel where it can and the numpy twin elsewhere;
 tests/test_backends_agree.py and tests/test_golden.py hold ``fast`` to the
-listing.  Here: that ``fast`` really runs the kernel where numba is
-installed, that the twin it falls back to is held to the same bits, and how
-the kernel is built, cached and loaded.
+listing, and test_backends_agree.py the twin too on every shipped scene and
+setting.  Here: that ``fast`` really runs the kernel where numba is
+installed, that the twin it falls back to is held to the same bits on random
+scenes and the demos' canvases, and how the kernel is built, cached and loaded.
 """
 
 import functools
 import hashlib
-import itertools
 import json
 import os
 import subprocess
@@ -23,7 +23,7 @@ from hypothesis import given, settings
 import cgfs
 from cgfs import compiled
 
-from .paths import ROOT, SHIPPED_SCENES
+from .paths import ROOT
 from .test_backends_agree import options as random_options
 from .test_backends_agree import scenes as random_scenes
 from .test_golden import CASES, assert_same_canvas, render_case
@@ -35,18 +35,6 @@ def test_fast_runs_the_compiled_kernel_where_numba_is_installed():
     pytest.importorskip("numba")
     image = cgfs.render(cgfs.load_scene(DEMO), width=30, height=20)
     assert (image.backend, image.renderer, image.backend_label) == ("fast", "compiled", "fast (compiled)")
-
-
-@pytest.mark.parametrize("path", SHIPPED_SCENES, ids=lambda p: p.stem)
-def test_numpy_twin_agrees_with_the_listing_for_every_setting(path):
-    scene = cgfs.load_scene(path)
-    for interval, epsilon, depth in itertools.product(["closed", "open"], [0.0, 0.001], range(6)):
-        options = cgfs.resolve_options(scene, width=48, height=40, interval=interval, shadow_epsilon=epsilon,
-                                       reflection_epsilon=epsilon or 0.001, recursion_depth=depth)
-        twin = cgfs.render(scene, options, backend="numpy")
-        assert twin.renderer == "numpy"
-        listing = cgfs.render(scene, options, backend="listing")
-        assert np.array_equal(twin.canvas, listing.canvas), (interval, epsilon, depth)
 
 
 @settings(max_examples=60, deadline=None)

@@ -73,27 +73,9 @@ def test_a_malformed_manifest_is_one_line_naming_the_file_and_key(tmp_path):
         load_chapter(folder=folder)
 
 
-def test_the_material_works_from_the_wheel(tmp_path):
+@pytest.mark.xdist_group("wheel")
+def test_the_material_works_from_the_wheel(wheel, tmp_path):
     """Build the wheel, unpack it, and run `cgfs exercise start` and `cgfs check` from it alone."""
-    build = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-q",
-            "-w",
-            str(tmp_path / "dist"),
-            str(CHAPTERS_DIR.parent),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert build.returncode == 0, build.stderr
-    (wheel,) = (tmp_path / "dist").glob("cgfs-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     for part in [
         "exercises/starter.py",
