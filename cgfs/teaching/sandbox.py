@@ -226,6 +226,9 @@ def _needed_paths(argv: list[str]) -> list[str]:
     # The interpreter's own library folders; not the working folder or PYTHONPATH entries, which an
     # isolated-mode child ignores (it is given what it needs in argv) and which may be private folders.
     paths += [p for p in sys.path if p and Path(p).name in ("site-packages", "dist-packages")]
+    # A venv's interpreter finds its site-packages through this file, which sys.prefix does not
+    # cover when the grader runs without site (-S): hidden, the child would use the base's packages.
+    paths.append(str(Path(sys.executable).parent.parent / "pyvenv.cfg"))
     paths += [a for a in argv if os.path.isabs(a)]
     program = shutil.which(argv[0]) or argv[0]
     paths.append(program)
