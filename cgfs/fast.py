@@ -24,15 +24,13 @@ recursion returns.  Rays are processed in chunks, in parallel threads
 from __future__ import annotations
 
 import math
-import os
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from .memory import rays_per_chunk
 from .model import modelled_scene, rotated
 from .options import Lighting, RenderOptions
+from .parallel import run_in_threads
 from .pixels import row_to_canvas_y
 from .scene import NO_SPECULAR, AmbientLight, PointLight, Scene
 
@@ -311,17 +309,6 @@ def primary_directions(scene: Scene, options: RenderOptions) -> np.ndarray:
     if rotated(scene):
         D = np.array([_dot(np.reshape(row, (3, 1)), D) for row in scene.camera_rotation])
     return D
-
-
-def run_in_threads(work: Callable[[int], None], starts: range, threads: int | None = None) -> None:
-    """``work(start)`` for every start, on ``threads`` threads (default: one per core, at most one per start)."""
-    workers = threads or min(len(starts), os.cpu_count() or 1)
-    if workers <= 1:
-        for start in starts:
-            work(start)
-    else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(work, starts))
 
 
 def render(scene: Scene, options: RenderOptions, threads: int | None = None) -> np.ndarray:

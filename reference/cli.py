@@ -18,7 +18,7 @@ from pathlib import Path
 
 from cgfs.cliargs import Limit, add_render_flags, limited, options_from_flags, scene_from_flags, size_at_least
 from cgfs.errors import CgfsError
-from cgfs.files import check_output, staged_folder
+from cgfs.files import check_output, check_output_folder, staged_folder
 
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
 #: and silhouettes to mean something, small enough for a quick run.
@@ -238,11 +238,7 @@ def run_conform(args) -> int:
     def options_for(scene):
         return resolve_options(scene, width=width, height=height)
 
-    out = args.out
-    if out.exists() and not out.is_dir():
-        raise CgfsError(f"{out}: exists and is not a folder")
-    if not out.parent.is_dir():
-        raise CgfsError(f"{out}: parent folder '{out.parent}' does not exist")
+    out = check_output_folder(args.out)
 
     from .variants import activate
 
@@ -267,7 +263,8 @@ def run_conform(args) -> int:
 
 def run_report(args) -> int:
     """``cgfs report``: the HTML page of a conformance run, from its JSON."""
-    from .report import default_page_path, load_document, write_report
+    from .report import default_page_path, write_report
+    from .schema import load_document
 
     output = check_output(args.output if args.output is not None else default_page_path(args.document), ".html")
     document = load_document(args.document)

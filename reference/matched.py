@@ -394,10 +394,11 @@ class ChapterIntegrator(mi.SamplingIntegrator):
             facts = ChapterFacts.from_properties(props)
         self.lit = props.get("lit", True)
         self.shadows = props.get("shadows", True)
-        depth = props.get("recursion_depth", 3)  # read either way: Mitsuba refuses a property never read
+        # read either way: Mitsuba refuses a property never read
+        depth = props.get("recursion_depth", RenderOptions.recursion_depth)
         self.recursion_depth = depth if self.lit else 0  # chapter 2 reflects nothing
-        self.shadow_epsilon = props.get("shadow_epsilon", 1e-3)
-        self.reflection_epsilon = props.get("reflection_epsilon", 1e-3)
+        self.shadow_epsilon = props.get("shadow_epsilon", RenderOptions.shadow_epsilon)
+        self.reflection_epsilon = props.get("reflection_epsilon", RenderOptions.reflection_epsilon)
         self.hit_refinement = props.get("hit_refinement", "float64")
         self.exclude_origin = props.get("exclude_origin", True)
         self.continuation = props.get("continuation", "chapter")

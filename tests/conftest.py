@@ -1,19 +1,95 @@
-"""Fixtures shared by the cgfs test suite, and the ``mitsuba`` marker.
+"""Fixtures shared by the cgfs test suite, the ``mitsuba`` marker, and each worker's uid range.
 
 Paths to the project's files are in :mod:`tests.paths`.  Every test in a
 ``test_reference_*.py`` module is marked ``mitsuba`` (it runs Mitsuba 3), so
 ``pytest -m "not mitsuba"`` runs the core tests alone.
+
+Under pytest-xdist (``scripts/test.sh`` runs the suite on several workers) each
+worker runs its sandboxed children under uids of its own: worker ``gwN`` takes
+``CGFS_SANDBOX_UID_BASE`` (as inherited, default 64000) plus ``100 * N``, set
+here before anything imports :mod:`cgfs.teaching.sandbox`, which reads it once.
+The suite uses slots 0-7 and the probe's slot 999, so up to ten workers stay
+apart from each other and from a checkout run with a base 1000 higher.
 """
 
+import os
+import sys
 from pathlib import Path
 
 import pytest
+
+#: uids between two xdist workers' sandbox ranges.
+UIDS_PER_WORKER = 100
+
+
+def _worker_uid_base() -> None:
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    if not worker.startswith("gw"):
+        return
+    assert "cgfs.teaching.sandbox" not in sys.modules, "the sandbox read its uid base before the worker set it"
+    inherited = int(os.environ.get("CGFS_SANDBOX_UID_BASE", "64000"))
+    os.environ["CGFS_SANDBOX_UID_BASE"] = str(inherited + UIDS_PER_WORKER * int(worker[2:]))
+
+
+_worker_uid_base()
+
+
+def pytest_sessionstart(session):
+    """Under xdist, build the compiled kernel once, here, before the workers start.
+
+    The kernel is kept in the user's cache folder (:func:`cgfs.compiled.cache_dir`), where every
+    worker then finds it; without this, each worker would build its own on its first render.
+    Where it is kept already this only loads it; where numba is missing it renders with numpy.
+    """
+    if getattr(session.config.option, "numprocesses", None) and not hasattr(session.config, "workerinput"):
+        import cgfs
+
+        scene = cgfs.Scene(spheres=(cgfs.Sphere((0.0, 0.0, 3.0), 1.0, (255.0, 0.0, 0.0)),), lights=())
+        cgfs.render(scene, width=1, height=1)
+
+
+#: Test modules whose tests run on one xdist worker, one after another, and why.
+ONE_WORKER = {
+    # its cleanup removes every sandbox workdir of slot 7 that appeared while it ran
+    "test_sandbox.py": "sandbox-slots",
+    # a module fixture builds the autograder zip once
+    "test_autograder.py": "autograder-zip",
+    # a module fixture grades the red-team batch once
+    "test_integrity.py": "red-team-batch",
+}
 
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.path.name.startswith("test_reference_"):
             item.add_marker(pytest.mark.mitsuba)
+            # one process starts Mitsuba and probes its variants, not one per worker
+            item.add_marker(pytest.mark.xdist_group("mitsuba"))
+        elif item.path.name in ONE_WORKER:
+            item.add_marker(pytest.mark.xdist_group(ONE_WORKER[item.path.name]))
+
+
+@pytest.fixture(scope="session")
+def wheel(tmp_path_factory) -> Path:
+    """cgfs's wheel, built once per worker from a copy of the checkout, so the build leaves nothing here.
+
+    Tests that use it are marked ``xdist_group("wheel")``, so one worker builds it.
+    """
+    import shutil
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    source = tmp_path_factory.mktemp("source")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(root / name, source / name)
+    for folder in ("cgfs", "reference", "chapters"):
+        shutil.copytree(root / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    wheels = tmp_path_factory.mktemp("wheels")
+    pip = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels), "."]
+    done = subprocess.run(pip, cwd=source, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    (built,) = wheels.glob("cgfs-*.whl")
+    return built
 
 
 @pytest.fixture

@@ -135,27 +135,36 @@ def test_write_atomically_leaves_nothing_behind_on_failure(tmp_path):
     assert target.read_bytes() == b"{}\n"
 
 
-def test_the_wheel_ships_the_chapter_scenes(tmp_path):
+@pytest.mark.xdist_group("wheel")
+def test_the_wheel_ships_the_chapter_scenes(wheel):
     """``pip install .`` must carry chapters/ as ``cgfs.chapters``, so ``cgfs conform`` finds its scenes."""
-    import shutil
-    import subprocess
-    import sys
     import zipfile
 
-    from .paths import ROOT, SHIPPED_SCENES
+    from .paths import SHIPPED_SCENES
 
-    source = tmp_path / "source"  # a copy, so that the build leaves nothing in the checkout
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md"):
-        shutil.copy2(ROOT / name, source / name)
-    for folder in ("cgfs", "reference", "chapters"):
-        shutil.copytree(ROOT / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    wheels = tmp_path / "wheels"
-    pip = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels), "."]
-    subprocess.run(pip, cwd=source, check=True, capture_output=True)
-    (wheel,) = wheels.glob("cgfs-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     for scene in SHIPPED_SCENES:
         assert f"cgfs/chapters/04-shadows-and-reflections/scenes/{scene.name}" in names
     assert "cgfs/chapters/__init__.py" in names and "cgfs/reference/cli.py" in names and "cgfs/cliargs.py" in names
+    assert "cgfs/__init__.pyi" in names  # the front door: lazy_loader reads cgfs's names from it
     assert not any(name.startswith("reference/") for name in names), "no bare top-level 'reference' package"
+
+
+@pytest.mark.parametrize("entry", ["render", "render_canvas"])
+def test_each_render_checks_its_scene_once(entry, monkeypatch):
+    from cgfs import rendering
+
+    scene = cgfs.load_scene(SCENES_DIR / "book-online.toml")
+    checked = []
+
+    def check_scene(s):
+        checked.append(s)
+        return real(s)
+
+    real = rendering.check_scene
+    monkeypatch.setattr(rendering, "check_scene", check_scene)
+    if entry == "render":
+        cgfs.render(scene, width=4, height=4)
+    else:
+        cgfs.render_canvas(scene, cgfs.resolve_options(scene, width=4, height=4))
+    assert checked == [scene]

@@ -2,13 +2,14 @@
 
 ``fast`` runs the compiled kernel where it can and the numpy twin elsewhere;
 tests/test_backends_agree.py and tests/test_golden.py hold ``fast`` to the
-listing.  Here: that ``fast`` really runs the kernel where numba is
-installed, that the twin it falls back to is held to the same bits, and how
-the kernel is built, cached and loaded.
+listing, and test_backends_agree.py the twin too on every shipped scene and
+setting.  Here: that ``fast`` really runs the kernel where numba is
+installed, that the twin it falls back to is held to the same bits on random
+scenes and the demos' canvases, and how the kernel is built, cached and loaded.
 """
 
+import functools
 import hashlib
-import itertools
 import json
 import os
 import subprocess
@@ -22,7 +23,7 @@ from hypothesis import given, settings
 import cgfs
 from cgfs import compiled
 
-from .paths import EVERY_SHIPPED_SCENE, ROOT
+from .paths import ROOT
 from .test_backends_agree import options as random_options
 from .test_backends_agree import scenes as random_scenes
 from .test_golden import CASES, assert_same_canvas, render_case
@@ -34,18 +35,6 @@ def test_fast_runs_the_compiled_kernel_where_numba_is_installed():
     pytest.importorskip("numba")
     image = cgfs.render(cgfs.load_scene(DEMO), width=30, height=20)
     assert (image.backend, image.renderer, image.backend_label) == ("fast", "compiled", "fast (compiled)")
-
-
-@pytest.mark.parametrize("path", EVERY_SHIPPED_SCENE, ids=lambda p: p.stem)
-def test_numpy_twin_agrees_with_the_listing_for_every_setting(path):
-    scene = cgfs.load_scene(path)
-    for interval, epsilon, depth in itertools.product(["closed", "open"], [0.0, 0.001], range(6)):
-        options = cgfs.resolve_options(scene, width=48, height=40, interval=interval, shadow_epsilon=epsilon,
-                                       reflection_epsilon=epsilon or 0.001, recursion_depth=depth)
-        twin = cgfs.render(scene, options, backend="numpy")
-        assert twin.renderer == "numpy"
-        listing = cgfs.render(scene, options, backend="listing")
-        assert np.array_equal(twin.canvas, listing.canvas), (interval, epsilon, depth)
 
 
 @settings(max_examples=60, deadline=None)
@@ -70,6 +59,10 @@ def test_compiled_kernel_gives_the_same_canvas_on_any_number_of_threads():
 
 
 # ---- building, caching and loading the kernel (each in a fresh process) ----
+#
+# A build costs seconds, so it happens once here (``first_build``) and again only where a test
+# is about building: a damaged file, a cache folder that cannot be made.  The tests that share
+# the build run on one xdist worker (``--dist loadgroup`` in scripts/test.sh).
 
 _CHILD = """
 import hashlib, json, sys
@@ -82,6 +75,7 @@ print(json.dumps({"renderer": image.renderer, "numba_imported": sys.modules.get(
 """
 
 
+@functools.cache
 def _digest_of_listing() -> str:
     listing = cgfs.render(cgfs.load_scene(DEMO), width=40, height=30, backend="listing").canvas
     return hashlib.sha256(listing.tobytes()).hexdigest()
@@ -89,27 +83,38 @@ def _digest_of_listing() -> str:
 
 def _render_in_child(cache: Path, mode: str = "normal") -> dict:
     env = dict(os.environ, CGFS_CACHE_DIR=str(cache))
-    done = subprocess.run([sys.executable, "-c", _CHILD, mode, str(DEMO)], env=env, capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-c", _CHILD, mode, str(DEMO)], env=env, capture_output=True, text=True,
+                          timeout=300)
     assert done.returncode == 0, done.stderr
     return dict(json.loads(done.stdout), stderr=done.stderr)
 
 
-def test_kernel_is_built_once_then_loaded_without_numba(tmp_path):
+@pytest.fixture(scope="module")
+def first_build(tmp_path_factory):
+    """A child that rendered with an empty cache folder: the folder, the one file it kept, what it said."""
     pytest.importorskip("numba")
-    first = _render_in_child(tmp_path)
-    (kept,) = tmp_path.glob("kernel-*.o")
-    second = _render_in_child(tmp_path)
+    cache = tmp_path_factory.mktemp("kernel-cache")
+    child = _render_in_child(cache)
+    (kept,) = cache.glob("kernel-*.o")
+    return cache, kept, child
+
+
+@pytest.mark.xdist_group("kernel-build")
+def test_kernel_is_built_once_then_loaded_without_numba(first_build):
+    cache, kept, first = first_build
+    built = kept.read_bytes()
+    second = _render_in_child(cache)
     assert first["renderer"] == second["renderer"] == "compiled"
     assert first["numba_imported"] and not second["numba_imported"]  # built, then only loaded
     assert first["canvas"] == second["canvas"] == _digest_of_listing()
-    assert list(tmp_path.glob("kernel-*.o")) == [kept]
+    assert list(cache.glob("kernel-*.o")) == [kept] and kept.read_bytes() == built
 
 
-def test_damaged_kernel_file_is_built_again(tmp_path):
-    pytest.importorskip("numba")
-    first = _render_in_child(tmp_path)
-    (kept,) = tmp_path.glob("kernel-*.o")
-    data = bytearray(kept.read_bytes())
+@pytest.mark.xdist_group("kernel-build")
+def test_damaged_kernel_file_is_built_again(first_build, tmp_path):
+    _, built, first = first_build
+    kept = tmp_path / built.name
+    data = bytearray(built.read_bytes())
     data[-20] ^= 0xFF  # one flipped byte in the machine code
     kept.write_bytes(bytes(data))
     again = _render_in_child(tmp_path)

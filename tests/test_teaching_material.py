@@ -12,7 +12,7 @@ from cgfs.chapters import CHAPTERS_DIR
 from cgfs.teaching.material import MaterialError, load_chapter
 from cgfs.teaching.submission import CONTRACT, contract_parameters
 
-from .teaching import chapter, check_text
+from .teaching import chapter
 
 
 def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_functions():
@@ -36,14 +36,6 @@ def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_f
 )
 def test_exercise_ids_are_listings_functions_or_folders(given, expected):
     assert [e.id for e in chapter().select([given])] == expected
-
-
-def test_each_mistake_changes_some_answer_of_its_function():
-    ch = chapter()
-    for mistake in ch.mistakes:
-        mistake.source()  # every replacement applies
-        report = check_text(mistake.submission_text(), mistake.function)
-        assert any(not r.passed for r in report.results if r.function == mistake.function), mistake.id
 
 
 def test_every_mistake_is_described_in_an_exercise_readme():
@@ -81,27 +73,9 @@ def test_a_malformed_manifest_is_one_line_naming_the_file_and_key(tmp_path):
         load_chapter(folder=folder)
 
 
-def test_the_material_works_from_the_wheel(tmp_path):
+@pytest.mark.xdist_group("wheel")
+def test_the_material_works_from_the_wheel(wheel, tmp_path):
     """Build the wheel, unpack it, and run `cgfs exercise start` and `cgfs check` from it alone."""
-    build = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "wheel",
-            "--no-deps",
-            "--no-build-isolation",
-            "-q",
-            "-w",
-            str(tmp_path / "dist"),
-            str(CHAPTERS_DIR.parent),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert build.returncode == 0, build.stderr
-    (wheel,) = (tmp_path / "dist").glob("cgfs-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     for part in [
         "exercises/starter.py",

@@ -16,6 +16,7 @@ import threading
 from pathlib import Path
 
 from ..errors import CgfsError
+from ..files import check_output_folder
 from ..safetext import visible
 from .starter import STARTER_NAME
 
@@ -236,11 +237,7 @@ def run_check(args) -> int:
     source = read_source(args.submission)
     chapter = load_chapter()
     exercises = chapter.select(args.exercise)
-    out = args.out if args.out is not None else Path(f"check-{args.submission.stem}")
-    if out.exists() and not out.is_dir():
-        raise CgfsError(f"{out}: exists and is not a folder")
-    if not out.parent.is_dir() and str(out.parent):
-        raise CgfsError(f"{out}: its parent folder does not exist")
+    out = check_output_folder(args.out if args.out is not None else Path(f"check-{args.submission.stem}"))
     report = Checker(chapter).check(source, exercises, name=str(args.submission))
     out.mkdir(exist_ok=True)
     images = write_images(report, out)

@@ -50,7 +50,7 @@ from pathlib import Path, PurePath
 
 from .. import __version__
 from ..errors import CgfsError
-from ..files import write_atomically
+from ..files import check_output_folder, write_atomically
 from ..safetext import csv_cell, visible
 from . import sandbox
 from .checks import Checker, CheckReport
@@ -143,12 +143,8 @@ def check_out_folder(out: Path, inputs: list[Path] = ()) -> Path:
     written into.  An ``--out`` inside an input folder is fine: discovery
     leaves it out.
     """
-    out = Path(out)
+    out = check_output_folder(out)
     shown = visible(out, newlines=False)
-    if out.exists() and not out.is_dir():
-        raise CgfsError(f"{shown}: exists and is not a folder")
-    if not out.exists() and str(out.parent) and not out.parent.is_dir():
-        raise CgfsError(f"{shown}: its parent folder does not exist")
     real = Path(os.path.realpath(out))
     for given in inputs:
         source = Path(os.path.realpath(given))
