@@ -13,20 +13,21 @@ Layout of a chapter folder::
     exercises/<folder>/manifest.toml
     probes.py                    direct-call inputs (cgfs.teaching.probes.ProbeLibrary)
     mistakes.toml                the catalogue: id, function, symptom, hint, how to make it
+    rewrites.py                  syntax-tree rewrites some mistakes are made with (optional)
 """
 
 from __future__ import annotations
 
 import importlib.util
-import inspect
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import listing
 from ..chapters import CHAPTER, chapter_dir
 from ..errors import CgfsError
-from .submission import CONTRACT, Listings, bind_listings
+from .mistakes import MistakeError, made, made_source
+from .submission import CONTRACT, Listings
 
 #: Who sees a check's result on Gradescope (its ``visibility`` values).
 VISIBILITIES = ("visible", "hidden", "after_due_date", "after_published")
@@ -91,29 +92,24 @@ class Exercise:
 
 @dataclass(frozen=True)
 class Mistake:
-    """One catalogued mistake and how to make it in the reference."""
+    """One catalogued mistake and how to make it in the reference (:mod:`cgfs.teaching.mistakes`)."""
 
     id: str
     function: str
     title: str
     symptom: str
     hint: str
-    replace: tuple[tuple[str, str], ...]
+    replace: tuple[tuple[str, str], ...] = ()
+    #: a rewrite of the function's syntax tree (``rewrites.py``), run after the text edits
+    rewrite: Callable | None = field(default=None, compare=False, repr=False)
 
     def source(self) -> str:
         """The reference's function with this mistake made: the text of one ``def``."""
-        text = inspect.getsource(getattr(listing, self.function))
-        for old, new in self.replace:
-            if old not in text:
-                raise MaterialError(f"mistake {self.id}: {old!r} does not occur in cgfs.listing.{self.function}")
-            text = text.replace(old, new)
-        return text
+        return made_source([self])
 
     def listings(self) -> Listings:
         """The reference with this mistake in its one function."""
-        namespace = dict(vars(listing))
-        exec(compile(self.source(), f"<mistake {self.id}>", "exec"), namespace)
-        return bind_listings({self.function: namespace[self.function]}, source=f"mistake {self.id}")
+        return made([self])
 
     def submission_text(self) -> str:
         """A stand-alone submission file that makes this mistake (for corpora and demonstrations)."""
@@ -171,7 +167,7 @@ def load_chapter(chapter: str = CHAPTER, folder: Path | None = None) -> Chapter:
     """Read and validate a chapter's material (from the installed package by default)."""
     folder = Path(folder) if folder is not None else chapter_dir(chapter)
     probes = _load_probes(folder / "probes.py")
-    mistakes = _load_mistakes(folder / "mistakes.toml")
+    mistakes = _load_mistakes(folder / "mistakes.toml", _load_rewrites(folder / "rewrites.py"))
     manifests = sorted((folder / "exercises").glob("*/manifest.toml"))
     if not manifests:
         raise MaterialError(f"{folder / 'exercises'}: no exercise manifests found (is the cgfs install complete?)")
@@ -184,12 +180,28 @@ def load_chapter(chapter: str = CHAPTER, folder: Path | None = None) -> Chapter:
 
 
 def _load_probes(path: Path):
-    spec = importlib.util.spec_from_file_location(f"cgfs_chapter_probes_{abs(hash(path))}", path)
-    if spec is None or not path.is_file():
+    if not path.is_file():
         raise MaterialError(f"{path}: the chapter's probes are missing")
+    return _load_module(path, "probes").library
+
+
+def _load_rewrites(path: Path) -> dict[str, Callable]:
+    """The public functions of a chapter's ``rewrites.py`` by name (none if it has no such file)."""
+    if not path.is_file():
+        return {}
+    module = _load_module(path, "rewrites")
+    return {
+        name: f
+        for name, f in vars(module).items()
+        if callable(f) and not name.startswith("_") and getattr(f, "__module__", None) == module.__name__
+    }
+
+
+def _load_module(path: Path, kind: str):
+    spec = importlib.util.spec_from_file_location(f"cgfs_chapter_{kind}_{abs(hash(path))}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.library
+    return module
 
 
 def _read_toml(path: Path) -> dict:
@@ -310,30 +322,40 @@ def _image(raw: dict, path: Path, k: int) -> ImageSetup:
     return setup
 
 
-def _load_mistakes(path: Path) -> list[Mistake]:
+def _load_mistakes(path: Path, rewrites: dict[str, Callable]) -> list[Mistake]:
     data = _read_toml(path)
     top = _Fields(data, path, "catalogue", ("mistake",))
     mistakes = []
     for k, raw in enumerate(top.get("mistake", list), start=1):
-        t = _Fields(raw, path, f"[[mistake]] {k}", ("id", "function", "title", "symptom", "hint", "replace"))
+        t = _Fields(
+            raw, path, f"[[mistake]] {k}", ("id", "function", "title", "symptom", "hint", "replace", "rewrite")
+        )
         function = t.get("function", str)
         if function not in CONTRACT:
             t.fail("function", f"{function!r} is not a contract function")
-        replace = t.get("replace", list)
-        if not replace or not all(
-            isinstance(p, list) and len(p) == 2 and all(isinstance(s, str) for s in p) for p in replace
-        ):
+        replace = t.get("replace", list, [])
+        if not all(isinstance(p, list) and len(p) == 2 and all(isinstance(s, str) for s in p) for p in replace):
             t.fail("replace", "must be a list of [old, new] text pairs")
-        mistakes.append(
-            Mistake(
-                t.get("id", str),
-                function,
-                t.get("title", str),
-                t.get("symptom", str),
-                t.get("hint", str),
-                tuple(tuple(p) for p in replace),
-            )
+        rewrite_name = t.get("rewrite", str, None)
+        if rewrite_name is not None and rewrite_name not in rewrites:
+            known = ", ".join(sorted(rewrites)) or "none"
+            t.fail("rewrite", f"no function {rewrite_name!r} in {path.parent / 'rewrites.py'}; known: {known}")
+        if not replace and rewrite_name is None:
+            t.fail(None, "needs 'replace' (text edits) or 'rewrite' (a function of rewrites.py), or both")
+        mistake = Mistake(
+            t.get("id", str),
+            function,
+            t.get("title", str),
+            t.get("symptom", str),
+            t.get("hint", str),
+            tuple(tuple(p) for p in replace),
+            rewrites.get(rewrite_name),
         )
+        try:
+            mistake.source()
+        except MistakeError as exc:
+            t.fail("replace" if replace else "rewrite", str(exc))
+        mistakes.append(mistake)
     ids = [m.id for m in mistakes]
     duplicate = next((i for i in ids if ids.count(i) > 1), None)
     if duplicate:
