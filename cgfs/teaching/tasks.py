@@ -78,6 +78,7 @@ class Answer:
     error: str = ""
     status: str = "ok"  #: ok, error, timeout, memory, crash, not-implemented
     seconds: float = 0.0
+    output: str = ""  #: what the submission printed during this task (bounded, made visible); shown, never read
 
 
 # ---- Computing (child and trusted side alike) ----
@@ -199,7 +200,12 @@ def _decode_canvas(task: Task, payload) -> np.ndarray:
 
 def answers_match(task: Task, expected, got) -> bool:
     """Whether ``got`` equals ``expected`` within rounding, for a call task."""
-    kind = RESULT_KINDS[task.function]
+    return results_match(task.function, expected, got)
+
+
+def results_match(function: str, expected, got) -> bool:
+    """Whether two results of contract function ``function`` agree: the one rule for answers and call trees."""
+    kind = RESULT_KINDS[function]
     if kind == "number":
         return close(expected, got)
     if kind == "vector":
