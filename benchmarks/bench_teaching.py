@@ -1,7 +1,9 @@
 """Time the student's commands as a student runs them: `cgfs check` on a whole chapter, `cgfs trace`.
 
-Targets: `cgfs check` on a whole-chapter submission in at most 10 s, `cgfs trace` under 1 s,
-both as whole processes on a 2-core machine. Prints best and median of a few runs.
+Targets: `cgfs check` on a whole-chapter submission in at most 2 s, wrong ones included (the
+checker then tries every mistake of a wrong function, every pair and every triple, and the exact
+relations), `cgfs trace` under 1 s, both as whole processes on a 2-core machine. Prints best and
+median of a few runs.
 
     .venv/bin/python benchmarks/bench_teaching.py [--runs N]
 """
@@ -17,7 +19,16 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-RIGHT = ROOT / "tests" / "submissions" / "right_book_style.py"
+SUBMISSIONS = ROOT / "tests" / "submissions"
+RIGHT = SUBMISSIONS / "right_book_style.py"
+#: Wrong submissions: the right answer with hand-written wrong functions put after it.
+WRONG = {
+    "two catalogued mistakes in trace_ray (a pair named)": ["wrong_reflects_d_swapped_mix"],
+    "uncatalogued mistakes in two functions (singles, pairs, triples tried)": [
+        "wrong_missing_weight",
+        "wrong_reversed_l",
+    ],
+}
 
 
 def timed(args: list[str], cwd: str) -> float:
@@ -40,9 +51,13 @@ def main() -> None:
                                     "--submission", str(RIGHT)],
     }
     with tempfile.TemporaryDirectory() as cwd:
+        for label, parts in WRONG.items():
+            path = Path(cwd) / f"{parts[0]}.py"
+            path.write_text("\n\n".join((SUBMISSIONS / f"{p}.py").read_text() for p in ["right_book_style", *parts]))
+            cases[f"cgfs check (whole chapter, {label})"] = ["check", str(path), "--out", "img"]
         for name, args in cases.items():
             times = [timed(args, cwd) for _ in range(runs)]
-            print(f"{name:<45} best {min(times):6.2f} s   median {statistics.median(times):6.2f} s   ({runs} runs)")
+            print(f"{name:<100} best {min(times):6.2f} s   median {statistics.median(times):6.2f} s   ({runs} runs)")
 
 
 if __name__ == "__main__":

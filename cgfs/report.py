@@ -52,6 +52,7 @@ __all__ = [
     "paragraph",
     "note",
     "code",
+    "preformatted",
     "link",
     "heading",
     "anchor_id",
@@ -175,6 +176,11 @@ def link(text, href: str) -> Markup:
 def code(text) -> Markup:
     """Inline code (a file name, a command, a key)."""
     return _element("code", text)
+
+
+def preformatted(text) -> Markup:
+    """A block of text shown as it is, line by line (a program's output)."""
+    return _element("pre", text, class_="output")
 
 
 def heading(text, level: int = 2, anchor: str | None = None) -> Markup:
@@ -358,6 +364,8 @@ p { margin: .45rem 0; max-width: 80ch; }
 .note { color: var(--muted); font-size: .9rem; }
 code { font: .88em ui-monospace, "SFMono-Regular", Menlo, Consolas, monospace; background: #f3f5f8;
        padding: 0 .25em; border-radius: 3px; overflow-wrap: anywhere; }
+pre.output { font: .82em/1.35 ui-monospace, "SFMono-Regular", Menlo, Consolas, monospace; background: #f3f5f8;
+             padding: .4em .6em; margin: .3rem 0; max-height: 16em; overflow: auto; white-space: pre-wrap; }
 nav ul { columns: 2 18rem; padding-left: 1.2rem; margin: .4rem 0; }
 a { color: var(--accent); }
 .table-wrap { overflow-x: auto; margin: .6rem 0 1rem; }

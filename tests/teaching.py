@@ -22,5 +22,7 @@ def checker():
     return Checker(chapter())
 
 
-def check_text(source: str, *exercise_ids: str, integrated: bool = False):
-    return checker().check(source, chapter().select(list(exercise_ids)), name="test", integrated=integrated)
+def check_text(source: str, *exercise_ids: str, integrated: bool = False, file: str | None = None):
+    return checker().check(
+        source, chapter().select(list(exercise_ids)), name="test", file=file, integrated=integrated
+    )

@@ -50,7 +50,7 @@ def test_check_passes_a_right_answer_and_writes_the_images(tmp_path):
     result = run("check", BOOK, "--exercise", "4.3", "--out", tmp_path / "img")
     assert result.returncode == 0, result.stdout + result.stderr
     assert "\u2713 4.3 compute_lighting: no shadow acne" in result.stdout
-    assert "score 16/16" in result.stdout
+    assert "score 17/17" in result.stdout
     assert (tmp_path / "img" / "4.3-compute_lighting-image.png").is_file()
     assert (tmp_path / "img" / "whole-pipeline.png").is_file()
 

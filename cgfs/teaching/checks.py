@@ -11,9 +11,14 @@ process (:mod:`cgfs.teaching.runner`), and judges every answer itself:
 - an answer is right when it equals the reference's within rounding under
   either interval convention (the listing's closed one or the demos' open
   one); images may differ on a few pixels (silhouettes, shadow edges);
-- a wrong answer is compared with the answers of the reference carrying each
-  catalogued mistake of that function; the mistakes whose answers it equals
-  give the hint, the feedback and the gradebook's ``mistakes``.
+- a mistake is named only when the reference carrying it (or two or three
+  mistakes of the function together) reproduces *every* answer the function
+  gave, on every probe case and image, the passing ones included
+  (:mod:`cgfs.teaching.diagnosis`); it gives the hint, the feedback and the
+  gradebook's ``mistakes``;
+- otherwise an exact relation between the answers and the expected values'
+  parts is stated where one holds on every failing case
+  (:mod:`cgfs.teaching.relations`), or the smallest failing case is shown.
 
 Expected answers, mistake answers and reference images are computed here,
 never in the child, and kept for the life of the :class:`Checker`, so a
@@ -24,6 +29,8 @@ from __future__ import annotations
 
 import math
 import re
+import shlex
+import threading
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -33,18 +40,25 @@ from ..chapters import scenes_dir
 from ..interval import Interval
 from ..options import RenderOptions, resolve_options
 from ..rendering import render_canvas
+from ..safetext import visible
 from ..scenefile import load_scene
+from .diagnosis import explanations, needed
 from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
+from .mistakes import made
+from .relations import Failure, Relation, find_relation
 from .reuse import static_reuse
 from .runner import RunResult, run_tasks
 from .sandbox import Limits
-from .submission import CONTRACT, reference_listings, signature_text
+from .submission import CONTRACT, contract_parameters, reference_listings, signature_text
 from .tasks import Answer, AnswerError, Task, answers_match, decode, encode, evaluate
+from .terms import clamped
 
 #: Options of probe calls that do not set their own.
 PROBE_OPTIONS = RenderOptions(width=64, height=64)
 #: The whole-pipeline image shown beside the checks: scene, side, recursion depth.
 INTEGRATED = ("official-reflections-demo", 64, 3)
+#: Most characters of what a submission printed shown under one check.
+OUTPUT_LIMIT = 4000
 
 
 @dataclass(frozen=True)
@@ -87,6 +101,8 @@ class CheckResult:
     mistakes: tuple[str, ...] = ()
     where: str = ""
     image: ImageComparison | None = None
+    output: str = ""  #: what the submission printed during this check's tasks (bounded, made visible)
+    relation: str = ""  #: the exact relation between its answers and the expected ones stated in the message
 
     def as_dict(self) -> dict:
         return {
@@ -105,6 +121,8 @@ class CheckResult:
             "points": self.points,
             "max_points": self.max_points,
             "visibility": self.visibility,
+            "relation": self.relation,
+            "output": self.output,
         }
 
 
@@ -169,6 +187,43 @@ class _Outcome:
     error: str = ""
 
 
+@dataclass(frozen=True)
+class _Evidence:
+    """One answer the student's function gave: a probe case or an image, right or wrong."""
+
+    spec: CheckSpec
+    task: Task
+    student: _Outcome  #: for an image, the quantized image
+    passed: bool
+    case: int = 0  #: the probe case's number within its check
+    size: int = 0  #: spheres and lights of the case's scene: "smallest" means fewest
+    cost: int = 0  #: a guess at the work one call takes (size times the recursion it may go through)
+
+
+@dataclass
+class _Diagnosis:
+    """What the checker makes of one function's answers."""
+
+    function: str
+    evidence: list[_Evidence]
+    explanations: list[tuple[str, ...]] = field(default_factory=list)
+    named: tuple[str, ...] = ()  #: the mistakes every explanation holds
+    file: str = ""  #: the submission's file as the student names it (for ``cgfs trace``)
+    relation: Relation | None = None
+    sentences: dict = field(default_factory=dict)  #: task id -> the relation's words for that failing case
+    image_failure: tuple | None = None  #: (where, trace command) of the first failing image
+
+    @property
+    def failing(self) -> list[_Evidence]:
+        return [e for e in self.evidence if not e.passed]
+
+    @property
+    def simplest(self) -> _Evidence | None:
+        """The smallest failing probe case: fewest spheres and lights, then the first."""
+        probes = [e for e in self.failing if e.task.kind == "call"]
+        return min(probes, key=lambda e: e.size) if probes else None
+
+
 class Checker:
     """Runs a chapter's checks; keeps the trusted answers it computes between submissions.
 
@@ -184,10 +239,11 @@ class Checker:
         self.chapter = chapter or load_chapter()
         self.limits = limits or Limits()
         self._reference = reference_listings()
-        self._mistake_listings = {}
+        self._mistake_listings: dict = {}
         self._outcomes: dict = {}
         self._images: dict = {}
         self._scenes: dict = {}
+        self._relation_memo: dict = {}  #: the expected values' parts and variants (relations)
 
     # ---- Planning ----
 
@@ -251,53 +307,173 @@ class Checker:
         exercises: list[Exercise],
         *,
         name: str = "submission",
+        file: str | None = None,
         integrated: bool = True,
         slot: int = 0,
     ) -> CheckReport:
-        """Run ``exercises``' checks on submission text ``source`` in a child process."""
-        tasks = self.tasks(exercises, integrated)
-        run = run_tasks(source, tasks, self.limits, slot=slot)
-        run.reuse = {**static_reuse(source), **run.reuse}
-        return self.judge(run, exercises, name=name, tasks=tasks)
+        """Run ``exercises``' checks on submission text ``source`` in a child process.
 
-    def judge(self, run: RunResult, exercises: list[Exercise], *, name: str, tasks: list[Task]) -> CheckReport:
+        ``name`` is the submission's name in the report; ``file`` the path of
+        its ``.py`` file as the student knows it (default ``name``), which the
+        ``cgfs trace`` commands in the messages name.
+        """
+        tasks = self.tasks(exercises, integrated)
+        # The trusted answers need no submission: compute them while the child runs.
+        ready = threading.Thread(target=self.prepare, args=(tasks,), daemon=True)
+        ready.start()
+        run = run_tasks(source, tasks, self.limits, slot=slot)
+        ready.join()
+        run.reuse = {**static_reuse(source), **run.reuse}
+        return self.judge(run, exercises, name=name, tasks=tasks, file=file)
+
+    def prepare(self, tasks: list[Task]) -> None:
+        """Compute the trusted answers of ``tasks`` ahead of judging: the reference's, and each mistake's alone.
+
+        Everything computed here is kept; :meth:`judge` computes whatever is
+        missing itself, so calling this is never needed for correctness.
+        """
+        for task in tasks:
+            if task.kind == "render":
+                self._reference_images(task)
+        for task in tasks:
+            if task.kind != "call":
+                continue
+            self._reference_outcomes(task)
+            for mistake in self.chapter.mistakes_of(task.function):
+                listings = self._combination((mistake.id,))
+                if listings is not None:
+                    self._outcome(mistake.id, listings, task)
+
+    def judge(
+        self, run: RunResult, exercises: list[Exercise], *, name: str, tasks: list[Task], file: str | None = None
+    ) -> CheckReport:
         """Score a run's answers; every value in the report is computed here."""
         by_id = {t.id: t for t in tasks}
         specs = _checks(exercises)
-        consistent = {f: self._consistent_mistakes(f, specs, run, by_id) for f in {s.function for s in specs}}
-        results = [self._judge_spec(spec, run, by_id, consistent[spec.function], name) for spec in specs]
+        file = name if file is None else file
+        functions = list(dict.fromkeys(s.function for s in specs))
+        diagnoses = {}
+        for f in functions:
+            own = [s for s in specs if s.function == f]
+            if self._usable(f, run):
+                diagnoses[f] = self._diagnose(f, own, run, by_id, file)
+        results = [self._judge_spec(spec, run, by_id, diagnoses.get(spec.function)) for spec in specs]
         integrated = None
         answer = run.answers.get("integrated")
         if answer is not None and answer.ok:
             task = by_id["integrated"]
             integrated = _compare_images(quantize(answer.value), self._reference_images(task), task.scene.name)
-        mistakes = _named_mistakes(results)
+        mistakes = [m for f in functions if f in diagnoses for m in diagnoses[f].named]
         return CheckReport(
             name,
             results,
             mistakes,
             run.sandbox,
             run.seconds,
-            run.output,
+            visible(run.output),
             run.status,
             integrated,
             dict(run.problems),
             loaded=bool(run.defined),
         )
 
-    def _consistent_mistakes(self, function: str, specs: list[CheckSpec], run: RunResult, by_id: dict) -> set:
-        """The catalogued mistakes of ``function`` whose answers equal the student's on every probe."""
-        tasks = [t for spec in specs if spec.function == function for t in _probe_tasks(spec, by_id)]
-        student = [_as_outcome(run.answers[t.id]) for t in tasks]
-        if not tasks or all(any(_same(t, s, r) for r in self._reference_outcomes(t)) for t, s in zip(tasks, student)):
-            return set()
-        return {
-            m.id
-            for m in self.chapter.mistakes_of(function)
-            if all(any(_same(t, s, o) for o in self._mistake_outcomes(m.id, t)) for t, s in zip(tasks, student))
-        }
+    def _usable(self, function: str, run: RunResult) -> bool:
+        """Whether ``function``'s answers are the student's own to judge (not reuse, a problem or a stub)."""
+        return (
+            not run.reuse.get(function)
+            and not run.problems.get(function)
+            and function in run.defined.get(function, (function,))
+        )
 
-    def _judge_spec(self, spec: CheckSpec, run: RunResult, by_id: dict, consistent: set, name: str) -> CheckResult:
+    # ---- Diagnosis ----
+
+    def _diagnose(self, function: str, specs: list[CheckSpec], run: RunResult, by_id: dict, file: str) -> _Diagnosis:
+        """Every answer of ``function``, and what explains the wrong ones (:mod:`cgfs.teaching.diagnosis`)."""
+        evidence = []
+        for spec in specs:
+            if spec.image is not None:
+                evidence.append(self._image_evidence(spec, by_id[_key(spec)], run.answers[_key(spec)]))
+                continue
+            cases = self.chapter.probes.cases(spec.function, spec.probe)
+            for k, task in enumerate(_probe_tasks(spec, by_id)):
+                outcome = _as_outcome(run.answers[task.id])
+                passed = any(_same(task, outcome, right) for right in self._reference_outcomes(task))
+                evidence.append(_Evidence(spec, task, outcome, passed, k, _size(cases[k].scene), _cost(task)))
+        diagnosis = _Diagnosis(function, evidence, file=file)
+        if not diagnosis.failing:
+            return diagnosis
+        first_image = next((e for e in diagnosis.failing if e.task.kind == "render" and e.student.ok), None)
+        if first_image is not None:
+            diagnosis.image_failure = self._image_pointer(first_image, file)
+        # The telling and cheap answers first: failing probes, small scenes, then the rest, images last.
+        ordered = sorted(evidence, key=lambda e: (e.task.kind == "render", e.passed, e.cost))
+        candidates = [m.id for m in self.chapter.mistakes_of(function)]
+        diagnosis.explanations = explanations(candidates, ordered, self._reproduces)
+        if diagnosis.explanations:
+            common = set.intersection(*(set(e) for e in diagnosis.explanations))
+            diagnosis.named = tuple(m for m in candidates if m in common)
+        if not diagnosis.named:
+            failures = [
+                Failure(e.task, self._reference_outcomes(e.task)[0].value, e.student.value)
+                for e in diagnosis.failing
+                if e.task.kind == "call" and e.student.ok and self._reference_outcomes(e.task)[0].ok
+            ]
+            if failures and len(failures) == len([e for e in diagnosis.failing if e.task.kind == "call"]):
+                diagnosis.relation = find_relation(function, failures, self._relation_memo)
+                if diagnosis.relation is not None:
+                    diagnosis.sentences = {f.task.id: s for f, s in zip(failures, diagnosis.relation.sentences)}
+        return diagnosis
+
+    def _image_evidence(self, spec: CheckSpec, task: Task, answer: Answer) -> _Evidence:
+        if not answer.ok:
+            return _Evidence(spec, task, _as_outcome(answer), False, size=_IMAGE, cost=_IMAGE)
+        yours = quantize(answer.value)
+        share = min(_share(yours, r) for r in self._reference_images(task))
+        passed = share <= spec.image.max_differing
+        return _Evidence(spec, task, _Outcome(True, yours), passed, size=_IMAGE, cost=_IMAGE)
+
+    def _image_pointer(self, item: _Evidence, file: str) -> tuple[str, str]:
+        """Where a failing image first differs, and the ``cgfs trace`` command that steps through it."""
+        comparison = _compare_images(item.student.value, self._reference_images(item.task), item.spec.image.scene)
+        column, row = comparison.first
+        options = item.task.options
+        where = f"pixel ({column}, {row}) of {item.spec.image.scene} at {options.width}x{options.height}"
+        command = (
+            f"cgfs trace {item.spec.image.scene} --pixel {column},{row} "
+            f"--size {options.width}x{options.height} --recursion-depth {options.recursion_depth} "
+            f"--shadow-epsilon {options.shadow_epsilon:g} --reflection-epsilon {options.reflection_epsilon:g} "
+            f"--interval {options.interval.value} --submission {shlex.quote(visible(file, newlines=False))}"
+        )
+        return where, command
+
+    def _reproduces(self, mistakes: tuple[str, ...], item: _Evidence) -> bool:
+        """Whether the reference with ``mistakes`` made gives the student's answer ``item``."""
+        key = "+".join(mistakes)
+        listings = self._combination(mistakes)
+        if listings is None:
+            return False
+        if item.task.kind == "render":
+            limit = item.spec.image.max_differing
+            for t in _both_conventions(item.task):
+                made = self._image_outcome(key, listings, t)
+                if item.student.ok and made.ok and _share(made.value, item.student.value) <= limit:
+                    return True
+                if not item.student.ok and not made.ok and item.student.error and item.student.error == made.error:
+                    return True
+            return False
+        return any(_same(t, item.student, self._outcome(key, listings, t)) for t in _both_conventions(item.task))
+
+    def _combination(self, mistakes: tuple[str, ...]):
+        key = "+".join(mistakes)
+        if key not in self._mistake_listings:
+            self._mistake_listings[key] = made([self.chapter.mistake(m) for m in mistakes])
+        return self._mistake_listings[key]
+
+    # ---- Results ----
+
+    def _judge_spec(self, spec: CheckSpec, run: RunResult, by_id: dict, diagnosis: _Diagnosis | None) -> CheckResult:
+        key = _key(spec)
+        own = [run.answers[t.id] for t in (_probe_tasks(spec, by_id) if spec.image is None else [by_id[key]])]
         base = dict(
             name=spec.name,
             title=spec.title,
@@ -306,6 +482,7 @@ class Checker:
             exercise=spec.exercise,
             max_points=spec.points,
             visibility=spec.visibility,
+            output=_printed(own),
         )
         reuse = run.reuse.get(spec.function)
         if reuse:
@@ -323,7 +500,7 @@ class Checker:
             return CheckResult(
                 passed=False, message=problem, points=0.0, hint=f"Define it as {signature_text(spec.function)}.", **base
             )
-        if spec.function not in run.defined.get(spec.function, (spec.function,)):
+        if diagnosis is None:
             return CheckResult(
                 passed=False,
                 not_implemented=True,
@@ -333,69 +510,78 @@ class Checker:
                 hint=f"Write {signature_text(spec.function)}; see the exercise's README.",
                 **base,
             )
-        key = _key(spec)
+        evidence = [e for e in diagnosis.evidence if e.spec is spec]
         if spec.image is not None:
-            return self._judge_image(spec, by_id[key], run.answers[key], base, consistent, name)
-        tasks = _probe_tasks(spec, by_id)
-        return self._judge_probe(spec, tasks, [run.answers[t.id] for t in tasks], base, consistent)
+            return self._judge_image(spec, evidence[0], own[0], diagnosis, base)
+        return self._judge_probe(spec, evidence, own, diagnosis, base)
 
     def _judge_probe(
-        self, spec: CheckSpec, tasks: list[Task], answers: list[Answer], base: dict, consistent: set
+        self, spec: CheckSpec, evidence: list[_Evidence], answers: list[Answer], diagnosis: _Diagnosis, base: dict
     ) -> CheckResult:
-        cases = self.chapter.probes.cases(spec.function, spec.probe)
-        student = [_as_outcome(a) for a in answers]
-        failing = None
-        for k, (task, outcome) in enumerate(zip(tasks, student)):
-            if not any(_same(task, outcome, right) for right in self._reference_outcomes(task)):
-                failing = k
-                break
-        if failing is None:
+        failing = [e for e in evidence if not e.passed]
+        if not failing:
             return CheckResult(
-                passed=True, message=f"right on {_cases(len(tasks))}", hint="", points=spec.points, **base
+                passed=True, message=f"right on {_cases(len(evidence))}", hint="", points=spec.points, **base
             )
-        # Which catalogued mistakes give exactly these answers (and differ from the reference)?
-        matched = []
-        for mistake in self.chapter.mistakes_of(spec.function):
-            answers_of_mistake = [self._mistake_outcomes(mistake.id, t) for t in tasks]
-            same_everywhere = all(
-                any(_same(t, s, m) for m in ms) for t, s, ms in zip(tasks, student, answers_of_mistake)
-            )
-            if same_everywhere:
-                matched.append(mistake.id)
-        matched = _prefer(matched, consistent)
-        task, outcome, case = tasks[failing], student[failing], cases[failing]
-        expected = self._reference_outcomes(task)[0]
-        if answers[failing].status == "timeout":
-            message = f"for {case.where}: {answers[failing].error}"
-        elif outcome.ok:
-            message = f"for {case.where}: expected {_show(task, expected)}, got {_show(task, outcome)}"
+        item = min(failing, key=lambda e: e.size)
+        case = self.chapter.probes.cases(spec.function, spec.probe)[item.case]
+        answer = answers[evidence.index(item)]
+        expected = self._reference_outcomes(item.task)[0]
+        if answer.status == "timeout":
+            message = f"for {case.where}: {answer.error}"
+        elif item.student.ok:
+            message = f"for {case.where}: expected {_show(item.task, expected)}, got {_show(item.task, item.student)}"
         else:
-            message = f"for {case.where}: {_error_words(answers[failing])}; expected {_show(task, expected)}"
+            message = f"for {case.where}: {_error_words(answer)}; expected {_show(item.task, expected)}"
+        named, relation = (), ""
+        if diagnosis.named:
+            named = needed(diagnosis.named, failing, self._reproduces) if len(diagnosis.explanations) == 1 else ()
+            named = named or diagnosis.named
+            if len(diagnosis.named) > 1:
+                titles = "; ".join(_inline(self.chapter.mistake(m).title) for m in diagnosis.named)
+                message += (
+                    f". Every answer of your {spec.function} equals the reference's with these "
+                    f"{len(diagnosis.named)} mistakes made together: {titles}"
+                )
+            hint = self._hint(spec, named)
+            message += self._alternatives(diagnosis)
+        else:
+            sentence = diagnosis.sentences.get(item.task.id)
+            if sentence:
+                message += f"; {sentence}"
+                relation = diagnosis.relation.name
+            message += self._alternatives(diagnosis)
+            hint = self._pointer(spec, diagnosis, item)
+            simplest = diagnosis.simplest
+            if not sentence and diagnosis.image_failure is not None and simplest is not None and simplest.spec is spec:
+                where, command = diagnosis.image_failure
+                message += f". Your {spec.function} also changes {where}; step through it: {command}"
         return CheckResult(
             passed=False,
             message=message,
-            hint=self._hint(spec, matched),
+            hint=hint,
             points=0.0,
-            mistakes=tuple(matched),
+            mistakes=named,
+            relation=relation,
             where=case.where,
             **base,
         )
 
     def _judge_image(
-        self, spec: CheckSpec, task: Task, answer: Answer, base: dict, consistent: set, name: str
+        self, spec: CheckSpec, item: _Evidence, answer: Answer, diagnosis: _Diagnosis, base: dict
     ) -> CheckResult:
         limit = spec.image.max_differing
         if not answer.ok:
             return CheckResult(
                 passed=False,
                 points=0.0,
-                hint=self._hint(spec, []),
+                hint=self._hint(spec, diagnosis.named) if diagnosis.named else self._pointer(spec, diagnosis, item),
+                mistakes=diagnosis.named,
                 message=f"rendering {spec.image.scene} with it: {_error_words(answer)}",
                 **base,
             )
-        yours = quantize(answer.value)
-        comparison = _compare_images(yours, self._reference_images(task), spec.image.scene)
-        if comparison.share <= limit:
+        comparison = _compare_images(item.student.value, self._reference_images(item.task), spec.image.scene)
+        if item.passed:
             return CheckResult(
                 passed=True,
                 points=spec.points,
@@ -404,54 +590,58 @@ class Checker:
                 message=f"{spec.image.scene}: {comparison.share:.2%} of the pixels differ (at most {limit:.1%} may)",
                 **base,
             )
-        candidates = [m.id for m in self.chapter.mistakes_of(spec.function) if not consistent or m.id in consistent]
-        matched = [m for m in candidates if self._mistake_image_matches(m, task, yours, limit)]
-        column, row = comparison.first
-        where = f"pixel ({column}, {row}) of {spec.image.scene} at {task.options.width}x{task.options.height}"
+        where, command = self._image_pointer(item, diagnosis.file)
         message = (
             f"{comparison.share:.1%} of the pixels of {spec.image.scene} differ from the reference "
             f"(at most {limit:.1%} may); the first is {where}"
         )
-        if matched:
-            titles = "; ".join(self.chapter.mistake(m).title.lower() for m in matched)
-            message += f". Your image equals the reference's with this mistake: {titles}"
-        options = task.options
-        message += (
-            f". Step through that pixel: cgfs trace {spec.image.scene} --pixel {column},{row} "
-            f"--size {options.width}x{options.height} --recursion-depth {options.recursion_depth} "
-            f"--shadow-epsilon {options.shadow_epsilon:g} --reflection-epsilon {options.reflection_epsilon:g} "
-            f"--interval {options.interval.value} --submission {name}"
-        )
+        if diagnosis.named:
+            titles = "; ".join(_inline(self.chapter.mistake(m).title) for m in diagnosis.named)
+            these = "this mistake" if len(diagnosis.named) == 1 else "these mistakes"
+            message += f". Your image equals the reference's with {these}: {titles}"
+            hint = self._hint(spec, diagnosis.named)
+        else:
+            hint = self._pointer(spec, diagnosis, item)
+        message += f". Step through that pixel: {command}"
         return CheckResult(
             passed=False,
             points=0.0,
-            hint=self._hint(spec, matched),
+            hint=hint,
             image=comparison,
-            mistakes=tuple(matched),
+            mistakes=diagnosis.named,
             where=where,
             message=message,
             **base,
         )
 
-    def _hint(self, spec: CheckSpec, matched: list[str]) -> str:
-        if matched:
-            return " Or: ".join(self.chapter.mistake(m).hint for m in matched)
-        return f"What this checks: {spec.description}" if spec.description else ""
+    def _hint(self, spec: CheckSpec, named: tuple[str, ...]) -> str:
+        return " ".join(self.chapter.mistake(m).hint for m in named)
+
+    def _alternatives(self, diagnosis: _Diagnosis) -> str:
+        """Words for explanations the checks cannot tell apart (only what they all hold is named)."""
+        if len(diagnosis.explanations) < 2:
+            return ""
+        ways = "; ".join(
+            " with ".join(_inline(self.chapter.mistake(m).title) for m in combo) for combo in diagnosis.explanations
+        )
+        return f". Your answers equal the reference's with any one of these, which the checks cannot tell apart: {ways}"
+
+    def _pointer(self, spec: CheckSpec, diagnosis: _Diagnosis, item: _Evidence) -> str:
+        """What this check looks at, and where the function goes wrong in a smaller case if elsewhere."""
+        words = f"What this checks: {spec.description}" if spec.description else ""
+        simplest = diagnosis.simplest
+        if simplest is not None and simplest.spec is not spec and simplest.size < item.size:
+            words += (
+                f" Your {spec.function} already goes wrong in a smaller case, "
+                f"'{simplest.spec.name}' ({simplest.spec.title}): start there."
+            )
+        return words.strip()
 
     # ---- Trusted answers ----
 
     def _reference_outcomes(self, task: Task) -> list[_Outcome]:
         """The reference's answer under the task's interval convention, then under the other one."""
         return [self._outcome("reference", self._reference, t) for t in _both_conventions(task)]
-
-    def _mistake_outcomes(self, mistake_id: str, task: Task) -> list[_Outcome]:
-        listings = self._mistake(mistake_id)
-        return [self._outcome(mistake_id, listings, t) for t in _both_conventions(task)]
-
-    def _mistake(self, mistake_id: str):
-        if mistake_id not in self._mistake_listings:
-            self._mistake_listings[mistake_id] = self.chapter.mistake(mistake_id).listings()
-        return self._mistake_listings[mistake_id]
 
     def _outcome(self, who: str, listings, task: Task) -> _Outcome:
         key = (who, task.id, task.options.interval)
@@ -475,24 +665,34 @@ class Checker:
             images.append(self._images[key])
         return images
 
-    def _mistake_image_matches(self, mistake_id: str, task: Task, yours: np.ndarray, limit: float) -> bool:
-        reference = self._reference_images(task)
-        for t in _both_conventions(task):
-            key = (mistake_id, t.id, t.options)
-            if key not in self._images:
-                try:
-                    self._images[key] = quantize(self._mistake(mistake_id).render(t.scene, t.options))
-                except Exception:
-                    self._images[key] = None
-            image = self._images[key]
-            if image is None:
-                continue
-            if _share(image, yours) <= limit and min(_share(image, r) for r in reference) > limit:
-                return True
-        return False
+    def _image_outcome(self, who: str, listings, task: Task) -> _Outcome:
+        key = (who, task.id, task.options)
+        if key not in self._images:
+            try:
+                self._images[key] = _Outcome(True, quantize(listings.render(task.scene, task.options)))
+            except RecursionError:
+                self._images[key] = _Outcome(False, error="RecursionError")
+            except Exception as exc:
+                self._images[key] = _Outcome(False, error=exc.__class__.__name__)
+        return self._images[key]
 
 
 # ---- Comparisons ----
+
+
+#: The size and cost of an image: more than any probe case's.
+_IMAGE = 1 << 30
+
+
+def _size(scene) -> int:
+    return len(scene.spheres) + len(scene.lights)
+
+
+def _cost(task: Task) -> int:
+    """Spheres and lights, times one plus the recursion depth the call is given (if its function takes one)."""
+    parameters = contract_parameters(task.function)
+    depth = task.args[parameters.index("recursion_depth")] if "recursion_depth" in parameters else 0
+    return _size(task.scene) * (1 + max(0, int(depth)))
 
 
 def _key(spec: CheckSpec) -> str:
@@ -502,11 +702,6 @@ def _key(spec: CheckSpec) -> str:
 def _probe_tasks(spec: CheckSpec, by_id: dict) -> list[Task]:
     """The call tasks of a probe check, in case order (none for an image check)."""
     return [t for t in by_id.values() if t.id.startswith(_key(spec) + "#")]
-
-
-def _prefer(matched: list[str], consistent: set) -> list[str]:
-    """The matches that agree with every probe of the function, when there are such; else all."""
-    return [m for m in matched if m in consistent] or matched
 
 
 def _checks(exercises: list[Exercise]) -> list[CheckSpec]:
@@ -546,16 +741,18 @@ def _compare_images(yours: np.ndarray, references: list[np.ndarray], scene: str)
     return ImageComparison(yours, reference, float(mask.mean()), first, scene)
 
 
-def _named_mistakes(results: list[CheckResult]) -> list[str]:
-    """The mistakes the failed checks point at, most evidence first."""
-    counts: dict[str, int] = {}
-    for r in results:
-        for m in r.mistakes:
-            counts[m] = counts.get(m, 0) + 1
-    return sorted(counts, key=lambda m: -counts[m])
-
-
 # ---- Words ----
+
+
+def _printed(answers: list[Answer]) -> str:
+    """What the submission printed during ``answers``' tasks, joined, bounded and made visible."""
+    return visible("".join(a.output for a in answers), OUTPUT_LIMIT)
+
+
+def _inline(title: str) -> str:
+    """A title inside a sentence: ``The mix weights are swapped`` -> ``the mix ...``; ``D is ...`` stays."""
+    first = title.split(" ", 1)[0]
+    return title[0].lower() + title[1:] if len(first) > 1 and first[1:].islower() else title
 
 
 def _cases(n: int) -> str:
@@ -579,7 +776,11 @@ def _show(task: Task, outcome: _Outcome) -> str:
         index, t = value
         return "no sphere (None, inf)" if index is None else f"sphere {index} at t = {_num(t)}"
     if isinstance(value, tuple):
-        return "(" + ", ".join(_num(v) for v in value) + ")"
+        shown = "(" + ", ".join(_num(v) for v in value) + ")"
+        if task.function == "trace_ray" and clamped(value) != value:
+            canvas = "(" + ", ".join(_num(v) for v in clamped(value)) + ")"
+            shown += f" (a colour; the canvas clamps it to {canvas})"
+        return shown
     return _num(value)
 
 

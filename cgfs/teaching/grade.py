@@ -181,7 +181,7 @@ def grade_one(
         )
         report = None
     else:
-        report = checker.check(s.source, exercises, name=s.name, slot=slot)
+        report = checker.check(s.source, exercises, name=s.name, file=s.file or s.name, slot=slot)
         points = report.points_by_function()
         record = Record(
             s.name,

@@ -71,6 +71,8 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
         words = html.paragraph(r.message)
         if r.hint and not r.passed:
             words = words + html.note("Hint: ", r.hint)
+        if r.output:
+            words = words + html.note("What your code printed during this check:") + html.preformatted(r.output)
         rows.append([html.status(r.passed), r.title, html.Cell(words), r.points, r.max_points])
     parts.append(html.section("Checks", [html.table(["", "check", "what happened", "points", "of"], rows)]))
     if check_report.output.strip():

@@ -13,8 +13,12 @@ from ..canvas import write_png
 PASS, FAIL = "\u2713", "\u2717"
 
 
+#: Most lines of a check's printed output shown in the terminal (all of it is in ``--json``).
+OUTPUT_LINES = 12
+
+
 def report_lines(report) -> list[str]:
-    """One line per check (with the message and hint under a failure), then the summary."""
+    """One line per check (with the message and hint under a failure, and what it printed), then the summary."""
     lines = []
     for r in report.results:
         mark = PASS if r.passed else FAIL
@@ -23,8 +27,21 @@ def report_lines(report) -> list[str]:
             lines.append(f"    {r.message}")
             if r.hint:
                 lines.append(f"    hint: {r.hint}")
+        if r.output:
+            lines.append("    your code printed:")
+            lines.append(indented(r.output, "      ", OUTPUT_LINES))
     lines.append(summary_line(report))
     return lines
+
+
+def indented(text: str, prefix: str = "  ", most: int | None = None) -> str:
+    """``text`` (already made visible) with each line indented, at most ``most`` lines of it."""
+    rows = text.rstrip("\n").split("\n")
+    shown = rows if most is None else rows[:most]
+    out = "\n".join(prefix + row for row in shown)
+    if len(shown) < len(rows):
+        out += f"\n{prefix}[... {len(rows) - len(shown)} more lines]"
+    return out
 
 
 def summary_line(report) -> str:
@@ -86,6 +103,8 @@ def report_html(report) -> str:
     for r in report.results:
         colour = "#15803d" if r.passed else "#b91c1c"
         detail = "" if r.passed else f"<br><small>{html.escape(r.message)}<br><i>{html.escape(r.hint)}</i></small>"
+        if r.output:
+            detail += f"<pre style='font-size:11px;margin:2px 0'>{html.escape(r.output)}</pre>"
         rows.append(
             f"<tr><td style='color:{colour}'>{PASS if r.passed else FAIL}</td>"
             f"<td>{html.escape(r.title)}{detail}</td><td>{_points(r.points)}/{_points(r.max_points)}</td></tr>"

@@ -256,6 +256,13 @@ def specular():
     ]
 
 
+@probe("compute_lighting", "directional")
+def directional():
+    scene = _scene([_LIT], [AmbientLight(0.2), DirectionalLight(0.5, (0.0, 1.0, 0.3))])
+    P, N, V = _top_of_lit(scene)
+    return [Case((P, N, V, -1.0), scene, where=f"a matte point {_v(P)} under an ambient and a directional light")]
+
+
 @probe("compute_lighting", "blocked")
 def blocked():
     blocker = _sphere((0.0, 2.4, 4.0), radius=0.4)
@@ -313,17 +320,23 @@ def acne():
 def epsilon_option():
     P, N, V = _top_of_lit(_scene([_LIT], _SHADE))
     L = subtract(_SHADE[1].position, P)
-    blocker = _sphere(add(P, scale(0.1, L)), radius=0.08)  # on the shadow ray, t from about 0.08 to 0.12
-    scene = _scene([_LIT, blocker], _SHADE)
     wide = RenderOptions(width=64, height=64, shadow_epsilon=0.25)
-    return [
-        Case(
-            (P, N, V, 10.0),
-            scene,
-            wide,
-            where=f"{_v(P)} with options.shadow_epsilon = 0.25 and a small sphere on the shadow ray at t = 0.1",
+    cases = []
+    # A blocker nearer than t = 0.25 casts no shadow at this epsilon, however near or far it is in units of length:
+    # one a tenth of a unit from P (within a constant 0.001) and one more than 0.25 units away (within |L| t).
+    for distance, radius in ((0.15, 0.05), (0.6, 0.1)):
+        t = distance / length(L)
+        blocker = _sphere(add(P, scale(t, L)), radius=radius)
+        cases.append(
+            Case(
+                (P, N, V, 10.0),
+                _scene([_LIT, blocker], _SHADE),
+                wide,
+                where=f"{_v(P)} with options.shadow_epsilon = 0.25 and a small sphere on the shadow ray at t = "
+                f"{t:.2g} ({distance:g} units from P)",
+            )
         )
-    ]
+    return cases
 
 
 # ---- ReflectRay ----
@@ -366,14 +379,36 @@ def local():
     ]
 
 
+@probe("trace_ray", "t_min")
+def camera_t_min():
+    scene = _scene(
+        [_sphere((0, 0, 0.5), radius=0.2, color=(255, 0, 0)), _sphere((0, 0, 5), color=(0, 255, 0))],
+        [AmbientLight(0.3), PointLight(0.6, (2.0, 2.0, 0.0))],
+    )
+    return [
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF, 0),
+            scene,
+            where="a camera ray (t_min = 1) past a small red sphere between the camera and the projection plane",
+        )
+    ]
+
+
 @probe("trace_ray", "ground")
 def trace_ground():
     scene = _demo()
+    return [Case((ORIGIN, (0.45, -0.4, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the radius-5000 ground")]
+
+
+@probe("trace_ray", "unit_normal")
+def unit_normal():
+    big = _sphere((0, -50, 8), radius=50, color=(200, 100, 50), specular=10)
+    scene = _scene([big], [AmbientLight(0.2), PointLight(0.6, (1.0, 3.0, 4.0))])
     return [
         Case(
-            (ORIGIN, (0.45, -0.4, 1.0), 1.0, INF, 0),
+            (ORIGIN, (0.1, -0.3, 1.0), 1.0, INF, 0),
             scene,
-            where="a camera ray onto the radius-5000 ground, depth 0 (its normal needs normalizing)",
+            where="a camera ray onto a highlight on a sphere of radius 50, depth 0",
         )
     ]
 
@@ -400,6 +435,63 @@ def depth_zero():
             (ORIGIN, (-0.6, -0.5, 1.0), 1.0, INF, 0),
             scene,
             where="a camera ray onto the reflective ground with recursion_depth = 0: no reflection",
+        )
+    ]
+
+
+@probe("trace_ray", "depth_argument")
+def depth_argument():
+    scene = _demo()
+    return [
+        Case(
+            (ORIGIN, (0.45, 0.02, 1.0), 1.0, INF, 1),
+            scene,
+            RenderOptions(width=64, height=64, recursion_depth=0),
+            where="a camera ray onto the blue sphere with recursion_depth = 1 and options.recursion_depth = 0",
+        ),
+        Case(
+            (ORIGIN, (-0.6, -0.5, 1.0), 1.0, INF, 0),
+            scene,
+            RenderOptions(width=64, height=64, recursion_depth=5),
+            where="a camera ray onto the reflective ground with recursion_depth = 0 and options.recursion_depth = 5",
+        ),
+    ]
+
+
+@probe("trace_ray", "not_reflective")
+def not_reflective():
+    def scene(r):
+        return _scene(
+            [
+                _sphere((-1.2, 0, 5), color=(255, 0, 0), specular=10, reflective=r),
+                _sphere((1.2, 0, 5), color=(0, 0, 255), specular=10),
+            ],
+            [AmbientLight(0.2), PointLight(0.6, (0.0, 3.0, 0.0))],
+        )
+
+    return [
+        Case(
+            (ORIGIN, (-0.24, 0.0, 1.0), 1.0, INF, 2),
+            scene(0.0),
+            where="a camera ray onto a red sphere at recursion_depth = 2 in a scene where nothing is reflective",
+        ),
+        Case(
+            (ORIGIN, (-0.24, 0.0, 1.0), 1.0, INF, 2),
+            scene(0.4),
+            where="the same ray and depth when the red sphere is reflective (r = 0.4)",
+        ),
+    ]
+
+
+@probe("trace_ray", "bright")
+def bright():
+    mirror = _sphere((0, 0, 4), color=(255, 255, 255), reflective=0.5)
+    scene = _scene([mirror], [AmbientLight(0.8), PointLight(0.9, (0.0, 0.0, 0.0))], background=(0.0, 0.0, 0.0))
+    return [
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF, 1),
+            scene,
+            where="a camera ray onto a white half-mirror lit to 1.7 (a local colour above 255), depth 1",
         )
     ]
 

@@ -1,0 +1,21 @@
+"""trace_ray that clamps the local colour to 0..255 before mixing, as if it were a pixel already."""
+import math
+
+from cgfs.vector import add, length, scale, subtract
+
+
+def trace_ray(O, D, t_min, t_max, recursion_depth, scene, options):
+    sphere, t = closest_intersection(O, D, t_min, t_max, scene, options)
+    if sphere is None:
+        return scene.background
+    P = add(O, scale(t, D))
+    N = subtract(P, sphere.center)
+    N = scale(1 / length(N), N)
+    local = scale(compute_lighting(P, N, scale(-1, D), sphere.specular, scene, options), sphere.color)
+    local = tuple(min(255.0, max(0.0, c)) for c in local)
+    r = sphere.reflective
+    if recursion_depth <= 0 or r <= 0:
+        return local
+    R = reflect_ray(scale(-1, D), N)
+    reflected = trace_ray(P, R, options.reflection_epsilon, math.inf, recursion_depth - 1, scene, options)
+    return add(scale(1 - r, local), scale(r, reflected))
