@@ -1,6 +1,9 @@
 """The one-pixel step-through: its colour is the render's, and it blames the right function."""
 
 import json
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -8,7 +11,7 @@ import pytest
 import cgfs
 from cgfs.chapters import scenes_dir
 from cgfs.teaching.submission import bind_source
-from cgfs.teaching.trace import first_divergence, trace
+from cgfs.teaching.trace import _text, first_divergence, trace
 
 from .teaching import SUBMISSIONS
 
@@ -151,3 +154,117 @@ def test_the_picture_is_svg_with_each_kind_of_ray():
     svg = trace(scene, column, row, options).svg()
     assert svg.startswith("<svg") and svg.count("<polyline") >= 1 and "data:image/png;base64," in svg
     assert "shadow ray" in svg
+
+
+ONE_ROOT = BOOK + "\n\n" + (SUBMISSIONS / "wrong_one_root.py").read_text()
+
+
+def _agreeing_pixel_with_wrong_roots():
+    """A pixel of the reflections demo whose ray hits a sphere and whose colour the one-root submission gets right."""
+    scene = cgfs.load_scene(scenes_dir() / "official-reflections-demo.toml")
+    options = cgfs.resolve_options(scene, width=64, height=64)
+    wrong = cgfs.render(scene, options, listings=bind_source(ONE_ROOT)).canvas
+    right = cgfs.render(scene, options).canvas
+    background = np.array(scene.background, dtype=float)
+    agree = (wrong == right).all(axis=2) & (right != background).any(axis=2)
+    rows, columns = np.nonzero(agree)
+    k = len(rows) // 2
+    return scene, options, int(columns[k]), int(rows[k])
+
+
+def test_a_wrong_intermediate_result_is_found_where_the_colour_agrees():
+    scene, options, column, row = _agreeing_pixel_with_wrong_roots()
+    step = trace(scene, column, row, options, listings=bind_source(ONE_ROOT))
+    assert step.submission_tree["result"] == step.tree["result"]
+    d = step.divergence
+    assert d["function"] == "intersect_ray_sphere" and d["kind"] == "result"
+    assert d["path"] == "pixel > trace_ray > closest_intersection > intersect_ray_sphere"
+    lines = step.lines()
+    marked = [k for k, line in enumerate(lines) if ">> your trees part here" in line]
+    assert len(marked) == 1
+    assert "roots" in lines[marked[0] - 1]  # right under the roots the two trees disagree on
+    assert _text(d["got"]) in lines[marked[0]] and _text(d["expected"]) in lines[marked[0]]
+
+
+def test_cgfs_trace_submission_reports_it_in_the_child(tmp_path):
+    scene, options, column, row = _agreeing_pixel_with_wrong_roots()
+    path = tmp_path / "one root.py"
+    path.write_text(ONE_ROOT)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cgfs",
+            "trace",
+            "official-reflections-demo",
+            "--pixel",
+            f"{column},{row}",
+            "--size",
+            "64x64",
+            "--submission",
+            str(path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "first divergence in pixel > trace_ray > closest_intersection > intersect_ray_sphere" in result.stdout
+    assert ">> your trees part here: intersect_ray_sphere returned" in result.stdout
+    assert "follow the reference" not in result.stdout
+
+
+def _polylines(svg: str, dashed: bool) -> list[str]:
+    found = re.findall(r'<polyline points="([^"]+)" fill="none" ([^/]*)/>', svg)
+    return sorted(points for points, style in found if ("stroke-dasharray" in style) == dashed)
+
+
+def test_the_svg_draws_the_submission_s_rays_over_the_reference_s():
+    scene = cgfs.load_scene(scenes_dir() / "official-reflections-demo.toml")
+    options = cgfs.resolve_options(scene, width=64, height=64)
+    negated = BOOK + "\n\n" + (SUBMISSIONS / "wrong_reflect_negated.py").read_text()
+    alone = trace(scene, 40, 50, options).svg()
+    wrong = trace(scene, 40, 50, options, listings=bind_source(negated)).svg()
+    right = trace(scene, 40, 50, options, listings=bind_source(BOOK)).svg()
+    assert _polylines(alone, dashed=True) == [] and "your rays" not in alone
+    assert _polylines(right, dashed=True) == _polylines(right, dashed=False)  # the same rays, drawn twice
+    assert _polylines(wrong, dashed=False) == _polylines(alone, dashed=False)
+    assert _polylines(wrong, dashed=True) != _polylines(wrong, dashed=False)  # the student's reflection goes elsewhere
+    assert "your rays (dashed)" in wrong
+
+
+def test_a_wrong_argument_is_shown_with_how_it_relates_to_the_right_one():
+    scene, options, _, _ = _scene_and_acne_pixel()
+    along = BOOK.replace(
+        "local_color = scale(compute_lighting(P, N, scale(-1, D),", "local_color = scale(compute_lighting(P, N, D,"
+    )
+    step = trace(scene, 32, 40, options, listings=bind_source(along))
+    d = step.divergence
+    assert d["kind"] == "arguments" and d["function"] == "trace_ray"
+    assert "compute_lighting with V = " in d["message"] and "yours is negated" in d["message"]
+
+
+def test_listing_4_3_s_terms_add_up_to_compute_lighting():
+    from cgfs import listing
+    from cgfs.teaching.terms import lighting_terms
+
+    for name in SCENES:
+        scene = cgfs.load_scene(scenes_dir() / f"{name}.toml")
+        options = cgfs.resolve_options(scene, width=32, height=32)
+        for column in range(0, 32, 3):
+            for row in range(0, 32, 3):
+                step = trace(scene, column, row, options)
+                calls = [c for c in _walk(step.tree) if c["function"] == "compute_lighting"]
+                for c in calls:
+                    a = c["args"]
+                    args = (tuple(a["P"]), tuple(a["N"]), tuple(a["V"]), a["s"])
+                    terms = lighting_terms(*args, scene, options)
+                    expected = listing.compute_lighting(*args, scene, options)
+                    assert sum(t.added for t in terms) == pytest.approx(expected, rel=1e-12, abs=1e-12)
+                    assert len(terms) == len(scene.lights)
+
+
+def _walk(node):
+    yield node
+    for call in node["calls"]:
+        yield from _walk(call)

@@ -264,9 +264,10 @@ def _scene_path(given: Path) -> Path:
 def run_trace(args) -> int:
     from ..cliargs import options_from_flags
     from ..files import check_output, write_atomically
+    from ..safetext import visible
     from ..scenefile import load_scene
     from .trace import trace
-    from .views import dumps
+    from .views import dumps, indented
 
     scene = load_scene(_scene_path(args.scene))
     options = options_from_flags(scene, args)
@@ -291,12 +292,15 @@ def run_trace(args) -> int:
     print(f"rgb {result.rgb} (what cgfs render writes at this pixel with these options)")
     if args.submission is not None:
         if result.submission_error:
-            print(f"your functions could not be traced: {result.submission_error}")
+            print(f"your functions could not be traced: {visible(result.submission_error)}")
         elif result.divergence is None:
             print("your functions follow the reference at this pixel")
         else:
             d = result.divergence
             print(f"first divergence in {d['path']}: {d['message']}")
+        if result.submission_output:
+            print("what your code printed while it was traced:")
+            print(indented(result.submission_output))
     if svg is not None:
         print(f"wrote {svg}")
     return 0

@@ -9,22 +9,28 @@ the function, its arguments by the contract's names (``scene`` and
 Nodes are plain JSON values, so a child process can record a submission's
 tree and the trusted side can read it with :func:`validate_tree`.
 
-:func:`first_divergence` walks a submission's tree beside the reference's and
-blames the first function whose own inputs matched but whose result, or the
-arguments of a call it made, did not.  :func:`explain` turns a tree into the
-indented text a student follows with the chapter open.
+:func:`first_divergence` walks a submission's tree beside the reference's,
+every call of it whatever the pixel's colour, and blames the first function
+whose own inputs matched but whose result, or the arguments of a call it
+made, did not.  :func:`explain` turns a tree into the indented text a student
+follows with the chapter open, marking where the submission's tree parts from
+it.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..canvas import quantize, row_to_canvas_y
 from ..options import RenderOptions
+from ..safetext import visible
 from ..scene import AmbientLight, PointLight, Scene, Sphere
+from .relations import vector_relation
 from .submission import CONTRACT, Listings, contract_parameters, reference_listings
-from .tasks import close
+from .tasks import RESULT_KINDS, close, results_match
+from .terms import lighting_terms
 
 #: Functions whose calls are recorded.
 RECORDED = ("canvas_to_viewport",) + CONTRACT
@@ -33,6 +39,8 @@ MAX_NODES = 20_000
 #: Deepest nesting kept in a tree read back from a child.
 MAX_DEPTH = 400
 _OMITTED = ("scene", "options")
+#: Most characters of what a traced submission printed that are shown.
+OUTPUT_LIMIT = 4000
 
 
 # ---- Recording ----
@@ -147,79 +155,119 @@ def validate_tree(tree) -> dict:
 def first_divergence(reference: dict, submission: dict) -> dict | None:
     """The first place the submission's tree leaves the reference's, or ``None``.
 
-    Returns ``{"function", "path", "expected", "got", "message"}``: the
-    function to blame is the deepest one whose own arguments matched the
-    reference's but whose result, or the arguments of a call it made, did
-    not.  Calls are paired by function and arguments, not by position, so a
-    submission that makes its calls in another order, or skips a call that
-    changes nothing, is not blamed; differences within rounding do not count.
+    Returns ``{"function", "path", "at", "kind", "expected", "got",
+    "message"}``.  Every pair of matching calls is compared, whether or not
+    the pixel's colour came out the same: the function blamed is the first (in
+    call order, deepest first) whose own arguments matched the reference's but
+    whose result (``kind = "result"``), or the arguments of a call it made
+    (``kind = "arguments"``), did not.  ``at`` is the path of call indices of
+    that node in the *reference's* tree.  Calls are paired by function and
+    arguments, not by position, so a submission that makes its calls in another
+    order, or skips a call that changes nothing, is not blamed; differences
+    within rounding do not count.
     """
-    return _diverge(reference, submission, [])
+    return _diverge(reference, submission, [], [])
 
 
-def _diverge(ref: dict, sub: dict, path: list[str]) -> dict | None:
+def _diverge(ref: dict, sub: dict, path: list[str], at: list[int]) -> dict | None:
     here = path + [ref["function"]]
-    unmatched_sub = list(sub["calls"])
-    missing = []
-    for ref_call in ref["calls"]:
+    calls = ref["calls"]
+    twins: dict[int, dict] = {}
+    free = list(sub["calls"])
+    for k, call in enumerate(calls):  # pair the calls made with the same arguments first
         twin = next(
-            (c for c in unmatched_sub if c["function"] == ref_call["function"] and _match(c["args"], ref_call["args"])),
-            None,
+            (c for c in free if c["function"] == call["function"] and _same_arguments(c["args"], call["args"])), None
         )
-        if twin is None:
-            missing.append(ref_call)
-            continue
-        unmatched_sub.remove(twin)
-        if not _results_match(ref_call, twin):
-            return _diverge(ref_call, twin, here) or _blame(ref_call, twin, here + [ref_call["function"]])
-    if _results_match(ref, sub):
-        return None
-    for ref_call in missing:
-        twin = next((c for c in unmatched_sub if c["function"] == ref_call["function"]), None)
         if twin is not None:
-            differing = [k for k in ref_call["args"] if not _match(twin["args"].get(k), ref_call["args"][k])]
-            shown = ", ".join(
-                f"{k} = {_text(twin['args'].get(k))} (expected {_text(ref_call['args'][k])})" for k in differing
-            )
-            return {
-                "function": ref["function"],
-                "path": " > ".join(here),
-                "expected": {k: ref_call["args"][k] for k in differing},
-                "got": {k: twin["args"].get(k) for k in differing},
-                "message": f"{ref['function']} called {ref_call['function']} with {shown}",
-            }
-    return _blame(ref, sub, here)
+            twins[k] = twin
+            free.remove(twin)
+    for k, call in enumerate(calls):
+        twin = twins.get(k)
+        if twin is not None:
+            found = _diverge(call, twin, here, at + [k])
+            if found is not None:
+                return found
+            continue
+        other = next((c for c in free if c["function"] == call["function"]), None)
+        if other is not None:  # the same call, made with other arguments
+            return _blame_arguments(ref, call, other, here, at + [k])
+    if not _results_match(ref, sub):
+        return _blame_result(ref, sub, here, at)
+    return None
 
 
-def _blame(ref: dict, sub: dict, here: list[str]) -> dict:
+def _blame_result(ref: dict, sub: dict, here: list[str], at: list[int]) -> dict:
     if "error" in sub:
         message = f"{ref['function']} raised {sub['error']}; expected {_text(ref['result'])}"
     else:
         message = f"{ref['function']} returned {_text(sub['result'])}; expected {_text(ref['result'])}"
+        words = _vector_words(ref["result"], sub["result"], ref["args"])
+        if words:
+            message += f" (yours {words})"
     return {
         "function": ref["function"],
         "path": " > ".join(here),
+        "at": at,
+        "kind": "result",
         "expected": ref["result"],
-        "got": sub["result"],
+        "got": sub.get("result"),
         "message": message,
     }
 
 
+def _blame_arguments(caller: dict, call: dict, other: dict, here: list[str], at: list[int]) -> dict:
+    differing = [k for k in call["args"] if not _same_arguments({k: other["args"].get(k)}, {k: call["args"][k]})]
+    known = {**{f"the caller's {k}": v for k, v in caller["args"].items()}, **call["args"]}
+    shown = []
+    for k in differing:
+        got, expected = other["args"].get(k), call["args"][k]
+        words = _vector_words(expected, got, {n: v for n, v in known.items() if n != k})
+        shown.append(f"{k} = {_text(got)} (expected {_text(expected)}{'; yours ' + words if words else ''})")
+    return {
+        "function": caller["function"],
+        "path": " > ".join(here),
+        "at": at,
+        "kind": "arguments",
+        "expected": {k: call["args"][k] for k in differing},
+        "got": {k: other["args"].get(k) for k in differing},
+        "message": f"{caller['function']} called {call['function']} with {', '.join(shown)}",
+    }
+
+
+def _vector_words(expected, got, known: dict) -> str:
+    """How a wrong vector relates to the right one, from :mod:`cgfs.teaching.relations`, or ``""``."""
+    if not (_is_numbers(expected) and _is_numbers(got) and len(expected) == len(got) == 3):
+        return ""
+    return vector_relation(expected, got, {k: v for k, v in known.items() if _is_numbers(v) and len(v) == 3})
+
+
 def _results_match(ref: dict, sub: dict) -> bool:
+    """Whether two nodes' results agree: :func:`cgfs.teaching.tasks.answers_match` for a contract function."""
     if "error" in sub or "error" in ref:
         return sub.get("error") == ref.get("error")
     a, b = ref["result"], sub["result"]
-    if ref["function"] == "intersect_ray_sphere" and _is_numbers(a) and _is_numbers(b) and len(a) == len(b):
-        return _match(sorted(a), sorted(b))  # the order of the roots changes nothing
-    if (
-        ref["function"] == "closest_intersection"
-        and isinstance(a, list)
-        and isinstance(b, list)
-        and len(a) == len(b) == 2
-        and a[0] is None
-    ):
-        return b[0] is None  # no hit: t does not matter
+    if ref["function"] in RESULT_KINDS:
+        expected, got = _as_answer(ref["function"], a), _as_answer(ref["function"], b)
+        if expected is not None and got is not None:
+            return results_match(ref["function"], expected, got)
     return _match(a, b)
+
+
+def _as_answer(function: str, value):
+    """A recorded result in the form :func:`~cgfs.teaching.tasks.answers_match` compares, or ``None``."""
+    kind = RESULT_KINDS[function]
+    if kind == "number":
+        return value if type(value) is float else None
+    if kind in ("vector", "roots"):
+        n = 3 if kind == "vector" else 2
+        return tuple(value) if _is_numbers(value) and len(value) == n else None
+    if isinstance(value, list) and len(value) == 2 and type(value[1]) is float:
+        sphere = value[0]
+        if sphere is None:
+            return (None, value[1])
+        if isinstance(sphere, dict) and type(sphere.get("sphere")) is int:
+            return (sphere["sphere"], value[1])
+    return None
 
 
 def _is_numbers(v) -> bool:
@@ -236,6 +284,33 @@ def _match(a, b) -> bool:
     return a == b
 
 
+def _same_arguments(sub: dict, ref: dict) -> bool:
+    """Whether a submission's call had the reference's arguments.
+
+    A value the recording could only name (``"<float64>"``: not a plain
+    number) cannot be compared, so it does not count against the call.
+    """
+    return sub.keys() == ref.keys() and all(_loose_match(sub[k], ref[k]) for k in ref)
+
+
+def _loose_match(sub, ref) -> bool:
+    if isinstance(sub, str) and sub.startswith("<") and sub.endswith(">"):
+        return True
+    if isinstance(sub, list) and isinstance(ref, list):
+        return len(sub) == len(ref) and all(_loose_match(x, y) for x, y in zip(sub, ref))
+    return _match(sub, ref)
+
+
+def node_at(tree: dict, at: list[int]) -> dict | None:
+    """The node of ``tree`` at the path of call indices ``at`` (a divergence's ``at``), or ``None``."""
+    node = tree
+    for k in at:
+        if not isinstance(node.get("calls"), list) or not 0 <= k < len(node["calls"]):
+            return None
+        node = node["calls"][k]
+    return node
+
+
 # ---- Words ----
 
 
@@ -246,7 +321,7 @@ def _text(v) -> str:
         return f"sphere {v['sphere']}"
     if isinstance(v, list):
         return "(" + ", ".join(_text(x) for x in v) + ")"
-    return "None" if v is None else str(v)
+    return "None" if v is None else visible(v, 80, newlines=False)  # a submission's tree may hold any text
 
 
 def _interval(t_min, t_max, options: RenderOptions) -> str:
@@ -254,54 +329,77 @@ def _interval(t_min, t_max, options: RenderOptions) -> str:
     return f"t in {left}{_text(t_min)}, {_text(t_max)}{right}"
 
 
-def explain(tree: dict, scene: Scene, options: RenderOptions) -> list[str]:
-    """The tree as indented lines: rays, roots, hit, lights and shadows, reflections and mixes."""
-    lines = []
+@dataclass
+class _Writer:
+    """Lines of the text tree, and the node where the submission's tree parts from it."""
+
+    scene: Scene
+    options: RenderOptions
+    marked: dict | None = None
+    mark: str = ""
+    lines: list = field(default_factory=list)
+
+    def add(self, text: str, node: dict | None = None, indent: str = "") -> None:
+        self.lines.append(text)
+        if node is not None and node is self.marked:
+            self.lines.append(f"{indent}>> your trees part here: {self.mark}")
+
+
+def explain(tree: dict, scene: Scene, options: RenderOptions, divergence: dict | None = None) -> list[str]:
+    """The tree as indented lines: rays, roots, hit, lights and shadows, reflections and mixes.
+
+    With a ``divergence`` (from :func:`first_divergence`), the line of the node
+    where the two trees part is followed by a marked line with both values.
+    """
+    w = _Writer(scene, options)
+    if divergence is not None and isinstance(divergence.get("at"), list):
+        w.marked = node_at(tree, divergence["at"])
+        w.mark = divergence["message"]
     args = tree["args"]
-    lines.append(f"pixel ({args['column']}, {args['row']}) = canvas ({_text(args['x'])}, {_text(args['y'])})")
+    w.add(f"pixel ({args['column']}, {args['row']}) = canvas ({_text(args['x'])}, {_text(args['y'])})")
     for node in tree["calls"]:
         if node["function"] == "canvas_to_viewport":
-            lines.append(f"CanvasToViewport -> D = {_text(node['result'])}")
+            w.add(f"CanvasToViewport -> D = {_text(node['result'])}", node)
         elif node["function"] == "trace_ray":
-            _explain_trace(node, scene, options, lines, "")
+            _explain_trace(node, w, "")
         else:
-            _explain_raw(node, lines, "")
-    lines.append(f"colour {_text(tree['result'])}")
-    return lines
+            _explain_raw(node, w, "")
+    w.add(f"colour {_text(tree['result'])}", tree)
+    return w.lines
 
 
-def _explain_trace(node: dict, scene: Scene, options: RenderOptions, lines: list, indent: str) -> None:
+def _explain_trace(node: dict, w: _Writer, indent: str) -> None:
     a = node["args"]
-    lines.append(
+    w.add(
         f"{indent}TraceRay  O = {_text(a.get('O'))}  D = {_text(a.get('D'))}  "
-        f"{_interval(a.get('t_min'), a.get('t_max'), options)}  depth {_text(a.get('recursion_depth'))}"
+        f"{_interval(a.get('t_min'), a.get('t_max'), w.options)}  depth {_text(a.get('recursion_depth'))}",
+        node,
+        indent + "  ",
     )
     inner = indent + "  "
     hit = None
     for call in node["calls"]:
         f = call["function"]
         if f == "closest_intersection":
-            hit = _explain_closest(call, scene, options, lines, inner, "ray")
+            hit = _explain_closest(call, w, inner, "ray")
         elif f == "compute_lighting":
-            _explain_lighting(call, scene, options, lines, inner, hit)
+            _explain_lighting(call, w, inner)
         elif f == "reflect_ray":
-            lines.append(f"{inner}reflected ray R = ReflectRay(-D, N) = {_text(call['result'])}")
+            w.add(f"{inner}reflected ray R = ReflectRay(-D, N) = {_text(call['result'])}", call, inner)
         elif f == "trace_ray":
-            _explain_trace(call, scene, options, lines, inner + "  ")
+            _explain_trace(call, w, inner + "  ")
         else:
-            _explain_raw(call, lines, inner)
-    sphere = _sphere_of(hit, scene)
+            _explain_raw(call, w, inner)
+    sphere = _sphere_of(hit, w.scene)
     if sphere is not None:
         lighting = next((c for c in node["calls"] if c["function"] == "compute_lighting"), None)
         reflected = next((c for c in node["calls"] if c["function"] == "trace_ray"), None)
         if lighting is not None and type(lighting["result"]) is float:
             local = [lighting["result"] * c for c in sphere.color]
-            lines.append(
-                f"{inner}local colour = {_text(lighting['result'])} x {_text(list(sphere.color))} = {_text(local)}"
-            )
+            w.add(f"{inner}local colour = {_text(lighting['result'])} x {_text(list(sphere.color))} = {_text(local)}")
         if reflected is not None:
             r = sphere.reflective
-            lines.append(f"{inner}mix: local x (1 - {r:g}) + reflected x {r:g} = {_text(node['result'])}")
+            w.add(f"{inner}mix: local x (1 - {r:g}) + reflected x {r:g} = {_text(node['result'])}")
         else:
             depth = a.get("recursion_depth")
             why = (
@@ -311,81 +409,70 @@ def _explain_trace(node: dict, scene: Scene, options: RenderOptions, lines: list
                 if sphere.reflective <= 0
                 else "no reflection traced"
             )
-            lines.append(f"{inner}no reflection ({why})")
-    lines.append(f"{inner}-> {_text(node['result'])}")
+            w.add(f"{inner}no reflection ({why})")
+    w.add(f"{inner}-> {_text(node['result'])}")
 
 
-def _explain_closest(call: dict, scene: Scene, options: RenderOptions, lines: list, indent: str, what: str):
+def _explain_closest(call: dict, w: _Writer, indent: str, what: str):
     a = call["args"]
     roots = [c for c in call["calls"] if c["function"] == "intersect_ray_sphere"]
-    lines.append(f"{indent}ClosestIntersection ({what})  {_interval(a.get('t_min'), a.get('t_max'), options)}")
+    w.add(
+        f"{indent}ClosestIntersection ({what})  {_interval(a.get('t_min'), a.get('t_max'), w.options)}",
+        call,
+        indent + "  ",
+    )
     for c in roots:
         sphere = c["args"].get("sphere")
-        lines.append(f"{indent}  {_sphere_name(sphere, scene)}: roots {_text(c['result'])}")
+        w.add(f"{indent}  {_sphere_name(sphere, w.scene)}: roots {_text(c['result'])}", c, indent + "  ")
     result = call["result"]
     hit = result[0] if isinstance(result, list) and len(result) == 2 else None
     if hit is None:
-        lines.append(f"{indent}  -> nothing hit")
+        w.add(f"{indent}  -> nothing hit")
     else:
-        lines.append(f"{indent}  -> {_sphere_name(hit, scene)} at t = {_text(result[1])}")
+        w.add(f"{indent}  -> {_sphere_name(hit, w.scene)} at t = {_text(result[1])}")
     return hit
 
 
-def _explain_lighting(call: dict, scene: Scene, options: RenderOptions, lines: list, indent: str, hit) -> None:
+def _explain_lighting(call: dict, w: _Writer, indent: str) -> None:
     a = call["args"]
-    lines.append(f"{indent}hit point P = {_text(a.get('P'))}, normal N = {_text(a.get('N'))}")
-    lines.append(f"{indent}ComputeLighting  V = {_text(a.get('V'))}  s = {_text(a.get('s'))}")
+    w.add(f"{indent}hit point P = {_text(a.get('P'))}, normal N = {_text(a.get('N'))}")
+    w.add(f"{indent}ComputeLighting  V = {_text(a.get('V'))}  s = {_text(a.get('s'))}", call, indent + "  ")
     inner = indent + "  "
     shadows = [c for c in call["calls"] if c["function"] == "closest_intersection"]
+    reflections = [c for c in call["calls"] if c["function"] == "reflect_ray"]
     P, N, V, s = (a.get(k) for k in ("P", "N", "V", "s"))
     numeric = all(_is_numbers(v) and len(v) == 3 for v in (P, N, V)) and type(s) is float
-    for light in scene.lights:
+    terms = lighting_terms(tuple(P), tuple(N), tuple(V), s, w.scene, w.options) if numeric else []
+    lit = iter(shadows)  # the reference casts one shadow ray per point or directional light, in the scene's order
+    for light, term in itertools.zip_longest(w.scene.lights, terms):
         if isinstance(light, AmbientLight):
-            lines.append(f"{inner}ambient {light.intensity:g}: +{light.intensity:g}")
+            w.add(f"{inner}ambient {light.intensity:g}: +{light.intensity:g}")
             continue
-        if not numeric:
-            continue
+        shadow = next(lit, None)
         if isinstance(light, PointLight):
-            L = [light.position[k] - P[k] for k in range(3)]
             label = f"point light {light.intensity:g} at {_text(list(light.position))}"
         else:
-            L = list(light.direction)
-            label = f"directional light {light.intensity:g} along {_text(L)}"
-        lines.append(f"{inner}{label}: L = {_text(L)}")
-        shadow = next((c for c in shadows if _match(c["args"].get("D"), [float(x) for x in L])), None)
+            label = f"directional light {light.intensity:g} along {_text(list(light.direction))}"
         if shadow is None:
-            lines.append(f"{inner}  no shadow ray along this L")
-        else:
-            blocker = _explain_closest(shadow, scene, options, lines, inner + "  ", "shadow ray")
-            if blocker is not None:
-                lines.append(f"{inner}  blocked: this light adds nothing")
-                continue
-        diffuse, specular = _terms(light.intensity, P, N, V, s, L)
-        lines.append(f"{inner}  diffuse +{diffuse:.6g}, specular +{specular:.6g}")
-    lines.append(f"{inner}-> intensity {_text(call['result'])}")
+            w.add(f"{inner}{label}: no shadow ray")
+            continue
+        w.add(f"{inner}{label}: L = {_text(shadow['args'].get('D'))}")
+        blocker = _explain_closest(shadow, w, inner + "  ", "shadow ray")
+        if blocker is not None:
+            w.add(f"{inner}  blocked: this light adds nothing")
+        elif term is not None:
+            w.add(f"{inner}  diffuse +{term.diffuse:.6g}, specular +{term.specular:.6g}")
+    for c in reflections:
+        if c is w.marked:
+            w.add(f"{inner}ReflectRay(L, N) = {_text(c['result'])}", c, inner)
+    w.add(f"{inner}-> intensity {_text(call['result'])}")
 
 
-def _terms(intensity, P, N, V, s, L) -> tuple[float, float]:
-    """The diffuse and specular terms of one unblocked light, as listing 4.3 computes them."""
-    from .. import listing
-
-    dot = lambda u, v: u[0] * v[0] + u[1] * v[1] + u[2] * v[2]  # noqa: E731
-    n_dot_l = dot(N, L)
-    diffuse = intensity * n_dot_l / (math.sqrt(dot(N, N)) * math.sqrt(dot(L, L))) if n_dot_l > 0 else 0.0
-    specular = 0.0
-    if s != -1:
-        R = listing.reflect_ray(tuple(L), tuple(N))
-        r_dot_v = dot(R, V)
-        if r_dot_v > 0:
-            specular = intensity * math.pow(r_dot_v / (math.sqrt(dot(R, R)) * math.sqrt(dot(V, V))), s)
-    return diffuse, specular
-
-
-def _explain_raw(node: dict, lines: list, indent: str) -> None:
+def _explain_raw(node: dict, w: _Writer, indent: str) -> None:
     args = ", ".join(f"{k} = {_text(v)}" for k, v in node["args"].items())
-    lines.append(f"{indent}{node['function']}({args}) -> {_text(node['result'])}")
+    w.add(f"{indent}{node['function']}({args}) -> {_text(node['result'])}", node, indent + "  ")
     for call in node["calls"]:
-        _explain_raw(call, lines, indent + "  ")
+        _explain_raw(call, w, indent + "  ")
 
 
 def _sphere_of(hit, scene: Scene):
@@ -427,6 +514,7 @@ class PixelTrace:
     submission_tree: dict | None = None
     divergence: dict | None = None
     submission_error: str | None = None
+    submission_output: str = ""  #: what the submission printed while it was traced (bounded, made visible)
 
     @property
     def color(self) -> list[float]:
@@ -439,7 +527,7 @@ class PixelTrace:
         return [int(v) for v in quantize(np.array([[self.color]], dtype=float))[0, 0]]
 
     def lines(self) -> list[str]:
-        return explain(self.tree, self.scene, self.options)
+        return explain(self.tree, self.scene, self.options, self.divergence)
 
     def as_dict(self) -> dict:
         out = {
@@ -462,6 +550,7 @@ class PixelTrace:
             out["first_divergence"] = self.divergence
             if self.submission_error:
                 out["submission_error"] = self.submission_error
+            out["submission_output"] = self.submission_output
         return out
 
     def svg(self) -> str:
@@ -502,7 +591,8 @@ def trace(
     if listings is not None:
         result.submission_tree = record_pixel(listings, scene, options, column, row)
     elif submission is not None:
-        result.submission_tree, result.submission_error = _trace_in_child(submission, scene, options, column, row)
+        found = _trace_in_child(submission, scene, options, column, row)
+        result.submission_tree, result.submission_error, result.submission_output = found
     if result.submission_tree is not None:
         result.divergence = first_divergence(tree, result.submission_tree)
     return result
@@ -515,6 +605,7 @@ def _trace_in_child(path: str, scene: Scene, options: RenderOptions, column: int
 
     task = Task("trace", "trace", scene, options, pixel=(column, row))
     answer = run_tasks(read_source(path), [task]).answers["trace"]
+    output = visible(answer.output, OUTPUT_LIMIT)
     if answer.ok:
-        return answer.value, None
-    return None, answer.error
+        return answer.value, None, output
+    return None, answer.error, output

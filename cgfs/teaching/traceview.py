@@ -3,6 +3,9 @@
 The rays come from the reference's tree (:mod:`cgfs.teaching.trace`): the
 camera ray and each reflected ray up to where it hits, and each shadow ray,
 drawn to its light when it gets there and to its blocker when it does not.
+With a submission traced beside it, the submission's own rays are drawn over
+them, dashed: where the two agree the dashes lie on the reference's line,
+where they part the dashed ray goes its own way.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import html
 import io
 import math
 
+from ..safetext import visible
 from ..scene import PointLight
 
 #: Colours of the ray kinds, also used in the legend.
@@ -21,11 +25,13 @@ RAY_COLOURS = {
     "shadow ray, reaches its light": "#facc15",
     "shadow ray, blocked": "#ef4444",
 }
+#: How the submission's rays are drawn over the reference's.
+YOURS = {"label": "your rays (dashed)", "colour": "#e879f9", "dash": "5,4"}
 _PANEL = 360
 
 
-def ray_segments(trace) -> list[tuple[str, tuple, tuple]]:
-    """``(kind, start, end)`` of every ray in the reference's tree."""
+def ray_segments(tree: dict) -> list[tuple[str, tuple, tuple]]:
+    """``(kind, start, end)`` of every ray in a call tree (the reference's or a submission's)."""
     segments = []
 
     def walk(node, kind):
@@ -60,24 +66,37 @@ def ray_segments(trace) -> list[tuple[str, tuple, tuple]]:
                 reach = 1.0 if t_max == 1.0 else 4.0 / max(_length(L), 1e-12)
                 segments.append(("shadow ray, reaches its light", tuple(P), _along(P, L, reach)))
 
-    walk(trace.tree, "camera ray")
-    return segments
+    walk(tree, "camera ray")
+    return [(kind, a, b) for kind, a, b in segments if all(math.isfinite(c) for c in a + b)]
 
 
 def trace_svg(trace) -> str:
-    """Two panels side by side: the rendered image with the rays over it, and the scene from above."""
-    segments = ray_segments(trace)
-    camera = _camera_panel(trace, segments)
-    above = _above_panel(trace, segments)
+    """Two panels side by side: the rendered image with the rays over it, and the scene from above.
+
+    With a submission traced (``trace.submission_tree``), its rays are drawn
+    over the reference's in a second style (:data:`YOURS`).
+    """
+    segments = ray_segments(trace.tree)
+    yours = ray_segments(trace.submission_tree) if trace.submission_tree is not None else None
+    camera = _camera_panel(trace, segments, yours or [])
+    above = _above_panel(trace, segments, yours or [])
+    keys = [(kind, colour, "") for kind, colour in RAY_COLOURS.items()]
+    if yours is not None:
+        keys.append((YOURS["label"], YOURS["colour"], YOURS["dash"]))
     legend = "".join(
-        f'<g transform="translate({12 + 190 * (k % 4)},{_PANEL + 40})"><rect width="14" height="4" y="-4" '
-        f'fill="{colour}" stroke="#555" stroke-width="0.5"/>'
-        f'<text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
-        for k, (kind, colour) in enumerate(RAY_COLOURS.items())
+        f'<g transform="translate({12 + 190 * (k % 4)},{_PANEL + 40 + 16 * (k // 4)})">'
+        + (
+            f'<line x2="14" y1="-2" y2="-2" stroke="{colour}" stroke-width="2" stroke-dasharray="{dash}"/>'
+            if dash
+            else f'<rect width="14" height="4" y="-4" fill="{colour}" stroke="#555" stroke-width="0.5"/>'
+        )
+        + f'<text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
+        for k, (kind, colour, dash) in enumerate(keys)
     )
     width = 2 * _PANEL + 30
+    height = _PANEL + 50 + 16 * ((len(keys) - 1) // 4)
     return (
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{max(width, 780)}" height="{_PANEL + 50}" '
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{max(width, 780)}" height="{height}" '
         f'font-family="sans-serif">'
         f'<text x="10" y="14" font-size="12">from the camera</text>'
         f'<text x="{_PANEL + 30}" y="14" font-size="12">from above (x right, z into the scene)</text>'
@@ -86,7 +105,13 @@ def trace_svg(trace) -> str:
     )
 
 
-def _camera_panel(trace, segments) -> str:
+def _stroke(kind: str, yours: bool) -> str:
+    if yours:
+        return f'stroke="{YOURS["colour"]}" stroke-width="1.6" stroke-dasharray="{YOURS["dash"]}"'
+    return f'stroke="{RAY_COLOURS[kind]}" stroke-width="2"'
+
+
+def _camera_panel(trace, segments, yours) -> str:
     from ..canvas import quantize
     from ..rendering import render_canvas
 
@@ -109,12 +134,13 @@ def _camera_panel(trace, segments) -> str:
         y = (Q[1] - O[1]) * scene.projection_distance / dz * options.height / scene.viewport_height
         return ((options.width / 2 + x) * scale, (options.height / 2 - y) * scale)
 
-    for kind, A, B in segments:
+    drawn = [(kind, A, B, False) for kind, A, B in segments] + [(kind, A, B, True) for kind, A, B in yours]
+    for kind, A, B, mine in drawn:
         points = [project(tuple(A[k] + (B[k] - A[k]) * u / 24 for k in range(3))) for u in range(25)]
         points = [p for p in points if p is not None and abs(p[0]) < 4 * side and abs(p[1]) < 4 * side]
         if len(points) >= 2:
             path = " ".join(f"{x:.1f},{y:.1f}" for x, y in points)
-            parts.append(f'<polyline points="{path}" fill="none" stroke="{RAY_COLOURS[kind]}" stroke-width="2"/>')
+            parts.append(f'<polyline points="{path}" fill="none" {_stroke(kind, mine)}/>')
     column, row = trace.pixel
     parts.append(
         f'<rect x="{column * scale:.1f}" y="{row * scale:.1f}" width="{max(scale, 3):.1f}" '
@@ -123,7 +149,7 @@ def _camera_panel(trace, segments) -> str:
     return f'<svg width="{side}" height="{side}" overflow="hidden">{"".join(parts)}</svg>'
 
 
-def _above_panel(trace, segments) -> str:
+def _above_panel(trace, segments, yours) -> str:
     scene = trace.scene
     small = [s for s in scene.spheres if s.radius < 100]
     xs = [scene.camera_position[0]] + [p[0] for _, a, b in segments for p in (a, b)]
@@ -153,12 +179,12 @@ def _above_panel(trace, segments) -> str:
     for light in lights:
         x, y = at(light.position[0], light.position[2])
         parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="5" fill="#facc15"/>')
-    for kind, A, B in segments:
+    drawn = [(kind, A, B, False) for kind, A, B in segments] + [(kind, A, B, True) for kind, A, B in yours]
+    for kind, A, B, mine in drawn:
         (ax, ay), (bx, by) = at(A[0], A[2]), at(B[0], B[2])
-        parts.append(
-            f'<line x1="{ax:.1f}" y1="{ay:.1f}" x2="{bx:.1f}" y2="{by:.1f}" '
-            f'stroke="{RAY_COLOURS[kind]}" stroke-width="1.8"/>'
-        )
+        if max(abs(ax), abs(ay), abs(bx), abs(by)) > 1e6:
+            continue  # a submission's ray far outside the picture
+        parts.append(f'<line x1="{ax:.1f}" y1="{ay:.1f}" x2="{bx:.1f}" y2="{by:.1f}" {_stroke(kind, mine)}/>')
     x, y = at(scene.camera_position[0], scene.camera_position[2])
     parts.append(f'<path d="M{x - 6:.1f},{y + 8:.1f} L{x:.1f},{y - 4:.1f} L{x + 6:.1f},{y + 8:.1f} Z" fill="#fff"/>')
     return f'<svg width="{_PANEL}" height="{_PANEL}" overflow="hidden">{"".join(parts)}</svg>'
@@ -183,7 +209,12 @@ def trace_html(trace) -> str:
     elif trace.submission_tree is not None:
         parts.append('<p style="color:#15803d">your functions follow the reference at this pixel</p>')
     if trace.submission_error:
-        parts.append(f'<p style="color:#b91c1c">{html.escape(trace.submission_error)}</p>')
+        parts.append(f'<p style="color:#b91c1c">{html.escape(visible(trace.submission_error))}</p>')
+    if trace.submission_output:
+        parts.append(
+            f"<p>what your code printed while it was traced:</p><pre style='font-size:11px'>"
+            f"{html.escape(trace.submission_output)}</pre>"
+        )
     parts.append(f"<pre style='font-size:12px'>{html.escape(chr(10).join(trace.lines()))}</pre>")
     parts.append(trace_svg(trace))
     return "".join(parts) + "</div>"
