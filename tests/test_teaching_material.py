@@ -70,7 +70,7 @@ def test_a_malformed_manifest_is_one_line_naming_the_file_and_key(tmp_path):
     shutil.copytree(CHAPTERS_DIR / "04-shadows-and-reflections", folder)
     manifest = folder / "exercises" / "3-compute-lighting" / "manifest.toml"
     manifest.write_text(manifest.read_text().replace("points = 2\n", 'points = "two"\n', 1))
-    with pytest.raises(MaterialError, match=r"manifest.toml: \[\[check\]\] 4, key 'points': must be a float"):
+    with pytest.raises(MaterialError, match=r"manifest.toml: \[\[check\]\] 5, key 'points': must be a float"):
         load_chapter(folder=folder)
     manifest.write_text(
         manifest.read_text()

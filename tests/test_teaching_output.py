@@ -77,3 +77,11 @@ def test_a_traced_submission_s_output_is_part_of_the_trace():
     step.submission_output = "hello from trace_ray\\x1b[0m"
     assert step.as_dict()["submission_output"] == "hello from trace_ray\\x1b[0m"
     assert "hello from trace_ray" in trace_html(step)
+
+
+def test_the_notebook_views_escape_what_the_submission_controls():
+    from cgfs.teaching.views import report_html
+
+    report = _judged({SPECULAR: "<b>bold?</b>\n"}, "4.3")
+    page = report_html(report)
+    assert "&lt;b&gt;bold?&lt;/b&gt;" in page and "<b>bold?" not in page

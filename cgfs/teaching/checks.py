@@ -38,13 +38,14 @@ import numpy as np
 from ..canvas import quantize
 from ..chapters import scenes_dir
 from ..interval import Interval
-from ..options import RenderOptions, resolve_options
+from ..options import resolve_options
 from ..rendering import render_canvas
 from ..safetext import visible
 from ..scenefile import load_scene
 from .diagnosis import explanations, needed
 from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
 from .mistakes import made
+from .probes import PROBE_OPTIONS
 from .relations import Failure, Relation, find_relation
 from .reuse import static_reuse
 from .runner import RunResult, run_tasks
@@ -53,8 +54,6 @@ from .submission import CONTRACT, contract_parameters, reference_listings, signa
 from .tasks import Answer, AnswerError, Task, answers_match, decode, encode, evaluate
 from .terms import clamped
 
-#: Options of probe calls that do not set their own.
-PROBE_OPTIONS = RenderOptions(width=64, height=64)
 #: The whole-pipeline image shown beside the checks: scene, side, recursion depth.
 INTEGRATED = ("official-reflections-demo", 64, 3)
 #: Most characters of what a submission printed shown under one check.

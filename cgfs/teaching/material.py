@@ -21,7 +21,7 @@ from __future__ import annotations
 import importlib.util
 import tomllib
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from ..chapters import CHAPTER, chapter_dir
@@ -39,13 +39,13 @@ class MaterialError(CgfsError):
 
 @dataclass(frozen=True)
 class ImageSetup:
-    """A small render a check compares with the reference's."""
+    """A small render a check compares with the reference's (the defaults are the manifest's)."""
 
     scene: str
     size: int = 64
     recursion_depth: int = 0
-    shadow_epsilon: float = 0.001
-    reflection_epsilon: float = 0.001
+    shadow_epsilon: float | None = None  #: None: the scene file's, else :class:`~cgfs.options.RenderOptions`'
+    reflection_epsilon: float | None = None  #: None: the scene file's, else :class:`~cgfs.options.RenderOptions`'
     max_differing: float = 0.005  #: share of pixels allowed to differ by more than one level
 
 
@@ -300,20 +300,26 @@ def _load_exercise(path: Path, probes) -> Exercise:
     )
 
 
+#: The keys of a check's ``image`` table besides ``scene``, with their types (defaults: :class:`ImageSetup`).
+_IMAGE_KEYS = {
+    "size": int,
+    "recursion_depth": int,
+    "shadow_epsilon": float,
+    "reflection_epsilon": float,
+    "max_differing": float,
+}
+
+
 def _image(raw: dict, path: Path, k: int) -> ImageSetup:
     t = _Fields(
         raw,
         path,
         f"[[check]] {k} image",
-        ("scene", "size", "recursion_depth", "shadow_epsilon", "reflection_epsilon", "max_differing"),
+        ("scene", *_IMAGE_KEYS),
     )
+    defaults = {f.name: f.default for f in fields(ImageSetup)}
     setup = ImageSetup(
-        scene=t.get("scene", str),
-        size=t.get("size", int, 64),
-        recursion_depth=t.get("recursion_depth", int, 0),
-        shadow_epsilon=t.get("shadow_epsilon", float, 0.001),
-        reflection_epsilon=t.get("reflection_epsilon", float, 0.001),
-        max_differing=t.get("max_differing", float, 0.005),
+        scene=t.get("scene", str), **{k: t.get(k, kind, defaults[k]) for k, kind in _IMAGE_KEYS.items()}
     )
     if not 8 <= setup.size <= 256:
         t.fail("size", f"must be from 8 to 256 pixels, got {setup.size}")

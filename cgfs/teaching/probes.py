@@ -12,8 +12,16 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..errors import CgfsError
 from ..options import RenderOptions
 from ..scene import Scene
+
+#: Options of the probe calls that do not set their own: the canvas a probe's pixels are on.
+PROBE_OPTIONS = RenderOptions(width=64, height=64)
+
+
+class ProbeError(CgfsError):
+    """A probe cannot build its cases: its scene no longer holds what the probe looks for."""
 
 
 @dataclass(frozen=True)
@@ -22,7 +30,7 @@ class Case:
 
     args: tuple
     scene: Scene
-    options: RenderOptions | None = None  #: None: the checker's default options
+    options: RenderOptions | None = None  #: None: :data:`PROBE_OPTIONS`
     where: str = ""
 
 

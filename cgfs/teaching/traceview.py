@@ -11,10 +11,10 @@ where they part the dashed ray goes its own way.
 from __future__ import annotations
 
 import base64
-import html
 import io
 import math
 
+from ..report import Markup, escape, note, paragraph, preformatted
 from ..safetext import visible
 from ..scene import PointLight
 
@@ -90,7 +90,7 @@ def trace_svg(trace) -> str:
             if dash
             else f'<rect width="14" height="4" y="-4" fill="{colour}" stroke="#555" stroke-width="0.5"/>'
         )
-        + f'<text x="20" font-size="11" fill="#222">{html.escape(kind)}</text></g>'
+        + f'<text x="20" font-size="11" fill="#222">{escape(kind)}</text></g>'
         for k, (kind, colour, dash) in enumerate(keys)
     )
     width = 2 * _PANEL + 30
@@ -191,33 +191,30 @@ def _above_panel(trace, segments, yours) -> str:
 
 
 def trace_html(trace) -> str:
-    """The tree as text, the divergence if any, and the picture: for Jupyter."""
-    rgb = trace.rgb
-    swatch = (
-        f'<span style="display:inline-block;width:1em;height:1em;background:rgb({rgb[0]},{rgb[1]},{rgb[2]});'
-        f'border:1px solid #888;vertical-align:middle"></span>'
+    """The tree as text, the divergence if any, and the picture: for Jupyter (built with :mod:`cgfs.report`)."""
+    r, g, b = trace.rgb
+    swatch = Markup(  # our own three numbers, not text from anywhere else
+        f'<svg width="14" height="14" style="vertical-align:middle"><rect width="13" height="13" x="0.5" y="0.5" '
+        f'fill="rgb({r},{g},{b})" stroke="#888"/></svg>'
     )
+    colour = [round(c, 4) for c in trace.color]
     parts = [
-        f"<div><p><b>pixel {trace.pixel[0]}, {trace.pixel[1]}</b> of {html.escape(trace.scene.name)}: "
-        f"colour {html.escape(str([round(c, 4) for c in trace.color]))} {swatch} rgb {rgb}</p>"
+        paragraph(
+            f"pixel {trace.pixel[0]}, {trace.pixel[1]} of {trace.scene.name}: colour {colour} ",
+            swatch,
+            f" rgb {[r, g, b]}",
+        )
     ]
     if trace.divergence is not None:
-        parts.append(
-            f'<p style="color:#b91c1c"><b>first divergence</b> in {html.escape(trace.divergence["path"])}: '
-            f"{html.escape(trace.divergence['message'])}</p>"
-        )
+        parts.append(paragraph(f"first divergence in {trace.divergence['path']}: {trace.divergence['message']}"))
     elif trace.submission_tree is not None:
-        parts.append('<p style="color:#15803d">your functions follow the reference at this pixel</p>')
+        parts.append(paragraph("your functions follow the reference at this pixel"))
     if trace.submission_error:
-        parts.append(f'<p style="color:#b91c1c">{html.escape(visible(trace.submission_error))}</p>')
+        parts.append(paragraph(visible(trace.submission_error)))
     if trace.submission_output:
-        parts.append(
-            f"<p>what your code printed while it was traced:</p><pre style='font-size:11px'>"
-            f"{html.escape(trace.submission_output)}</pre>"
-        )
-    parts.append(f"<pre style='font-size:12px'>{html.escape(chr(10).join(trace.lines()))}</pre>")
-    parts.append(trace_svg(trace))
-    return "".join(parts) + "</div>"
+        parts += [note("what your code printed while it was traced:"), preformatted(trace.submission_output)]
+    parts += [preformatted("\n".join(trace.lines())), Markup(trace_svg(trace))]
+    return "<div>" + "".join(parts) + "</div>"
 
 
 def _png_base64(pixels) -> str:

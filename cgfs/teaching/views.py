@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import html
 import json
 import math
 import re
 from pathlib import Path
 
 from ..canvas import write_png
+from ..report import Cell, code, note, paragraph, preformatted, status, table
 
 PASS, FAIL = "\u2713", "\u2717"
 
@@ -96,20 +96,21 @@ def write_images(report, folder: Path) -> list[Path]:
     return written
 
 
-
 def report_html(report) -> str:
-    """The checks as an HTML table, for Jupyter."""
+    """The checks as an HTML table, for Jupyter (built with :mod:`cgfs.report`, every text escaped)."""
     rows = []
     for r in report.results:
-        colour = "#15803d" if r.passed else "#b91c1c"
-        detail = "" if r.passed else f"<br><small>{html.escape(r.message)}<br><i>{html.escape(r.hint)}</i></small>"
+        words = paragraph(r.title)
+        if not r.passed:
+            words += note(r.message) + (note("hint: ", r.hint) if r.hint else "")
         if r.output:
-            detail += f"<pre style='font-size:11px;margin:2px 0'>{html.escape(r.output)}</pre>"
+            words += note("your code printed:") + preformatted(r.output)
         rows.append(
-            f"<tr><td style='color:{colour}'>{PASS if r.passed else FAIL}</td>"
-            f"<td>{html.escape(r.title)}{detail}</td><td>{_points(r.points)}/{_points(r.max_points)}</td></tr>"
+            [
+                status(r.passed, PASS if r.passed else FAIL),
+                Cell(words, passed=r.passed),
+                f"{_points(r.points)}/{_points(r.max_points)}",
+            ]
         )
-    return (
-        f"<div><p><b>{html.escape(report.submission)}</b>: {html.escape(summary_line(report))}</p>"
-        f"<table>{''.join(rows)}</table></div>"
-    )
+    summary = paragraph(code(report.submission), ": ", summary_line(report))
+    return "<div>" + summary + table(["", "check", "points"], rows, compact=True) + "</div>"

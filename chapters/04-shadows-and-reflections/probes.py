@@ -16,13 +16,15 @@ rounding that makes shadow acne happen.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from cgfs import listing
-from cgfs.options import RenderOptions
 from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene, Sphere
 from cgfs.scenefile import load_scene
-from cgfs.teaching.probes import Case, ProbeLibrary
+from cgfs.teaching.probes import PROBE_OPTIONS as OPTIONS
+from cgfs.teaching.probes import Case, ProbeError, ProbeLibrary
 from cgfs.teaching.tasks import SphereRef
+from cgfs.teaching.trace import canvas_point
 from cgfs.vector import add, length, scale, subtract
 
 library = ProbeLibrary()
@@ -30,7 +32,6 @@ probe = library.probe
 
 INF = math.inf
 ORIGIN = (0.0, 0.0, 0.0)
-OPTIONS = RenderOptions(width=64, height=64)
 
 
 def _sphere(center, radius=1.0, color=(200.0, 100.0, 50.0), specular=-1.0, reflective=0.0) -> Sphere:
@@ -50,7 +51,8 @@ def _demo() -> Scene:
 def _surface(scene: Scene, D, O=ORIGIN, t_min=1.0):
     """``(P, N, V, sphere)`` where the ray ``O + t D`` first meets ``scene``, as trace_ray computes them."""
     sphere, t = listing.closest_intersection(O, D, t_min, INF, scene, OPTIONS)
-    assert sphere is not None, f"probe ray {D} meets nothing"
+    if sphere is None:
+        raise ProbeError(f"probe ray {D} meets nothing in {scene.name}")
     P = add(O, scale(t, D))
     N = subtract(P, sphere.center)
     N = scale(1.0 / length(N), N)
@@ -59,11 +61,11 @@ def _surface(scene: Scene, D, O=ORIGIN, t_min=1.0):
 
 def _acne_points(scene: Scene, count: int):
     """Surface points of primary hits that a shadow ray from ``t_min = 0`` finds blocked by their own sphere."""
-    zero = RenderOptions(width=64, height=64, shadow_epsilon=0.0, interval="open")
+    zero = replace(OPTIONS, shadow_epsilon=0.0, interval="open")
     found = []
-    for row in range(0, 64, 3):
-        for column in range(0, 64, 3):
-            D = listing.canvas_to_viewport(column - 32, 32 - row - 1, scene, OPTIONS)
+    for row in range(0, OPTIONS.height, 3):
+        for column in range(0, OPTIONS.width, 3):
+            D = listing.canvas_to_viewport(*canvas_point(column, row, OPTIONS.width, OPTIONS.height), scene, OPTIONS)
             hit, _ = listing.closest_intersection(ORIGIN, D, 1.0, INF, scene, OPTIONS)
             if hit is None:
                 continue
@@ -73,7 +75,12 @@ def _acne_points(scene: Scene, count: int):
                 found.append((args, f"the surface point {_v(P)} seen through pixel ({column}, {row})"))
                 if len(found) == count:
                     return found
-    raise AssertionError("no acne-prone surface point found")
+    raise ProbeError(f"no acne-prone surface point found in {scene.name}")
+
+
+def _ground(scene: Scene) -> SphereRef:
+    """The scene's ground: its largest sphere, whatever its place in the scene file."""
+    return SphereRef(max(range(len(scene.spheres)), key=lambda k: scene.spheres[k].radius))
 
 
 def _v(v) -> str:
@@ -130,7 +137,7 @@ def inside_and_behind():
 def ground():
     scene = _demo()
     return [
-        Case((ORIGIN, (0.1, -0.3, 1.0), SphereRef(3)), scene, where="a camera ray down onto the radius-5000 ground")
+        Case((ORIGIN, (0.1, -0.3, 1.0), _ground(scene)), scene, where="a camera ray down onto the radius-5000 ground")
     ]
 
 
@@ -320,7 +327,7 @@ def acne():
 def epsilon_option():
     P, N, V = _top_of_lit(_scene([_LIT], _SHADE))
     L = subtract(_SHADE[1].position, P)
-    wide = RenderOptions(width=64, height=64, shadow_epsilon=0.25)
+    wide = replace(OPTIONS, shadow_epsilon=0.25)
     cases = []
     # A blocker nearer than t = 0.25 casts no shadow at this epsilon, however near or far it is in units of length:
     # one a tenth of a unit from P (within a constant 0.001) and one more than 0.25 units away (within |L| t).
@@ -446,13 +453,13 @@ def depth_argument():
         Case(
             (ORIGIN, (0.45, 0.02, 1.0), 1.0, INF, 1),
             scene,
-            RenderOptions(width=64, height=64, recursion_depth=0),
+            replace(OPTIONS, recursion_depth=0),
             where="a camera ray onto the blue sphere with recursion_depth = 1 and options.recursion_depth = 0",
         ),
         Case(
             (ORIGIN, (-0.6, -0.5, 1.0), 1.0, INF, 0),
             scene,
-            RenderOptions(width=64, height=64, recursion_depth=5),
+            replace(OPTIONS, recursion_depth=5),
             where="a camera ray onto the reflective ground with recursion_depth = 0 and options.recursion_depth = 5",
         ),
     ]
@@ -537,15 +544,16 @@ def facing_mirrors():
 def reflection_start():
     scene = _demo()
     cases = []
-    zero = RenderOptions(width=64, height=64, reflection_epsilon=0.0, interval="open")
-    for column in range(0, 64, 2):
-        D = listing.canvas_to_viewport(column - 32, -20.0, scene, OPTIONS)
+    zero = replace(OPTIONS, reflection_epsilon=0.0, interval="open")
+    row = 51
+    for column in range(0, OPTIONS.width, 2):
+        D = listing.canvas_to_viewport(*canvas_point(column, row, OPTIONS.width, OPTIONS.height), scene, OPTIONS)
         if listing.trace_ray(ORIGIN, D, 1.0, INF, 1, scene, zero) != listing.trace_ray(
             ORIGIN, D, 1.0, INF, 1, scene, OPTIONS
         ):
             cases.append(
-                Case((ORIGIN, D, 1.0, INF, 1), scene, where=f"the camera ray through pixel ({column}, 51), depth 1")
+                Case((ORIGIN, D, 1.0, INF, 1), scene, where=f"the camera ray through pixel ({column}, {row}), depth 1")
             )
             if len(cases) == 2:
                 return cases
-    raise AssertionError("no pixel where reflection rays from t = 0 differ")
+    raise ProbeError(f"no pixel of row {row} where reflection rays from t = 0 differ in {scene.name}")
