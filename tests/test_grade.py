@@ -68,8 +68,8 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
         assert next(csv.reader(f)) == COLUMNS
     table = {r["submission"]: r for r in rows(out)}
     assert set(table) == {"right", "acne", "zipped", "broken", "empty", "cheat"}
-    assert table["right"]["score"] == table["right"]["max_score"] == "58" and table["right"]["status"] == "graded"
-    assert table["zipped"]["score"] == "58"
+    assert table["right"]["score"] == table["right"]["max_score"] == "64" and table["right"]["status"] == "graded"
+    assert table["zipped"]["score"] == "64"
     assert table["acne"]["status"] == "graded" and table["acne"]["mistakes"] == "cl-shadow-t-min-zero"
     assert table["acne"]["compute_lighting"] != "0" and table["acne"]["trace_ray"] == "0"
     assert table["broken"]["status"] == "error" and table["broken"]["score"] == "0"

@@ -168,7 +168,7 @@ def test_a_hostile_batch_gets_a_row_each_and_nothing_escapes(tmp_path):
     with open(out / "grades.csv", newline="") as f:
         rows = {r["submission"]: r for r in csv.DictReader(f)}
     assert set(rows) == set(submissions(0))
-    assert rows["honest"]["score"] == rows["honest"]["max_score"] == "16"
+    assert rows["honest"]["score"] == rows["honest"]["max_score"] == "17"
     for name, row in rows.items():
         if name != "honest":
             assert float(row["score"]) <= 1, (name, row)  # at most the ambient check, by luck of 0.0 answers

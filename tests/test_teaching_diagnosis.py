@@ -100,7 +100,7 @@ def test_a_failing_check_without_a_name_points_at_the_smallest_case_of_its_funct
     report = check_text(_submission("wrong_directional_sign"), "4.3")
     acne = next(r for r in report.results if r.name == "no shadow acne")
     assert not acne.passed and acne.mistakes == ()
-    assert "'a directional light'" in acne.hint and "start there" in acne.hint
+    assert "in the check '4.3 compute_lighting: a directional light': start there" in acne.hint
     directional = next(r for r in report.results if r.name == "a directional light")
     assert not directional.passed and "start there" not in directional.hint
 

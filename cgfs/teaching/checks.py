@@ -631,8 +631,8 @@ class Checker:
         simplest = diagnosis.simplest
         if simplest is not None and simplest.spec is not spec and simplest.size < item.size:
             words += (
-                f" Your {spec.function} already goes wrong in a smaller case, "
-                f"'{simplest.spec.name}' ({simplest.spec.title}): start there."
+                f" Your {spec.function} already goes wrong in a smaller case, in the check "
+                f"'{simplest.spec.title}': start there."
             )
         return words.strip()
 
