@@ -454,10 +454,10 @@ class Checker:
         if item.task.kind == "render":
             limit = item.spec.image.max_differing
             for t in _both_conventions(item.task):
-                made = self._image_outcome(key, listings, t)
-                if item.student.ok and made.ok and _share(made.value, item.student.value) <= limit:
+                theirs = self._image_outcome(key, listings, t)
+                if item.student.ok and theirs.ok and _share(theirs.value, item.student.value) <= limit:
                     return True
-                if not item.student.ok and not made.ok and item.student.error and item.student.error == made.error:
+                if not item.student.ok and not theirs.ok and item.student.error == theirs.error != "":
                     return True
             return False
         return any(_same(t, item.student, self._outcome(key, listings, t)) for t in _both_conventions(item.task))
