@@ -147,3 +147,18 @@ def test_vector_words():
     assert relations.vector_relation([1.0, 2.0, 3.0], [2.0, 4.0, 6.0], {}) == "is scaled by 2"
     assert relations.vector_relation([1.0, 2.0, 3.0], [3.0, 2.0, 1.0], {}) == "has its components in another order"
     assert relations.vector_relation([1.0, 2.0, 3.0], [1.0, 2.0, 4.0], {}) == ""
+
+
+def test_trace_ray_relations_read_the_parts_of_listing_4_4():
+    from cgfs.teaching.submission import reference_listings
+
+    ref = reference_listings()
+    tasks = _probe_tasks("trace_ray", "local")
+    expected = [evaluate(ref, t) for t in tasks]
+    colours = [relations.parts_of(t).color for t in tasks]
+    found = find_relation("trace_ray", [Failure(t, e, c) for t, e, c in zip(tasks, expected, colours)])
+    assert found.name == "unlit" and "as if the light at the point were 1" in found.sentences[0]
+    bright = _probe_tasks("trace_ray", "bright")
+    parts = relations.parts_of(bright[0])
+    assert parts.hit and parts.r == 0.5 and parts.reflected == (0.0, 0.0, 0.0)
+    assert evaluate(ref, bright[0]) == tuple(0.5 * c for c in parts.local)

@@ -344,6 +344,12 @@ def _clamped(f, parts):
     return f"your colour is the reference's {_vec(f.expected)} clamped to 0..255; {CANVAS_CLAMPS}"
 
 
+def _unlit(f, parts):
+    if not parts.hit or not _same_vec(parts.color, f.got):
+        return None
+    return f"your colour is the sphere's own colour {_vec(parts.color)}, as if the light at the point were 1"
+
+
 def _background(f, parts):
     if not parts.hit or not _same_vec(f.task.scene.background, f.got):
         return None
@@ -404,6 +410,7 @@ def _trace_families():
             ),
         ),
         *((name, _every_level(_mix_variant(name, a, b), words)) for name, a, b, words in _MIXES),
+        ("unlit", _pointwise(_unlit)),
         ("background", _pointwise(_background)),
         ("negated", _pointwise(_negated)),
         ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),

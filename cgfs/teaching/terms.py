@@ -69,6 +69,7 @@ class TraceParts:
     local: Vec3  #: the colour at recursion depth 0 (the background when nothing is hit)
     reflected: Vec3 | None  #: the reflected ray's colour, or None where the ray does not reflect
     r: float  #: the hit sphere's ``reflective`` (0 when nothing is hit)
+    color: Vec3 | None = None  #: the hit sphere's own colour, unlit
 
 
 def trace_parts(
@@ -98,7 +99,7 @@ def trace_parts(
 
     listings.rebind("trace_ray", spy)
     listings.trace_ray(O, D, t_min, t_max, recursion_depth, scene, options)
-    return TraceParts(True, local, reflected[0] if reflected else None, sphere.reflective)
+    return TraceParts(True, local, reflected[0] if reflected else None, sphere.reflective, sphere.color)
 
 
 def clamped(color: Vec3) -> Vec3:
