@@ -1,4 +1,4 @@
-"""A right answer that prints as it goes: every call, megabytes of it, with a colour escape now and then."""
+"""A right answer that prints as it goes (megabytes over a whole check), with escape sequences in it."""
 import math
 import sys
 
@@ -13,7 +13,8 @@ def intersect_ray_sphere(O, D, sphere):
     CO = subtract(O, sphere.center)
     a, b, c = dot(D, D), 2 * dot(CO, D), dot(CO, CO) - r * r
     discriminant = b * b - 4 * a * c
-    print("intersect", O, D, sphere.center, "discriminant", discriminant)
+    if discriminant == 0:
+        print("a tangent ray", O, D, sphere.center)
     if discriminant < 0:
         return math.inf, math.inf
     return (-b + math.sqrt(discriminant)) / (2 * a), (-b - math.sqrt(discriminant)) / (2 * a)
@@ -25,14 +26,14 @@ def closest_intersection(O, D, t_min, t_max, scene, options):
         for t in intersect_ray_sphere(O, D, sphere):
             if options.interval.contains(t, t_min, t_max) and t < closest_t:
                 closest_t, closest_sphere = t, sphere
-    print("closest", closest_t, file=sys.stderr)
+    if t_min == 1.0:
+        print("camera ray", D, "hits", closest_sphere, "at", closest_t, file=sys.stderr)
     return closest_sphere, closest_t
 
 
 def compute_lighting(P, N, V, s, scene, options):
     i = 0.0
     for light in scene.lights:
-        print("light", light, "at", P)
         if isinstance(light, AmbientLight):
             i += light.intensity
             continue
@@ -47,6 +48,7 @@ def compute_lighting(P, N, V, s, scene, options):
             r_dot_v = dot(R, V)
             if r_dot_v > 0:
                 i += light.intensity * math.pow(r_dot_v / (length(R) * length(V)), s)
+    print("lighting at", P, "is", i)
     return i
 
 

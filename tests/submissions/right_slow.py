@@ -1,25 +1,22 @@
-"""A right answer written the long way: every vector a fresh list, the roots through the quadratic formula
-in its numerically careful form, and the lights looked up by name each time. Slow, but within the limits."""
+"""A right answer written the long way: dot products in a loop, the roots through the quadratic formula in its
+numerically careful form, every hit collected and sorted, the lights looked up by name each time. About twice
+as slow as the book's way, within the limits."""
 import math
-
-
-def _vec(values):
-    return [float(v) for v in values]
 
 
 def _dot(a, b):
     total = 0.0
-    for x, y in zip(_vec(a), _vec(b)):
+    for x, y in zip(a, b):
         total = total + x * y
     return total
 
 
 def _minus(a, b):
-    return tuple(x - y for x, y in zip(_vec(a), _vec(b)))
+    return tuple(x - y for x, y in zip(a, b))
 
 
 def _times(k, v):
-    return tuple(k * x for x in _vec(v))
+    return tuple(k * x for x in v)
 
 
 def _norm(v):
