@@ -42,7 +42,7 @@ from ..options import resolve_options
 from ..rendering import render_canvas
 from ..safetext import visible
 from ..scenefile import load_scene
-from .diagnosis import explanations, needed
+from .diagnosis import combinations, explanations, needed
 from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
 from .mistakes import made
 from .probes import PROBE_OPTIONS
@@ -243,6 +243,7 @@ class Checker:
         self._images: dict = {}
         self._scenes: dict = {}
         self._relation_memo: dict = {}  #: the expected values' parts and variants (relations)
+        self._conventions: dict = {}  #: task id -> the task under its convention, then under the other
 
     # ---- Planning ----
 
@@ -342,6 +343,11 @@ class Checker:
                 listings = self._combination((mistake.id,))
                 if listings is not None:
                     self._outcome(mistake.id, listings, task)
+        # The combinations a wrong function's diagnosis may try, made (compiled) ahead.
+        for function in dict.fromkeys(t.target for t in tasks if t.target is not None):
+            candidates = [m.id for m in self.chapter.mistakes_of(function)]
+            for combo in combinations(candidates):
+                self._combination(combo)
 
     def judge(
         self, run: RunResult, exercises: list[Exercise], *, name: str, tasks: list[Task], file: str | None = None
@@ -453,14 +459,20 @@ class Checker:
             return False
         if item.task.kind == "render":
             limit = item.spec.image.max_differing
-            for t in _both_conventions(item.task):
+            for t in self._both(item.task):
                 theirs = self._image_outcome(key, listings, t)
                 if item.student.ok and theirs.ok and _share(theirs.value, item.student.value) <= limit:
                     return True
                 if not item.student.ok and not theirs.ok and item.student.error == theirs.error != "":
                     return True
             return False
-        return any(_same(t, item.student, self._outcome(key, listings, t)) for t in _both_conventions(item.task))
+        for t in self._both(item.task):
+            theirs = self._outcome(key, listings, t)
+            if _same(t, item.student, theirs):
+                return True
+            if theirs.error == "RecursionError":  # an endless recursion ends no other way under the other convention
+                return False
+        return False
 
     def _combination(self, mistakes: tuple[str, ...]):
         key = "+".join(mistakes)
@@ -640,7 +652,12 @@ class Checker:
 
     def _reference_outcomes(self, task: Task) -> list[_Outcome]:
         """The reference's answer under the task's interval convention, then under the other one."""
-        return [self._outcome("reference", self._reference, t) for t in _both_conventions(task)]
+        return [self._outcome("reference", self._reference, t) for t in self._both(task)]
+
+    def _both(self, task: Task) -> list[Task]:
+        if task.id not in self._conventions or self._conventions[task.id][0] is not task:
+            self._conventions[task.id] = _both_conventions(task)
+        return self._conventions[task.id]
 
     def _outcome(self, who: str, listings, task: Task) -> _Outcome:
         key = (who, task.id, task.options.interval)
@@ -708,6 +725,7 @@ def _checks(exercises: list[Exercise]) -> list[CheckSpec]:
 
 
 def _both_conventions(task: Task) -> list[Task]:
+    """``task``, then the same task under the other interval convention."""
     other = Interval.OPEN if task.options.interval is Interval.CLOSED else Interval.CLOSED
     return [task, replace(task, options=replace(task.options, interval=other))]
 

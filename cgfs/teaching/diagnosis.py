@@ -66,6 +66,16 @@ def explanations(
     return []
 
 
+def combinations(candidates: Sequence[str], most: int = MAX_TOGETHER) -> list[tuple[str, ...]]:
+    """Every set :func:`explanations` may try, in its order (to make them ahead of time)."""
+    out = []
+    for size in range(1, most + 1):
+        if math.comb(len(candidates), size) > MAX_COMBINATIONS:
+            break
+        out += itertools.combinations(candidates, size)
+    return out
+
+
 def needed(explanation: tuple[str, ...], items: Sequence[object], reproduces) -> tuple[str, ...]:
     """The mistakes of ``explanation`` without which ``items`` are no longer reproduced (all, if none is)."""
     if len(explanation) == 1:
@@ -76,4 +86,4 @@ def needed(explanation: tuple[str, ...], items: Sequence[object], reproduces) ->
     return kept or explanation
 
 
-__all__ = ["MAX_COMBINATIONS", "MAX_TOGETHER", "explanations", "needed"]
+__all__ = ["MAX_COMBINATIONS", "MAX_TOGETHER", "combinations", "explanations", "needed"]
