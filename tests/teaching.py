@@ -30,5 +30,13 @@ def checker(task_seconds: float | None = None):
     return Checker(chapter()) if task_seconds is None else Checker(chapter(), task_seconds=task_seconds)
 
 
-def check_text(source: str, *exercise_ids: str, integrated: bool = False, task_seconds: float | None = None):
-    return checker(task_seconds).check(source, chapter().select(list(exercise_ids)), name="test", integrated=integrated)
+def check_text(
+    source: str,
+    *exercise_ids: str,
+    integrated: bool = False,
+    task_seconds: float | None = None,
+    file: str | None = None,
+):
+    return checker(task_seconds).check(
+        source, chapter().select(list(exercise_ids)), name="test", file=file, integrated=integrated
+    )

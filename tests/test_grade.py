@@ -77,8 +77,8 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
     assert set(table) == {"right.py", "acne", "zipped.zip", "broken.py", "empty", "cheat.py"}
     assert all(r["source"] == key for key, r in table.items())
     right = table["right.py"]
-    assert right["score"] == right["max_score"] == "58" and right["status"] == "graded" and right["reason"] == ""
-    assert table["zipped.zip"]["score"] == "58"
+    assert right["score"] == right["max_score"] == "64" and right["status"] == "graded" and right["reason"] == ""
+    assert table["zipped.zip"]["score"] == "64"
     assert table["acne"]["status"] == "graded" and table["acne"]["mistakes"] == "cl-shadow-t-min-zero"
     assert table["acne"]["compute_lighting"] != "0" and table["acne"]["trace_ray"] == "0"
     assert table["broken.py"]["status"] == "error" and table["broken.py"]["score"] == "0"

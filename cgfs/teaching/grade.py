@@ -315,7 +315,7 @@ def grade_one(
         report = None
     else:
         graded_file = visible(PurePath(s.file or s.source).name, 200, newlines=False)  # what messages name
-        report = checker.check(s.code, exercises, name=s.key, slot=slot, source_name=graded_file)
+        report = checker.check(s.code, exercises, name=s.key, file=graded_file, slot=slot)
         folder.mkdir(exist_ok=True)
         points = report.points_by_function()
         status = _status(report)

@@ -105,6 +105,11 @@ def interrupt() -> None:
             pass
 
 
+def interrupted() -> bool:
+    """Whether :func:`interrupt` was called (and not :func:`resume` since): work that can wait should stop."""
+    return _interrupted.is_set()
+
+
 def resume() -> None:
     """Allow runs again after :func:`interrupt`."""
     _interrupted.clear()
