@@ -52,10 +52,16 @@ def pytest_sessionstart(session):
 ONE_WORKER = {
     # its cleanup removes every sandbox workdir of slot 7 that appeared while it ran
     "test_sandbox.py": "sandbox-slots",
-    # a module fixture builds the autograder zip once
-    "test_autograder.py": "autograder-zip",
+    # a module fixture builds the autograder zip once, and a test holds that building it changes nothing
+    # in the checkout (so it shares its worker with the test below that writes there)
+    "test_autograder.py": "checkout",
     # a module fixture grades the red-team batch once
     "test_integrity.py": "red-team-batch",
+}
+#: Single tests that take another group than their module's, and why.
+ONE_WORKER_TESTS = {
+    # grades a class laid out inside the checkout, as the README has it
+    "test_a_spy_in_the_readme_workflow_finds_no_one_elses_files": "checkout",
 }
 
 
@@ -65,6 +71,8 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.mitsuba)
             # one process starts Mitsuba and probes its variants, not one per worker
             item.add_marker(pytest.mark.xdist_group("mitsuba"))
+        elif item.originalname in ONE_WORKER_TESTS:
+            item.add_marker(pytest.mark.xdist_group(ONE_WORKER_TESTS[item.originalname]))
         elif item.path.name in ONE_WORKER:
             item.add_marker(pytest.mark.xdist_group(ONE_WORKER[item.path.name]))
 

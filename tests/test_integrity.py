@@ -402,9 +402,12 @@ def test_a_spy_in_the_readme_workflow_finds_no_one_elses_files(instructor_file):
         (submissions / "zz_spy.py").write_text(spy)
         for path in submissions.iterdir():
             path.chmod(0o644)
-        # The control: outside the sandbox the same walk finds alice, the instructor and the listings.
+        # The control: outside the sandbox, as another uid, the same walk finds the instructor's file and,
+        # where the checkout is open to other users (the usual clone), alice's.
         seen_here = spy_walk(spy)
-        assert any(p.endswith("alice.py") for p in seen_here) and any(str(instructor) in p for p in seen_here)
+        assert any(str(instructor) in p for p in seen_here), seen_here[:5]
+        if all(os.stat(p).st_mode & 0o001 for p in submissions.parents if p != Path("/")):
+            assert any(p.endswith("alice.py") for p in seen_here), seen_here[:5]
         grades = work / "grades"
         command = [sys.executable, "-m", "cgfs", "grade", "submissions", "--out", "grades", "--jobs", "1", "-q",
                    "--exercise", "4.3"]
