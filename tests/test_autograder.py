@@ -30,6 +30,9 @@ from .teaching import SUBMISSIONS, chapter
 
 SYSTEM_PATH = "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin"
 
+#: The points of exercise 4.3, the one the autograder is built for, from the chapter's material.
+EXERCISE_POINTS = sum(e.max_points for e in chapter().select(["4.3"]))
+
 
 def _checkout_files() -> dict:
     skip = {".venv", ".git", ".pytest_cache", ".hypothesis", "__pycache__"}
@@ -173,7 +176,7 @@ def test_ubuntu_2204_with_python_310_first_gives_a_right_answer_full_marks(ubunt
     built = kernel.stat().st_mtime_ns
     results, run, seconds = ubuntu_2204.grade(_right_lighting())
     assert run.returncode == 0, run.stderr
-    assert results["score"] == sum(t["max_score"] for t in results["tests"]) == 16, results["output"]
+    assert results["score"] == sum(t["max_score"] for t in results["tests"]) == EXERCISE_POINTS, results["output"]
     assert {"score", "execution_time", "output", "tests"} <= set(results) and "sandbox" in results["output"]
     assert kernel.stat().st_mtime_ns == built and "building the compiled" not in run.stderr  # built once, at setup
     print(f"\nsetup.sh {ubuntu_2204.setup_seconds:.0f} s; run_autograder {seconds:.1f} s for one submission")
@@ -182,7 +185,7 @@ def test_ubuntu_2204_with_python_310_first_gives_a_right_answer_full_marks(ubunt
 def test_a_mistake_is_named_in_results_json(ubuntu_2204):
     results, run, _ = ubuntu_2204.grade(chapter().mistake("cl-shadow-t-min-zero").submission_text())
     assert run.returncode == 0, run.stderr
-    assert 0 < results["score"] < 16
+    assert 0 < results["score"] < EXERCISE_POINTS
     acne = next(t for t in results["tests"] if t["name"] == "4.3 compute_lighting: no shadow acne")
     assert acne["status"] == "failed" and "shadow acne" in acne["output"]
     assert all(t["tags"][0] == "compute_lighting" for t in results["tests"])
@@ -192,7 +195,7 @@ def test_debian_12_under_pep_668_gives_a_right_answer_full_marks(debian_12):
     _check_image(debian_12, _system_python("python3"))
     results, run, _ = debian_12.grade(_right_lighting())
     assert run.returncode == 0, run.stderr
-    assert results["score"] == 16, results["output"]
+    assert results["score"] == EXERCISE_POINTS, results["output"]
 
 
 def test_a_submission_folder_without_python_still_gets_results(tmp_path):
