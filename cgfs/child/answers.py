@@ -134,8 +134,6 @@ class FlatCanvas:
         self.data[k : k + 3] = array("d", (float(color[0]), float(color[1]), float(color[2])))
 
 
-def new_flat_canvas(width: int, height: int) -> FlatCanvas:
-    return FlatCanvas(width, height)
 
 
 def _number(x, what: str) -> float:

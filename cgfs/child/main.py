@@ -26,7 +26,7 @@ import signal
 import sys
 import traceback
 
-from .answers import AnswerError, checked, encode, evaluate, new_flat_canvas
+from .answers import AnswerError, FlatCanvas, checked, encode, evaluate
 from .binding import SubmissionError, bind_source
 from .contract import Contract
 from .protocol import MAX_TEXT, message
@@ -62,7 +62,7 @@ def main() -> int:
 
     def bind(only):
         namespace = reference_namespace(reference)
-        namespace["new_canvas"] = new_flat_canvas  # the child draws without numpy
+        namespace["new_canvas"] = FlatCanvas  # the child draws without numpy
         with capture:
             return bind_source(source, namespace, contract, only=only, source_name=source_name)
 
