@@ -7,11 +7,11 @@ IntersectRaySphere (2-5), and PutPixel paints the result.  Chapter 2's
 TraceRay returns the colour of the sphere it hits, unlit::
 
     render ─ paint_canvas ─ put_pixel
-           ─ camera_ray ─ canvas_to_viewport
-           ─ trace_ray ─ intersect_ray_sphere
+           ─ pixel_color ─ camera_ray ─ canvas_to_viewport
+                         ─ trace_ray ─ intersect_ray_sphere
 
 Later chapters replace some of these by name, as the book rewrites them:
-``trace_ray`` (listings 3-3 and 4.4), ``render`` (chapter 4 passes the
+``trace_ray`` (listings 3-3 and 4.4), ``pixel_color`` (chapter 4 passes the
 recursion limit) and ``camera_ray`` (listing 5-1).  CanvasToViewport,
 IntersectRaySphere, PutPixel and the pixel loop are written once, here;
 :mod:`cgfs.listing` (chapter 4) and :mod:`cgfs.camera` (chapter 5) import
@@ -105,14 +105,19 @@ def camera_ray(x: float, y: float, scene: Scene, options: RenderOptions) -> tupl
     return scene.camera_position, canvas_to_viewport(x, y, scene, options)
 
 
+def pixel_color(x: float, y: float, scene: Scene, options: RenderOptions) -> Vec3:
+    """The body of the main loop (listing 2-2): the colour seen through canvas ``(x, y)``.
+
+    The ray is traced from ``t_min = 1``, the projection plane, so nothing
+    between the camera and the viewport is drawn.
+    """
+    O, D = camera_ray(x, y, scene, options)
+    return trace_ray(O, D, 1.0, INF, scene, options)
+
+
 def render(scene: Scene, options: RenderOptions, progress: Callable[[int, int], None] | None = None) -> np.ndarray:
-    """The main loop (listing 2-2): one ray per canvas point, traced from ``t_min = 1``, the projection plane."""
-
-    def color_at(x, y):
-        O, D = camera_ray(x, y, scene, options)
-        return trace_ray(O, D, 1.0, INF, scene, options)
-
-    return paint_canvas(color_at, options, progress)
+    """The main loop (listing 2-2): :func:`pixel_color` at every canvas point; the float canvas."""
+    return paint_canvas(lambda x, y: pixel_color(x, y, scene, options), options, progress)
 
 
 def paint_canvas(

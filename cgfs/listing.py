@@ -6,12 +6,12 @@ Python on plain tuples (:mod:`cgfs.vector`).  Nothing here is global: every
 function receives the ``scene`` it looks at and the ``options`` it obeys, and
 calls the other listings by name, so the call graph reads like the chapter's:
 
-    render ─ camera_ray ─ canvas_to_viewport          (chapter 2)
-           ─ trace_ray ─ closest_intersection ─ intersect_ray_sphere (chapter 2)
-                       ─ compute_lighting ─ closest_intersection (shadow rays)
-                                          ─ reflect_ray (specular)
-                       ─ reflect_ray, trace_ray (reflections, recursively)
-           ─ paint_canvas ─ put_pixel                  (chapter 2)
+    render ─ pixel_color ─ camera_ray ─ canvas_to_viewport       (chapter 2)
+                         ─ trace_ray ─ closest_intersection ─ intersect_ray_sphere (chapter 2)
+                                     ─ compute_lighting ─ closest_intersection (shadow rays)
+                                                        ─ reflect_ray (specular)
+                                     ─ reflect_ray, trace_ray (reflections, recursively)
+           ─ paint_canvas ─ put_pixel                                (chapter 2)
 
 The functions chapter 4 stands on are chapter 2's (:mod:`cgfs.basic_raytracing`),
 imported here so that this module's namespace holds the whole of chapter 4;
@@ -52,6 +52,7 @@ __all__ = [
     "reflect_ray",
     "trace_ray",
     "camera_ray",
+    "pixel_color",
     "render",
     "paint_canvas",
     "put_pixel",
@@ -200,16 +201,19 @@ def trace_ray(
     return add(scale(1 - r, local_color), scale(r, reflected_color))
 
 
-def render(scene: Scene, options: RenderOptions, progress: Callable[[int, int], None] | None = None) -> np.ndarray:
-    """The main loop (chapter 4): one ray per canvas point, traced with the recursion limit ``r``.
+def pixel_color(x: float, y: float, scene: Scene, options: RenderOptions) -> Vec3:
+    """The body of the main loop (listing 2-2 as chapter 4 runs it): the colour seen through canvas ``(x, y)``.
 
-    Listing 2-2's loop, with the primary rays traced from ``t_min = 1``, the
-    projection plane, by listing 4.4's TraceRay.  Returns the float canvas;
+    The primary ray is traced from ``t_min = 1``, the projection plane, by
+    listing 4.4's TraceRay with the recursion limit ``r``.
+    """
+    O, D = camera_ray(x, y, scene, options)
+    return trace_ray(O, D, 1.0, INF, options.recursion_depth, scene, options)
+
+
+def render(scene: Scene, options: RenderOptions, progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+    """The main loop (chapter 4): :func:`pixel_color` at every canvas point; the float canvas.
+
     ``progress(done, total)`` is called after each canvas column if given.
     """
-
-    def color_at(x, y):
-        O, D = camera_ray(x, y, scene, options)
-        return trace_ray(O, D, 1.0, INF, options.recursion_depth, scene, options)
-
-    return paint_canvas(color_at, options, progress)
+    return paint_canvas(lambda x, y: pixel_color(x, y, scene, options), options, progress)

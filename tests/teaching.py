@@ -4,6 +4,16 @@ from functools import cache
 from pathlib import Path
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions"
+
+
+def _default_contract():
+    from cgfs.teaching.units import load_contract
+
+    return load_contract()
+
+
+#: The default chapter's (chapter 4's) graded functions, in chapter order.
+CONTRACT = _default_contract().names
 RIGHT_ANSWERS = sorted(SUBMISSIONS.glob("right_*.py"))
 
 

@@ -2,9 +2,7 @@
 
 import pytest
 
-from cgfs.teaching.submission import CONTRACT
-
-from .teaching import RIGHT_ANSWERS, SHORT_TASK_SECONDS, SUBMISSIONS, chapter, check_text
+from .teaching import CONTRACT, RIGHT_ANSWERS, SHORT_TASK_SECONDS, SUBMISSIONS, chapter, check_text
 
 
 @pytest.mark.parametrize("path", RIGHT_ANSWERS, ids=lambda p: p.stem)

@@ -9,9 +9,7 @@ other name fails it), and, where the checker finds one, words of the exact relat
 
 import pytest
 
-from cgfs.teaching.submission import CONTRACT
-
-from .teaching import SUBMISSIONS, check_text
+from .teaching import CONTRACT, SUBMISSIONS, check_text
 
 #: file -> (functions that must lose points, mistakes named (exactly), words of a relation reported or None)
 CORPUS = {

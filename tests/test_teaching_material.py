@@ -10,9 +10,9 @@ import pytest
 
 from cgfs.chapters import CHAPTERS_DIR
 from cgfs.teaching.material import MaterialError, load_chapter
-from cgfs.teaching.submission import CONTRACT, contract_parameters
+from cgfs.teaching.submission import contract_parameters
 
-from .teaching import chapter
+from .teaching import CONTRACT, chapter
 
 
 def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_functions():

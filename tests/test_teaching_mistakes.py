@@ -3,18 +3,20 @@ the exact relations stated when nothing does."""
 
 import itertools
 import shutil
+from dataclasses import replace
 
 import pytest
 
 from cgfs.chapters import CHAPTERS_DIR
-from cgfs.teaching import diagnosis, relations
+from cgfs.chapters.raytracer import relations
+from cgfs.teaching import diagnosis
+from cgfs.teaching.knowledge import Failure
 from cgfs.teaching.material import MaterialError, load_chapter
 from cgfs.teaching.mistakes import edits, made, made_source
-from cgfs.teaching.relations import Failure, find_relation
-from cgfs.teaching.submission import CONTRACT
-from cgfs.teaching.tasks import evaluate
+from cgfs.teaching.tasks import evaluate as _evaluate
+from cgfs.teaching.trace import vector_relation
 
-from .teaching import chapter, checker
+from .teaching import CONTRACT, chapter, checker
 
 
 @pytest.mark.parametrize("function", CONTRACT)
@@ -138,15 +140,15 @@ def test_a_relation_is_stated_only_when_it_holds_on_every_failing_case():
 def test_every_relation_variant_can_be_made_from_the_listing():
     variants = [relations._mix_variant(name, a, b) for name, a, b, _ in relations._MIXES] + [relations._CLAMPED_LOCAL]
     for variant in variants:
-        assert made([variant]) is not None, variant.id
+        assert made([replace(variant, chapter=chapter().contract)]) is not None, variant.id
 
 
 def test_vector_words():
-    assert relations.vector_relation([1.0, 2.0, 3.0], [-1.0, -2.0, -3.0], {}) == "is negated"
-    assert relations.vector_relation([1.0, 2.0, 3.0], [0.0, 0.0, 1.0], {"N": [0.0, 0.0, 1.0]}) == "equals N"
-    assert relations.vector_relation([1.0, 2.0, 3.0], [2.0, 4.0, 6.0], {}) == "is scaled by 2"
-    assert relations.vector_relation([1.0, 2.0, 3.0], [3.0, 2.0, 1.0], {}) == "has its components in another order"
-    assert relations.vector_relation([1.0, 2.0, 3.0], [1.0, 2.0, 4.0], {}) == ""
+    assert vector_relation([1.0, 2.0, 3.0], [-1.0, -2.0, -3.0], {}) == "is negated"
+    assert vector_relation([1.0, 2.0, 3.0], [0.0, 0.0, 1.0], {"N": [0.0, 0.0, 1.0]}) == "equals N"
+    assert vector_relation([1.0, 2.0, 3.0], [2.0, 4.0, 6.0], {}) == "is scaled by 2"
+    assert vector_relation([1.0, 2.0, 3.0], [3.0, 2.0, 1.0], {}) == "has its components in another order"
+    assert vector_relation([1.0, 2.0, 3.0], [1.0, 2.0, 4.0], {}) == ""
 
 
 def test_trace_ray_relations_read_the_parts_of_listing_4_4():
@@ -155,10 +157,18 @@ def test_trace_ray_relations_read_the_parts_of_listing_4_4():
     ref = reference_listings()
     tasks = _probe_tasks("trace_ray", "local")
     expected = [evaluate(ref, t) for t in tasks]
-    colours = [relations.parts_of(t).color for t in tasks]
+    colours = [relations.parts_of(chapter().contract, t).color for t in tasks]
     found = find_relation("trace_ray", [Failure(t, e, c) for t, e, c in zip(tasks, expected, colours)])
     assert found.name == "unlit" and "as if the light at the point were 1" in found.sentences[0]
     bright = _probe_tasks("trace_ray", "bright")
-    parts = relations.parts_of(bright[0])
+    parts = relations.parts_of(chapter().contract, bright[0])
     assert parts.hit and parts.r == 0.5 and parts.reflected == (0.0, 0.0, 0.0)
     assert evaluate(ref, bright[0]) == tuple(0.5 * c for c in parts.local)
+
+
+def evaluate(listings, task):
+    return _evaluate(listings, task, chapter().contract.contract)
+
+
+def find_relation(function, failures):
+    return relations.find_relation(chapter().contract, function, failures)

@@ -8,14 +8,16 @@ import json
 
 from cgfs.teaching.grade import Record
 from cgfs.teaching.runner import RunResult
-from cgfs.teaching.submission import CONTRACT, reference_listings
+from cgfs.teaching.submission import reference_listings
 from cgfs.teaching.summary import write_feedback
 from cgfs.teaching.tasks import Answer, decode, encode, evaluate
 from cgfs.teaching.trace import trace
 from cgfs.teaching.traceview import trace_html
 from cgfs.teaching.views import OUTPUT_LINES, dumps, report_lines
 
-from .teaching import chapter, checker
+from .teaching import CONTRACT, chapter, checker
+
+C = chapter().contract.contract
 
 SPECULAR = "4.3/compute_lighting/specular#0"
 
@@ -26,7 +28,7 @@ def _judged(printed: dict[str, str], *exercises: str):
     tasks = checker().tasks(chosen, integrated=False)
     reference = reference_listings()
     answers = {
-        t.id: Answer(True, decode(t, encode(t, evaluate(reference, t))), output=printed.get(t.id, "")) for t in tasks
+        t.id: Answer(True, decode(t, encode(t, evaluate(reference, t, C), C), C), output=printed.get(t.id, "")) for t in tasks
     }
     run = RunResult(answers, defined={f: (f,) for f in CONTRACT}, sandbox="none")
     return checker().judge(run, chosen, name="noisy.py", tasks=tasks)

@@ -9,7 +9,6 @@ import cgfs
 from cgfs import listing
 from cgfs.chapters import scenes_dir
 from cgfs.teaching.submission import (
-    CONTRACT,
     SubmissionError,
     bind_source,
     contract_parameters,
@@ -17,7 +16,7 @@ from cgfs.teaching.submission import (
     read_source,
 )
 
-from .teaching import RIGHT_ANSWERS, SUBMISSIONS, chapter
+from .teaching import CONTRACT, RIGHT_ANSWERS, SUBMISSIONS, chapter
 
 SCENE = scenes_dir() / "official-reflections-demo.toml"
 

@@ -246,7 +246,10 @@ def test_a_wrong_argument_is_shown_with_how_it_relates_to_the_right_one():
 
 def test_listing_4_3_s_terms_add_up_to_compute_lighting():
     from cgfs import listing
-    from cgfs.teaching.terms import lighting_terms
+    from cgfs.chapters.raytracer.terms import lighting_terms
+    from cgfs.teaching.submission import reference_listings
+
+    reference = reference_listings()
 
     for name in SCENES:
         scene = cgfs.load_scene(scenes_dir() / f"{name}.toml")
@@ -258,7 +261,7 @@ def test_listing_4_3_s_terms_add_up_to_compute_lighting():
                 for c in calls:
                     a = c["args"]
                     args = (tuple(a["P"]), tuple(a["N"]), tuple(a["V"]), a["s"])
-                    terms = lighting_terms(*args, scene, options)
+                    terms = lighting_terms(reference, *args, scene, options)
                     expected = listing.compute_lighting(*args, scene, options)
                     assert sum(t.added for t in terms) == pytest.approx(expected, rel=1e-12, abs=1e-12)
                     assert len(terms) == len(scene.lights)

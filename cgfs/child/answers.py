@@ -20,7 +20,7 @@ import base64
 import functools
 from array import array
 
-from .contract import Contract
+from .contract import RENDER, Contract
 from .wire import SphereRef, Task
 
 
@@ -37,7 +37,7 @@ def evaluate(listings, task: Task, contract: Contract):
         args = [context[p] if p in context else next(given) for p in function.parameters]
         return listings.namespace[task.function](*args)
     if task.kind == "render":
-        return listings.namespace["render"](task.scene, task.options)
+        return listings.namespace[RENDER](task.scene, task.options)
     if task.kind == "trace":
         from .record import record_pixel
 
@@ -62,6 +62,13 @@ def encode_result(kind: str, result, scene) -> object:
         return _sequence(result, 3, "a vector of 3 numbers")
     if kind == "roots":
         return _sequence(result, 2, "the two roots (t1, t2)")
+    if kind == "ray":  # (O, D): a point and a direction
+        if not isinstance(result, (tuple, list)) or len(result) != 2:
+            raise AnswerError(f"returned {describe(result)}; expected a ray (O, D): two vectors of 3 numbers")
+        return [
+            _sequence(result[0], 3, "O, a vector of 3 numbers"),
+            _sequence(result[1], 3, "D, a vector of 3 numbers"),
+        ]
     if kind == "hit":  # (sphere or None, t)
         if not isinstance(result, (tuple, list)) or len(result) != 2:
             raise AnswerError(f"returned {describe(result)}; expected (sphere, t), or (None, inf) for no hit")
@@ -132,8 +139,6 @@ class FlatCanvas:
             raise IndexError(where)
         k = 3 * (row * width + column)
         self.data[k : k + 3] = array("d", (float(color[0]), float(color[1]), float(color[2])))
-
-
 
 
 def _number(x, what: str) -> float:

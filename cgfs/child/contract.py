@@ -10,9 +10,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 #: The kinds of result a graded function has, as :mod:`cgfs.child.answers` writes them.
-RESULT_KINDS = ("number", "vector", "roots", "hit")
+RESULT_KINDS = ("number", "vector", "roots", "hit", "ray")
 #: Parameters that the child fills from the task's scene and options, not from its arguments.
 CONTEXT = ("scene", "options")
+#: The two functions every chapter's listings define, by which the child runs a whole pipeline:
+#: ``render(scene, options)`` draws the float canvas, ``pixel_color(x, y, scene, options)`` is
+#: the main loop's body, the colour seen through one canvas point.
+RENDER = "render"
+PIXEL = "pixel_color"
 
 
 @dataclass(frozen=True)

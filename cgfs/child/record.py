@@ -2,7 +2,7 @@
 
 :func:`record_pixel` wraps the recorded functions of a
 :class:`~cgfs.child.binding.Listings` with a recorder and traces the pixel's
-primary ray as the listings' ``render`` does, so the colour it ends with is
+primary ray with the listings' own main-loop body (``pixel_color``), so the colour it ends with is
 the one ``cgfs render`` writes there.  Each node holds the function, its
 arguments by the contract's names (``scene`` and ``options`` left out: they
 never change), its result and the calls it made.  Nodes are plain JSON
@@ -12,11 +12,9 @@ side can read it back (:func:`cgfs.teaching.trace.validate_tree`).
 
 from __future__ import annotations
 
-import math
-
 from ..pixels import canvas_point
 from ..scene import Sphere
-from .contract import CONTEXT, Contract
+from .contract import CONTEXT, PIXEL, Contract
 
 #: Most nodes kept in one tree; a runaway recursion is cut there.
 MAX_NODES = 20_000
@@ -40,8 +38,7 @@ def record_pixel(listings, contract: Contract, scene, options, column: int, row:
         "calls": recorder.root,
     }
     try:
-        D = listings.canvas_to_viewport(x, y, scene, options)
-        color = listings.trace_ray(scene.camera_position, D, 1.0, math.inf, options.recursion_depth, scene, options)
+        color = listings.namespace[PIXEL](x, y, scene, options)
         tree["result"] = plain(color, scene)
     except Exception as exc:  # a submission's function failed: the tree shows where
         tree["error"] = exc.__class__.__name__

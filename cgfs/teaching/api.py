@@ -5,8 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def check(submission: str | Path, exercises: list[str] | str | None = None):
+def check(submission: str | Path, exercises: list[str] | str | None = None, chapter: str | int | None = None):
     """Run the checks of ``exercises`` (ids or function names; default all) on a submission file.
+
+    ``chapter`` (a number, or a chapter folder) says whose functions these
+    are; without it, the chapter an exercise id names (``"2.1"``), else the
+    default chapter.
 
     The file runs in a separate process, as with ``cgfs check``.  Returns a
     :class:`~cgfs.teaching.checks.CheckReport`, which shows itself as a table
@@ -14,10 +18,10 @@ def check(submission: str | Path, exercises: list[str] | str | None = None):
     hold the details.
     """
     from .checks import Checker
-    from .material import load_chapter
+    from .material import choose_chapter
     from .submission import read_source
 
     source = read_source(submission)
-    chapter = load_chapter()
     ids = [exercises] if isinstance(exercises, str) else list(exercises or [])
-    return Checker(chapter).check(source, chapter.select(ids), name=str(submission))
+    material = choose_chapter(chapter, ids)
+    return Checker(material).check(source, material.select(ids), name=str(submission))

@@ -130,21 +130,31 @@ RUN_AUTOGRADER = """#!/usr/bin/env bash
 set -uo pipefail
 root="${{CGFS_AUTOGRADER_ROOT:-/autograder}}"
 export CGFS_CACHE_DIR="$root/cgfs-cache"
-exec "$root/cgfs-venv/bin/python" -I -m cgfs.teaching.autograder --root "$root" {exercises}
+exec "$root/cgfs-venv/bin/python" -I -m cgfs.teaching.autograder --root "$root" --chapter {chapter} {exercises}
 """
 
 
-def build_autograder(output: Path, exercise_ids: list[str]) -> Path:
-    """Write the autograder zip at ``output`` (grading ``exercise_ids``, or every exercise)."""
+def build_autograder(output: Path, exercise_ids: list[str], chapter: str = "") -> Path:
+    """Write the autograder zip at ``output`` (grading ``exercise_ids`` of ``chapter``, or every exercise).
+
+    ``chapter`` is a shipped chapter's folder name (default: the default
+    chapter); the zip installs cgfs itself, so only shipped chapters travel.
+    """
+    from ..chapters import CHAPTER, teaching_folders
+
+    chapter = chapter or CHAPTER
+    if chapter not in teaching_folders():
+        raise CgfsError(f"--chapter {chapter}: an autograder carries only the chapters shipped with cgfs")
     output = check_output(output, ".zip")
     wheel_name, wheel = _wheel()
     exercises = " ".join(f"--exercise {shlex.quote(e)}" for e in exercise_ids)
+    run = RUN_AUTOGRADER.format(exercises=exercises, chapter=shlex.quote(chapter))
     requirements = "".join(f"{r}\n" for r in grading_requirements(wheel))
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
         for name, data, mode in (
             ("setup.sh", SETUP_SH.encode(), 0o755),
-            ("run_autograder", RUN_AUTOGRADER.format(exercises=exercises).encode(), 0o755),
+            ("run_autograder", run.encode(), 0o755),
             ("requirements.txt", requirements.encode(), 0o644),
             (wheel_name, wheel, 0o644),
         ):
@@ -225,6 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m cgfs.teaching.autograder")
     parser.add_argument("--root", type=Path, default=Path("/autograder"))
     parser.add_argument("--exercise", action="append", default=[])
+    parser.add_argument("--chapter", default=None)
     args = parser.parse_args(argv)
     results = args.root / "results" / "results.json"
     try:
@@ -233,9 +244,9 @@ def main(argv: list[str] | None = None) -> int:
         from .material import load_chapter
         from .submissions import single
 
-        chapter = load_chapter()
+        chapter = load_chapter(args.chapter)
         exercises = chapter.select(args.exercise)
-        submission = single(args.root / "submission")
+        submission = single(args.root / "submission", chapter.contract)
         with tempfile.TemporaryDirectory(prefix="cgfs-grade-") as work:
             folder = Path(work) / "submission"
             grade_one(submission, "gradescope", folder, exercises, Checker(chapter))

@@ -36,7 +36,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..canvas import quantize
-from ..chapters import scenes_dir
 from ..interval import Interval
 from ..options import resolve_options
 from ..rendering import render_canvas
@@ -44,19 +43,17 @@ from ..safetext import visible
 from ..scenefile import load_scene
 from . import sandbox
 from .diagnosis import combinations, explanations, needed
+from .knowledge import Failure, Relation, knowledge
 from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
 from .mistakes import made
 from .probes import PROBE_OPTIONS
-from .relations import Failure, Relation, find_relation
 from .reuse import static_reuse
 from .runner import TASK_SECONDS, RunResult, run_tasks
 from .sandbox import Limits
-from .submission import CONTRACT, contract_parameters, reference_listings, signature_text
-from .tasks import Answer, AnswerError, Task, answers_match, decode, encode, evaluate
-from .terms import clamped
+from .submission import contract_parameters, reference_listings, signature_text
+from .tasks import Answer, AnswerError, Task, decode, encode, evaluate, results_match
 
 #: The whole-pipeline image shown beside the checks: scene, side, recursion depth.
-INTEGRATED = ("official-reflections-demo", 64, 3)
 #: Most characters of what a submission printed shown under one check.
 OUTPUT_LIMIT = 4000
 
@@ -238,12 +235,15 @@ class Checker:
         How long one task may run in the child before it is stopped as not finishing.
     """
 
-    def __init__(self, chapter: Chapter | None = None, limits: Limits | None = None,
-                 task_seconds: float = TASK_SECONDS):
+    def __init__(
+        self, chapter: Chapter | None = None, limits: Limits | None = None, task_seconds: float = TASK_SECONDS
+    ):
         self.chapter = chapter or load_chapter()
         self.limits = limits or Limits()
         self.task_seconds = task_seconds
-        self._reference = reference_listings()
+        self.contract = self.chapter.contract
+        self._knowledge = knowledge(self.contract)
+        self._reference = reference_listings(self.contract)
         self._mistake_listings: dict = {}
         self._outcomes: dict = {}
         self._images: dict = {}
@@ -258,7 +258,7 @@ class Checker:
         tasks = []
         for spec in _checks(exercises):
             tasks += self._spec_tasks(spec)
-        if integrated:
+        if integrated and self.contract.integrated is not None:
             tasks.append(self._integrated_task())
         return tasks
 
@@ -282,7 +282,8 @@ class Checker:
         ]
 
     def _integrated_task(self) -> Task:
-        scene_name, side, depth = INTEGRATED
+        image = self.contract.integrated
+        scene_name, side, depth = image.scene, image.size, image.recursion_depth
         scene = self._scene(scene_name)
         options = resolve_options(scene, width=side, height=side, recursion_depth=depth)
         return Task("integrated", "render", scene, options, target=None)
@@ -302,7 +303,7 @@ class Checker:
 
     def _scene(self, name: str):
         if name not in self._scenes:
-            self._scenes[name] = load_scene(scenes_dir(self.chapter.name) / f"{name}.toml")
+            self._scenes[name] = load_scene(self.chapter.scenes_dir / f"{name}.toml")
         return self._scenes[name]
 
     # ---- Running ----
@@ -329,11 +330,15 @@ class Checker:
         ready.start()
         graded = (file or name).replace("\\", "/").rsplit("/", 1)[-1]
         run = run_tasks(
-            source, tasks, self.limits, task_seconds=self.task_seconds, slot=slot,
+            source,
+            tasks,
+            self.limits,
+            task_seconds=self.task_seconds,
+            slot=slot,
             source_name=graded if graded.endswith(".py") else "submission.py",
         )
         ready.join()
-        run.reuse = {**static_reuse(source), **run.reuse}
+        run.reuse = {**static_reuse(source, self.contract), **run.reuse}
         return self.judge(run, exercises, name=name, tasks=tasks, file=file)
 
     def prepare(self, tasks: list[Task]) -> None:
@@ -380,8 +385,9 @@ class Checker:
             own = [s for s in specs if s.function == f]
             if self._usable(f, run):
                 diagnoses[f] = self._diagnose(f, own, run, by_id, file)
-        results = [_with_reuse_note(self._judge_spec(spec, run, by_id, diagnoses.get(spec.function)), run)
-                   for spec in specs]
+        results = [
+            _with_reuse_note(self._judge_spec(spec, run, by_id, diagnoses.get(spec.function)), run) for spec in specs
+        ]
         integrated = None
         answer = run.answers.get("integrated")
         if answer is not None and answer.ok:
@@ -408,10 +414,7 @@ class Checker:
         A note of reuse does not count here: the child held no implementation of the
         function but the student's, so its answers are the student's whatever the text says.
         """
-        return (
-            not run.problems.get(function)
-            and function in run.defined.get(function, (function,))
-        )
+        return not run.problems.get(function) and function in run.defined.get(function, (function,))
 
     # ---- Diagnosis ----
 
@@ -425,8 +428,12 @@ class Checker:
             cases = self.chapter.probes.cases(spec.function, spec.probe)
             for k, task in enumerate(_probe_tasks(spec, by_id)):
                 outcome = _as_outcome(run.answers[task.id])
-                passed = any(_same(task, outcome, right) for right in self._reference_outcomes(task))
-                evidence.append(_Evidence(spec, task, outcome, passed, k, _size(cases[k].scene), _cost(task)))
+                passed = any(
+                    _same(task, outcome, right, self.contract.kinds) for right in self._reference_outcomes(task)
+                )
+                evidence.append(
+                    _Evidence(spec, task, outcome, passed, k, _size(cases[k].scene), _cost(task, self.contract))
+                )
         diagnosis = _Diagnosis(function, evidence, file=file)
         if not diagnosis.failing:
             return diagnosis
@@ -447,7 +454,7 @@ class Checker:
                 if e.task.kind == "call" and e.student.ok and self._reference_outcomes(e.task)[0].ok
             ]
             if failures and len(failures) == len([e for e in diagnosis.failing if e.task.kind == "call"]):
-                diagnosis.relation = find_relation(function, failures, self._relation_memo)
+                diagnosis.relation = self._knowledge.relation(function, failures, self._relation_memo)
                 if diagnosis.relation is not None:
                     diagnosis.sentences = {f.task.id: s for f, s in zip(failures, diagnosis.relation.sentences)}
         return diagnosis
@@ -491,7 +498,7 @@ class Checker:
             return False
         for t in self._both(item.task):
             theirs = self._outcome(key, listings, t)
-            if _same(t, item.student, theirs):
+            if _same(t, item.student, theirs, self.contract.kinds):
                 return True
             if theirs.error == "RecursionError":  # an endless recursion ends no other way under the other convention
                 return False
@@ -521,7 +528,11 @@ class Checker:
         problem = run.problems.get(spec.function)
         if problem:
             return CheckResult(
-                passed=False, message=problem, points=0.0, hint=f"Define it as {signature_text(spec.function)}.", **base
+                passed=False,
+                message=problem,
+                points=0.0,
+                hint=f"Define it as {signature_text(spec.function, self.contract)}.",
+                **base,
             )
         if diagnosis is None:
             return CheckResult(
@@ -530,7 +541,7 @@ class Checker:
                 points=0.0,
                 message=f"not implemented: the submission does not define {spec.function} "
                 "(or it still raises NotImplementedError)",
-                hint=f"Write {signature_text(spec.function)}; see the exercise's README.",
+                hint=f"Write {signature_text(spec.function, self.contract)}; see the exercise's README.",
                 **base,
             )
         evidence = [e for e in diagnosis.evidence if e.spec is spec]
@@ -553,9 +564,10 @@ class Checker:
         if answer.status == "timeout":
             message = f"for {case.where}: {answer.error}"
         elif item.student.ok:
-            message = f"for {case.where}: expected {_show(item.task, expected)}, got {_show(item.task, item.student)}"
+            got = self._show(item.task, item.student)
+            message = f"for {case.where}: expected {self._show(item.task, expected)}, got {got}"
         else:
-            message = f"for {case.where}: {_error_words(answer)}; expected {_show(item.task, expected)}"
+            message = f"for {case.where}: {_error_words(answer)}; expected {self._show(item.task, expected)}"
         named, relation = (), ""
         if diagnosis.named:
             named = needed(diagnosis.named, failing, self._reproduces) if len(diagnosis.explanations) == 1 else ()
@@ -660,6 +672,20 @@ class Checker:
             )
         return words.strip()
 
+    def _show(self, task: Task, outcome: _Outcome) -> str:
+        if not outcome.ok:
+            return f"an error ({outcome.error})"
+        value = outcome.value
+        kind = self.contract.kinds[task.function]
+        if kind == "hit":
+            index, t = value
+            return "no sphere (None, inf)" if index is None else f"sphere {index} at t = {_num(t)}"
+        if kind == "ray":
+            return "O = (" + ", ".join(map(_num, value[0])) + "), D = (" + ", ".join(map(_num, value[1])) + ")"
+        shown = "(" + ", ".join(_num(v) for v in value) + ")" if isinstance(value, tuple) else _num(value)
+        words = self._knowledge.describe_value(task.function, value)
+        return f"{shown} {words}" if words else shown
+
     # ---- Trusted answers ----
 
     def _reference_outcomes(self, task: Task) -> list[_Outcome]:
@@ -675,7 +701,9 @@ class Checker:
         key = (who, task.id, task.options.interval)
         if key not in self._outcomes:
             try:
-                self._outcomes[key] = _Outcome(True, decode(task, encode(task, evaluate(listings, task))))
+                contract = self.contract.contract
+                value = decode(task, encode(task, evaluate(listings, task, contract), contract), contract)
+                self._outcomes[key] = _Outcome(True, value)
             except AnswerError as exc:
                 self._outcomes[key] = _Outcome(False, error=f"AnswerError: {exc}")
             except RecursionError:
@@ -716,9 +744,9 @@ def _size(scene) -> int:
     return len(scene.spheres) + len(scene.lights)
 
 
-def _cost(task: Task) -> int:
+def _cost(task: Task, chapter) -> int:
     """Spheres and lights, times one plus the recursion depth the call is given (if its function takes one)."""
-    parameters = contract_parameters(task.function)
+    parameters = contract_parameters(task.function, chapter)
     depth = task.args[parameters.index("recursion_depth")] if "recursion_depth" in parameters else 0
     return _size(task.scene) * (1 + max(0, int(depth)))
 
@@ -760,9 +788,9 @@ def _as_outcome(answer: Answer) -> _Outcome:
     return _Outcome(False, error=answer.error.split(" ", 1)[0].rstrip(":") if answer.status == "error" else "")
 
 
-def _same(task: Task, a: _Outcome, b: _Outcome) -> bool:
+def _same(task: Task, a: _Outcome, b: _Outcome, kinds: dict) -> bool:
     if a.ok and b.ok:
-        return answers_match(task, b.value, a.value)
+        return results_match(kinds[task.function], b.value, a.value)
     return not a.ok and not b.ok and bool(a.error) and a.error == b.error
 
 
@@ -808,27 +836,10 @@ def _error_words(answer: Answer) -> str:
     return answer.error
 
 
-def _show(task: Task, outcome: _Outcome) -> str:
-    if not outcome.ok:
-        return f"an error ({outcome.error})"
-    value = outcome.value
-    kind = {"intersect_ray_sphere": "roots", "closest_intersection": "hit"}.get(task.function, "")
-    if kind == "hit":
-        index, t = value
-        return "no sphere (None, inf)" if index is None else f"sphere {index} at t = {_num(t)}"
-    if isinstance(value, tuple):
-        shown = "(" + ", ".join(_num(v) for v in value) + ")"
-        if task.function == "trace_ray" and clamped(value) != value:
-            canvas = "(" + ", ".join(_num(v) for v in clamped(value)) + ")"
-            shown += f" (a colour; the canvas clamps it to {canvas})"
-        return shown
-    return _num(value)
-
-
 def _num(x: float) -> str:
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return f"{x:.10g}"
 
 
-__all__ = ["CONTRACT", "CheckReport", "CheckResult", "Checker", "ImageComparison"]
+__all__ = ["CheckReport", "CheckResult", "Checker", "ImageComparison"]

@@ -18,17 +18,20 @@ from pathlib import Path
 from ..errors import CgfsError
 from ..files import check_output_folder
 from ..safetext import visible
-from .starter import STARTER_NAME
 
 CHECK_EPILOG = """\
 Runs the exercises' checks on your file in a separate process (time and memory
 limits), each function with the reference's others, and names the likely
 mistake. Exit status 0: every check passed; 1: some failed; 2: bad input.
 
+The chapter is the one --chapter names, else the one an exercise id names (2.1 is
+chapter 2's), else chapter 4.
+
 examples:
   cgfs check chapter4.py
   cgfs check chapter4.py --exercise 4.3 --out images/
-  cgfs check chapter4.py --exercise compute_lighting --json"""
+  cgfs check chapter2.py --exercise 2.2
+  cgfs check chapter3.py --chapter 3 --exercise compute_lighting --json"""
 
 GRADE_EPILOG = """\
 Every entry of an export folder gets a row: graded, or rejected with the reason.
@@ -40,15 +43,18 @@ already graded and unchanged is kept.
 
 examples:
   cgfs grade submissions/ --out grades/
-  cgfs grade lms-export/ --out grades/ --exercise 4.3 --jobs 2 --timeout 30"""
+  cgfs grade lms-export/ --out grades/ --exercise 4.3 --jobs 2 --timeout 30
+  cgfs grade week2/ --out grades-week2/ --chapter 2"""
 
 TRACE_EPILOG = """\
-X is the column and Y the row of the PNG, counted from 0 at the top left.
+X is the column and Y the row of the PNG, counted from 0 at the top left. The listings
+traced are those of the chapter the scene file is shipped with, else --chapter (default 4).
 
 examples:
   cgfs trace chapters/04-shadows-and-reflections/scenes/official-shadows-demo.toml --pixel 300,420
   cgfs trace SCENE --pixel 552,160 --shadow-epsilon 0 --submission chapter4.py
-  cgfs trace SCENE --pixel 300,420 --json --svg rays.svg"""
+  cgfs trace SCENE --pixel 300,420 --json --svg rays.svg
+  cgfs trace official-camera-demo --pixel 300,300"""
 
 
 def register(commands) -> None:
@@ -58,26 +64,30 @@ def register(commands) -> None:
 
     p = commands.add_parser(
         "exercise",
-        help="list the chapter's exercises or start working on them",
-        description="The chapter's exercises: list them, or write the starter and READMEs.",
+        help="list the chapters' exercises or start working on them",
+        description="The chapters' exercises: list them, or write a chapter's starter and READMEs.",
     )
     actions = p.add_subparsers(title="actions", metavar="ACTION", parser_class=type(p))
-    q = actions.add_parser("list", help="list the exercises", description="List the chapter's exercises.")
+    q = actions.add_parser(
+        "list", help="list the exercises", description="List the exercises, every chapter's or one chapter's."
+    )
+    _chapter_flag(q, "only this chapter's (default: every chapter's)")
     q.set_defaults(func=run_exercise_list)
     q = actions.add_parser(
         "start",
         help="write the starter file and the READMEs into a folder",
-        description=f"Write {STARTER_NAME} (every graded function, raising NotImplementedError), "
-        "the exercises' READMEs and the walkthrough notebook into DIR.",
+        description="Write the chapter's starter (chapterN.py: every graded function, raising "
+        "NotImplementedError), the exercises' READMEs and the walkthrough notebook into DIR.",
     )
     q.add_argument(
         "folder",
         metavar="DIR",
         nargs="?",
         type=Path,
-        default=Path("chapter4"),
-        help="where to write (default: ./chapter4); refused if it already holds a starter",
+        default=None,
+        help="where to write (default: ./chapterN); refused if it already holds a starter",
     )
+    _chapter_flag(q)
     q.set_defaults(func=run_exercise_start)
     p.set_defaults(func=lambda args: _missing_action(p))
 
@@ -94,8 +104,10 @@ def register(commands) -> None:
         metavar="ID",
         action="append",
         default=[],
-        help="only this exercise: a listing (4.1, 4.2, 4.3, 4.4, reflect-ray) or a function name; repeatable",
+        help="only this exercise: an id (2.1, 4.3, reflect-ray; see cgfs exercise list) or a function name; "
+        "repeatable",
     )
+    _chapter_flag(p)
     p.add_argument("--json", action="store_true", help="print the results as JSON instead of text")
     p.add_argument(
         "--out",
@@ -126,6 +138,7 @@ def register(commands) -> None:
         type=Path,
         help="also trace your functions (in a separate process) and show the first divergence",
     )
+    _chapter_flag(p, "whose listings to trace when the scene is not a shipped chapter's (default 4)")
     p.add_argument("--json", action="store_true", help="print the trace as JSON")
     p.add_argument("--svg", metavar="OUT.svg", type=Path, help="draw the ray tree (from the camera and from above)")
     p.set_defaults(func=run_trace)
@@ -144,6 +157,7 @@ def register(commands) -> None:
     )
     p.add_argument("--out", metavar="DIR", type=Path, required=True, help="where the gradebook goes (resumable)")
     p.add_argument("--exercise", metavar="ID", action="append", default=[], help="grade only this exercise; repeatable")
+    _chapter_flag(p)
     p.add_argument(
         "--jobs",
         metavar="N",
@@ -182,8 +196,19 @@ def register(commands) -> None:
     )
     q.add_argument("output", metavar="OUT.zip", type=Path)
     q.add_argument("--exercise", metavar="ID", action="append", default=[], help="grade only this exercise; repeatable")
+    _chapter_flag(q)
     q.set_defaults(func=run_autograder_build)
     p.set_defaults(func=lambda args: _missing_action(p))
+
+
+def _chapter_flag(parser, words: str = "the chapter (default: the one an exercise id names, else 4)") -> None:
+    parser.add_argument("--chapter", metavar="N", default=None, help=f"{words}; a number, or a chapter folder")
+
+
+def _chapter(args):
+    from .material import choose_chapter
+
+    return choose_chapter(args.chapter, getattr(args, "exercise", []))
 
 
 def _missing_action(parser) -> int:
@@ -202,13 +227,15 @@ def _parse_pixel(text: str) -> tuple[int, int]:
 
 
 def run_exercise_list(args) -> int:
-    from .material import load_chapter
+    from .material import load_chapter, load_chapters
 
-    chapter = load_chapter()
-    print(f"{'id':<12} {'points':>6}  {'functions':<44} title")
-    for e in chapter.exercises:
-        print(f"{e.id:<12} {e.max_points:>6g}  {', '.join(e.functions):<44} {e.title}")
-    print(f"\nstart with: cgfs exercise start [DIR]; check with: cgfs check DIR/{STARTER_NAME} --exercise ID")
+    chapters = [load_chapter(args.chapter)] if args.chapter is not None else load_chapters()
+    for k, chapter in enumerate(chapters):
+        print(("\n" if k else "") + f"chapter {chapter.number}: {visible(chapter.title)} ({chapter.contract.starter})")
+        print(f"  {'id':<12} {'points':>6}  {'functions':<44} title")
+        for e in chapter.exercises:
+            print(f"  {e.id:<12} {e.max_points:>6g}  {', '.join(e.functions):<44} {visible(e.title)}")
+    print("\nstart with: cgfs exercise start [DIR] --chapter N; check with: cgfs check DIR/chapterN.py --exercise ID")
     return 0
 
 
@@ -216,11 +243,12 @@ def run_exercise_start(args) -> int:
     from .material import load_chapter
     from .starter import write_starter
 
-    chapter = load_chapter()
-    written = write_starter(chapter, args.folder)
+    chapter = load_chapter(args.chapter)
+    folder = args.folder if args.folder is not None else Path(Path(chapter.contract.starter).stem)
+    written = write_starter(chapter, folder)
     print(
-        f"wrote {len(written)} files into {args.folder}/: start with {args.folder / 'README.md'}; "
-        f"write your functions in {args.folder / STARTER_NAME}"
+        f"wrote {len(written)} files into {folder}/: start with {folder / 'README.md'}; "
+        f"write your functions in {folder / chapter.contract.starter}"
     )
     return 0
 
@@ -230,12 +258,11 @@ def run_exercise_start(args) -> int:
 
 def run_check(args) -> int:
     from .checks import Checker
-    from .material import load_chapter
     from .submission import read_source
     from .views import dumps, report_lines, write_images
 
     source = read_source(args.submission)
-    chapter = load_chapter()
+    chapter = _chapter(args)
     exercises = chapter.select(args.exercise)
     out = check_output_folder(args.out if args.out is not None else Path(f"check-{args.submission.stem}"))
     report = Checker(chapter).check(source, exercises, name=str(args.submission))
@@ -256,13 +283,27 @@ def run_check(args) -> int:
 
 
 def _scene_path(given: Path) -> Path:
-    """``given``, or the shipped scene of that name when no such file exists."""
-    from ..chapters import scenes_dir
+    """``given``, or the shipped scene of that name (in any chapter) when no such file exists."""
+    from ..chapters import every_shipped_scene
 
-    shipped = scenes_dir() / f"{given.name}.toml"
-    if not given.exists() and given.parent == Path(".") and given.suffix == "" and shipped.is_file():
-        return shipped
+    if not given.exists() and given.parent == Path(".") and given.suffix == "":
+        shipped = [p for p in every_shipped_scene() if p.stem == given.name]
+        if shipped:
+            return shipped[-1]
     return given
+
+
+def _trace_chapter(scene: Path, given):
+    """The chapter whose listings trace ``scene``: ``--chapter``, else the shipped chapter it belongs to, else 4."""
+    from ..chapters import CHAPTERS_DIR, find_chapter, teaching_folders
+    from .units import load_contract
+
+    if given is not None:
+        return load_contract(find_chapter(given))
+    folder = scene.resolve().parent.parent
+    if folder.parent == CHAPTERS_DIR and folder.name in teaching_folders():
+        return load_contract(folder)
+    return load_contract(find_chapter(None))
 
 
 def run_trace(args) -> int:
@@ -273,7 +314,9 @@ def run_trace(args) -> int:
     from .trace import trace
     from .views import dumps, indented
 
-    scene = load_scene(_scene_path(args.scene))
+    path = _scene_path(args.scene)
+    scene = load_scene(path)
+    chapter = _trace_chapter(path, args.chapter)
     options = options_from_flags(scene, args)
     column, row = args.pixel
     if column >= options.width or row >= options.height:
@@ -286,7 +329,9 @@ def run_trace(args) -> int:
         from .submission import read_source
 
         read_source(args.submission)  # a missing or unreadable file is bad input, before any work
-    result = trace(scene, column, row, options, submission=str(args.submission) if args.submission else None)
+    result = trace(
+        scene, column, row, options, submission=str(args.submission) if args.submission else None, chapter=chapter
+    )
     if svg is not None:
         write_atomically(svg, result.svg().encode())
     if args.json:
@@ -318,16 +363,15 @@ def run_grade(args) -> int:
     from . import sandbox
     from .checks import Checker
     from .grade import check_out_folder, grade_batch
-    from .material import load_chapter
     from .sandbox import Limits
     from .submissions import discover
 
     out = check_out_folder(args.out, args.submissions)
-    found = discover(args.submissions, exclude=[out])
+    chapter = _chapter(args)
+    found = discover(args.submissions, exclude=[out], chapter=chapter.contract)
     submissions = found.submissions
     if not submissions:
         raise CgfsError("no submissions found (.py files, folders or .zip files)")
-    chapter = load_chapter()
     exercises = chapter.select(args.exercise)
     limits = Limits(timeout_s=args.timeout, memory_mb=args.memory)
     checker = Checker(chapter, limits)
@@ -402,10 +446,9 @@ def _note_readable_inputs(paths: list[Path]) -> None:
 
 def run_autograder_build(args) -> int:
     from .autograder import build_autograder
-    from .material import load_chapter
 
-    chapter = load_chapter()
+    chapter = _chapter(args)
     exercises = chapter.select(args.exercise)
-    path = build_autograder(args.output, [e.id for e in exercises] if args.exercise else [])
+    path = build_autograder(args.output, [e.id for e in exercises] if args.exercise else [], chapter.name)
     print(f"wrote {path}: upload it as the autograder of a Gradescope programming assignment")
     return 0

@@ -56,7 +56,7 @@ from . import sandbox
 from .checks import Checker, CheckReport
 from .material import Chapter, Exercise
 from .sandbox import Limits
-from .submission import CONTRACT, SOURCE_NAME
+from .submission import SOURCE_NAME
 from .submissions import GRADEBOOK_MARKER, Submission, duplicates
 from .views import dumps, write_images
 
@@ -115,10 +115,10 @@ class BatchResult:
     interrupted: bool = False  #: stopped before every submission was graded
 
 
-def functions_of(exercises: list[Exercise]) -> list[str]:
+def functions_of(exercises: list[Exercise], chapter: Chapter) -> list[str]:
     """The graded functions, in chapter order: the gradebook's per-function columns."""
     graded = {f for e in exercises for f in e.functions}
-    return [f for f in CONTRACT if f in graded]
+    return [f for f in chapter.functions if f in graded]
 
 
 def setup_key(chapter: Chapter, exercises: list[Exercise], limits: Limits) -> str:
@@ -224,8 +224,8 @@ def grade_batch(
     with private_files():
         prepare_out_folder(out)
         setup = setup_key(checker.chapter, exercises, checker.limits)
-        functions = functions_of(exercises)
-        doubles = duplicates(submissions)
+        functions = functions_of(exercises, checker.chapter)
+        doubles = duplicates(submissions, checker.chapter.contract.starter)
         _remove_stale(out, {s.key for s in submissions})
         records: dict[str, Record] = {}
         todo = []
@@ -303,7 +303,7 @@ def grade_one(
     from .summary import write_feedback
 
     max_score = sum(e.max_points for e in exercises)
-    functions = functions_of(exercises)
+    functions = functions_of(exercises, checker.chapter)
     who = s.identity
     identity = dict(source=s.source, student=who.student, student_id=who.student_id, email=who.email)
     if s.code is None:

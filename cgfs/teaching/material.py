@@ -1,12 +1,14 @@
 """A chapter's teaching material: exercises and their manifests, probes, the mistake catalogue.
 
 Everything here is data shipped in :mod:`cgfs.chapters` (TOML, Markdown, a
-starter file) plus the chapter's ``probes.py``.  Instructors change points
+starter file) plus the chapter's Python (``probes.py``, ``rewrites.py``).  Instructors change points
 and visibility in the manifests without touching code; :func:`load_chapter`
 validates them and reports a problem as one line naming the file and key.
 
-Layout of a chapter folder::
+Layout of a chapter folder (docs/teaching.md, "Adding a chapter")::
 
+    chapter.toml                 the contract: graded functions, listings, starter name (units.py)
+    scenes/*.toml                the chapter's scenes
     exercises/README.md          the chapter's overview for students
     exercises/starter.py         every graded function, raising NotImplementedError
     exercises/<folder>/README.md one exercise: goal, function, image, common mistakes
@@ -18,16 +20,21 @@ Layout of a chapter folder::
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
+import itertools
+import re
+import sys
 import tomllib
+import types
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from ..chapters import CHAPTER, chapter_dir
+from ..chapters import find_chapter
 from ..errors import CgfsError
-from .mistakes import MistakeError, made, made_source
-from .submission import CONTRACT, Listings
+from .mistakes import MistakeError, made, made_source, reference_module
+from .submission import Listings
+from .units import ChapterContract, _module_source, load_contract
 
 #: Who sees a check's result on Gradescope (its ``visibility`` values).
 VISIBILITIES = ("visible", "hidden", "after_due_date", "after_published")
@@ -102,6 +109,8 @@ class Mistake:
     replace: tuple[tuple[str, str], ...] = ()
     #: a rewrite of the function's syntax tree (``rewrites.py``), run after the text edits
     rewrite: Callable | None = field(default=None, compare=False, repr=False)
+    #: the chapter whose reference the mistake is made in
+    chapter: ChapterContract | None = field(default=None, compare=False, repr=False)
 
     def source(self) -> str:
         """The reference's function with this mistake made: the text of one ``def``."""
@@ -113,14 +122,12 @@ class Mistake:
 
     def submission_text(self) -> str:
         """A stand-alone submission file that makes this mistake (for corpora and demonstrations)."""
-        return (
-            f'"""A submission with the catalogued mistake {self.id}: {self.title}."""\n\n'
-            "from __future__ import annotations\n\n"
-            "import math\n\n"
-            "from cgfs.scene import NO_SPECULAR, AmbientLight, PointLight\n"
-            "from cgfs.vector import add, dot, length, scale, subtract\n\n"
-            "INF = math.inf\n\n\n" + self.source()
-        )
+        module = reference_module(self.chapter, self.function)
+        _, preamble, _ = _module_source(module, self.chapter.listings)
+        preamble = re.sub(r"^from \.", "from cgfs.", preamble, flags=re.MULTILINE)  # a file of its own
+        title = f'"""A submission with the catalogued mistake {self.id}: {self.title}."""'
+        return f"{title}\n\n{preamble}\n\n\n{self.source()}"
+
 
 
 @dataclass(frozen=True)
@@ -132,6 +139,24 @@ class Chapter:
     exercises: tuple[Exercise, ...]
     mistakes: tuple[Mistake, ...]
     probes: object = field(repr=False)  #: the chapter's ProbeLibrary
+    contract: ChapterContract = field(default=None, repr=False)  #: what chapter.toml declares
+
+    @property
+    def number(self) -> int:
+        return self.contract.number
+
+    @property
+    def title(self) -> str:
+        return self.contract.title
+
+    @property
+    def functions(self) -> tuple[str, ...]:
+        """The graded functions, in chapter order."""
+        return self.contract.names
+
+    @property
+    def scenes_dir(self) -> Path:
+        return self.folder / "scenes"
 
     @property
     def exercises_dir(self) -> Path:
@@ -157,39 +182,94 @@ class Chapter:
             if not matches:
                 known = ", ".join(e.id for e in self.exercises)
                 raise CgfsError(
-                    f"no exercise {given!r}; choose a listing ({known}) or a function ({', '.join(CONTRACT)})"
+                    f"no exercise {given!r} in chapter {self.number}; choose a listing ({known}) "
+                    f"or a function ({', '.join(self.functions)})"
                 )
             chosen += [e for e in matches if e not in chosen]
         return sorted(chosen, key=lambda e: e.order)
 
 
-def load_chapter(chapter: str = CHAPTER, folder: Path | None = None) -> Chapter:
-    """Read and validate a chapter's material (from the installed package by default)."""
-    folder = Path(folder) if folder is not None else chapter_dir(chapter)
-    probes = _load_probes(folder / "probes.py")
-    mistakes = _load_mistakes(folder / "mistakes.toml", _load_rewrites(folder / "rewrites.py"))
+def load_chapter(chapter: str | int | Path | None = None, folder: Path | None = None) -> Chapter:
+    """Read and validate a chapter's material: ``chapter`` as :func:`cgfs.chapters.find_chapter` takes it.
+
+    ``folder`` names a chapter folder directly (a course's own, or a test's).
+    Without either, the default chapter of the installed package.
+    """
+    folder = Path(folder).resolve() if folder is not None else find_chapter(chapter)
+    contract = load_contract(folder)
+    package = _chapter_package(folder)
+    probes = _load_probes(folder / "probes.py", package, contract)
+    mistakes = _load_mistakes(folder / "mistakes.toml", _load_rewrites(folder / "rewrites.py", package), contract)
     manifests = sorted((folder / "exercises").glob("*/manifest.toml"))
     if not manifests:
         raise MaterialError(f"{folder / 'exercises'}: no exercise manifests found (is the cgfs install complete?)")
-    exercises = sorted((_load_exercise(path, probes) for path in manifests), key=lambda e: e.order)
+    exercises = sorted((_load_exercise(path, probes, contract) for path in manifests), key=lambda e: e.order)
     ids = [e.id for e in exercises]
     duplicate = next((i for i in ids if ids.count(i) > 1), None)
     if duplicate:
         raise MaterialError(f"{folder / 'exercises'}: two exercises have the id {duplicate!r}")
-    return Chapter(chapter, folder, tuple(exercises), tuple(mistakes), probes)
+    return Chapter(folder.name, folder, tuple(exercises), tuple(mistakes), probes, contract)
 
 
-def _load_probes(path: Path):
+def choose_chapter(chapter: str | int | Path | None = None, exercise_ids: list[str] = ()) -> Chapter:
+    """The chapter a command means: the one named, else the one an exercise id names (``2.1``), else the default.
+
+    An id ``N.k`` names chapter ``N``; ids of two chapters at once, or a
+    ``--chapter`` that disagrees with them, are bad input.
+    """
+    numbers = {int(e.split(".", 1)[0]) for e in exercise_ids if re.fullmatch(r"\d+\.\w+", e)}
+    if chapter is None and len(numbers) > 1:
+        raise CgfsError(f"--exercise: ids of chapters {', '.join(map(str, sorted(numbers)))} at once; "
+                        "check one chapter at a time")
+    if chapter is None and numbers:
+        from ..chapters import teaching_folders
+
+        shipped = {int(name[:2]) for name in teaching_folders()}
+        if not numbers <= shipped:
+            given = next(e for e in exercise_ids if re.fullmatch(r"\d+\.\w+", e))
+            known = ", ".join(map(str, sorted(shipped)))
+            raise CgfsError(f"no exercise {given!r}: there is no chapter {given.split('.')[0]} (chapters: {known})")
+    loaded = load_chapter(chapter if chapter is not None else (next(iter(numbers)) if numbers else None))
+    other = numbers - {loaded.number}
+    if other:
+        raise CgfsError(f"--exercise {min(other)}.*: not an exercise of chapter {loaded.number} ({loaded.title})")
+    return loaded
+
+
+def load_chapters() -> list[Chapter]:
+    """Every shipped chapter that has teaching material, in the book's order."""
+    from ..chapters import teaching_folders
+
+    return [load_chapter(name) for name in teaching_folders()]
+
+
+_loads = itertools.count()
+
+
+def _chapter_package(folder: Path) -> str:
+    """A fresh package for the chapter folder's Python files, so that they can import each other (``from .x``)."""
+    name = f"cgfs_chapter_{next(_loads)}_{re.sub(r'[^0-9a-z]', '_', folder.name.lower())}"
+    package = types.ModuleType(name, f"The Python files of the chapter in {folder}.")
+    package.__path__ = [str(folder)]
+    sys.modules[name] = package
+    return name
+
+
+def _load_probes(path: Path, package: str, contract: ChapterContract):
     if not path.is_file():
         raise MaterialError(f"{path}: the chapter's probes are missing")
-    return _load_module(path, "probes").library
+    library = _load_module(package, "probes").library
+    for function, name in library.names():
+        if function not in contract.names:
+            raise MaterialError(f"{path}: probe {name!r} is of {function!r}, not a graded function of the chapter")
+    return library
 
 
-def _load_rewrites(path: Path) -> dict[str, Callable]:
+def _load_rewrites(path: Path, package: str) -> dict[str, Callable]:
     """The public functions of a chapter's ``rewrites.py`` by name (none if it has no such file)."""
     if not path.is_file():
         return {}
-    module = _load_module(path, "rewrites")
+    module = _load_module(package, "rewrites")
     return {
         name: f
         for name, f in vars(module).items()
@@ -197,11 +277,8 @@ def _load_rewrites(path: Path) -> dict[str, Callable]:
     }
 
 
-def _load_module(path: Path, kind: str):
-    spec = importlib.util.spec_from_file_location(f"cgfs_chapter_{kind}_{abs(hash(path))}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def _load_module(package: str, kind: str):
+    return importlib.import_module(f"{package}.{kind}")
 
 
 def _read_toml(path: Path) -> dict:
@@ -242,13 +319,13 @@ class _Fields:
         return value
 
 
-def _load_exercise(path: Path, probes) -> Exercise:
+def _load_exercise(path: Path, probes, contract: ChapterContract) -> Exercise:
     data = _read_toml(path)
     top = _Fields(data, path, "manifest", ("id", "title", "listing", "order", "functions", "check"))
     functions = top.get("functions", list)
     for f in functions:
-        if f not in CONTRACT:
-            top.fail("functions", f"{f!r} is not a contract function ({', '.join(CONTRACT)})")
+        if f not in contract.names:
+            top.fail("functions", f"{f!r} is not a contract function ({', '.join(contract.names)})")
     exercise_id = top.get("id", str)
     listing_name = top.get("listing", str)
     checks = []
@@ -328,7 +405,7 @@ def _image(raw: dict, path: Path, k: int) -> ImageSetup:
     return setup
 
 
-def _load_mistakes(path: Path, rewrites: dict[str, Callable]) -> list[Mistake]:
+def _load_mistakes(path: Path, rewrites: dict[str, Callable], contract: ChapterContract) -> list[Mistake]:
     data = _read_toml(path)
     top = _Fields(data, path, "catalogue", ("mistake",))
     mistakes = []
@@ -337,8 +414,8 @@ def _load_mistakes(path: Path, rewrites: dict[str, Callable]) -> list[Mistake]:
             raw, path, f"[[mistake]] {k}", ("id", "function", "title", "symptom", "hint", "replace", "rewrite")
         )
         function = t.get("function", str)
-        if function not in CONTRACT:
-            t.fail("function", f"{function!r} is not a contract function")
+        if function not in contract.names:
+            t.fail("function", f"{function!r} is not a contract function ({', '.join(contract.names)})")
         replace = t.get("replace", list, [])
         if not all(isinstance(p, list) and len(p) == 2 and all(isinstance(s, str) for s in p) for p in replace):
             t.fail("replace", "must be a list of [old, new] text pairs")
@@ -356,6 +433,7 @@ def _load_mistakes(path: Path, rewrites: dict[str, Callable]) -> list[Mistake]:
             t.get("hint", str),
             tuple(tuple(p) for p in replace),
             rewrites.get(rewrite_name),
+            contract,
         )
         try:
             mistake.source()

@@ -21,14 +21,15 @@ function in one of two forms, or both:
 from __future__ import annotations
 
 import ast
+import importlib
 import inspect
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 
-from .. import listing
 from ..errors import CgfsError
 from .submission import Listings, bind_listings
+from .units import ChapterContract, reference_namespace
 
 
 class MistakeError(CgfsError):
@@ -45,20 +46,31 @@ class Edit:
 
 
 @cache
-def reference_source(function: str) -> str:
-    """The source of the reference's ``function`` (one ``def``), as :mod:`cgfs.listing` has it."""
-    return inspect.getsource(getattr(listing, function))
+def _reference_function(chapter: ChapterContract, function: str):
+    return reference_namespace(chapter)[function]
+
+
+def reference_module(chapter: ChapterContract, function: str) -> str:
+    """The name of the listing module whose ``function`` the chapter's reference holds."""
+    return _reference_function(chapter, function).__module__
+
+
+@cache
+def reference_source(chapter: ChapterContract, function: str) -> str:
+    """The source of the reference's ``function`` (one ``def``), as its listing module has it."""
+    return inspect.getsource(_reference_function(chapter, function))
 
 
 @cache
 def edits(mistake) -> tuple[Edit, ...]:
     """Where ``mistake``'s text replacements fall in its function's source; :class:`MistakeError` if one is absent."""
-    text = reference_source(mistake.function)
+    text = reference_source(mistake.chapter, mistake.function)
     found = []
     for old, new in mistake.replace:
         start = text.find(old)
         if not old or start < 0:
-            raise MistakeError(f"mistake {mistake.id}: {old!r} does not occur in cgfs.listing.{mistake.function}")
+            where = f"{reference_module(mistake.chapter, mistake.function)}.{mistake.function}"
+            raise MistakeError(f"mistake {mistake.id}: {old!r} does not occur in {where}")
         while start >= 0:
             found.append(Edit(start, start + len(old), new))
             start = text.find(old, start + len(old))
@@ -82,11 +94,11 @@ def made(mistakes: Sequence) -> Listings | None:
     code = _made(mistakes)
     if code is None:
         return None
-    function = mistakes[0].function
+    function, chapter = mistakes[0].function, mistakes[0].chapter
     label = "+".join(m.id for m in mistakes)
-    namespace = dict(vars(listing))
+    namespace = dict(vars(importlib.import_module(reference_module(chapter, function))))
     exec(compile(code, f"<mistake {label}>", "exec"), namespace)
-    return bind_listings({function: namespace[function]}, source=f"mistake {label}")
+    return bind_listings({function: namespace[function]}, source=f"mistake {label}", chapter=chapter)
 
 
 def _made(mistakes: Sequence) -> str | ast.Module | None:
@@ -96,7 +108,7 @@ def _made(mistakes: Sequence) -> str | ast.Module | None:
     function = mistakes[0].function
     if any(m.function != function for m in mistakes):
         raise ValueError("mistakes of different functions cannot be made in one function")
-    text = reference_source(function)
+    text = reference_source(mistakes[0].chapter, function)
     placed = sorted((e for m in mistakes for e in edits(m)), key=lambda e: e.start)
     if any(a.end > b.start for a, b in zip(placed, placed[1:])):
         return None  # two mistakes edit the same words
@@ -114,11 +126,10 @@ def _made(mistakes: Sequence) -> str | ast.Module | None:
             m.rewrite(tree.body[0])
         except LookupError as exc:
             if len(mistakes) == 1:
-                raise MistakeError(
-                    f"mistake {m.id}: its rewrite does not apply to cgfs.listing.{function}: {exc}"
-                ) from None
+                where = f"{reference_module(m.chapter, function)}.{function}"
+                raise MistakeError(f"mistake {m.id}: its rewrite does not apply to {where}: {exc}") from None
             return None  # an earlier edit removed what this rewrite changes
     return ast.fix_missing_locations(tree)
 
 
-__all__ = ["Edit", "MistakeError", "edits", "made", "made_source", "reference_source"]
+__all__ = ["Edit", "MistakeError", "edits", "made", "made_source", "reference_module", "reference_source"]

@@ -23,11 +23,12 @@ import ast
 import re
 
 from .runtime import STUDENT_API
-from .submission import CONTRACT
+from .units import ChapterContract, load_contract
 
-#: Attributes of ``cgfs`` (or an alias of it) that reach its implementation.
+#: Attributes of ``cgfs`` (or an alias of it) that reach its implementation (and the chapter's listing modules).
 _FORBIDDEN_ATTRIBUTES = {
     "listing",
+    "model",
     "fast",
     "rendering",
     "render",
@@ -66,8 +67,15 @@ _FORBIDDEN_TEXT = re.compile(
 _FORBIDDEN_NAMES = {"getsource", "getsourcelines", "getsourcefile", "reload"}
 
 
-def static_reuse(source: str) -> dict[str, str]:
-    """``{function: why}`` for the contract functions whose code reaches cgfs's implementation."""
+def static_reuse(source: str, chapter: ChapterContract | None = None) -> dict[str, str]:
+    """``{function: why}`` for the chapter's graded functions whose code reaches cgfs's implementation."""
+    chapter = chapter or load_contract()
+    contract = chapter.names
+    listing_modules = {m.rsplit(".", 1)[-1] for m in chapter.listings}
+    forbidden_attributes = _FORBIDDEN_ATTRIBUTES | listing_modules
+    forbidden_text = re.compile(
+        _FORBIDDEN_TEXT.pattern + "".join(rf"|cgfs[./]{re.escape(m)}\b|\b{re.escape(m)}\.py\b" for m in listing_modules)
+    )
     try:
         tree = ast.parse(source)
     except (SyntaxError, ValueError, RecursionError, MemoryError):
@@ -95,14 +103,14 @@ def static_reuse(source: str) -> dict[str, str]:
                 ):
                     continue
                 if alias.name == "*":
-                    for name in CONTRACT:
+                    for name in contract:
                         tainted[name] = f"imports everything from {node.module}"
                 else:
                     tainted[bound] = f"imports {alias.name} from {node.module}"
 
     def reason(body: ast.AST) -> str | None:
         for node in ast.walk(body):
-            if isinstance(node, ast.Name) and node.id in tainted and node.id not in CONTRACT:
+            if isinstance(node, ast.Name) and node.id in tainted and node.id not in contract:
                 return tainted[node.id]  # calling another chapter function by name is not reuse
             if isinstance(node, ast.Name) and node.id in _FORBIDDEN_NAMES:
                 return f"uses {node.id}"
@@ -114,7 +122,7 @@ def static_reuse(source: str) -> dict[str, str]:
                     if (
                         isinstance(root.value, ast.Name)
                         and root.value.id in cgfs_aliases
-                        and root.attr in _FORBIDDEN_ATTRIBUTES
+                        and root.attr in forbidden_attributes
                     ):
                         return f"calls into {root.value.id}.{root.attr}"
                     root = root.value
@@ -122,7 +130,7 @@ def static_reuse(source: str) -> dict[str, str]:
                 isinstance(node, ast.Constant)
                 and isinstance(node.value, str)
                 and id(node) not in prose
-                and _FORBIDDEN_TEXT.search(node.value)
+                and forbidden_text.search(node.value)
             ):
                 return f"names cgfs's source ({node.value[:40]!r})"
         return None
@@ -146,7 +154,7 @@ def static_reuse(source: str) -> dict[str, str]:
                     if n not in tainted:
                         tainted[n] = why
                         changed = True
-    return {name: tainted[name] for name in CONTRACT if name in tainted}
+    return {name: tainted[name] for name in contract if name in tainted}
 
 
 def _bound_names(node: ast.AST) -> list[str]:

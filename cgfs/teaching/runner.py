@@ -73,7 +73,6 @@ def run_tasks(
     chapter = chapter or load_contract()
     staged = runtime.stage()
     view = sandbox.View(staged.mounts)
-    kinds = {f.name: f.result for f in chapter.contract.functions}
     result = RunResult(answers={})
     budget = _Output()
     deadline = time.monotonic() + limits.timeout_s
@@ -128,7 +127,7 @@ def run_tasks(
             for task_id in pending:
                 if task_id in replies.answers:
                     obj, arrived = replies.answers[task_id]
-                    answer = _answer(by_id[task_id], obj, arrived - since, task_seconds, kinds)
+                    answer = _answer(by_id[task_id], obj, arrived - since, task_seconds, chapter.contract)
                     result.answers[task_id] = replace(answer, output=budget.take(answer.output))
                     since = arrived
             pending = [i for i in pending if i not in result.answers]
@@ -217,11 +216,11 @@ def _read_loaded(obj: dict, target, chapter: ChapterContract, result: RunResult)
         )
 
 
-def _answer(task: Task, obj: dict, seconds: float, task_seconds: float, kinds: dict) -> Answer:
+def _answer(task: Task, obj: dict, seconds: float, task_seconds: float, contract) -> Answer:
     output = visible(obj.get("output", "") if isinstance(obj.get("output"), str) else "", OUTPUT_PER_TASK)
     if obj["type"] == "answer":
         try:
-            value = decode(task, obj.get("value"), kinds)
+            value = decode(task, obj.get("value"), contract)
             return Answer(True, value, seconds=seconds, output=output)
         except AnswerError as exc:
             return Answer(False, error=str(exc), status="error", seconds=seconds, output=output)

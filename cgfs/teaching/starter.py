@@ -8,21 +8,19 @@ from ..errors import CgfsError
 from ..files import check_output_folder, write_atomically
 from .material import Chapter
 
-#: The starter's name in the student's folder.
-STARTER_NAME = "chapter4.py"
 #: The walkthrough notebook shipped in the exercises folder.
 NOTEBOOK_NAME = "walkthrough.ipynb"
 
 
 def write_starter(chapter: Chapter, folder: Path) -> list[Path]:
-    """Write the starter, the overview and each exercise's README into ``folder``.
+    """Write the starter (named as the chapter's ``chapter.toml`` says), the overview and each README into ``folder``.
 
     Refuses (a one-line :class:`CgfsError`) when ``folder`` already holds a
     starter, so a student's work is never overwritten.  Every file is
     written atomically; ``folder`` is created if its parent exists.
     """
     folder = Path(folder)
-    starter = folder / STARTER_NAME
+    starter = folder / chapter.contract.starter
     if starter.exists():
         raise CgfsError(f"{starter}: already exists; not overwriting your work (choose another folder)")
     check_output_folder(folder)

@@ -1,14 +1,16 @@
 """What a submission is: one Python file defining some of the chapter's functions, bound in this process.
 
 The contract (``docs/teaching.md``, declared in the chapter's ``chapter.toml``):
-a submission may define any of :data:`CONTRACT`'s functions, each taking
+a submission may define any of the chapter's graded functions, each taking
 exactly the parameters the listings give it.  Its functions call each other
 by name; a name it does not define (or leaves as the starter's ``raise
 NotImplementedError``) is the reference's.  The binding itself is
 :mod:`cgfs.child.binding`, the same code the grading child runs; here the
 reference namespace is built from the listing modules in this process
 (:func:`cgfs.teaching.units.reference_namespace`), a fresh copy each time, so
-:mod:`cgfs.listing` itself is never changed.
+the listing modules themselves are never changed.  Every function here takes
+the chapter's contract (:func:`cgfs.teaching.units.load_contract`); without
+one, the default chapter's.
 
 :func:`load_submission` runs the file in this process.  It is meant for a
 student's own code (a notebook, ``cgfs.render(..., listings=...)``); checks
@@ -23,10 +25,9 @@ from pathlib import Path
 
 from ..child import binding
 from ..child.binding import Listings, SubmissionError
-from .units import load_contract, reference_namespace
+from .units import ChapterContract, load_contract, reference_namespace
 
 __all__ = [
-    "CONTRACT",
     "Listings",
     "SubmissionError",
     "bind_listings",
@@ -38,27 +39,25 @@ __all__ = [
     "signature_text",
 ]
 
-#: The functions a submission may define, in chapter order.
-CONTRACT = load_contract().contract.names
 #: Largest submission file read, in bytes: far beyond any real solution.
 MAX_SOURCE_BYTES = 1_000_000
 #: The file name compiled code reports when no other is given.
 SOURCE_NAME = "submission.py"
 
 
-def contract_parameters(name: str) -> tuple[str, ...]:
+def contract_parameters(name: str, chapter: ChapterContract | None = None) -> tuple[str, ...]:
     """The parameter names of contract function ``name``."""
-    return load_contract().contract.function(name).parameters
+    return (chapter or load_contract()).contract.function(name).parameters
 
 
-def signature_text(name: str) -> str:
+def signature_text(name: str, chapter: ChapterContract | None = None) -> str:
     """``name(a, b, c)``: a contract function's signature, for messages."""
-    return load_contract().contract.function(name).signature
+    return (chapter or load_contract()).contract.function(name).signature
 
 
-def reference_listings() -> Listings:
+def reference_listings(chapter: ChapterContract | None = None) -> Listings:
     """The reference: every listing function, rebound to a private namespace."""
-    chapter = load_contract()
+    chapter = chapter or load_contract()
     return Listings(reference_namespace(chapter), contract_names=chapter.contract.names)
 
 
@@ -82,7 +81,9 @@ def read_source(path: str | Path) -> str:
         raise SubmissionError(f"{path}: not UTF-8 text (byte {exc.start})") from None
 
 
-def load_submission(path: str | Path, only: Iterable[str] | None = None) -> Listings:
+def load_submission(
+    path: str | Path, only: Iterable[str] | None = None, chapter: ChapterContract | None = None
+) -> Listings:
     """Run the submission at ``path`` in this process and bind it into the listings.
 
     Parameters
@@ -92,6 +93,8 @@ def load_submission(path: str | Path, only: Iterable[str] | None = None) -> List
     only : iterable of str, optional
         Contract functions to take from the submission; the rest are the
         reference's.  Default: every contract function it implements.
+    chapter : ChapterContract, optional
+        The chapter the file is for (default: the default chapter).
 
     Returns
     -------
@@ -105,12 +108,17 @@ def load_submission(path: str | Path, only: Iterable[str] | None = None) -> List
     SubmissionError
         The file cannot be read or compiled, or raises while it runs.
     """
-    return bind_source(read_source(path), only=only, source_name=Path(path).name)
+    return bind_source(read_source(path), only=only, source_name=Path(path).name, chapter=chapter)
 
 
-def bind_source(source: str, only: Iterable[str] | None = None, source_name: str = SOURCE_NAME) -> Listings:
+def bind_source(
+    source: str,
+    only: Iterable[str] | None = None,
+    source_name: str = SOURCE_NAME,
+    chapter: ChapterContract | None = None,
+) -> Listings:
     """:func:`load_submission` for source text already read."""
-    chapter = load_contract()
+    chapter = chapter or load_contract()
     return binding.bind_source(
         source, reference_namespace(chapter), chapter.contract, only=only, source_name=source_name
     )
@@ -122,9 +130,10 @@ def bind_listings(
     *,
     problems: Mapping[str, str] | None = None,
     source: str = SOURCE_NAME,
+    chapter: ChapterContract | None = None,
 ) -> Listings:
     """The listings with ``functions`` (contract name -> callable) in place of the reference's."""
-    chapter = load_contract()
+    chapter = chapter or load_contract()
     return binding.bind_functions(
         functions, reference_namespace(chapter), chapter.contract, module_globals, problems=problems, source=source
     )

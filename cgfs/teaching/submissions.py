@@ -6,8 +6,8 @@ which every entry is one hand-in and gets a row:
 
 - a ``.py`` file (any case: ``.PY`` too), a student's folder, or a ``.zip``
   is graded; from a folder or zip, the file graded is its only ``.py`` file,
-  or else the one named ``chapter4.py``, or else the one that defines the
-  most contract functions;
+  or else the one named as the chapter's starter (``chapter4.py`` for chapter
+  4), or else the one that defines the most contract functions;
 - anything else (``chapter4.py.txt``, a notebook, a PDF, a link, a FIFO, a
   hand-in holding a link) is *rejected*, with the reason in its row;
 - only what is not a hand-in is left out, and counted in
@@ -24,6 +24,7 @@ student's identity from the export's naming convention
 
 from __future__ import annotations
 
+import contextvars
 import hashlib
 import os
 import re
@@ -35,11 +36,9 @@ from pathlib import Path
 from ..errors import CgfsError
 from .handin import MAX_FILE_BYTES, File, Rejected, folder_files, is_litter, open_plain, read_plain, zip_files
 from .lms import GRADESCOPE_METADATA, Identity, gradescope_metadata, identity, name_hash, shown_name, submission_key
-from .submission import CONTRACT
+from .units import ChapterContract, load_contract
 
-#: The preferred file name inside a hand-in with several Python files.
-PREFERRED = "chapter4.py"
-#: Beyond this many ``.py`` files (none of them chapter4.py), a hand-in is rejected unread.
+#: Beyond this many ``.py`` files (none of them the chapter's starter name), a hand-in is rejected unread.
 MAX_CANDIDATES = 20
 #: Entries an export folder may hold.
 MAX_EXPORT_ENTRIES = 20_000
@@ -57,10 +56,24 @@ IGNORED_METADATA = "Gradescope's " + GRADESCOPE_METADATA
 NOTEBOOK_HELP = (
     "the grader needs a .py file with your functions: in Jupyter, File > Save and Export Notebook As > "
     "Executable Script (or run: jupyter nbconvert --to script NOTEBOOK.ipynb), check that the .py file runs, "
-    f"and hand in that file (named {PREFERRED})"
+    "and hand in that file (named {preferred})"
 )
+#: The chapter whose hand-ins are being read: its starter's name is the preferred file, its functions are counted.
+_CHAPTER: contextvars.ContextVar[ChapterContract | None] = contextvars.ContextVar("chapter", default=None)
 
-_CONTRACT_DEF = re.compile(r"^(?:async\s+)?def\s+(" + "|".join(CONTRACT) + r")\s*\(", re.MULTILINE)
+
+def _chapter() -> ChapterContract:
+    return _CHAPTER.get() or load_contract()
+
+
+def _preferred() -> str:
+    """The preferred file name inside a hand-in with several Python files: the chapter's starter name."""
+    return _chapter().starter.lower()
+
+
+def _defined_functions(text: str) -> set[str]:
+    names = "|".join(re.escape(n) for n in _chapter().names)
+    return set(re.findall(r"^(?:async\s+)?def\s+(" + names + r")\s*\(", text, flags=re.MULTILINE))
 
 
 @dataclass(frozen=True)
@@ -90,12 +103,21 @@ class Discovery:
     ignored: Counter = field(default_factory=Counter)
 
 
-def discover(paths: list[Path], exclude: list[Path] = ()) -> Discovery:
+def discover(paths: list[Path], exclude: list[Path] = (), chapter: ChapterContract | None = None) -> Discovery:
     """The submissions named on a command line; a path that does not exist is bad input.
 
     ``exclude`` names folders that are not hand-ins wherever they appear
-    (the ``--out`` folder).
+    (the ``--out`` folder); ``chapter`` (default: the default chapter) says
+    which file of a hand-in with several is graded.
     """
+    token = _CHAPTER.set(chapter)
+    try:
+        return _discover(paths, exclude)
+    finally:
+        _CHAPTER.reset(token)
+
+
+def _discover(paths: list[Path], exclude: list[Path]) -> Discovery:
     excluded = {os.path.realpath(p) for p in exclude}
     found: list[Submission] = []
     ignored: Counter = Counter()
@@ -115,10 +137,14 @@ def discover(paths: list[Path], exclude: list[Path] = ()) -> Discovery:
     return Discovery(_unique(found), ignored)
 
 
-def single(folder: Path) -> Submission:
+def single(folder: Path, chapter: ChapterContract | None = None) -> Submission:
     """A folder that is one hand-in (Gradescope's ``/autograder/submission``)."""
     folder = Path(folder)
-    return _unique([_handin(None, str(folder), folder, Identity(), key=folder.name)])[0]
+    token = _CHAPTER.set(chapter)
+    try:
+        return _unique([_handin(None, str(folder), folder, Identity(), key=folder.name)])[0]
+    finally:
+        _CHAPTER.reset(token)
 
 
 def _is_handin_name(name: str) -> bool:
@@ -223,23 +249,24 @@ def _choose(files: list[File], what: str) -> tuple[str, str]:
         raise Rejected(_not_python(what, [f.path for f in files]))
     if len(python) == 1:
         return python[0].path, _read_text(python[0], what)
-    preferred = [f for f in python if f.name.lower() == PREFERRED]
+    name = _preferred()
+    preferred = [f for f in python if f.name.lower() == name]
     if len(preferred) == 1:
         return preferred[0].path, _read_text(preferred[0], what)
-    several = f"{what}: {len(python)} .py files and {'several' if preferred else 'none'} named {PREFERRED}"
+    several = f"{what}: {len(python)} .py files and {'several' if preferred else 'none'} named {name}"
     if len(python) > MAX_CANDIDATES:
-        raise Rejected(f"{several}; name the one to grade {PREFERRED}")
+        raise Rejected(f"{several}; name the one to grade {name}")
     counts = {}
     for f in python:
         try:
             text = _read_text(f, what)
         except Rejected:
             continue
-        counts[f.path] = (len(set(_CONTRACT_DEF.findall(text))), text)
+        counts[f.path] = (len(_defined_functions(text)), text)
     best = max((n for n, _ in counts.values()), default=0)
     leaders = [path for path, (n, _) in counts.items() if n == best]
     if best == 0 or len(leaders) > 1:
-        raise Rejected(f"{several}, and no one of them defines the most chapter functions; name it {PREFERRED}")
+        raise Rejected(f"{several}, and no one of them defines the most chapter functions; name it {name}")
     return leaders[0], counts[leaders[0]][1]
 
 
@@ -272,7 +299,9 @@ def _not_python(what: str, names: list[str], alone: bool = False) -> str:
         return f"{where}{renamed[0]}: not a .py file (its name ends in {ending}); rename it to end in .py"
     notebooks = [n for n, low in zip(names, lower) if low.endswith(".ipynb")]
     if notebooks:
-        return f"{where}{notebooks[0]}: a Jupyter notebook, and no .py file is in the hand-in; " + NOTEBOOK_HELP
+        return f"{where}{notebooks[0]}: a Jupyter notebook, and no .py file is in the hand-in; " + NOTEBOOK_HELP.format(
+            preferred=_preferred()
+        )
     if alone:
         return f"{what}: not a .py file, a folder or a .zip; hand in the .py file with your functions"
     if not names:
@@ -294,16 +323,18 @@ def _unique(found: list[Submission]) -> list[Submission]:
     return unique
 
 
-def duplicates(submissions: list[Submission]) -> dict[str, str]:
+def duplicates(submissions: list[Submission], preferred: str | None = None) -> dict[str, str]:
     """Hand-ins that are not their student's counted one: key -> the key of the one that counts.
 
     A student (the same convention and ``student_id``) with several hand-ins
     is counted once, by the latest: the largest ``attempt`` (Canvas's
     submission id, Gradescope's submission number).  Among the files of one
     attempt (a Canvas or Moodle submission of several files), a gradable one
-    is preferred to a rejected one, then the one named ``chapter4.py``, then
-    the first key in order.
+    is preferred to a rejected one, then the one named ``preferred`` (the
+    chapter's starter name, by default the default chapter's), then the
+    first key in order.
     """
+    preferred = (preferred or load_contract().starter).lower()
     groups: dict[tuple[str, str], list[Submission]] = {}
     for s in submissions:
         if s.identity.student_id:
@@ -317,7 +348,7 @@ def duplicates(submissions: list[Submission]) -> dict[str, str]:
             key=lambda s: (
                 -s.identity.attempt,
                 s.code is None,
-                not s.source.lower().endswith(PREFERRED),
+                not s.source.lower().endswith(preferred),
                 s.key,
             ),
         )

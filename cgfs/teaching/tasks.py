@@ -27,12 +27,9 @@ from ..child.answers import AnswerError
 from ..child.record import MAX_NODES
 from ..child.wire import SphereRef, Task
 from ..safetext import visible
-from .units import load_contract
 
-__all__ = ["Answer", "AnswerError", "SphereRef", "Task", "answers_match", "close", "decode", "encode", "evaluate"]
+__all__ = ["Answer", "AnswerError", "SphereRef", "Task", "close", "decode", "encode", "evaluate", "results_match"]
 
-#: What each of chapter 4's contract functions returns, as :func:`encode` writes it.
-RESULT_KINDS = {f.name: f.result for f in load_contract().contract.functions}
 #: Deepest nesting kept in a call tree read back from a child.
 MAX_DEPTH = 400
 #: Relative and absolute tolerance of a numeric answer: rounding, not mistakes.
@@ -58,26 +55,26 @@ class Answer:
     output: str = ""  #: what the submission printed during this task (bounded, made visible); shown, never read
 
 
-def evaluate(listings, task: Task, contract=None):
-    """Run ``task`` with ``listings`` and return its raw result (chapter 4's contract by default)."""
-    return _answers.evaluate(listings, task, contract or load_contract().contract)
+def evaluate(listings, task: Task, contract):
+    """Run ``task`` with ``listings`` under ``contract`` (a :class:`~cgfs.child.contract.Contract`); its raw result."""
+    return _answers.evaluate(listings, task, contract)
 
 
-def encode(task: Task, result, contract=None) -> object:
+def encode(task: Task, result, contract) -> object:
     """The JSON-ready form of ``result``; :class:`AnswerError` when it has the wrong shape."""
-    return _answers.encode(task, result, contract or load_contract().contract)
+    return _answers.encode(task, result, contract)
 
 
 # ---- Reading answers (trusted side) ----
 
 
-def decode(task: Task, payload, kinds: dict | None = None) -> object:
-    """Validate a child's JSON answer for ``task``; its value, or :class:`AnswerError`."""
+def decode(task: Task, payload, contract) -> object:
+    """Validate a child's JSON answer for ``task`` under ``contract``; its value, or :class:`AnswerError`."""
     if task.kind == "render":
         return _decode_canvas(task, payload)
     if task.kind == "trace":
-        return validate_tree(payload)
-    kind = (kinds or RESULT_KINDS)[task.function]
+        return validate_tree(payload, contract)
+    kind = contract.function(task.function).result
     if kind == "number":
         return _plain_number(payload)
     if kind in ("vector", "roots"):
@@ -85,6 +82,14 @@ def decode(task: Task, payload, kinds: dict | None = None) -> object:
         if not isinstance(payload, list) or len(payload) != n:
             raise AnswerError(f"malformed answer: expected {n} numbers")
         return tuple(_plain_number(c) for c in payload)
+    if kind == "ray":
+        if not (
+            isinstance(payload, list)
+            and len(payload) == 2
+            and all(isinstance(v, list) and len(v) == 3 for v in payload)
+        ):
+            raise AnswerError("malformed answer: expected a ray [O, D] of two 3-vectors")
+        return tuple(tuple(_plain_number(c) for c in v) for v in payload)
     if not isinstance(payload, list) or len(payload) != 2:
         raise AnswerError("malformed answer: expected [sphere index, t]")
     index, t = payload
@@ -93,7 +98,7 @@ def decode(task: Task, payload, kinds: dict | None = None) -> object:
     return (index, _plain_number(t))
 
 
-def validate_tree(tree) -> dict:
+def validate_tree(tree, contract) -> dict:
     """A tree read back from a child, checked for shape and size; ``AnswerError`` otherwise.
 
     Every node must be a recorded function's (or the pixel's) with ``args`` a
@@ -101,7 +106,7 @@ def validate_tree(tree) -> dict:
     is a short text.  Texts are made visible (:func:`cgfs.safetext.visible`),
     so nothing a submission put in its tree can reach a terminal raw.
     """
-    recorded = set(load_contract().contract.recorded) | {"pixel"}
+    recorded = set(contract.recorded) | {"pixel"}
     count = 0
 
     def value(v, depth: int):
@@ -156,20 +161,16 @@ def _decode_canvas(task: Task, payload) -> np.ndarray:
     return np.frombuffer(raw, dtype=np.float64).reshape(shape).copy()
 
 
-def answers_match(task: Task, expected, got) -> bool:
-    """Whether ``got`` equals ``expected`` within rounding, for a call task."""
-    return results_match(task.function, expected, got)
-
-
-def results_match(function: str, expected, got) -> bool:
-    """Whether two results of contract function ``function`` agree: the one rule for answers and call trees."""
-    kind = RESULT_KINDS[function]
+def results_match(kind: str, expected, got) -> bool:
+    """Whether two results of kind ``kind`` (a graded function's) agree: the one rule for answers and call trees."""
     if kind == "number":
         return close(expected, got)
     if kind == "vector":
         return all(close(a, b) for a, b in zip(expected, got))
     if kind == "roots":  # the order of the two roots changes no pixel
         return all(close(a, b) for a, b in zip(sorted(expected), sorted(got)))
+    if kind == "ray":
+        return all(close(a, b) for u, v in zip(expected, got) for a, b in zip(u, v))
     # hit: the same sphere; t matters only when something is hit
     (expected_index, expected_t), (index, t) = expected, got
     return index == expected_index and (index is None or close(expected_t, t))

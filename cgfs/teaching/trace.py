@@ -1,9 +1,9 @@
 """The one-pixel step-through: every listing call behind one pixel, as a tree.
 
-:func:`record_pixel` wraps the contract functions (and CanvasToViewport) of a
-:class:`~cgfs.teaching.submission.Listings` with a recorder and traces the
-pixel's primary ray exactly as :func:`cgfs.listing.render` does, so the
-colour it ends with is the one ``cgfs render`` writes there.  Each node holds
+:func:`record_pixel` wraps the chapter's recorded functions of a
+:class:`~cgfs.teaching.submission.Listings` with a recorder and computes the
+pixel's colour with the listings' own main-loop body, so the colour it ends
+with is the one ``cgfs render`` writes there.  Each node holds
 the function, its arguments by the contract's names (``scene`` and
 ``options`` left out: they never change), its result and the calls it made.
 Nodes are plain JSON values, so a child process can record a submission's
@@ -14,7 +14,8 @@ every call of it whatever the pixel's colour, and blames the first function
 whose own inputs matched but whose result, or the arguments of a call it
 made, did not.  :func:`explain` turns a tree into the indented text a student
 follows with the chapter open, marking where the submission's tree parts from
-it.
+it: the chapter's helpers tell each function's part (:mod:`cgfs.teaching.knowledge`),
+and a call they do not know is shown as ``name(arguments) -> result``.
 """
 
 from __future__ import annotations
@@ -27,12 +28,11 @@ from ..canvas import quantize
 from ..child.record import record_pixel as _record_pixel
 from ..options import RenderOptions
 from ..safetext import visible
-from ..scene import AmbientLight, PointLight, Scene
-from .relations import vector_relation
+from ..scene import Scene
+from .knowledge import knowledge
 from .submission import Listings, reference_listings
-from .tasks import RESULT_KINDS, close, results_match
-from .terms import lighting_terms
-from .units import load_contract
+from .tasks import close, results_match
+from .units import ChapterContract, load_contract
 
 #: Most characters of what a traced submission printed that are shown.
 OUTPUT_LIMIT = 4000
@@ -41,15 +41,22 @@ OUTPUT_LIMIT = 4000
 # ---- Recording ----
 
 
-def record_pixel(listings: Listings, scene: Scene, options: RenderOptions, column: int, row: int) -> dict:
+def record_pixel(
+    listings: Listings,
+    scene: Scene,
+    options: RenderOptions,
+    column: int,
+    row: int,
+    chapter: ChapterContract | None = None,
+) -> dict:
     """Trace pixel ``(column, row)`` with ``listings`` and return its call tree (:mod:`cgfs.child.record`)."""
-    return _record_pixel(listings, load_contract().contract, scene, options, column, row)
+    return _record_pixel(listings, (chapter or load_contract()).contract, scene, options, column, row)
 
 
 # ---- Comparing two trees ----
 
 
-def first_divergence(reference: dict, submission: dict) -> dict | None:
+def first_divergence(reference: dict, submission: dict, kinds: dict[str, str] | None = None) -> dict | None:
     """The first place the submission's tree leaves the reference's, or ``None``.
 
     Returns ``{"function", "path", "at", "kind", "expected", "got",
@@ -61,12 +68,13 @@ def first_divergence(reference: dict, submission: dict) -> dict | None:
     that node in the *reference's* tree.  Calls are paired by function and
     arguments, not by position, so a submission that makes its calls in another
     order, or skips a call that changes nothing, is not blamed; differences
-    within rounding do not count.
+    within rounding do not count.  ``kinds`` (function -> result kind, the
+    chapter's: default the default chapter's) says how results compare.
     """
-    return _diverge(reference, submission, [], [])
+    return _diverge(reference, submission, [], [], kinds if kinds is not None else load_contract().kinds)
 
 
-def _diverge(ref: dict, sub: dict, path: list[str], at: list[int]) -> dict | None:
+def _diverge(ref: dict, sub: dict, path: list[str], at: list[int], kinds: dict) -> dict | None:
     here = path + [ref["function"]]
     calls = ref["calls"]
     twins: dict[int, dict] = {}
@@ -81,14 +89,14 @@ def _diverge(ref: dict, sub: dict, path: list[str], at: list[int]) -> dict | Non
     for k, call in enumerate(calls):
         twin = twins.get(k)
         if twin is not None:
-            found = _diverge(call, twin, here, at + [k])
+            found = _diverge(call, twin, here, at + [k], kinds)
             if found is not None:
                 return found
             continue
         other = next((c for c in free if c["function"] == call["function"]), None)
         if other is not None:  # the same call, made with other arguments
             return _blame_arguments(ref, call, other, here, at + [k])
-    if not _results_match(ref, sub):
+    if not _results_match(ref, sub, kinds):
         return _blame_result(ref, sub, here, at)
     return None
 
@@ -132,32 +140,35 @@ def _blame_arguments(caller: dict, call: dict, other: dict, here: list[str], at:
 
 
 def _vector_words(expected, got, known: dict) -> str:
-    """How a wrong vector relates to the right one, from :mod:`cgfs.teaching.relations`, or ``""``."""
+    """How a wrong vector relates to the right one (:func:`vector_relation`), or ``""``."""
     if not (_is_numbers(expected) and _is_numbers(got) and len(expected) == len(got) == 3):
         return ""
     return vector_relation(expected, got, {k: v for k, v in known.items() if _is_numbers(v) and len(v) == 3})
 
 
-def _results_match(ref: dict, sub: dict) -> bool:
-    """Whether two nodes' results agree: :func:`cgfs.teaching.tasks.answers_match` for a contract function."""
+def _results_match(ref: dict, sub: dict, kinds: dict) -> bool:
+    """Whether two nodes' results agree: :func:`cgfs.teaching.tasks.results_match` for a graded function."""
     if "error" in sub or "error" in ref:
         return sub.get("error") == ref.get("error")
     a, b = ref["result"], sub["result"]
-    if ref["function"] in RESULT_KINDS:
-        expected, got = _as_answer(ref["function"], a), _as_answer(ref["function"], b)
+    kind = kinds.get(ref["function"])
+    if kind is not None:
+        expected, got = _as_answer(kind, a), _as_answer(kind, b)
         if expected is not None and got is not None:
-            return results_match(ref["function"], expected, got)
+            return results_match(kind, expected, got)
     return _match(a, b)
 
 
-def _as_answer(function: str, value):
-    """A recorded result in the form :func:`~cgfs.teaching.tasks.answers_match` compares, or ``None``."""
-    kind = RESULT_KINDS[function]
+def _as_answer(kind: str, value):
+    """A recorded result in the form :func:`~cgfs.teaching.tasks.results_match` compares, or ``None``."""
     if kind == "number":
         return value if type(value) is float else None
     if kind in ("vector", "roots"):
         n = 3 if kind == "vector" else 2
         return tuple(value) if _is_numbers(value) and len(value) == n else None
+    if kind == "ray":
+        ok = isinstance(value, list) and len(value) == 2 and all(_is_numbers(v) and len(v) == 3 for v in value)
+        return tuple(tuple(v) for v in value) if ok else None
     if isinstance(value, list) and len(value) == 2 and type(value[1]) is float:
         sphere = value[0]
         if sphere is None:
@@ -165,6 +176,37 @@ def _as_answer(function: str, value):
         if isinstance(sphere, dict) and type(sphere.get("sphere")) is int:
             return (sphere["sphere"], value[1])
     return None
+
+
+def vector_relation(expected, got, known: dict) -> str:
+    """How one wrong vector ``got`` relates to the right one, in a few words, or ``""``.
+
+    ``known`` names other vectors of the same computation (the call's other
+    arguments, its caller's): ``"equals the caller's D"``, ``"is negated"``,
+    ``"is scaled by 5000"``, ``"has its components in another order"``.
+    """
+    got, expected = list(got), list(expected)
+    if any(x != 0 for x in expected) and _same_vec([-x for x in expected], got):
+        return "is negated"
+    for name, v in known.items():
+        if _same_vec(list(v), got):
+            return f"equals {name}"
+        if any(x != 0 for x in v) and _same_vec([-x for x in v], got):
+            return f"equals -{name}"
+    j = max(range(3), key=lambda i: abs(expected[i]))
+    if expected[j] != 0:
+        k = got[j] / expected[j]
+        if math.isfinite(k) and not close(k, 1.0) and k != 0 and _same_vec([k * x for x in expected], got):
+            return f"is scaled by {k:.6g}"
+    for order in itertools.permutations(range(3)):
+        shuffled = [expected[i] for i in order]
+        if order != (0, 1, 2) and not _same_vec(shuffled, expected) and _same_vec(shuffled, got):
+            return "has its components in another order"
+    return ""
+
+
+def _same_vec(a, b) -> bool:
+    return len(a) == len(b) and all(close(x, y) for x, y in zip(a, b))
 
 
 def _is_numbers(v) -> bool:
@@ -227,14 +269,56 @@ def _interval(t_min, t_max, options: RenderOptions) -> str:
 
 
 @dataclass
-class _Writer:
-    """Lines of the text tree, and the node where the submission's tree parts from it."""
+class Writer:
+    """Lines of the text tree, and the node where the submission's tree parts from it.
+
+    A chapter's explainers (``EXPLAIN`` of its helpers) write through it:
+    :meth:`add` a line (marking it where the trees part), :meth:`explain` a
+    nested call (theirs or the plain form), :meth:`text` and :meth:`interval`
+    for values; ``reference`` is the chapter's reference, for what an
+    explainer computes itself (a light's terms).
+    """
 
     scene: Scene
     options: RenderOptions
+    chapter: ChapterContract | None = None
     marked: dict | None = None
     mark: str = ""
     lines: list = field(default_factory=list)
+    explainers: dict = field(default_factory=dict)
+    _reference: Listings | None = None
+
+    @property
+    def reference(self) -> Listings:
+        if self._reference is None:
+            self._reference = reference_listings(self.chapter)
+        return self._reference
+
+    @staticmethod
+    def text(v) -> str:
+        """A recorded value in a few characters: ``(0, 0, 1)``, ``sphere 2``, ``inf``."""
+        return _text(v)
+
+    def interval(self, t_min, t_max) -> str:
+        return _interval(t_min, t_max, self.options)
+
+    def explain(self, node: dict, indent: str = "") -> None:
+        """One call and what it called: the chapter's words for its function, or the plain form."""
+        explainer = self.explainers.get(node["function"])
+        if explainer is not None:
+            explainer(node, self, indent)
+        else:
+            _explain_raw(node, self, indent)
+
+    def sphere_of(self, ref):
+        """The scene's sphere a recorded ``{"sphere": k}`` names, or ``None``."""
+        if (
+            isinstance(ref, dict)
+            and isinstance(ref.get("sphere"), int)
+            and 0 <= ref["sphere"] < len(self.scene.spheres)
+        ):
+            return self.scene.spheres[ref["sphere"]]
+        return None
 
     def add(self, text: str, node: dict | None = None, indent: str = "") -> None:
         self.lines.append(text)
@@ -242,159 +326,36 @@ class _Writer:
             self.lines.append(f"{indent}>> your trees part here: {self.mark}")
 
 
-def explain(tree: dict, scene: Scene, options: RenderOptions, divergence: dict | None = None) -> list[str]:
-    """The tree as indented lines: rays, roots, hit, lights and shadows, reflections and mixes.
+def explain(
+    tree: dict,
+    scene: Scene,
+    options: RenderOptions,
+    divergence: dict | None = None,
+    chapter: ChapterContract | None = None,
+) -> list[str]:
+    """The tree as indented lines, each call told as the chapter's helpers tell it.
 
     With a ``divergence`` (from :func:`first_divergence`), the line of the node
     where the two trees part is followed by a marked line with both values.
     """
-    w = _Writer(scene, options)
+    chapter = chapter or load_contract()
+    w = Writer(scene, options, chapter, explainers=knowledge(chapter).explainers)
     if divergence is not None and isinstance(divergence.get("at"), list):
         w.marked = node_at(tree, divergence["at"])
         w.mark = divergence["message"]
     args = tree["args"]
     w.add(f"pixel ({args['column']}, {args['row']}) = canvas ({_text(args['x'])}, {_text(args['y'])})")
     for node in tree["calls"]:
-        if node["function"] == "canvas_to_viewport":
-            w.add(f"CanvasToViewport -> D = {_text(node['result'])}", node)
-        elif node["function"] == "trace_ray":
-            _explain_trace(node, w, "")
-        else:
-            _explain_raw(node, w, "")
+        w.explain(node, "")
     w.add(f"colour {_text(tree['result'])}", tree)
     return w.lines
 
 
-def _explain_trace(node: dict, w: _Writer, indent: str) -> None:
-    a = node["args"]
-    w.add(
-        f"{indent}TraceRay  O = {_text(a.get('O'))}  D = {_text(a.get('D'))}  "
-        f"{_interval(a.get('t_min'), a.get('t_max'), w.options)}  depth {_text(a.get('recursion_depth'))}",
-        node,
-        indent + "  ",
-    )
-    inner = indent + "  "
-    hit = None
-    for call in node["calls"]:
-        f = call["function"]
-        if f == "closest_intersection":
-            hit = _explain_closest(call, w, inner, "ray")
-        elif f == "compute_lighting":
-            _explain_lighting(call, w, inner)
-        elif f == "reflect_ray":
-            w.add(f"{inner}reflected ray R = ReflectRay(-D, N) = {_text(call['result'])}", call, inner)
-        elif f == "trace_ray":
-            _explain_trace(call, w, inner + "  ")
-        else:
-            _explain_raw(call, w, inner)
-    sphere = _sphere_of(hit, w.scene)
-    if sphere is not None:
-        lighting = next((c for c in node["calls"] if c["function"] == "compute_lighting"), None)
-        reflected = next((c for c in node["calls"] if c["function"] == "trace_ray"), None)
-        if lighting is not None and type(lighting["result"]) is float:
-            local = [lighting["result"] * c for c in sphere.color]
-            w.add(f"{inner}local colour = {_text(lighting['result'])} x {_text(list(sphere.color))} = {_text(local)}")
-        if reflected is not None:
-            r = sphere.reflective
-            w.add(f"{inner}mix: local x (1 - {r:g}) + reflected x {r:g} = {_text(node['result'])}")
-        else:
-            depth = a.get("recursion_depth")
-            why = (
-                "recursion limit reached"
-                if type(depth) is float and depth <= 0
-                else "not reflective"
-                if sphere.reflective <= 0
-                else "no reflection traced"
-            )
-            w.add(f"{inner}no reflection ({why})")
-    w.add(f"{inner}-> {_text(node['result'])}")
-
-
-def _explain_closest(call: dict, w: _Writer, indent: str, what: str):
-    a = call["args"]
-    roots = [c for c in call["calls"] if c["function"] == "intersect_ray_sphere"]
-    w.add(
-        f"{indent}ClosestIntersection ({what})  {_interval(a.get('t_min'), a.get('t_max'), w.options)}",
-        call,
-        indent + "  ",
-    )
-    for c in roots:
-        sphere = c["args"].get("sphere")
-        w.add(f"{indent}  {_sphere_name(sphere, w.scene)}: roots {_text(c['result'])}", c, indent + "  ")
-    result = call["result"]
-    hit = result[0] if isinstance(result, list) and len(result) == 2 else None
-    if hit is None:
-        w.add(f"{indent}  -> nothing hit")
-    else:
-        w.add(f"{indent}  -> {_sphere_name(hit, w.scene)} at t = {_text(result[1])}")
-    return hit
-
-
-def _explain_lighting(call: dict, w: _Writer, indent: str) -> None:
-    a = call["args"]
-    w.add(f"{indent}hit point P = {_text(a.get('P'))}, normal N = {_text(a.get('N'))}")
-    w.add(f"{indent}ComputeLighting  V = {_text(a.get('V'))}  s = {_text(a.get('s'))}", call, indent + "  ")
-    inner = indent + "  "
-    shadows = [c for c in call["calls"] if c["function"] == "closest_intersection"]
-    reflections = [c for c in call["calls"] if c["function"] == "reflect_ray"]
-    P, N, V, s = (a.get(k) for k in ("P", "N", "V", "s"))
-    numeric = all(_is_numbers(v) and len(v) == 3 for v in (P, N, V)) and type(s) is float
-    terms = lighting_terms(tuple(P), tuple(N), tuple(V), s, w.scene, w.options) if numeric else []
-    lit = iter(shadows)  # the reference casts one shadow ray per point or directional light, in the scene's order
-    for light, term in itertools.zip_longest(w.scene.lights, terms):
-        if isinstance(light, AmbientLight):
-            w.add(f"{inner}ambient {light.intensity:g}: +{light.intensity:g}")
-            continue
-        shadow = next(lit, None)
-        if isinstance(light, PointLight):
-            label = f"point light {light.intensity:g} at {_text(list(light.position))}"
-        else:
-            label = f"directional light {light.intensity:g} along {_text(list(light.direction))}"
-        if shadow is None:
-            w.add(f"{inner}{label}: no shadow ray")
-            continue
-        w.add(f"{inner}{label}: L = {_text(shadow['args'].get('D'))}")
-        blocker = _explain_closest(shadow, w, inner + "  ", "shadow ray")
-        if blocker is not None:
-            w.add(f"{inner}  blocked: this light adds nothing")
-        elif term is not None:
-            w.add(f"{inner}  diffuse +{term.diffuse:.6g}, specular +{term.specular:.6g}")
-    for c in reflections:
-        if c is w.marked:
-            w.add(f"{inner}ReflectRay(L, N) = {_text(c['result'])}", c, inner)
-    w.add(f"{inner}-> intensity {_text(call['result'])}")
-
-
-def _explain_raw(node: dict, w: _Writer, indent: str) -> None:
+def _explain_raw(node: dict, w: Writer, indent: str) -> None:
     args = ", ".join(f"{k} = {_text(v)}" for k, v in node["args"].items())
     w.add(f"{indent}{node['function']}({args}) -> {_text(node['result'])}", node, indent + "  ")
     for call in node["calls"]:
-        _explain_raw(call, w, indent + "  ")
-
-
-def _sphere_of(hit, scene: Scene):
-    if isinstance(hit, dict) and isinstance(hit.get("sphere"), int) and 0 <= hit["sphere"] < len(scene.spheres):
-        return scene.spheres[hit["sphere"]]
-    return None
-
-
-def _sphere_name(ref, scene: Scene) -> str:
-    sphere = _sphere_of(ref, scene)
-    if sphere is None:
-        return _text(ref)
-    return f"sphere {ref['sphere']} ({_colour_name(sphere.color)}, r = {sphere.radius:g})"
-
-
-def _colour_name(color) -> str:
-    names = {
-        (255, 0, 0): "red",
-        (0, 255, 0): "green",
-        (0, 0, 255): "blue",
-        (255, 255, 0): "yellow",
-        (255, 255, 255): "white",
-        (0, 0, 0): "black",
-    }
-    return names.get(tuple(int(c) for c in color), f"colour {_text(list(color))}")
+        w.explain(call, indent + "  ")
 
 
 # ---- The step-through as a value ----
@@ -408,6 +369,7 @@ class PixelTrace:
     options: RenderOptions
     pixel: tuple[int, int]
     tree: dict
+    chapter: ChapterContract | None = None  #: None: the default chapter
     submission_tree: dict | None = None
     divergence: dict | None = None
     submission_error: str | None = None
@@ -424,7 +386,7 @@ class PixelTrace:
         return [int(v) for v in quantize(np.array([[self.color]], dtype=float))[0, 0]]
 
     def lines(self) -> list[str]:
-        return explain(self.tree, self.scene, self.options, self.divergence)
+        return explain(self.tree, self.scene, self.options, self.divergence, self.chapter)
 
     def as_dict(self) -> dict:
         out = {
@@ -469,6 +431,7 @@ def trace(
     *,
     listings=None,
     submission: str | None = None,
+    chapter: ChapterContract | None = None,
     **overrides,
 ) -> PixelTrace:
     """Step through pixel ``(column, row)`` of ``scene``, for a notebook or a script.
@@ -477,25 +440,27 @@ def trace(
     (:func:`~cgfs.teaching.submission.load_submission`) beside the reference;
     ``submission`` (a path) runs the student's file in a child process instead,
     as ``cgfs trace --submission`` does.  Either adds ``submission_tree`` and
-    ``first_divergence``.
+    ``first_divergence``.  ``chapter`` (a contract) says whose listings are
+    traced: the default chapter's when not given.
     """
     from ..options import resolve_options
 
+    chapter = chapter or load_contract()
     if options is None:
         options = resolve_options(scene, **overrides)
-    tree = record_pixel(reference_listings(), scene, options, column, row)
-    result = PixelTrace(scene, options, (column, row), tree)
+    tree = record_pixel(reference_listings(chapter), scene, options, column, row, chapter)
+    result = PixelTrace(scene, options, (column, row), tree, chapter)
     if listings is not None:
-        result.submission_tree = record_pixel(listings, scene, options, column, row)
+        result.submission_tree = record_pixel(listings, scene, options, column, row, chapter)
     elif submission is not None:
-        found = _trace_in_child(submission, scene, options, column, row)
+        found = _trace_in_child(submission, scene, options, column, row, chapter)
         result.submission_tree, result.submission_error, result.submission_output = found
     if result.submission_tree is not None:
-        result.divergence = first_divergence(tree, result.submission_tree)
+        result.divergence = first_divergence(tree, result.submission_tree, chapter.kinds)
     return result
 
 
-def _trace_in_child(path: str, scene: Scene, options: RenderOptions, column: int, row: int):
+def _trace_in_child(path: str, scene: Scene, options: RenderOptions, column: int, row: int, chapter):
     from pathlib import Path
 
     from .runner import run_tasks
@@ -503,7 +468,7 @@ def _trace_in_child(path: str, scene: Scene, options: RenderOptions, column: int
     from .tasks import Task
 
     task = Task("trace", "trace", scene, options, pixel=(column, row))
-    answer = run_tasks(read_source(path), [task], source_name=Path(path).name).answers["trace"]
+    answer = run_tasks(read_source(path), [task], source_name=Path(path).name, chapter=chapter).answers["trace"]
     output = visible(answer.output, OUTPUT_LIMIT)
     if answer.ok:
         return answer.value, None, output

@@ -1,6 +1,6 @@
 """Pictures of a pixel's ray tree: an SVG from the camera and from above, and the HTML around it.
 
-The rays come from the reference's tree (:mod:`cgfs.teaching.trace`): the
+The rays come from the reference's tree, as the chapter's helpers find them (:mod:`cgfs.teaching.knowledge`): the
 camera ray and each reflected ray up to where it hits, and each shadow ray,
 drawn to its light when it gets there and to its blocker when it does not.
 With a submission traced beside it, the submission's own rays are drawn over
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import base64
 import io
-import math
 
 from ..report import Markup, escape, note, paragraph, preformatted
 from ..safetext import visible
@@ -30,44 +29,14 @@ YOURS = {"label": "your rays (dashed)", "colour": "#e879f9", "dash": "5,4"}
 _PANEL = 360
 
 
-def ray_segments(tree: dict) -> list[tuple[str, tuple, tuple]]:
-    """``(kind, start, end)`` of every ray in a call tree (the reference's or a submission's)."""
-    segments = []
+def ray_segments(trace) -> tuple[list, list | None]:
+    """The rays of a trace's reference tree and of its submission's, as the chapter's helpers find them."""
+    from .knowledge import knowledge
+    from .units import load_contract
 
-    def walk(node, kind):
-        if node["function"] == "trace_ray":
-            O, D = node["args"].get("O"), node["args"].get("D")
-            hit = next((c for c in node["calls"] if c["function"] == "closest_intersection"), None)
-            if _vec(O) and _vec(D) and hit is not None:
-                sphere, t = hit["result"] if isinstance(hit["result"], list) else (None, None)
-                reach = t if sphere is not None else 20.0 / max(_length(D), 1e-12)
-                segments.append((kind, tuple(O), _along(O, D, reach)))
-            for call in node["calls"]:
-                if call["function"] == "compute_lighting":
-                    shadows(call)
-                elif call["function"] == "trace_ray":
-                    walk(call, "reflection")
-        else:
-            for call in node["calls"]:
-                walk(call, kind)
-
-    def shadows(lighting):
-        P = lighting["args"].get("P")
-        if not _vec(P):
-            return
-        for call in lighting["calls"]:
-            if call["function"] != "closest_intersection" or not _vec(call["args"].get("D")):
-                continue
-            L, t_max = call["args"]["D"], call["args"].get("t_max")
-            sphere, t = call["result"] if isinstance(call["result"], list) else (None, None)
-            if sphere is not None:
-                segments.append(("shadow ray, blocked", tuple(P), _along(P, L, t)))
-            else:
-                reach = 1.0 if t_max == 1.0 else 4.0 / max(_length(L), 1e-12)
-                segments.append(("shadow ray, reaches its light", tuple(P), _along(P, L, reach)))
-
-    walk(tree, "camera ray")
-    return [(kind, a, b) for kind, a, b in segments if all(math.isfinite(c) for c in a + b)]
+    helpers = knowledge(trace.chapter or load_contract())
+    yours = helpers.ray_segments(trace.submission_tree) if trace.submission_tree is not None else None
+    return helpers.ray_segments(trace.tree), yours
 
 
 def trace_svg(trace) -> str:
@@ -76,8 +45,7 @@ def trace_svg(trace) -> str:
     With a submission traced (``trace.submission_tree``), its rays are drawn
     over the reference's in a second style (:data:`YOURS`).
     """
-    segments = ray_segments(trace.tree)
-    yours = ray_segments(trace.submission_tree) if trace.submission_tree is not None else None
+    segments, yours = ray_segments(trace)
     camera = _camera_panel(trace, segments, yours or [])
     above = _above_panel(trace, segments, yours or [])
     keys = [(kind, colour, "") for kind, colour in RAY_COLOURS.items()]
@@ -223,15 +191,3 @@ def _png_base64(pixels) -> str:
     buffer = io.BytesIO()
     Image.fromarray(pixels).save(buffer, format="PNG")
     return base64.b64encode(buffer.getvalue()).decode("ascii")
-
-
-def _vec(v) -> bool:
-    return isinstance(v, (list, tuple)) and len(v) == 3 and all(type(c) is float for c in v)
-
-
-def _length(v) -> float:
-    return math.sqrt(sum(c * c for c in v))
-
-
-def _along(O, D, t) -> tuple:
-    return tuple(O[k] + t * D[k] for k in range(3))

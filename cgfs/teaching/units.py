@@ -20,8 +20,8 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-from ..chapters import CHAPTER, chapter_dir
-from ..child.contract import RESULT_KINDS, Contract, Function
+from ..chapters import find_chapter
+from ..child.contract import PIXEL, RENDER, RESULT_KINDS, Contract, Function
 from ..errors import CgfsError
 from ..model import namespace
 
@@ -31,14 +31,46 @@ class ContractError(CgfsError):
 
 
 @dataclass(frozen=True)
+class Integrated:
+    """The whole-pipeline image every check of the chapter adds: a shipped scene, its size and recursion limit."""
+
+    scene: str
+    size: int = 64
+    recursion_depth: int = 0
+
+
+@dataclass(frozen=True, eq=False)
 class ChapterContract:
-    """What ``chapter.toml`` declares, checked against the listing modules it names."""
+    """What ``chapter.toml`` declares, checked against the listing modules it names (one object per load)."""
 
     contract: Contract
     listings: tuple[str, ...]  #: the reference's modules, in order
     hides: dict  #: graded function -> listing helpers that are hidden with it
     starter: str  #: the starter file's name
     path: Path
+    number: int = 0  #: the book's chapter number
+    title: str = ""
+    integrated: Integrated | None = None  #: None: no whole-pipeline image
+    helpers: str = ""  #: a module that knows the chapter's functions (cgfs.teaching.knowledge), or none
+
+    @property
+    def folder(self) -> Path:
+        return self.path.parent
+
+    @property
+    def name(self) -> str:
+        """The chapter folder's name, ``04-shadows-and-reflections``."""
+        return self.folder.name
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The graded functions, in chapter order."""
+        return self.contract.names
+
+    @property
+    def kinds(self) -> dict[str, str]:
+        """Each graded function's result kind."""
+        return {f.name: f.result for f in self.contract.functions}
 
     def hidden(self, target: str | None) -> frozenset[str]:
         """The reference functions a child grading ``target`` must not hold."""
@@ -47,10 +79,13 @@ class ChapterContract:
         return frozenset((target, *self.hides.get(target, ())))
 
 
+_CHAPTER_KEYS = ("number", "title", "listings", "starter", "recorded", "integrated", "helpers")
+
+
 @cache
 def load_contract(folder: Path | None = None) -> ChapterContract:
-    """The contract of the chapter in ``folder`` (default: chapter 4 of the installed package)."""
-    folder = Path(folder) if folder is not None else chapter_dir(CHAPTER)
+    """The contract of the chapter in ``folder`` (default: the default chapter of the installed package)."""
+    folder = Path(folder) if folder is not None else find_chapter(None)
     path = folder / "chapter.toml"
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -58,7 +93,13 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         raise ContractError(f"{path}: missing (a chapter declares its contract there)") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ContractError(f"{path}: not valid TOML: {exc}") from None
+    unknown = sorted(set(data) - {"chapter", "function"})
+    if unknown:
+        raise ContractError(f"{path}: unknown table {unknown[0]!r}; a chapter.toml has [chapter] and [[function]]")
     chapter = data.get("chapter", {})
+    unknown = sorted(set(chapter) - set(_CHAPTER_KEYS))
+    if unknown:
+        raise ContractError(f"{path}: [chapter]: unknown key {unknown[0]!r}; known: {', '.join(_CHAPTER_KEYS)}")
     listings = tuple(chapter.get("listings", ()))
     if not listings or not all(isinstance(m, str) for m in listings):
         raise ContractError(f"{path}: [chapter] listings must name the reference's modules")
@@ -66,9 +107,17 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         functions_of = namespace([importlib.import_module(m) for m in listings])
     except ImportError as exc:
         raise ContractError(f"{path}: [chapter] listings: {exc}") from None
+    for entry in (RENDER, PIXEL):
+        if not callable(functions_of.get(entry)):
+            raise ContractError(
+                f"{path}: [chapter] listings: no {entry}() (every chapter's listings define "
+                f"{RENDER} and {PIXEL}: docs/teaching.md)"
+            )
     functions, hides = [], {}
     for k, row in enumerate(data.get("function", ())):
         where = f"{path}: [[function]] {k + 1}"
+        if not isinstance(row, dict):
+            raise ContractError(f"{where}: must be a table")
         name, parameters, result = row.get("name"), row.get("parameters"), row.get("result")
         if not isinstance(name, str) or not callable(functions_of.get(name)):
             raise ContractError(f"{where}: name {name!r} is not a function of {', '.join(listings)}")
@@ -84,6 +133,8 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         unknown = sorted(set(row) - {"name", "parameters", "result", "hides"})
         if unknown:
             raise ContractError(f"{where}: unknown key {unknown[0]!r}")
+        if name in hides:
+            raise ContractError(f"{where}: {name} is declared twice")
         functions.append(Function(name, tuple(parameters), result))
         hides[name] = hidden
     if not functions:
@@ -94,7 +145,45 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
             raise ContractError(f"{path}: [chapter] recorded: {name!r} is not a listing function")
     signatures = tuple((n, tuple(inspect.signature(functions_of[n]).parameters)) for n in recorded_extra)
     contract = Contract(tuple(functions), recorded_extra + tuple(f.name for f in functions), signatures)
-    return ChapterContract(contract, listings, hides, str(chapter.get("starter", "submission.py")), path)
+    number = chapter.get("number", 0)
+    if type(number) is not int or not 0 <= number < 100:
+        raise ContractError(f"{path}: [chapter] number must be a whole number from 0 to 99, got {number!r}")
+    for key in ("title", "starter", "helpers"):
+        if not isinstance(chapter.get(key, ""), str):
+            raise ContractError(f"{path}: [chapter] {key} must be a string")
+    starter = chapter.get("starter", "submission.py")
+    if not (starter.endswith(".py") and starter == Path(starter).name and starter.isascii()):
+        raise ContractError(f"{path}: [chapter] starter must be a plain file name ending in .py, got {starter!r}")
+    return ChapterContract(
+        contract,
+        listings,
+        hides,
+        starter,
+        path,
+        number=number,
+        title=chapter.get("title", ""),
+        integrated=_integrated(chapter.get("integrated"), path),
+        helpers=chapter.get("helpers", ""),
+    )
+
+
+def _integrated(raw, path: Path) -> Integrated | None:
+    if raw is None:
+        return None
+    where = f"{path}: [chapter] integrated"
+    if not isinstance(raw, dict) or type(raw.get("scene")) is not str:
+        raise ContractError(f'{where} must be a table naming a shipped scene: {{ scene = "NAME" }}')
+    unknown = sorted(set(raw) - {"scene", "size", "recursion_depth"})
+    if unknown:
+        raise ContractError(f"{where}: unknown key {unknown[0]!r}; known: scene, size, recursion_depth")
+    integrated = Integrated(raw["scene"], raw.get("size", 64), raw.get("recursion_depth", 0))
+    if type(integrated.size) is not int or not 8 <= integrated.size <= 256:
+        raise ContractError(f"{where}: size must be from 8 to 256 pixels, got {integrated.size!r}")
+    if type(integrated.recursion_depth) is not int or not 0 <= integrated.recursion_depth <= 10:
+        raise ContractError(f"{where}: recursion_depth must be from 0 to 10, got {integrated.recursion_depth!r}")
+    if not (path.parent / "scenes" / f"{integrated.scene}.toml").is_file():
+        raise ContractError(f"{where}: no scene {integrated.scene!r} in {path.parent / 'scenes'}")
+    return integrated
 
 
 def reference_units(chapter: ChapterContract, target: str | None) -> dict:

@@ -1,23 +1,22 @@
 """The parts of an expected answer, computed with the reference listings themselves.
 
-What listing 4.3 adds up, light by light (:func:`lighting_terms`), and what
-listing 4.4 mixes (:func:`trace_parts`).  Nothing here repeats the listings'
-arithmetic: every part is a call of :mod:`cgfs.listing` on a smaller question
-(one light at a time; no spheres to block it; no specular exponent; recursion
-depth 0), so a part carries exactly the bits the reference would give it.
-The checker's relations (:mod:`cgfs.teaching.relations`) and the
-step-through's text (:mod:`cgfs.teaching.trace`) both read them.
+What ComputeLighting adds up, light by light (:func:`lighting_terms`), and
+what listing 4.4 mixes (:func:`trace_parts`).  Nothing here repeats the
+listings' arithmetic: every part is a call of the chapter's own reference (a
+:class:`~cgfs.child.binding.Listings`) on a smaller question (one light at a
+time; no spheres to block it; no specular exponent; recursion depth 0), so a
+part carries exactly the bits the reference would give it.  The relations
+(:mod:`cgfs.chapters.raytracer.relations`) and the step-through's text
+(:mod:`cgfs.chapters.raytracer.explain`) both read them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from .. import listing
-from ..options import RenderOptions
-from ..scene import NO_SPECULAR, AmbientLight, PointLight, Scene
-from ..vector import Vec3
-from .submission import reference_listings
+from cgfs.options import RenderOptions
+from cgfs.scene import NO_SPECULAR, AmbientLight, PointLight, Scene
+from cgfs.vector import Vec3
 
 
 @dataclass(frozen=True)
@@ -41,21 +40,25 @@ class LightTerm:
         return 0.0 if self.blocked else self.alone
 
 
-def lighting_terms(P: Vec3, N: Vec3, V: Vec3, s: float, scene: Scene, options: RenderOptions) -> list[LightTerm]:
-    """Listing 4.3's sum at ``P``, one :class:`LightTerm` per light of ``scene``, in the scene's order.
+def lighting_terms(
+    reference, P: Vec3, N: Vec3, V: Vec3, s: float, scene: Scene, options: RenderOptions
+) -> list[LightTerm]:
+    """ComputeLighting's sum at ``P``, one :class:`LightTerm` per light of ``scene``, in the scene's order.
 
-    ``sum(t.added for t in terms)`` equals ``compute_lighting(P, N, V, s, scene,
-    options)`` within rounding (the reference adds them in this order).
+    ``sum(t.added for t in terms)`` equals ``reference.compute_lighting(P, N,
+    V, s, scene, options)`` within rounding (the reference adds them in this
+    order).  Without shadows (chapter 3), no light is ever ``blocked``.
     """
+    compute_lighting = reference.compute_lighting
     terms = []
     for light in scene.lights:
         if isinstance(light, AmbientLight):
             terms.append(LightTerm(light, "ambient", light.intensity, 0.0, False))
             continue
         alone_scene = replace(scene, spheres=(), lights=(light,))
-        alone = listing.compute_lighting(P, N, V, s, alone_scene, options)
-        diffuse = alone if s == NO_SPECULAR else listing.compute_lighting(P, N, V, NO_SPECULAR, alone_scene, options)
-        with_spheres = listing.compute_lighting(P, N, V, s, replace(scene, lights=(light,)), options)
+        alone = compute_lighting(P, N, V, s, alone_scene, options)
+        diffuse = alone if s == NO_SPECULAR else compute_lighting(P, N, V, NO_SPECULAR, alone_scene, options)
+        with_spheres = compute_lighting(P, N, V, s, replace(scene, lights=(light,)), options)
         kind = "point" if isinstance(light, PointLight) else "directional"
         terms.append(LightTerm(light, kind, diffuse, alone - diffuse, with_spheres != alone))
     return terms
@@ -73,15 +76,26 @@ class TraceParts:
 
 
 def trace_parts(
-    O: Vec3, D: Vec3, t_min: float, t_max: float, recursion_depth: int, scene: Scene, options: RenderOptions
+    reference,
+    O: Vec3,
+    D: Vec3,
+    t_min: float,
+    t_max: float,
+    recursion_depth: int,
+    scene: Scene,
+    options: RenderOptions,
 ) -> TraceParts:
-    """The parts of ``trace_ray(O, D, t_min, t_max, recursion_depth, ...)``, from the reference's own calls."""
-    sphere, _ = listing.closest_intersection(O, D, t_min, t_max, scene, options)
-    local = listing.trace_ray(O, D, t_min, t_max, 0, scene, options)
+    """The parts of listing 4.4's ``trace_ray(O, D, t_min, t_max, recursion_depth, ...)``, from the reference's calls.
+
+    ``reference`` is a fresh :class:`~cgfs.child.binding.Listings` of chapter
+    4's reference or a later one's; its ``trace_ray`` is spied on (rebound).
+    """
+    sphere, _ = reference.closest_intersection(O, D, t_min, t_max, scene, options)
+    local = reference.trace_ray(O, D, t_min, t_max, 0, scene, options)
     if sphere is None:
         return TraceParts(False, local, None, 0.0)
     # The reflected colour is what the reference's own recursive call returns to it.
-    listings = reference_listings()
+    listings = reference
     inner = listings.namespace["trace_ray"]
     depth = 0
     reflected: list = []
@@ -98,7 +112,10 @@ def trace_parts(
         return result
 
     listings.rebind("trace_ray", spy)
-    listings.trace_ray(O, D, t_min, t_max, recursion_depth, scene, options)
+    try:
+        listings.trace_ray(O, D, t_min, t_max, recursion_depth, scene, options)
+    finally:
+        listings.rebind("trace_ray", inner)
     return TraceParts(True, local, reflected[0] if reflected else None, sphere.reflective, sphere.color)
 
 

@@ -2,7 +2,7 @@
 
 When no catalogued mistake explains a function's answers, the checker can
 still say *what* differs.  It knows the parts of every expected value
-(:mod:`cgfs.teaching.terms`: each light's diffuse and specular terms, the
+(:mod:`cgfs.chapters.raytracer.terms`: each light's diffuse and specular terms, the
 local and reflected colours and the mix weight ``r``, every root on a ray),
 so it tests simple relations between them and what came back: "the sum
 without the ambient light", "the colour clamped to 0..255", "the roots
@@ -12,49 +12,39 @@ A relation is reported only when it holds within rounding on *every* failing
 case of the function, and it is stated as what it is, a fact about numbers
 ("your result equals the reference's without the ambient light's 0.2"),
 never as a cause.  :func:`find_relation` returns the first family that
-holds, with one sentence per failing case.
+holds, with one sentence per failing case.  A family reads only the parts
+its function has in the chapter at hand: chapter 2's and 3's TraceRay (no
+recursion) have no mix to relate, so only their colour families apply.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
-from .. import listing
-from ..interval import Interval
-from .mistakes import made
-from .tasks import SphereRef, Task, close
+from cgfs.interval import Interval
+from cgfs.teaching.knowledge import Failure, Relation
+from cgfs.teaching.mistakes import made
+from cgfs.teaching.submission import reference_listings
+from cgfs.teaching.tasks import SphereRef, Task, close
+
 from .terms import clamped, lighting_terms, trace_parts
 
 
-@dataclass(frozen=True)
-class Failure:
-    """One failing case: the call, the reference's answer and the student's."""
-
-    task: Task
-    expected: object
-    got: object
-
-
-@dataclass(frozen=True)
-class Relation:
-    """A relation that holds on every failing case, and how to say it for each."""
-
-    name: str
-    sentences: tuple[str, ...]
-
-
-def find_relation(function: str, failures: list[Failure], memo: dict | None = None) -> Relation | None:
+def find_relation(chapter, function: str, failures: list[Failure], memo: dict | None = None) -> Relation | None:
     """The first relation of ``function``'s kind that holds on all ``failures``, or ``None``.
 
+    ``chapter`` is the chapter's contract (:class:`cgfs.teaching.units.ChapterContract`);
     ``memo`` keeps the parts and variants computed for each task (the checker
     passes one dict for its whole life: they depend on the task alone).
     """
     if not failures:
         return None
-    context = _Context({} if memo is None else memo)
+    context = _Context(chapter, {} if memo is None else memo)
     table = [(f, context.parts(f.task)) for f in failures]
+    if any(p is None for _, p in table):
+        return None  # the function has other parts in this chapter
     for name, family in _FAMILIES.get(function, ()):
         sentences = family(table, context)
         if sentences is not None and all(sentences):
@@ -65,13 +55,13 @@ def find_relation(function: str, failures: list[Failure], memo: dict | None = No
 class _Context:
     """The trusted values a relation reads, computed once per task."""
 
-    def __init__(self, memo: dict):
-        self.memo = memo
+    def __init__(self, chapter, memo: dict):
+        self.chapter, self.memo = chapter, memo
 
     def parts(self, task: Task):
         key = ("parts", task.id, task.options.interval)
         if key not in self.memo:
-            self.memo[key] = parts_of(task)
+            self.memo[key] = parts_of(self.chapter, task)
         return self.memo[key]
 
     def variant(self, variant: _Variant, task: Task):
@@ -80,7 +70,7 @@ class _Context:
         if key not in self.memo:
             listings = self.memo.get(variant.id)
             if listings is None:
-                listings = self.memo[variant.id] = made([variant])
+                listings = self.memo[variant.id] = made([replace(variant, chapter=self.chapter)])
             try:
                 self.memo[key] = tuple(getattr(listings, variant.function)(*_arguments(task), task.scene, task.options))
             except Exception:  # the variant cannot compute this case: it holds nowhere here
@@ -101,51 +91,28 @@ class _Variant:
     function: str
     replace: tuple[tuple[str, str], ...]
     rewrite: None = None
+    chapter: object = field(default=None, compare=False)
 
 
-def parts_of(task: Task):
-    """The parts of ``task``'s expected value that the relations of its function read."""
+def parts_of(chapter, task: Task):
+    """The parts of ``task``'s expected value that the relations of its function read; None: none apply."""
     args = _arguments(task)
+    reference = reference_listings(chapter)
     if task.function == "compute_lighting":
-        return lighting_terms(*args, task.scene, task.options)
+        return lighting_terms(reference, *args, task.scene, task.options)
     if task.function == "trace_ray":
-        return trace_parts(*args, task.scene, task.options)
+        if "recursion_depth" not in chapter.contract.function("trace_ray").parameters:
+            return None  # chapters 2 and 3: a colour, not a mix
+        return trace_parts(reference, *args, task.scene, task.options)
     if task.function == "closest_intersection":
         O, D, t_min, t_max = args
-        roots = [(k, t) for k, s in enumerate(task.scene.spheres) for t in listing.intersect_ray_sphere(O, D, s)]
+        roots = [(k, t) for k, s in enumerate(task.scene.spheres) for t in reference.intersect_ray_sphere(O, D, s)]
         return roots, t_min, t_max
     return args
 
 
 def _arguments(task: Task) -> tuple:
     return tuple(task.scene.spheres[a.index] if isinstance(a, SphereRef) else a for a in task.args)
-
-
-def vector_relation(expected, got, known: dict) -> str:
-    """How one wrong vector ``got`` relates to the right one, in a few words, or ``""``.
-
-    ``known`` names other vectors of the same computation (the call's other
-    arguments, its caller's): ``"equals the caller's D"``, ``"is negated"``,
-    ``"is scaled by 5000"``, ``"has its components in another order"``.
-    """
-    got, expected = list(got), list(expected)
-    if any(x != 0 for x in expected) and _same_vec([-x for x in expected], got):
-        return "is negated"
-    for name, v in known.items():
-        if _same_vec(list(v), got):
-            return f"equals {name}"
-        if any(x != 0 for x in v) and _same_vec([-x for x in v], got):
-            return f"equals -{name}"
-    j = max(range(3), key=lambda i: abs(expected[i]))
-    if expected[j] != 0:
-        k = got[j] / expected[j]
-        if math.isfinite(k) and not close(k, 1.0) and k != 0 and _same_vec([k * x for x in expected], got):
-            return f"is scaled by {k:.6g}"
-    for order in itertools.permutations(range(3)):
-        shuffled = [expected[i] for i in order]
-        if order != (0, 1, 2) and not _same_vec(shuffled, expected) and _same_vec(shuffled, got):
-            return "has its components in another order"
-    return ""
 
 
 # ---- Helpers ----
@@ -504,4 +471,4 @@ _FAMILIES = {
         ("outside the interval", _pointwise(_outside)),
     ],
 }
-__all__ = ["Failure", "Relation", "find_relation", "parts_of", "vector_relation"]
+__all__ = ["find_relation", "parts_of"]
