@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ..child import binding
 from ..child.binding import Listings, SubmissionError
-from .units import ChapterContract, load_contract, reference_namespace
+from .units import ChapterContract, contract_of, reference_namespace
 
 __all__ = [
     "Listings",
@@ -45,19 +45,19 @@ MAX_SOURCE_BYTES = 1_000_000
 SOURCE_NAME = "submission.py"
 
 
-def contract_parameters(name: str, chapter: ChapterContract | None = None) -> tuple[str, ...]:
+def contract_parameters(name: str, chapter: ChapterContract | int | str | None = None) -> tuple[str, ...]:
     """The parameter names of contract function ``name``."""
-    return (chapter or load_contract()).contract.function(name).parameters
+    return contract_of(chapter).contract.function(name).parameters
 
 
-def signature_text(name: str, chapter: ChapterContract | None = None) -> str:
+def signature_text(name: str, chapter: ChapterContract | int | str | None = None) -> str:
     """``name(a, b, c)``: a contract function's signature, for messages."""
-    return (chapter or load_contract()).contract.function(name).signature
+    return contract_of(chapter).contract.function(name).signature
 
 
-def reference_listings(chapter: ChapterContract | None = None) -> Listings:
+def reference_listings(chapter: ChapterContract | int | str | None = None) -> Listings:
     """The reference: every listing function, rebound to a private namespace."""
-    chapter = chapter or load_contract()
+    chapter = contract_of(chapter)
     return Listings(reference_namespace(chapter), contract_names=chapter.contract.names)
 
 
@@ -82,7 +82,7 @@ def read_source(path: str | Path) -> str:
 
 
 def load_submission(
-    path: str | Path, only: Iterable[str] | None = None, chapter: ChapterContract | None = None
+    path: str | Path, only: Iterable[str] | None = None, chapter: ChapterContract | int | str | None = None
 ) -> Listings:
     """Run the submission at ``path`` in this process and bind it into the listings.
 
@@ -93,8 +93,9 @@ def load_submission(
     only : iterable of str, optional
         Contract functions to take from the submission; the rest are the
         reference's.  Default: every contract function it implements.
-    chapter : ChapterContract, optional
-        The chapter the file is for (default: the default chapter).
+    chapter : ChapterContract, int or str, optional
+        The chapter the file is for: a contract, a number (``2``) or a
+        chapter folder (default: the default chapter).
 
     Returns
     -------
@@ -115,10 +116,10 @@ def bind_source(
     source: str,
     only: Iterable[str] | None = None,
     source_name: str = SOURCE_NAME,
-    chapter: ChapterContract | None = None,
+    chapter: ChapterContract | int | str | None = None,
 ) -> Listings:
     """:func:`load_submission` for source text already read."""
-    chapter = chapter or load_contract()
+    chapter = contract_of(chapter)
     return binding.bind_source(
         source, reference_namespace(chapter), chapter.contract, only=only, source_name=source_name
     )
@@ -130,10 +131,10 @@ def bind_listings(
     *,
     problems: Mapping[str, str] | None = None,
     source: str = SOURCE_NAME,
-    chapter: ChapterContract | None = None,
+    chapter: ChapterContract | int | str | None = None,
 ) -> Listings:
     """The listings with ``functions`` (contract name -> callable) in place of the reference's."""
-    chapter = chapter or load_contract()
+    chapter = contract_of(chapter)
     return binding.bind_functions(
         functions, reference_namespace(chapter), chapter.contract, module_globals, problems=problems, source=source
     )

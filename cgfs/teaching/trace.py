@@ -32,7 +32,7 @@ from ..scene import Scene
 from .knowledge import knowledge
 from .submission import Listings, reference_listings
 from .tasks import close, results_match
-from .units import ChapterContract, load_contract
+from .units import ChapterContract, contract_of, load_contract
 
 #: Most characters of what a traced submission printed that are shown.
 OUTPUT_LIMIT = 4000
@@ -431,7 +431,7 @@ def trace(
     *,
     listings=None,
     submission: str | None = None,
-    chapter: ChapterContract | None = None,
+    chapter: ChapterContract | int | str | None = None,
     **overrides,
 ) -> PixelTrace:
     """Step through pixel ``(column, row)`` of ``scene``, for a notebook or a script.
@@ -440,12 +440,12 @@ def trace(
     (:func:`~cgfs.teaching.submission.load_submission`) beside the reference;
     ``submission`` (a path) runs the student's file in a child process instead,
     as ``cgfs trace --submission`` does.  Either adds ``submission_tree`` and
-    ``first_divergence``.  ``chapter`` (a contract) says whose listings are
-    traced: the default chapter's when not given.
+    ``first_divergence``.  ``chapter`` (a contract, a number or a chapter
+    folder) says whose listings are traced: the default chapter's when not given.
     """
     from ..options import resolve_options
 
-    chapter = chapter or load_contract()
+    chapter = contract_of(chapter)
     if options is None:
         options = resolve_options(scene, **overrides)
     tree = record_pixel(reference_listings(chapter), scene, options, column, row, chapter)

@@ -167,6 +167,14 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
     )
 
 
+def contract_of(chapter=None) -> ChapterContract:
+    """``chapter`` as a contract: a :class:`ChapterContract` itself, ``None`` for the default chapter's, or
+    anything :func:`cgfs.chapters.find_chapter` takes (a number, a folder's name or path)."""
+    if isinstance(chapter, ChapterContract):
+        return chapter
+    return load_contract(find_chapter(chapter))
+
+
 def _integrated(raw, path: Path) -> Integrated | None:
     if raw is None:
         return None
