@@ -50,6 +50,27 @@ def rows(out):
         return list(csv.DictReader(f))
 
 
+def pin_records(out, names, links):
+    """Remember these submissions' grade.json; returns ``kept(name)``: is it still the same record?
+
+    cgfs grade writes every file as a new one renamed over the old, so a record written again is
+    another inode however soon after, which a clock cannot tell; a hard link to each keeps its old
+    inode from being reused.  The bytes must be the same too.
+    """
+    links.mkdir()
+    before = {}
+    for name in names:
+        record = out / "submissions" / name / "grade.json"
+        os.link(record, links / name)
+        before[name] = record.read_bytes()
+
+    def kept(name):
+        record = out / "submissions" / name / "grade.json"
+        return os.path.samefile(record, links / name) and record.read_bytes() == before[name]
+
+    return kept
+
+
 @pytest.fixture
 def batch(tmp_path):
     """A folder as an LMS exports it: loose files, students' folders, a zip, and some that are not right."""
@@ -126,12 +147,11 @@ def test_a_second_run_keeps_what_is_graded_and_regrades_only_what_changed(tmp_pa
         (folder / f"s{k}.py").write_text(BOOK)
     out = tmp_path / "out"
     assert grade(folder, "--out", out, "--exercise", "reflect-ray").returncode == 0
-    stamps = {k: (out / "submissions" / f"s{k}.py" / "grade.json").stat().st_mtime_ns for k in range(3)}
+    kept = pin_records(out, [f"s{k}.py" for k in range(3)], tmp_path / "before")
     (folder / "s1.py").write_text(BOOK.replace("scale(2 * dot(N, R), N)", "scale(dot(N, R), N)"))
     again = grade(folder, "--out", out, "--exercise", "reflect-ray")
     assert again.returncode == 0 and "1 graded now, 2 kept" in again.stdout
-    assert (out / "submissions" / "s0.py" / "grade.json").stat().st_mtime_ns == stamps[0]
-    assert (out / "submissions" / "s1.py" / "grade.json").stat().st_mtime_ns != stamps[1]
+    assert kept("s0.py") and kept("s2.py") and not kept("s1.py")
     table = rows(out)
     assert [r["submission"] for r in table] == ["s0.py", "s1.py", "s2.py"]
     assert table[1]["mistakes"] == "rr-missing-two"
