@@ -45,6 +45,53 @@ def grade(*args, timeout=300):
     )
 
 
+#: ``cgfs grade ARGS`` as the command runs it (``python -c OBSERVED_GRADE HOLD ARGS``), printing
+#: ``finished DONE TOTAL`` on stdout, flushed, each time the batch reports its progress: once at the
+#: start, then after each submission, once its row is in grades.csv.  With HOLD >= 0 the batch is held
+#: right after that many are finished, until Ctrl-C sets its ``stop``.
+OBSERVED_GRADE = """
+import sys
+from cgfs.cli import main
+from cgfs.teaching import grade
+
+hold = int(sys.argv[1])
+batch = grade.grade_batch
+
+def observed(*args, progress=None, stop=None, **kwargs):
+    def report(done, total):
+        if progress:
+            progress(done, total)
+        print(f"finished {done} {total}", flush=True)
+        if done == hold:
+            stop.wait()
+    return batch(*args, progress=report, stop=stop, **kwargs)
+
+grade.grade_batch = observed
+sys.exit(main(["grade", *sys.argv[2:]]))
+"""
+
+
+def observed_grade(*args, hold=-1, **popen):
+    """Start ``cgfs grade ARGS`` under :data:`OBSERVED_GRADE`, its stdout a pipe."""
+    command = [sys.executable, "-c", OBSERVED_GRADE, str(hold), *map(str, args)]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, text=True, **popen)
+
+
+def read_until(process, line):
+    """Read ``process``'s stdout up to and including ``line`` (blocking); the lines read."""
+    seen = []
+    for got in process.stdout:
+        seen.append(got.rstrip("\n"))
+        if seen[-1] == line:
+            return seen
+    pytest.fail(f"cgfs grade ended before printing {line!r}; it printed {seen}")
+
+
+def finished(lines):
+    """The last count of finished submissions among ``finished DONE TOTAL`` lines."""
+    return [int(line.split()[1]) for line in lines if line.startswith("finished ")][-1]
+
+
 def rows(out):
     with open(out / "grades.csv", newline="") as f:
         return list(csv.DictReader(f))
@@ -160,44 +207,36 @@ def test_a_second_run_keeps_what_is_graded_and_regrades_only_what_changed(tmp_pa
 def test_a_batch_killed_midway_resumes_without_losing_or_repeating_rows(tmp_path):
     folder = tmp_path / "in"
     folder.mkdir()
-    slow = (
-        "import time\ndef reflect_ray(R, N):\n    time.sleep(0.4)\n"
-        "    return tuple(2 * N[1] * R[1] * n - r for n, r in zip(N, R))\n"
+    partly = "def reflect_ray(R, N):\n    return tuple(2 * N[1] * R[1] * n - r for n, r in zip(N, R))\n"
+    # past every task's alarm: only the submission's time limit (60 s) ends it, or it stops itself at 120 s
+    stuck = (
+        "import time\ndef reflect_ray(R, N):\n    end = time.monotonic() + 120\n"
+        "    while time.monotonic() < end:\n        try:\n            time.sleep(1)\n"
+        "        except BaseException:\n            pass\n"
     )
     for k in range(6):
-        (folder / f"s{k}.py").write_text(slow if k % 2 else BOOK)
+        (folder / f"s{k}.py").write_text(stuck if k == 3 else partly if k % 2 else BOOK)
     out = tmp_path / "out"
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "cgfs",
-            "grade",
-            str(folder),
-            "--out",
-            str(out),
-            "--jobs",
-            "1",
-            "--exercise",
-            "reflect-ray",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(out.glob("submissions/*/grade.json"))) < 2:
-        time.sleep(0.05)
-    process.send_signal(signal.SIGKILL)
-    process.wait(timeout=30)
-    done_before = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("submissions/*/grade.json")}
-    assert 2 <= len(done_before) < 6
-    assert len(rows(out)) == len(done_before)  # the gradebook holds exactly what was finished
-    again = grade(folder, "--out", out, "--exercise", "reflect-ray")
+    args = [folder, "--out", out, "--exercise", "reflect-ray"]
+    # one at a time, in order: s0 to s2 are finished when s3 starts, and nothing finishes after
+    process = observed_grade(*args, "--jobs", "1", stderr=subprocess.DEVNULL)
+    try:
+        read_until(process, "finished 3 6")  # s2's row is in grades.csv; s3 is being graded
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=30)
+        process.stdout.close()
+    done_before = sorted(p.parent.name for p in out.glob("submissions/*/grade.json"))
+    assert done_before == ["s0.py", "s1.py", "s2.py"]
+    assert [r["submission"] for r in rows(out)] == done_before  # the gradebook holds exactly what was finished
+    kept = pin_records(out, done_before, tmp_path / "before")
+    (folder / "s3.py").write_text(partly)  # s3 has no record, so it is graded whatever it holds: now it ends
+    again = grade(*args)
     assert again.returncode == 0, again.stderr
+    assert "3 graded now, 3 kept" in again.stdout
     table = rows(out)
     assert sorted(r["submission"] for r in table) == [f"s{k}.py" for k in range(6)]  # each once
-    for name, stamp in done_before.items():
-        assert (out / "submissions" / name / "grade.json").stat().st_mtime_ns == stamp  # not graded again
+    assert all(kept(name) for name in done_before)  # not graded again
     assert not list(out.rglob("*.tmp"))
 
 
