@@ -6,7 +6,7 @@ import os
 import signal
 import subprocess
 import sys
-import time
+import threading
 import zipfile
 
 import pytest
@@ -251,21 +251,24 @@ def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uni
         (folder / f"s{k}.py").write_text(slow if k % 2 else BOOK)
     args = [str(folder), "--jobs", "2", "--exercise", "reflect-ray"]
     out = tmp_path / "out"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "cgfs", "grade", *args, "--out", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(out.glob("submissions/*/grade.json")):
-        time.sleep(0.02)
-    process.send_signal(signal.SIGINT)
-    stdout, stderr = process.communicate(timeout=10)  # stopped within 10 s, or this raises
+    # held once the first is finished, so at most the other job's submission finishes after it
+    process = observed_grade(*args, "--out", out, hold=1, stderr=subprocess.PIPE)
+    printed = []
+    try:
+        printed += read_until(process, "finished 1 6")
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=10)  # stopped within 10 s, or this raises
+    finally:
+        process.kill()
+        printed += process.stdout.read().splitlines()
+        stderr = process.stderr.read()
+        process.stdout.close()
+        process.stderr.close()
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr and "interrupted" in stderr and "run the same command again" in stderr
-    done = len(list(out.glob("submissions/*/grade.json")))
-    assert 1 <= done < 6 and len(rows(out)) == done
+    done = sorted(p.parent.name for p in out.glob("submissions/*/grade.json"))
+    assert len(done) in (1, 2) and [r["submission"] for r in rows(out)] == done
+    assert finished(printed) == len(done)  # what the batch said was finished, no more
     assert "The batch was stopped before" in (out / "summary.html").read_text()
     again = grade(*args, "--out", out)
     assert again.returncode == 0, again.stderr
@@ -274,28 +277,40 @@ def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uni
     assert (out / "grades.csv").read_text() == (whole / "grades.csv").read_text()
 
 
-def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one():
+def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one(monkeypatch):
     from concurrent.futures import ThreadPoolExecutor
 
     from cgfs.teaching import sandbox
 
+    class Live(dict):
+        """The sandbox's register of running children, which says when one is entered."""
+
+        def __init__(self):
+            super().__init__()
+            self.entered = threading.Event()
+
+        def __setitem__(self, pid, proc):
+            super().__setitem__(pid, proc)
+            self.entered.set()
+
+    live = Live()
+    monkeypatch.setattr(sandbox, "_live", live)
     limits = sandbox.Limits(timeout_s=60, cpu_s=60)
     with ThreadPoolExecutor(1) as pool:
         python = os.path.realpath(sys.executable)  # the sandbox mounts the interpreter itself, not a venv's link
         running = pool.submit(sandbox.run, [python, "-c", "import time; time.sleep(50)"], b"", limits)
-        deadline = time.monotonic() + 60
-        while not sandbox._live and time.monotonic() < deadline:  # the child has started
-            time.sleep(0.01)
-        start = time.monotonic()
+        assert live.entered.wait(60)  # the child has started: interrupt() is to kill it
+        (child,) = live.values()
         sandbox.interrupt()
         try:
             with pytest.raises(sandbox.Interrupted):
-                running.result(timeout=30)
-            assert time.monotonic() - start < 20  # killed, not waited for (it sleeps 50 s)
+                running.result(timeout=30)  # it sleeps 50 s
+            assert child.returncode == -signal.SIGKILL  # killed, not waited for
             with pytest.raises(sandbox.Interrupted):
                 sandbox.run([os.path.realpath(sys.executable), "-c", "pass"], b"", limits)
         finally:
             sandbox.resume()
+    assert not live  # no child is left registered
     assert sandbox.run([os.path.realpath(sys.executable), "-c", "pass"], b"", limits).status == "ok"
 
 
