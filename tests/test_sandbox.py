@@ -28,7 +28,8 @@ from cgfs.teaching import sandbox
 from cgfs.teaching.sandbox import Limits
 
 SMALL = Limits(timeout_s=5, cpu_s=10, memory_mb=256, max_processes=16, output_bytes=4000, file_bytes=1_000_000)
-QUICK_TIMEOUT = Limits(timeout_s=2, cpu_s=10, memory_mb=256, max_processes=16, output_bytes=4000)
+#: Its CPU limit is past the 30 s a hostile child stops at itself: only the 2 s wall clock can end one sooner.
+QUICK_TIMEOUT = Limits(timeout_s=2, cpu_s=40, memory_mb=256, max_processes=16, output_bytes=4000)
 ROOT = os.geteuid() == 0
 SYSTEM_PYTHON = "/usr/bin/python3"
 
@@ -201,11 +202,12 @@ def test_huge_output_is_truncated(child):
 
 def test_an_infinite_loop_times_out(child):
     result = child.run(
-        BUSY_FOR_30_S,
+        BUSY_FOR_30_S + 'reply(b"busy for 30 s")\n',
         limits=QUICK_TIMEOUT,
     )
     assert result.status == "timeout"
-    assert result.seconds < QUICK_TIMEOUT.timeout_s + 2
+    assert result.returncode == -signal.SIGKILL  # the grader's timer (the CPU limit would be SIGXCPU)
+    assert result.reply == b""  # killed before its 30 s were up
     assert child.survivors() == []
 
 
@@ -216,11 +218,13 @@ def test_a_sleep_that_ignores_sigterm_times_out(child):
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         time.sleep(30)
+        reply(b"slept 30 s")
         """,
         limits=QUICK_TIMEOUT,
     )
     assert result.status == "timeout"
-    assert result.seconds < QUICK_TIMEOUT.timeout_s + 2
+    assert result.returncode == -signal.SIGKILL  # the grader's timer: SIGKILL cannot be ignored
+    assert result.reply == b""  # killed before its 30 s were up
     assert child.survivors() == []
 
 
