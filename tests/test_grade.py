@@ -6,7 +6,7 @@ import os
 import signal
 import subprocess
 import sys
-import time
+import threading
 import zipfile
 
 import pytest
@@ -45,9 +45,77 @@ def grade(*args, timeout=300):
     )
 
 
+#: ``cgfs grade ARGS`` as the command runs it (``python -c OBSERVED_GRADE HOLD ARGS``), printing
+#: ``finished DONE TOTAL`` on stdout, flushed, each time the batch reports its progress: once at the
+#: start, then after each submission, once its row is in grades.csv.  With HOLD >= 0 the batch is held
+#: right after that many are finished, until Ctrl-C sets its ``stop``.
+OBSERVED_GRADE = """
+import sys
+from cgfs.cli import main
+from cgfs.teaching import grade
+
+hold = int(sys.argv[1])
+batch = grade.grade_batch
+
+def observed(*args, progress=None, stop=None, **kwargs):
+    def report(done, total):
+        if progress:
+            progress(done, total)
+        print(f"finished {done} {total}", flush=True)
+        if done == hold:
+            stop.wait()
+    return batch(*args, progress=report, stop=stop, **kwargs)
+
+grade.grade_batch = observed
+sys.exit(main(["grade", *sys.argv[2:]]))
+"""
+
+
+def observed_grade(*args, hold=-1, **popen):
+    """Start ``cgfs grade ARGS`` under :data:`OBSERVED_GRADE`, its stdout a pipe."""
+    command = [sys.executable, "-c", OBSERVED_GRADE, str(hold), *map(str, args)]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, text=True, **popen)
+
+
+def read_until(process, line):
+    """Read ``process``'s stdout up to and including ``line`` (blocking); the lines read."""
+    seen = []
+    for got in process.stdout:
+        seen.append(got.rstrip("\n"))
+        if seen[-1] == line:
+            return seen
+    pytest.fail(f"cgfs grade ended before printing {line!r}; it printed {seen}")
+
+
+def finished(lines):
+    """The last count of finished submissions among ``finished DONE TOTAL`` lines."""
+    return [int(line.split()[1]) for line in lines if line.startswith("finished ")][-1]
+
+
 def rows(out):
     with open(out / "grades.csv", newline="") as f:
         return list(csv.DictReader(f))
+
+
+def pin_records(out, names, links):
+    """Remember these submissions' grade.json; returns ``kept(name)``: is it still the same record?
+
+    cgfs grade writes every file as a new one renamed over the old, so a record written again is
+    another inode however soon after, which a clock cannot tell; a hard link to each keeps its old
+    inode from being reused.  The bytes must be the same too.
+    """
+    links.mkdir()
+    before = {}
+    for name in names:
+        record = out / "submissions" / name / "grade.json"
+        os.link(record, links / name)
+        before[name] = record.read_bytes()
+
+    def kept(name):
+        record = out / "submissions" / name / "grade.json"
+        return os.path.samefile(record, links / name) and record.read_bytes() == before[name]
+
+    return kept
 
 
 @pytest.fixture
@@ -126,12 +194,11 @@ def test_a_second_run_keeps_what_is_graded_and_regrades_only_what_changed(tmp_pa
         (folder / f"s{k}.py").write_text(BOOK)
     out = tmp_path / "out"
     assert grade(folder, "--out", out, "--exercise", "reflect-ray").returncode == 0
-    stamps = {k: (out / "submissions" / f"s{k}.py" / "grade.json").stat().st_mtime_ns for k in range(3)}
+    kept = pin_records(out, [f"s{k}.py" for k in range(3)], tmp_path / "before")
     (folder / "s1.py").write_text(BOOK.replace("scale(2 * dot(N, R), N)", "scale(dot(N, R), N)"))
     again = grade(folder, "--out", out, "--exercise", "reflect-ray")
     assert again.returncode == 0 and "1 graded now, 2 kept" in again.stdout
-    assert (out / "submissions" / "s0.py" / "grade.json").stat().st_mtime_ns == stamps[0]
-    assert (out / "submissions" / "s1.py" / "grade.json").stat().st_mtime_ns != stamps[1]
+    assert kept("s0.py") and kept("s2.py") and not kept("s1.py")
     table = rows(out)
     assert [r["submission"] for r in table] == ["s0.py", "s1.py", "s2.py"]
     assert table[1]["mistakes"] == "rr-missing-two"
@@ -140,44 +207,36 @@ def test_a_second_run_keeps_what_is_graded_and_regrades_only_what_changed(tmp_pa
 def test_a_batch_killed_midway_resumes_without_losing_or_repeating_rows(tmp_path):
     folder = tmp_path / "in"
     folder.mkdir()
-    slow = (
-        "import time\ndef reflect_ray(R, N):\n    time.sleep(0.4)\n"
-        "    return tuple(2 * N[1] * R[1] * n - r for n, r in zip(N, R))\n"
+    partly = "def reflect_ray(R, N):\n    return tuple(2 * N[1] * R[1] * n - r for n, r in zip(N, R))\n"
+    # past every task's alarm: only the submission's time limit (60 s) ends it, or it stops itself at 120 s
+    stuck = (
+        "import time\ndef reflect_ray(R, N):\n    end = time.monotonic() + 120\n"
+        "    while time.monotonic() < end:\n        try:\n            time.sleep(1)\n"
+        "        except BaseException:\n            pass\n"
     )
     for k in range(6):
-        (folder / f"s{k}.py").write_text(slow if k % 2 else BOOK)
+        (folder / f"s{k}.py").write_text(stuck if k == 3 else partly if k % 2 else BOOK)
     out = tmp_path / "out"
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "cgfs",
-            "grade",
-            str(folder),
-            "--out",
-            str(out),
-            "--jobs",
-            "1",
-            "--exercise",
-            "reflect-ray",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(out.glob("submissions/*/grade.json"))) < 2:
-        time.sleep(0.05)
-    process.send_signal(signal.SIGKILL)
-    process.wait(timeout=30)
-    done_before = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("submissions/*/grade.json")}
-    assert 2 <= len(done_before) < 6
-    assert len(rows(out)) == len(done_before)  # the gradebook holds exactly what was finished
-    again = grade(folder, "--out", out, "--exercise", "reflect-ray")
+    args = [folder, "--out", out, "--exercise", "reflect-ray"]
+    # one at a time, in order: s0 to s2 are finished when s3 starts, and nothing finishes after
+    process = observed_grade(*args, "--jobs", "1", stderr=subprocess.DEVNULL)
+    try:
+        read_until(process, "finished 3 6")  # s2's row is in grades.csv; s3 is being graded
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=30)
+        process.stdout.close()
+    done_before = sorted(p.parent.name for p in out.glob("submissions/*/grade.json"))
+    assert done_before == ["s0.py", "s1.py", "s2.py"]
+    assert [r["submission"] for r in rows(out)] == done_before  # the gradebook holds exactly what was finished
+    kept = pin_records(out, done_before, tmp_path / "before")
+    (folder / "s3.py").write_text(partly)  # s3 has no record, so it is graded whatever it holds: now it ends
+    again = grade(*args)
     assert again.returncode == 0, again.stderr
+    assert "3 graded now, 3 kept" in again.stdout
     table = rows(out)
     assert sorted(r["submission"] for r in table) == [f"s{k}.py" for k in range(6)]  # each once
-    for name, stamp in done_before.items():
-        assert (out / "submissions" / name / "grade.json").stat().st_mtime_ns == stamp  # not graded again
+    assert all(kept(name) for name in done_before)  # not graded again
     assert not list(out.rglob("*.tmp"))
 
 
@@ -192,21 +251,24 @@ def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uni
         (folder / f"s{k}.py").write_text(slow if k % 2 else BOOK)
     args = [str(folder), "--jobs", "2", "--exercise", "reflect-ray"]
     out = tmp_path / "out"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "cgfs", "grade", *args, "--out", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(out.glob("submissions/*/grade.json")):
-        time.sleep(0.02)
-    process.send_signal(signal.SIGINT)
-    stdout, stderr = process.communicate(timeout=10)  # stopped within 10 s, or this raises
+    # held once the first is finished, so at most the other job's submission finishes after it
+    process = observed_grade(*args, "--out", out, hold=1, stderr=subprocess.PIPE)
+    printed = []
+    try:
+        printed += read_until(process, "finished 1 6")
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=10)  # stopped within 10 s, or this raises
+    finally:
+        process.kill()
+        printed += process.stdout.read().splitlines()
+        stderr = process.stderr.read()
+        process.stdout.close()
+        process.stderr.close()
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr and "interrupted" in stderr and "run the same command again" in stderr
-    done = len(list(out.glob("submissions/*/grade.json")))
-    assert 1 <= done < 6 and len(rows(out)) == done
+    done = sorted(p.parent.name for p in out.glob("submissions/*/grade.json"))
+    assert len(done) in (1, 2) and [r["submission"] for r in rows(out)] == done
+    assert finished(printed) == len(done)  # what the batch said was finished, no more
     assert "The batch was stopped before" in (out / "summary.html").read_text()
     again = grade(*args, "--out", out)
     assert again.returncode == 0, again.stderr
@@ -215,28 +277,40 @@ def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uni
     assert (out / "grades.csv").read_text() == (whole / "grades.csv").read_text()
 
 
-def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one():
+def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one(monkeypatch):
     from concurrent.futures import ThreadPoolExecutor
 
     from cgfs.teaching import sandbox
 
+    class Live(dict):
+        """The sandbox's register of running children, which says when one is entered."""
+
+        def __init__(self):
+            super().__init__()
+            self.entered = threading.Event()
+
+        def __setitem__(self, pid, proc):
+            super().__setitem__(pid, proc)
+            self.entered.set()
+
+    live = Live()
+    monkeypatch.setattr(sandbox, "_live", live)
     limits = sandbox.Limits(timeout_s=60, cpu_s=60)
     with ThreadPoolExecutor(1) as pool:
         python = os.path.realpath(sys.executable)  # the sandbox mounts the interpreter itself, not a venv's link
         running = pool.submit(sandbox.run, [python, "-c", "import time; time.sleep(50)"], b"", limits)
-        deadline = time.monotonic() + 60
-        while not sandbox._live and time.monotonic() < deadline:  # the child has started
-            time.sleep(0.01)
-        start = time.monotonic()
+        assert live.entered.wait(60)  # the child has started: interrupt() is to kill it
+        (child,) = live.values()
         sandbox.interrupt()
         try:
             with pytest.raises(sandbox.Interrupted):
-                running.result(timeout=30)
-            assert time.monotonic() - start < 20  # killed, not waited for (it sleeps 50 s)
+                running.result(timeout=30)  # it sleeps 50 s
+            assert child.returncode == -signal.SIGKILL  # killed, not waited for
             with pytest.raises(sandbox.Interrupted):
                 sandbox.run([os.path.realpath(sys.executable), "-c", "pass"], b"", limits)
         finally:
             sandbox.resume()
+    assert not live  # no child is left registered
     assert sandbox.run([os.path.realpath(sys.executable), "-c", "pass"], b"", limits).status == "ok"
 
 
