@@ -37,6 +37,7 @@ import numpy as np
 
 from ..canvas import quantize
 from ..interval import Interval
+from ..model import CHAPTER_MODULES
 from ..options import resolve_options
 from ..rendering import render_canvas
 from ..safetext import visible
@@ -244,6 +245,8 @@ class Checker:
         self.contract = self.chapter.contract
         self._knowledge = knowledge(self.contract)
         self._reference = reference_listings(self.contract)
+        #: whether the chapter's listings are the book's (the fast backend renders them as they do)
+        self._book_model = set(self.contract.listings) <= set(CHAPTER_MODULES.values())
         self._mistake_listings: dict = {}
         self._outcomes: dict = {}
         self._images: dict = {}
@@ -334,6 +337,7 @@ class Checker:
             tasks,
             self.limits,
             task_seconds=self.task_seconds,
+            chapter=self.contract,
             slot=slot,
             source_name=graded if graded.endswith(".py") else "submission.py",
         )
@@ -717,7 +721,11 @@ class Checker:
         for t in _both_conventions(task):
             key = ("reference", t.id, t.options)
             if key not in self._images:
-                self._images[key] = quantize(render_canvas(t.scene, t.options, "fast"))
+                if self._book_model:  # the fast backend renders the book's models bit for bit, faster
+                    canvas = render_canvas(t.scene, t.options, "fast")
+                else:  # a chapter of listings of its own: they are the reference
+                    canvas = self._reference.render(t.scene, t.options)
+                self._images[key] = quantize(canvas)
             images.append(self._images[key])
         return images
 
