@@ -10,7 +10,6 @@ key and what is wrong, e.g.::
 
 from __future__ import annotations
 
-import difflib
 import math
 import numbers
 import os
@@ -34,6 +33,7 @@ from .scene import (
     Scene,
     Sphere,
 )
+from .tomltable import TomlTable
 
 #: Largest Phong exponent accepted: far beyond any visible difference, and
 #: small enough that pow() of a cosine rounded just above 1 cannot overflow.
@@ -264,31 +264,10 @@ def _check_radii(top: _Table, scene: Scene) -> None:
 _MISSING = object()
 
 
-class _Table:
-    """One TOML table plus where it sits, for error messages."""
+class _Table(TomlTable):
+    """One TOML table of a scene file plus where it sits, for error messages."""
 
-    def __init__(self, data: Any, source: str, where: str | None):
-        self.data = data
-        self.source = source
-        self.where = where  # e.g. "[canvas]" or "[[sphere]] 2"; None for the top level
-
-    # ---- errors ----
-
-    def _prefix(self, key: str | None = None) -> str:
-        place = ", ".join(p for p in (self.where, f"key {key!r}" if key else None) if p)
-        return f"{self.source}: {place}" if place else self.source
-
-    def fail(self, key: str | None, message: str):
-        raise SceneError(f"{self._prefix(key)}: {message}")
-
-    # ---- structure ----
-
-    def check_keys(self, allowed) -> None:
-        for key in self.data:
-            if key not in allowed:
-                hint = difflib.get_close_matches(key, list(allowed), n=1) if isinstance(key, str) else []
-                suggestion = f" (did you mean {hint[0]!r}?)" if hint else f"; allowed: {', '.join(allowed)}"
-                raise SceneError(f"{self._prefix()}: unknown key {key!r}{suggestion}")
+    error = SceneError
 
     def subtable(self, key: str, allowed) -> _Table:
         value = self.data.get(key, {})

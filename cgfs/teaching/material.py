@@ -32,6 +32,7 @@ from pathlib import Path
 
 from ..chapters import find_chapter
 from ..errors import CgfsError
+from ..tomltable import TomlTable
 from .mistakes import MistakeError, made, made_source, reference_module
 from .submission import Listings
 from .units import ChapterContract, _module_source, load_contract
@@ -290,21 +291,16 @@ def _read_toml(path: Path) -> dict:
         raise MaterialError(f"{path}: not valid TOML: {exc}") from None
 
 
-class _Fields:
-    """One manifest table, with errors that name the file, table and key."""
+class _Fields(TomlTable):
+    """One manifest or catalogue table, with errors that name the file, table and key (:mod:`cgfs.tomltable`)."""
+
+    error = MaterialError
 
     def __init__(self, data, path: Path, where: str, allowed: tuple[str, ...]):
-        self.path, self.where = path, where
+        super().__init__(data, str(path), where)
         if not isinstance(data, dict):
             self.fail(None, "must be a table")
-        unknown = sorted(set(data) - set(allowed))
-        if unknown:
-            self.fail(unknown[0], f"unknown key; known: {', '.join(allowed)}")
-        self.data = data
-
-    def fail(self, key, message):
-        at = f", key {key!r}" if key else ""
-        raise MaterialError(f"{self.path}: {self.where}{at}: {message}")
+        self.check_keys(allowed)
 
     def get(self, key, kind, default=...):
         if key not in self.data:
