@@ -177,3 +177,12 @@ def test_every_shipped_image_check_renders_its_chapter_s_model():
         for spec in (c for e in chapter.exercises for c in e.checks if c.image is not None):
             scene, options = checker._image_setup(spec.image)
             assert model_chapter(scene, options) == chapter.number, spec.title
+
+
+def test_each_shipped_chapter_s_reference_is_the_book_s_listings_up_to_it():
+    """chapter.toml names a chapter's reference modules; the renderer's model (cgfs.model) knows the same chain."""
+    from cgfs.model import CHAPTER_MODULES
+
+    for folder in teaching_folders():
+        chapter = load_contract(ROOT / "chapters" / folder)
+        assert chapter.listings == tuple(m for c, m in CHAPTER_MODULES.items() if c <= chapter.number), folder
