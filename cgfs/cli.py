@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from pathlib import Path
 
@@ -133,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    except BrokenPipeError:  # the reader went away (`cgfs trace ... | head`): nothing is wrong here
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so the exit's flush finds no pipe
+        return 0
     except OSError as exc:  # a failure no check foresaw; name the file, not a traceback
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"cgfs: error: {where}{exc.strerror or exc}", file=sys.stderr)

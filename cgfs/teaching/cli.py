@@ -48,7 +48,8 @@ examples:
 
 TRACE_EPILOG = """\
 X is the column and Y the row of the PNG, counted from 0 at the top left. The listings
-traced are those of the chapter the scene file is shipped with, else --chapter (default 4).
+traced are --chapter's; else, with --submission, those of the chapter the scene is shipped
+with (default 4); else those of the chapter whose model cgfs render draws the scene with.
 
 examples:
   cgfs trace chapters/04-shadows-and-reflections/scenes/official-shadows-demo.toml --pixel 300,420
@@ -293,14 +294,25 @@ def _scene_path(given: Path) -> Path:
     return given
 
 
-def _trace_chapter(scene: Path, given):
-    """The chapter whose listings trace ``scene``: ``--chapter``, else the shipped chapter it belongs to, else 4."""
+def _trace_chapter(path: Path, scene, options, given, submission: bool):
+    """The chapter whose listings trace the scene.
+
+    ``--chapter`` when given.  With a submission, the chapter it was written
+    for: the one the scene file is shipped with, else the default.  Without,
+    the chapter of the model ``cgfs render`` uses for this scene and these
+    options (:func:`cgfs.model.model_chapter`), so the colour traced is the
+    one it writes.
+    """
     from ..chapters import CHAPTERS_DIR, find_chapter, teaching_folders
+    from ..model import model_chapter
     from .units import load_contract
 
     if given is not None:
         return load_contract(find_chapter(given))
-    folder = scene.resolve().parent.parent
+    shipped = {int(name[:2]): name for name in teaching_folders()}
+    if not submission and model_chapter(scene, options) in shipped:
+        return load_contract(find_chapter(shipped[model_chapter(scene, options)]))
+    folder = path.resolve().parent.parent
     if folder.parent == CHAPTERS_DIR and folder.name in teaching_folders():
         return load_contract(folder)
     return load_contract(find_chapter(None))
@@ -316,8 +328,8 @@ def run_trace(args) -> int:
 
     path = _scene_path(args.scene)
     scene = load_scene(path)
-    chapter = _trace_chapter(path, args.chapter)
     options = options_from_flags(scene, args)
+    chapter = _trace_chapter(path, scene, options, args.chapter, args.submission is not None)
     column, row = args.pixel
     if column >= options.width or row >= options.height:
         raise CgfsError(
