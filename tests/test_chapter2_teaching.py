@@ -1,0 +1,310 @@
+"""Chapter 2's teaching material: its checks, its catalogue, its commands and its notebook.
+
+One checker serves the module, so the trusted answers are computed once. Hand-written submissions
+live in ``tests/submissions/chapter2/``: right answers in several styles get full marks; each wrong
+file defines one wrong function, put on top of a right answer for the others, and the test states
+exactly which catalogued mistakes are named (none for a mistake outside the catalogue).
+"""
+
+import ast
+import itertools
+import shutil
+import subprocess
+import sys
+from functools import cache
+
+import pytest
+
+from cgfs.teaching.submission import contract_parameters
+
+from .teaching import SUBMISSIONS
+
+pytestmark = pytest.mark.xdist_group("chapter2")
+
+HERE = SUBMISSIONS / "chapter2"
+RIGHT = sorted(HERE.glob("right_*.py"))
+#: The right answers the wrong functions are put on top of (varied, so no style is assumed).
+BASES = ["right_book_style", "right_own_helpers", "right_open_loops"]
+#: file -> (the function that loses points, the mistakes named, exactly)
+CORPUS = {
+    # catalogued mistakes, written in a student's own words
+    "wrong_y_down": ("canvas_to_viewport", ["ctv-y-down"]),
+    "wrong_integer_division": ("canvas_to_viewport", ["ctv-integer-division"]),
+    "wrong_no_distance": ("canvas_to_viewport", ["ctv-no-distance"]),
+    "wrong_scene_canvas_size": ("canvas_to_viewport", ["ctv-scene-canvas-size"]),
+    "wrong_center_minus_origin": ("intersect_ray_sphere", ["irs-center-minus-origin"]),
+    "wrong_discriminant_plus": ("intersect_ray_sphere", ["irs-discriminant-plus"]),
+    "wrong_first_hit": ("trace_ray", ["tr2-first-hit"]),
+    # two catalogued mistakes in one function: chapter 1's screen formulas applied to canvas coordinates
+    "wrong_screen_coords": ("canvas_to_viewport", ["ctv-y-down", "ctv-recentred"]),
+    # not in the catalogue
+    "wrong_half_canvas": ("canvas_to_viewport", []),
+    "wrong_normalized_direction": ("canvas_to_viewport", []),
+    "wrong_precedence": ("intersect_ray_sphere", []),
+    "wrong_nearer_root_twice": ("intersect_ray_sphere", []),
+    "wrong_inf_counts": ("trace_ray", []),
+    "wrong_last_hit": ("trace_ray", []),
+    "wrong_returns_none": ("trace_ray", []),
+}
+
+
+@cache
+def chapter():
+    from cgfs.teaching.material import load_chapter
+
+    return load_chapter(2)
+
+
+@cache
+def checker():
+    from cgfs.teaching.checks import Checker
+
+    return Checker(chapter())
+
+
+def check_text(source: str, *exercise_ids: str, integrated: bool = False):
+    return checker().check(source, chapter().select(list(exercise_ids)), name="test", integrated=integrated)
+
+
+def run(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "cgfs", *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
+
+
+# ---- The material ----
+
+
+def test_the_chapter_declares_its_three_functions_and_exercises_in_the_book_s_order():
+    ch = chapter()
+    assert (ch.number, ch.title, ch.contract.starter) == (2, "Basic Raytracing", "chapter2.py")
+    assert ch.functions == ("canvas_to_viewport", "intersect_ray_sphere", "trace_ray")
+    assert [(e.id, e.listing, e.functions) for e in ch.exercises] == [
+        ("2.1", "2-3", ("canvas_to_viewport",)),
+        ("2.2", "2-5", ("intersect_ray_sphere",)),
+        ("2.3", "2-4", ("trace_ray",)),
+    ]
+    for e in ch.exercises:
+        assert sum(1 for c in e.checks if c.image) == 1 and len(e.checks) >= 5, e.id
+    assert ch.contract.integrated.scene == "official-basic-demo"
+
+
+def test_the_starter_defines_each_function_with_the_contract_s_parameters_raising_not_implemented():
+    tree = ast.parse(chapter().starter.read_text())
+    functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
+    assert set(functions) == set(chapter().functions)
+    for name, node in functions.items():
+        assert tuple(a.arg for a in node.args.args) == contract_parameters(name, chapter().contract)
+        assert ast.get_docstring(node)
+        assert isinstance(node.body[-1], ast.Raise) and node.body[-1].exc.id == "NotImplementedError"
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert imported <= {"cgfs.vector", "cgfs.interval", "cgfs.errors", "cgfs.scene", "cgfs.options", "cgfs.pixels"}
+
+
+def test_every_mistake_is_described_in_its_exercise_s_readme():
+    ch = chapter()
+    for mistake in ch.mistakes:
+        readmes = [e.readme.read_text() for e in ch.exercises if mistake.function in e.functions]
+        assert any(f"`{mistake.id}`" in text for text in readmes), mistake.id
+
+
+@cache
+def _probe_answers():
+    """Every probe answer of the reference and of each single mistake, and of each pair, by function."""
+    from cgfs.teaching.mistakes import made
+    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.tasks import evaluate
+
+    ch = chapter()
+    contract = ch.contract.contract
+    tasks = [t for t in checker().tasks(list(ch.exercises), integrated=False) if t.kind == "call"]
+
+    def answers(listings, function):
+        out = []
+        for task in (t for t in tasks if t.function == function):
+            try:
+                out.append(evaluate(listings, task, contract))
+            except Exception as exc:  # a mistake may raise (math domain error): that is its answer
+                out.append(type(exc).__name__)
+        return out
+
+    table = {}
+    for function in ch.functions:
+        table[function] = {(): answers(reference_listings(ch.contract), function)}
+        for size in (1, 2):
+            for combo in itertools.combinations(ch.mistakes_of(function), size):
+                listings = made(list(combo))
+                if listings is not None:
+                    table[function][tuple(m.id for m in combo)] = answers(listings, function)
+    return table
+
+
+def _same(function, a, b) -> bool:
+    from cgfs.teaching.tasks import results_match
+
+    kind = chapter().contract.kinds[function]
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if isinstance(x, str) or isinstance(y, str):
+            if x != y:
+                return False
+        elif not results_match(kind, tuple(x), tuple(y)):
+            return False
+    return True
+
+
+#: A pair whose second mistake changes nothing once the first is made: without t_min, the root
+#: with -sqrt is the smaller one whenever either is in the interval, so testing t2 alone is the same code.
+SAME_CODE = {("tr2-ignores-t-min", "tr2-only-t2")}
+
+
+@pytest.mark.parametrize("function", ["canvas_to_viewport", "intersect_ray_sphere", "trace_ray"])
+def test_the_probes_tell_every_mistake_from_the_reference_each_other_and_every_pair(function):
+    table = _probe_answers()[function]
+    reference = table[()]
+    singles = [k for k in table if len(k) == 1]
+    assert singles == [(m.id,) for m in chapter().mistakes_of(function)]  # each one can be made
+    for key, answers in table.items():
+        if key:
+            assert not _same(function, answers, reference), f"{key} changes no probe answer"
+    for a, b in itertools.combinations([k for k in table if k], 2):
+        if len(a) == 1 or len(b) == 1:
+            if any(set(a) | set(b) == set(same) for same in SAME_CODE):
+                continue  # the single is named first (the smallest explanation wins), which is right
+            assert not _same(function, table[a], table[b]), f"{a} and {b} give the same answers on every probe"
+
+
+# ---- Right and wrong submissions ----
+
+
+@pytest.mark.parametrize("path", RIGHT, ids=lambda p: p.stem)
+def test_right_answers_in_other_styles_get_full_marks(path):
+    report = check_text(path.read_text(), integrated=True)
+    assert [(r.title, r.message) for r in report.results if not r.passed] == []
+    assert report.score == report.max_score > 0
+    assert report.mistakes == [] and [r.relation for r in report.results if r.relation] == []
+    assert report.integrated is not None and report.integrated.share <= 0.005
+
+
+def test_the_corpus_is_complete_and_half_of_it_outside_the_catalogue():
+    assert {p.stem for p in HERE.glob("wrong_*.py")} == set(CORPUS)
+    outside = [name for name, (_, named) in CORPUS.items() if not named]
+    assert len(CORPUS) >= 8 and len(outside) >= len(CORPUS) / 2 - 1
+
+
+def _on_a_right_answer(name: str) -> str:
+    base = BASES[sorted(CORPUS).index(name) % len(BASES)]
+    return (HERE / f"{base}.py").read_text() + "\n\n" + (HERE / f"{name}.py").read_text()
+
+
+@pytest.mark.parametrize("name", sorted(CORPUS))
+def test_a_hand_written_mistake_is_named_only_if_it_explains_every_answer(name):
+    wrong, named = CORPUS[name]
+    report = check_text(_on_a_right_answer(name))
+    assert report.mistakes == named
+    assert {m for r in report.results for m in r.mistakes} == set(named)
+    points, maxima = report.points_by_function(), {}
+    for r in report.results:
+        maxima[r.function] = maxima.get(r.function, 0.0) + r.max_points
+    for function in chapter().functions:
+        if function == wrong:
+            assert points[function] < maxima[function], function
+        else:
+            assert points[function] == maxima[function], (function, [r.message for r in report.results if not r.passed])
+    failed = [r for r in report.results if not r.passed]
+    assert {r.function for r in failed} == {wrong}
+    for r in failed:
+        assert all(chapter().mistake(m).hint in r.hint for m in r.mistakes)
+        assert "Traceback" not in r.message and "expected" in r.message or r.image is not None
+
+
+@pytest.mark.parametrize("mistake", chapter().mistakes, ids=lambda m: m.id)
+def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
+    report = check_text(mistake.submission_text(), mistake.function)
+    assert report.mistakes == [mistake.id]
+    failed = [r for r in report.results if not r.passed and not r.not_implemented]
+    assert failed and {r.function for r in failed} == {mistake.function}
+    hinted = [r for r in failed if mistake.id in r.mistakes]
+    assert hinted and all(mistake.hint in r.hint for r in hinted)
+
+
+def test_a_miss_that_counts_at_infinity_is_shown_as_the_background_expected():
+    report = check_text(_on_a_right_answer("wrong_inf_counts"), "2.3")
+    background = next(r for r in report.results if r.name == "background")
+    assert not background.passed and background.mistakes == ()
+    assert "misses the only sphere" in background.message and "expected (40, 80, 120), got (255, 0, 0)" in (
+        background.message
+    )
+
+
+# ---- The commands ----
+
+
+def test_exercise_list_shows_chapter_2_s_exercises():
+    result = run("exercise", "list", "--chapter", "2")
+    assert result.returncode == 0, result.stderr
+    assert "chapter 2: Basic Raytracing (chapter2.py)" in result.stdout
+    for e in chapter().exercises:
+        assert e.id in result.stdout and e.title in result.stdout
+
+
+def test_exercise_start_writes_chapter2_and_checking_the_starter_fails_every_check(tmp_path):
+    result = run("exercise", "start", "work", "--chapter", "2", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    starter = tmp_path / "work" / "chapter2.py"
+    assert starter.read_text() == chapter().starter.read_text()
+    assert len(list((tmp_path / "work").glob("exercises/*/README.md"))) == 3
+    check = run("check", starter, "--chapter", "2", "--out", tmp_path / "img", cwd=tmp_path)
+    assert check.returncode == 1, check.stdout + check.stderr
+    checks = [line for line in check.stdout.splitlines() if line.startswith(("\u2713", "\u2717"))]
+    assert len(checks) == sum(len(e.checks) for e in chapter().exercises)
+    assert all(line.startswith("\u2717") for line in checks)
+    assert check.stdout.count("not implemented") >= len(checks)
+
+
+def test_check_names_a_mistake_with_its_hint_and_trace_steps_through_the_pixel(tmp_path):
+    wrong = tmp_path / "chapter2.py"
+    wrong.write_text(_on_a_right_answer("wrong_y_down"))
+    result = run("check", wrong, "--exercise", "2.1", "--out", tmp_path / "img")
+    assert result.returncode == 1
+    assert "mistakes: ctv-y-down" in result.stdout and "Canvas y already points up" in result.stdout
+    trace = run("trace", "official-basic-demo", "--pixel", "32,50", "--size", "64x64", "--submission", wrong)
+    assert trace.returncode == 0, trace.stderr
+    assert "CanvasToViewport -> D = (0, -0.296875, 1)" in trace.stdout
+    assert "sphere 0 (red, r = 1)" in trace.stdout and "colour (255, 0, 0)" in trace.stdout
+    assert "first divergence in pixel > canvas_to_viewport" in trace.stdout
+
+
+# ---- The notebook ----
+
+
+def _text(cell) -> str:
+    parts = []
+    for output in cell.get("outputs", []):
+        parts.append(output.get("text", ""))
+        parts.append(output.get("data", {}).get("text/plain", ""))
+        parts.append(output.get("data", {}).get("text/html", ""))
+    return "".join(parts)
+
+
+def test_the_walkthrough_runs_and_finds_then_clears_the_y_mistake(tmp_path):
+    import nbformat
+    from nbclient import NotebookClient
+
+    path = tmp_path / "walkthrough.ipynb"
+    shutil.copy(chapter().exercises_dir / "walkthrough.ipynb", path)
+    notebook = nbformat.read(path, as_version=4)
+    assert all(not c.get("outputs") for c in notebook.cells if c.cell_type == "code")  # shipped without outputs
+    NotebookClient(
+        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()
+    code = [c for c in notebook.cells if c.cell_type == "code"]
+    errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
+    assert errors == []
+    text = [_text(c) for c in code]
+    assert "pixel (32, 50): rgb [255, 0, 0]" in text[1] and "CanvasToViewport" in text[1]
+    assert "mistakes found: ['ctv-y-down']" in text[3]
+    assert "canvas_to_viewport returned (0, 0.296875, 1); expected (0, -0.296875, 1)" in text[4]
+    assert "all passed: True" in text[5]
+    assert (tmp_path / "my_viewport.py").is_file()
