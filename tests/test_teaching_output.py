@@ -28,7 +28,8 @@ def _judged(printed: dict[str, str], *exercises: str):
     tasks = checker().tasks(chosen, integrated=False)
     reference = reference_listings()
     answers = {
-        t.id: Answer(True, decode(t, encode(t, evaluate(reference, t, C), C), C), output=printed.get(t.id, "")) for t in tasks
+        t.id: Answer(True, decode(t, encode(t, evaluate(reference, t, C), C), C), output=printed.get(t.id, ""))
+        for t in tasks
     }
     run = RunResult(answers, defined={f: (f,) for f in CONTRACT}, sandbox="none")
     return checker().judge(run, chosen, name="noisy.py", tasks=tasks)
