@@ -1,4 +1,4 @@
-"""cgfs: chapter 4 of *Computer Graphics from Scratch*, shadows and reflections.
+"""cgfs: the raytracer of *Computer Graphics from Scratch*, chapters 2 to 5, and a harness to teach it.
 
 Quick use, e.g. in a notebook::
 

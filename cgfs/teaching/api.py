@@ -10,6 +10,7 @@ def check(submission: str | Path, exercises: list[str] | str | None = None, chap
 
     ``chapter`` (a number, or a chapter folder) says whose functions these
     are; without it, the chapter an exercise id names (``"2.1"``), else the
+    one whose starter the file is named after (``chapter2.py``), else the
     default chapter.
 
     The file runs in a separate process, as with ``cgfs check``.  Returns a
@@ -23,5 +24,5 @@ def check(submission: str | Path, exercises: list[str] | str | None = None, chap
 
     source = read_source(submission)
     ids = [exercises] if isinstance(exercises, str) else list(exercises or [])
-    material = choose_chapter(chapter, ids)
+    material = choose_chapter(chapter, ids, Path(submission).name)
     return Checker(material).check(source, material.select(ids), name=str(submission))

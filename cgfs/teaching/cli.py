@@ -25,7 +25,7 @@ limits), each function with the reference's others, and names the likely
 mistake. Exit status 0: every check passed; 1: some failed; 2: bad input.
 
 The chapter is the one --chapter names, else the one an exercise id names (2.1 is
-chapter 2's), else chapter 4.
+chapter 2's), else the one whose starter the file is named after (chapter3.py), else 4.
 
 examples:
   cgfs check chapter4.py
@@ -206,10 +206,10 @@ def _chapter_flag(parser, words: str = "the chapter (default: the one an exercis
     parser.add_argument("--chapter", metavar="N", default=None, help=f"{words}; a number, or a chapter folder")
 
 
-def _chapter(args):
+def _chapter(args, file_name: str | None = None):
     from .material import choose_chapter
 
-    return choose_chapter(args.chapter, getattr(args, "exercise", []))
+    return choose_chapter(args.chapter, getattr(args, "exercise", []), file_name)
 
 
 def _missing_action(parser) -> int:
@@ -263,7 +263,7 @@ def run_check(args) -> int:
     from .views import dumps, report_lines, write_images
 
     source = read_source(args.submission)
-    chapter = _chapter(args)
+    chapter = _chapter(args, args.submission.name)
     exercises = chapter.select(args.exercise)
     out = check_output_folder(args.out if args.out is not None else Path(f"check-{args.submission.stem}"))
     report = Checker(chapter).check(source, exercises, name=str(args.submission))
