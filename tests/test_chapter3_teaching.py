@@ -1,0 +1,304 @@
+"""Chapter 3's teaching material: right answers in several styles, hand-written mistakes named only when they
+explain every answer, a catalogue whose mistakes the probes tell apart, the commands, the walkthrough."""
+
+import itertools
+import math
+import os
+import shutil
+import subprocess
+import sys
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+from .teaching import SUBMISSIONS
+
+pytestmark = pytest.mark.xdist_group("chapter3")
+
+CHAPTER3 = SUBMISSIONS / "chapter3"
+
+
+@cache
+def chapter():
+    from cgfs.teaching.material import load_chapter
+
+    return load_chapter(3)
+
+
+@cache
+def checker():
+    """One checker for the module, so the trusted answers are computed once."""
+    from cgfs.teaching.checks import Checker
+
+    return Checker(chapter())
+
+
+@cache
+def whole_chapter(source: str):
+    return checker().check(source, list(chapter().exercises), name="test", integrated=False)
+
+
+# ---- The material ----
+
+
+def test_the_chapter_declares_its_functions_exercises_and_integrated_image():
+    ch = chapter()
+    assert (ch.number, ch.title, ch.functions) == (3, "Light", ("compute_lighting", "trace_ray"))
+    assert [e.id for e in ch.exercises] == ["3.1", "3.2", "3.3"]
+    assert [e.functions for e in ch.exercises] == [("compute_lighting",)] * 2 + [("trace_ray",)]
+    assert ch.contract.integrated.scene == "official-specular-demo"
+    for e in ch.exercises:
+        assert sum(1 for c in e.checks if c.image) == 1, e.id
+    # 3.1's probes are all matte, so a function without the specular term passes them
+    for spec in ch.exercises[0].checks:
+        if spec.probe:
+            assert all(case.args[3] == -1 for case in ch.probes.cases(spec.function, spec.probe)), spec.name
+    # two exercises share compute_lighting: each check is still its own task and title
+    titles = [c.title for e in ch.exercises for c in e.checks]
+    assert len(titles) == len(set(titles))
+
+
+def test_every_mistake_is_described_in_its_exercise_readme():
+    ch = chapter()
+    for mistake in ch.mistakes:
+        readmes = [e.readme.read_text() for e in ch.exercises if mistake.function in e.functions]
+        assert any(f"`{mistake.id}`" in text for text in readmes), mistake.id
+
+
+def test_the_starter_has_each_graded_function_raising_not_implemented_and_a_working_helper():
+    import ast
+
+    from cgfs.teaching.submission import contract_parameters
+
+    tree = ast.parse(chapter().starter.read_text())
+    functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
+    assert set(functions) == {"compute_lighting", "trace_ray", "intersect_ray_sphere"}
+    for name in chapter().functions:
+        node = functions[name]
+        assert tuple(a.arg for a in node.args.args) == contract_parameters(name, chapter().contract)
+        assert ast.get_docstring(node)
+        assert isinstance(node.body[-1], ast.Raise) and node.body[-1].exc.id == "NotImplementedError"
+    assert not isinstance(functions["intersect_ray_sphere"].body[-1], ast.Raise)
+
+
+def _answers(listings, function):
+    from cgfs.teaching.tasks import evaluate
+
+    out = []
+    for task in checker().tasks(list(chapter().exercises), integrated=False):
+        if task.kind != "call" or task.function != function:
+            continue
+        try:
+            out.append(evaluate(listings, task, chapter().contract.contract))
+        except Exception as exc:  # a mistake may raise: that is its answer
+            out.append(type(exc).__name__)
+    return out
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
+    a, b = (a if isinstance(a, tuple) else (a,)), (b if isinstance(b, tuple) else (b,))
+    return all(math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-9) for x, y in zip(a, b, strict=True))
+
+
+def _all_same(xs, ys) -> bool:
+    return all(_same(x, y) for x, y in zip(xs, ys, strict=True))
+
+
+@pytest.mark.parametrize("function", ["compute_lighting", "trace_ray"])
+def test_the_probes_tell_every_catalogued_mistake_apart(function):
+    from cgfs.teaching.mistakes import made
+    from cgfs.teaching.submission import reference_listings
+
+    reference = _answers(reference_listings(chapter().contract), function)
+    mistakes = chapter().mistakes_of(function)
+    answers = {m.id: _answers(made([m]), function) for m in mistakes}
+    for m in mistakes:
+        assert not _all_same(answers[m.id], reference), f"{m.id} changes no probe answer"
+    for a, b in itertools.combinations(mistakes, 2):
+        assert not _all_same(answers[a.id], answers[b.id]), f"{a.id} and {b.id} give the same answers"
+    # nor does any pair of two others give one mistake's answers
+    for a, b in itertools.combinations(mistakes, 2):
+        pair = made([a, b])
+        if pair is None:  # they edit the same words: contradictory mistakes
+            continue
+        both = _answers(pair, function)
+        for m in mistakes:
+            if m not in (a, b):
+                assert not _all_same(both, answers[m.id]), f"{a.id} + {b.id} give the answers of {m.id}"
+
+
+def test_forgetting_the_ambient_light_is_stated_as_the_relation_without_it():
+    """The relations written for chapter 4 read chapter 3's terms too (no light is ever blocked)."""
+    from cgfs.chapters.raytracer import relations
+    from cgfs.teaching.knowledge import Failure
+    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.tasks import evaluate
+
+    ref = reference_listings(chapter().contract)
+    tasks = [
+        t
+        for t in checker().tasks(chapter().select(["3.1"]), integrated=False)
+        if t.kind == "call" and "diffuse demo" in t.id
+    ]
+    contract = chapter().contract
+    expected = [evaluate(ref, t, contract.contract) for t in tasks]
+    failures = [Failure(t, e, e - 0.2) for t, e in zip(tasks, expected, strict=True)]
+    found = relations.find_relation(contract, "compute_lighting", failures)
+    assert found.name == "without the ambient light"
+    assert found.sentences[0] == "your result equals the reference's without the ambient light's 0.2"
+    terms = relations.parts_of(contract, tasks[0])
+    assert [t.kind for t in terms] == ["ambient", "point", "directional"] and not any(t.blocked for t in terms)
+
+
+# ---- Right answers and hand-written mistakes, checked as a whole chapter ----
+
+RIGHT = ["right_book_style", "right_own_helpers"]
+
+#: file -> (the right answer it goes on top of, mistakes named (exactly); none: outside the catalogue)
+CORPUS = {
+    # catalogued mistakes, written in a student's own words
+    "wrong_point_l_reversed": ("right_own_helpers", ["cl-point-l-reversed"]),
+    "wrong_specular_times_s": ("right_book_style", ["cl-specular-times-s"]),
+    "wrong_no_rv_test": ("right_own_helpers", ["cl-specular-facing-away"]),
+    "wrong_two_in_lighting": ("right_book_style", ["cl-negative-diffuse", "cl-no-ambient"]),
+    "wrong_v_is_d": ("right_book_style", ["tr-view-along-ray"]),
+    "wrong_only_t1": ("right_book_style", ["tr-far-root"]),
+    # not in the catalogue
+    "wrong_v_not_normalized": ("right_own_helpers", []),
+    "wrong_directional_as_point": ("right_book_style", []),
+    "wrong_blinn_phong": ("right_own_helpers", []),
+    "wrong_clamps_colour": ("right_book_style", []),
+    "wrong_normal_over_r2": ("right_book_style", []),
+    "wrong_trace_ignores_t_min": ("right_book_style", []),
+}
+
+
+def test_the_corpus_is_complete_and_half_outside_the_catalogue():
+    assert {p.stem for p in CHAPTER3.glob("wrong_*.py")} == set(CORPUS)
+    assert {p.stem for p in CHAPTER3.glob("right_*.py")} == set(RIGHT)
+    outside = [name for name, (_, named) in CORPUS.items() if not named]
+    assert len(CORPUS) >= 8 and len(outside) >= len(CORPUS) / 2
+
+
+@pytest.mark.parametrize("name", RIGHT)
+def test_a_right_answer_gets_full_marks_and_the_whole_pipeline_image(name):
+    report = checker().check((CHAPTER3 / f"{name}.py").read_text(), list(chapter().exercises), name=name)
+    assert [(r.title, r.message) for r in report.results if not r.passed] == []
+    assert report.score == report.max_score == 38
+    assert report.mistakes == [] and all(not r.relation for r in report.results)
+    assert report.integrated is not None and report.integrated.share == 0
+
+
+def _wrong_function(source: str) -> str:
+    return "trace_ray" if "def trace_ray" in source else "compute_lighting"
+
+
+@pytest.mark.parametrize("name", sorted(CORPUS))
+def test_a_hand_written_mistake_is_named_only_if_it_explains_every_answer(name):
+    base, named = CORPUS[name]
+    wrong = (CHAPTER3 / f"{name}.py").read_text()
+    report = whole_chapter((CHAPTER3 / f"{base}.py").read_text() + "\n\n" + wrong)
+    assert sorted(report.mistakes) == sorted(named)
+    assert {m for r in report.results for m in r.mistakes} == set(named)
+    function = _wrong_function(wrong)
+    maxima, points = {}, report.points_by_function()
+    for r in report.results:
+        maxima[r.function] = maxima.get(r.function, 0.0) + r.max_points
+    assert points[function] < maxima[function]
+    assert all(points[f] == maxima[f] for f in maxima if f != function), points
+    failed = [r for r in report.results if not r.passed]
+    assert {r.function for r in failed} == {function}
+    for r in failed:
+        assert "Traceback" not in r.message
+        for m in r.mistakes:
+            assert chapter().mistake(m).hint in r.hint
+    if not named:  # nothing false is claimed: no mistake, and the hint says what the check tests
+        assert all(r.hint.startswith("What this checks:") for r in failed)
+
+
+def test_a_mistake_of_3_2_is_invisible_to_3_1_alone():
+    wrong = (
+        (CHAPTER3 / "right_book_style.py").read_text() + "\n\n" + (CHAPTER3 / "wrong_specular_times_s.py").read_text()
+    )
+    report = checker().check(wrong, chapter().select(["3.1"]), name="test", integrated=False)
+    assert report.passed and report.mistakes == []
+
+
+# ---- The commands ----
+
+
+def _cgfs(*args, cwd=None):
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    return subprocess.run(
+        [sys.executable, "-m", "cgfs", *args], capture_output=True, text=True, timeout=300, cwd=cwd, env=env
+    )
+
+
+def test_exercise_list_start_check_and_trace(tmp_path):
+    listed = _cgfs("exercise", "list", "--chapter", "3")
+    assert listed.returncode == 0, listed.stderr
+    assert all(e in listed.stdout for e in ("3.1", "3.2", "3.3")), listed.stdout
+    started = _cgfs("exercise", "start", str(tmp_path / "work"), "--chapter", "3")
+    assert started.returncode == 0, started.stdout + started.stderr
+    starter = tmp_path / "work" / "chapter3.py"
+    assert starter.is_file()
+    check = _cgfs("check", str(starter), "--chapter", "3", cwd=tmp_path)
+    assert check.returncode == 1, check.stdout + check.stderr
+    failures = [line for line in check.stdout.splitlines() if line.startswith("✗")]
+    assert len(failures) == sum(len(e.checks) for e in chapter().exercises)
+    assert check.stdout.count("not implemented:") == len(failures)
+    trace = _cgfs(
+        "trace", str(chapter().scenes_dir / "official-specular-demo.toml"), "--pixel", "300,400", cwd=tmp_path
+    )
+    assert trace.returncode == 0, trace.stderr
+    out = trace.stdout
+    assert "sphere 0 (red, r = 1): roots" in out and "nearest in the interval: sphere 0" in out
+    assert "ambient 0.2: +0.2" in out and "point light 0.6 at (2, 1, 0)" in out and "diffuse +" in out
+    assert "shadow ray" not in out and "ClosestIntersection" not in out
+    assert "colour = " in out and "rgb [172, 0, 0]" in out
+
+
+def test_the_step_through_names_a_submission_s_first_divergence(tmp_path):
+    wrong = tmp_path / "chapter3.py"
+    wrong.write_text(
+        (CHAPTER3 / "right_book_style.py").read_text() + "\n\n" + (CHAPTER3 / "wrong_v_is_d.py").read_text()
+    )
+    trace = _cgfs("trace", "official-specular-demo", "--pixel", "0,15", "--size", "64x64", "--submission", str(wrong))
+    assert trace.returncode == 0, trace.stderr
+    assert "trace_ray called compute_lighting with V = (-0.5, 0.25, 1)" in trace.stdout
+    assert "yours is negated" in trace.stdout
+
+
+# ---- The walkthrough ----
+
+
+def _text(cell) -> str:
+    parts = []
+    for output in cell.get("outputs", []):
+        parts.append(output.get("text", ""))
+        parts.append(output.get("data", {}).get("text/plain", ""))
+        parts.append(output.get("data", {}).get("text/html", ""))
+    return "".join(parts)
+
+
+def test_the_walkthrough_runs_and_finds_then_clears_the_length_mistake(tmp_path):
+    import nbformat
+    from nbclient import NotebookClient
+
+    path = tmp_path / "walkthrough.ipynb"
+    shutil.copy(chapter().exercises_dir / "walkthrough.ipynb", path)
+    notebook = nbformat.read(path, as_version=4)
+    NotebookClient(
+        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()
+    code = [c for c in notebook.cells if c.cell_type == "code"]
+    assert [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"] == []
+    text = [_text(c) for c in code]
+    assert "lighting changes" in text[0]
+    assert "pixel (100, 140): rgb [172, 0, 0]" in text[1] and "ComputeLighting" in text[1]
+    assert "mistakes found: ['cl-diffuse-over-l-only']" in text[3]
+    assert "all passed: True" in text[4]
+    assert (tmp_path / "my_lighting.py").is_file()
