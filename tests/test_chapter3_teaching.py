@@ -153,6 +153,23 @@ def test_forgetting_the_ambient_light_is_stated_as_the_relation_without_it():
     assert [t.kind for t in terms] == ["ambient", "point", "directional"] and not any(t.blocked for t in terms)
 
 
+def _starter_helper() -> str:
+    """The starter's intersect_ray_sphere, which a chapter-3 trace_ray calls."""
+    text = chapter().starter.read_text()
+    return "def intersect_ray_sphere" + text.split("def intersect_ray_sphere", 1)[1].split("def compute_lighting")[0]
+
+
+@pytest.mark.parametrize("mistake", chapter().mistakes, ids=lambda m: m.id)
+def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
+    source = mistake.submission_text() + "\n\nINF = math.inf\n\n\n" + _starter_helper()
+    report = checker().check(source, chapter().select([mistake.function]), name="test", integrated=False)
+    assert report.mistakes == [mistake.id]
+    failed = [r for r in report.results if not r.passed]
+    assert failed and {r.function for r in failed} == {mistake.function}
+    hinted = [r for r in failed if mistake.id in r.mistakes]
+    assert hinted and all(mistake.hint in r.hint for r in hinted)
+
+
 # ---- Right answers and hand-written mistakes, checked as a whole chapter ----
 
 RIGHT = ["right_book_style", "right_own_helpers"]

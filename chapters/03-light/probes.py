@@ -186,7 +186,7 @@ def diffuse_demo():
 # ---- ComputeLighting, specular (listing 3-2; s > 0) ----
 
 #: A shiny point lit by a point light so that its reflection comes back close to the viewer.
-_SHINY_LIGHT = PointLight(0.6, (0.0, 4.0, 3.0))
+_SHINY_LIGHT = PointLight(0.6, (0.0, 5.0, 6.0))
 
 
 def _shiny_point():
@@ -208,12 +208,12 @@ def highlight():
 @probe("compute_lighting", "specular_directional")
 def specular_directional():
     P, N, V = _shiny_point()
-    scene = _scene(lights=[AmbientLight(0.1), DirectionalLight(0.5, (0.0, 2.0, -1.0))])
+    scene = _scene(lights=[AmbientLight(0.1), DirectionalLight(0.5, (0.1, 1.0, 0.8))])
     return [
         Case(
             (P, N, V, 20.0),
             scene,
-            where=f"a shiny point {_v(P)} (s = 20) under a directional light along (0, 2, -1)",
+            where=f"a shiny point {_v(P)} (s = 20) under a directional light along (0.1, 1, 0.8)",
         )
     ]
 
