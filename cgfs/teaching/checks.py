@@ -336,6 +336,7 @@ class Checker:
             task_seconds=self.task_seconds,
             slot=slot,
             source_name=graded if graded.endswith(".py") else "submission.py",
+            chapter=self.contract,
         )
         ready.join()
         run.reuse = {**static_reuse(source, self.contract), **run.reuse}
