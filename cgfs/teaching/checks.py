@@ -340,7 +340,6 @@ class Checker:
             chapter=self.contract,
             slot=slot,
             source_name=graded if graded.endswith(".py") else "submission.py",
-            chapter=self.contract,
         )
         ready.join()
         run.reuse = {**static_reuse(source, self.contract), **run.reuse}
