@@ -66,20 +66,19 @@ def test_every_mistake_is_described_in_its_exercise_readme():
         assert any(f"`{mistake.id}`" in text for text in readmes), mistake.id
 
 
-def test_the_starter_has_each_graded_function_raising_not_implemented_and_a_working_helper():
+def test_the_starter_has_each_graded_function_raising_not_implemented():
     import ast
 
     from cgfs.teaching.submission import contract_parameters
 
     tree = ast.parse(chapter().starter.read_text())
     functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
-    assert set(functions) == {"compute_lighting", "trace_ray", "intersect_ray_sphere"}
+    assert set(functions) == {"compute_lighting", "trace_ray"}  # intersect_ray_sphere: the reference's, by name
     for name in chapter().functions:
         node = functions[name]
         assert tuple(a.arg for a in node.args.args) == contract_parameters(name, chapter().contract)
         assert ast.get_docstring(node)
         assert isinstance(node.body[-1], ast.Raise) and node.body[-1].exc.id == "NotImplementedError"
-    assert not isinstance(functions["intersect_ray_sphere"].body[-1], ast.Raise)
 
 
 def _answers(listings, function):
@@ -153,15 +152,9 @@ def test_forgetting_the_ambient_light_is_stated_as_the_relation_without_it():
     assert [t.kind for t in terms] == ["ambient", "point", "directional"] and not any(t.blocked for t in terms)
 
 
-def _starter_helper() -> str:
-    """The starter's intersect_ray_sphere, which a chapter-3 trace_ray calls."""
-    text = chapter().starter.read_text()
-    return "def intersect_ray_sphere" + text.split("def intersect_ray_sphere", 1)[1].split("def compute_lighting")[0]
-
-
 @pytest.mark.parametrize("mistake", chapter().mistakes, ids=lambda m: m.id)
 def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
-    source = mistake.submission_text() + "\n\nINF = math.inf\n\n\n" + _starter_helper()
+    source = mistake.submission_text()  # stands alone: the reference's intersect_ray_sphere is called by name
     report = checker().check(source, chapter().select([mistake.function]), name="test", integrated=False)
     assert report.mistakes == [mistake.id]
     failed = [r for r in report.results if not r.passed]

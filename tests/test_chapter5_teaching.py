@@ -66,7 +66,7 @@ def check_file(text: str):
 
 
 def graded() -> list[str]:
-    """The functions the chapter's exercises grade (canvas_to_viewport is in the contract, ungraded)."""
+    """The functions the chapter's exercises grade."""
     return [f for f in chapter().functions if any(f in e.functions for e in chapter().exercises)]
 
 
@@ -83,7 +83,7 @@ def test_the_chapter_declares_its_listings_functions_and_image():
     ch = chapter()
     assert ch.number == 5 and ch.title == "Extending the Raytracer"
     assert ch.contract.listings == ("cgfs.basic_raytracing", "cgfs.light", "cgfs.listing", "cgfs.camera")
-    assert ch.contract.kinds == {"canvas_to_viewport": "vector", "multiply_mv": "vector", "camera_ray": "ray"}
+    assert ch.contract.kinds == {"multiply_mv": "vector", "camera_ray": "ray"}
     assert graded() == ["multiply_mv", "camera_ray"]
     assert [e.id for e in ch.exercises] == ["5.1", "5.2"]
     integrated = ch.contract.integrated

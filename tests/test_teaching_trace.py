@@ -271,3 +271,15 @@ def _walk(node):
     yield node
     for call in node["calls"]:
         yield from _walk(call)
+
+
+def test_the_picture_from_the_camera_sees_through_a_turned_camera():
+    """The camera ray of a pixel is drawn as a point at that pixel, whatever way the camera is turned (chapter 5)."""
+    import re
+
+    scene = cgfs.load_scene(scenes_dir("05-extending-the-raytracer") / "official-camera-demo.toml")
+    svg = trace(scene, 300, 420, chapter=5).svg()
+    camera = svg.split("</svg>")[0]  # the first panel: the view from the camera
+    first = re.search(r'<polyline points="([^"]+)"', camera).group(1)
+    points = [tuple(map(float, p.split(","))) for p in first.split()]
+    assert all(abs(x - 180.0) < 1.0 and abs(y - 252.0) < 1.0 for x, y in points)  # pixel (300, 420) at 360/600

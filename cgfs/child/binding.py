@@ -9,7 +9,9 @@ make that work:
 - the reference namespace: the reference's functions, which look each other
   up there, with the submission's functions put in;
 - the submission's own module namespace, into which every contract name is
-  then set to the function in force.
+  then set to the function in force, and every other reference function it
+  does not define itself is added (chapter 3's TraceRay calls chapter 2's
+  IntersectRaySphere, which a chapter-3 student does not write).
 
 Both agree on every contract name afterwards.  ``only=`` restricts which of the
 submission's functions take part: that is how one function is graded in
@@ -52,12 +54,14 @@ class Listings:
     contract_names: tuple[str, ...] = ()
     #: the scene and options of the task being run, for stand-ins that fill a dropped parameter
     context: dict = field(default_factory=dict, repr=False)
+    #: reference functions (not of the contract) given to the submission's module, which it does not define
+    provided: tuple[str, ...] = ()
 
     def rebind(self, name: str, function: Callable) -> Callable | None:
         """Put ``function`` in force for ``name`` everywhere; returns the one it replaces."""
         previous = self.namespace.get(name)
         self.namespace[name] = function
-        if self.module_globals is not None and name in self.contract_names:
+        if self.module_globals is not None and (name in self.contract_names or name in self.provided):
             self.module_globals[name] = function
         return previous
 
@@ -230,10 +234,12 @@ def bind_functions(
     ``module_globals`` is the submission's namespace: every contract name in
     it is set to the function now in force (or removed where there is none),
     so a submission calling a function it does not define reaches the
-    reference's, where the reference holds one.
+    reference's, where the reference holds one; every other reference
+    function whose name the submission leaves free is added to it.
     """
     namespace.update(functions)
     context: dict = {}
+    provided = []
     if module_globals is not None:
         for name in contract.names:
             broken = module_globals.get(name) if name in (problems or {}) else None
@@ -241,8 +247,14 @@ def bind_functions(
                 module_globals[name] = _stand_in(broken, namespace[name], contract, context) or namespace[name]
             else:
                 module_globals.pop(name, None)
+        for name, f in namespace.items():
+            if name not in module_globals and inspect.isfunction(f) and not name.startswith("_"):
+                module_globals[name] = f
+                provided.append(name)
     defined = tuple(n for n in contract.names if n in functions)
-    return Listings(namespace, defined, dict(problems or {}), source, module_globals, contract.names, context)
+    return Listings(
+        namespace, defined, dict(problems or {}), source, module_globals, contract.names, context, tuple(provided)
+    )
 
 
 def _stand_in(broken, reference: Callable, contract: Contract, context: dict) -> Callable | None:

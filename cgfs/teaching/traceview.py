@@ -93,13 +93,18 @@ def _camera_panel(trace, segments, yours) -> str:
         f'href="data:image/png;base64,{_png_base64(pixels)}" style="image-rendering:pixelated"/>'
     ]
 
+    import numpy as np
+
+    # Into the camera's frame first (listing 5-1 turns D by the rotation R, so a point Q is seen at R^-1 (Q - O)).
+    to_camera = np.linalg.inv(np.array(scene.camera_rotation, dtype=float))
+    origin = np.array(scene.camera_position, dtype=float)
+
     def project(Q):
-        O = scene.camera_position
-        dz = Q[2] - O[2]
-        if dz <= 1e-3:
+        q = to_camera @ (np.array(Q, dtype=float) - origin)
+        if q[2] <= 1e-3:
             return None
-        x = (Q[0] - O[0]) * scene.projection_distance / dz * options.width / scene.viewport_width
-        y = (Q[1] - O[1]) * scene.projection_distance / dz * options.height / scene.viewport_height
+        x = q[0] * scene.projection_distance / q[2] * options.width / scene.viewport_width
+        y = q[1] * scene.projection_distance / q[2] * options.height / scene.viewport_height
         return ((options.width / 2 + x) * scale, (options.height / 2 - y) * scale)
 
     drawn = [(kind, A, B, False) for kind, A, B in segments] + [(kind, A, B, True) for kind, A, B in yours]

@@ -144,7 +144,8 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         if not callable(functions_of.get(name)):
             raise ContractError(f"{path}: [chapter] recorded: {name!r} is not a listing function")
     signatures = tuple((n, tuple(inspect.signature(functions_of[n]).parameters)) for n in recorded_extra)
-    contract = Contract(tuple(functions), recorded_extra + tuple(f.name for f in functions), signatures)
+    recorded = tuple(dict.fromkeys(recorded_extra + tuple(f.name for f in functions)))  # each recorded once
+    contract = Contract(tuple(functions), recorded, signatures)
     number = chapter.get("number", 0)
     if type(number) is not int or not 0 <= number < 100:
         raise ContractError(f"{path}: [chapter] number must be a whole number from 0 to 99, got {number!r}")

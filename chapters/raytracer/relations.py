@@ -23,13 +23,14 @@ import itertools
 import math
 from dataclasses import dataclass, field, replace
 
+from cgfs import listing
 from cgfs.interval import Interval
 from cgfs.teaching.knowledge import Failure, Relation
 from cgfs.teaching.mistakes import made
 from cgfs.teaching.submission import reference_listings
 from cgfs.teaching.tasks import SphereRef, Task, close
 
-from .terms import clamped, lighting_terms, trace_parts
+from .terms import TraceParts, clamped, lighting_terms, trace_parts
 
 
 def find_relation(chapter, function: str, failures: list[Failure], memo: dict | None = None) -> Relation | None:
@@ -45,7 +46,10 @@ def find_relation(chapter, function: str, failures: list[Failure], memo: dict | 
     table = [(f, context.parts(f.task)) for f in failures]
     if any(p is None for _, p in table):
         return None  # the function has other parts in this chapter
-    for name, family in _FAMILIES.get(function, ()):
+    families = _FAMILIES.get(function, ())
+    if function == "trace_ray" and not _recursive(chapter):
+        families = _FLAT_TRACE_FAMILIES  # chapters 2 and 3: a colour, no mix
+    for name, family in families:
         sentences = family(table, context)
         if sentences is not None and all(sentences):
             return Relation(name, tuple(sentences))
@@ -101,14 +105,22 @@ def parts_of(chapter, task: Task):
     if task.function == "compute_lighting":
         return lighting_terms(reference, *args, task.scene, task.options)
     if task.function == "trace_ray":
-        if "recursion_depth" not in chapter.contract.function("trace_ray").parameters:
-            return None  # chapters 2 and 3: a colour, not a mix
+        if not _recursive(chapter):  # chapters 2 and 3: the nearest sphere's colour (lit in 3), no mix
+            O, D, t_min, t_max = args
+            sphere, _ = listing.closest_intersection(O, D, t_min, t_max, task.scene, task.options)  # 2-4's search
+            local = reference.trace_ray(*args, task.scene, task.options)
+            return TraceParts(sphere is not None, local, None, 0.0, None if sphere is None else sphere.color)
         return trace_parts(reference, *args, task.scene, task.options)
     if task.function == "closest_intersection":
         O, D, t_min, t_max = args
         roots = [(k, t) for k, s in enumerate(task.scene.spheres) for t in reference.intersect_ray_sphere(O, D, s)]
         return roots, t_min, t_max
     return args
+
+
+def _recursive(chapter) -> bool:
+    """Whether the chapter's TraceRay is listing 4.4's, with a recursion limit and a mix."""
+    return "recursion_depth" in chapter.contract.function("trace_ray").parameters
 
 
 def _arguments(task: Task) -> tuple:
@@ -450,6 +462,16 @@ def _outside(f, p):
     side = f"below t_min = {_num(t_min)}" if t < t_min else f"above t_max = {_num(t_max)}"
     return f"your hit, {_hit_words(k, t)}, is a root {side}"
 
+
+#: TraceRay of chapters 2 and 3 (listings 2-4 and 3-3): the colour families; there is no mix to relate.
+_FLAT_TRACE_FAMILIES = [
+    ("clamped", _pointwise(_clamped)),
+    ("unlit", _pointwise(_unlit)),
+    ("background", _pointwise(_background)),
+    ("negated", _pointwise(_negated)),
+    ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
+    ("permuted", _permuted),
+]
 
 _FAMILIES = {
     "compute_lighting": _lighting_families(),

@@ -9,9 +9,9 @@ reference's, so you can do the exercises in any order and the rest of the
 raytracer keeps working.  Exercises 3.1 and 3.2 are the same function,
 compute_lighting: write the diffuse part first (3.1), then add the specular
 term to it (3.2).  Your functions call each other by name, as in the book's
-pseudocode.  intersect_ray_sphere, chapter 2's IntersectRaySphere, is written
-out below for trace_ray to call: it is not graded here, so keep it (or your
-own chapter-2 version) in this file.
+pseudocode, and trace_ray may call chapter 2's IntersectRaySphere as
+intersect_ray_sphere(O, D, sphere) without writing it (the reference's is
+used; write your own chapter-2 version in this file to use yours).
 
 What you may use (see docs/teaching.md, "The student API"):
 - scene.spheres: each has .center, .radius, .color, .specular (-1: matte)
@@ -30,21 +30,6 @@ from cgfs.scene import AmbientLight, DirectionalLight, PointLight  # noqa: F401
 from cgfs.vector import add, dot, length, scale, subtract  # noqa: F401
 
 INF = math.inf
-
-
-def intersect_ray_sphere(O, D, sphere):
-    """IntersectRaySphere (listing 2-5, given): the roots t of O + t D on the sphere, or (INF, INF)."""
-    r = sphere.radius
-    CO = subtract(O, sphere.center)
-    a = dot(D, D)
-    b = 2 * dot(CO, D)
-    c = dot(CO, CO) - r * r
-    discriminant = b * b - 4 * a * c
-    if discriminant < 0:
-        return INF, INF
-    t1 = (-b + math.sqrt(discriminant)) / (2 * a)
-    t2 = (-b - math.sqrt(discriminant)) / (2 * a)
-    return t1, t2
 
 
 def compute_lighting(P, N, V, s, scene, options):
