@@ -120,9 +120,19 @@ def test_the_material_works_from_the_wheel(wheel, tmp_path):
     assert check.returncode == 1 and "not implemented" in check.stdout, check.stdout + check.stderr
 
 
-def test_the_documented_catalogue_lists_every_mistake():
-    from cgfs.chapters import CHAPTERS_DIR
+def test_the_documented_catalogue_is_every_chapter_s_catalogue():
+    """docs/mistakes.md's tables are what scripts/mistakes_doc.py writes from the chapters' catalogues."""
+    import importlib.util
 
+    from cgfs.chapters import CHAPTERS_DIR
+    from cgfs.teaching.material import load_chapters
+
+    path = CHAPTERS_DIR.parent / "scripts" / "mistakes_doc.py"
+    spec = importlib.util.spec_from_file_location("mistakes_doc", path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
     text = (CHAPTERS_DIR.parent / "docs" / "mistakes.md").read_text()
-    for mistake in chapter().mistakes:
-        assert f"| `{mistake.id}` | {mistake.title} |" in text, mistake.id
+    assert text == script.written(), "docs/mistakes.md is out of date: run python scripts/mistakes_doc.py"
+    for chapter in load_chapters():  # and the tables hold every mistake (the script could skip some)
+        for mistake in chapter.mistakes:
+            assert f"| `{mistake.id}` | {mistake.title} |" in text, mistake.id
