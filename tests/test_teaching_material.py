@@ -133,6 +133,7 @@ def test_the_documented_catalogue_is_every_chapter_s_catalogue():
     spec.loader.exec_module(script)
     text = (CHAPTERS_DIR.parent / "docs" / "mistakes.md").read_text()
     assert text == script.written(), "docs/mistakes.md is out of date: run python scripts/mistakes_doc.py"
-    for chapter in load_chapters():  # and the tables hold every mistake (the script could skip some)
-        for mistake in chapter.mistakes:
-            assert f"| `{mistake.id}` | {mistake.title} |" in text, mistake.id
+    for material in load_chapters():  # and the tables hold every mistake (the script could skip some)
+        for mistake in material.mistakes:
+            title = mistake.title.replace("|", "\\|")  # a table cell escapes its bars
+            assert f"| `{mistake.id}` | {title} |" in text, mistake.id
