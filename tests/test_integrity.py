@@ -510,16 +510,23 @@ def test_trace_survives_a_malformed_call_tree(tmp_path, cli):
 
 
 def test_a_child_is_sent_no_implementation_of_what_it_grades_from_any_chapter():
+    """For every chapter, and every function it grades: the child holds none of that function's implementations,
+    its own chapter's or an earlier chapter's (chapter 3's TraceRay is not sent chapter 2's either)."""
+    from cgfs.chapters import chapter_dir, teaching_folders
     from cgfs.teaching.units import load_contract, reference_units
 
-    chapter = load_contract()
-    assert len(chapter.listings) > 1  # chapter 4's reference is built on chapters 2 and 3
-    for target in chapter.contract.names:
-        units = reference_units(chapter, target)
-        sent = [name for module in units["modules"] for name, _ in module["functions"]]
-        assert target not in sent and not set(chapter.hides.get(target, ())) & set(sent), (target, sent)
-        assert len(sent) == len(set(sent)), sent  # one implementation of each name
-        assert all(f"def {target}(" not in text for m in units["modules"] for _, text in m["functions"])
-        assert all(f"def {target}(" not in m["preamble"] for m in units["modules"])
-    everything = [name for module in reference_units(chapter, None)["modules"] for name, _ in module["functions"]]
-    assert set(chapter.contract.names) <= set(everything)
+    folders = teaching_folders()
+    assert len(folders) >= 4
+    for folder in folders:
+        chapter = load_contract(chapter_dir(folder))
+        for target in chapter.contract.names:
+            units = reference_units(chapter, target)
+            sent = [name for module in units["modules"] for name, _ in module["functions"]]
+            assert target not in sent and not set(chapter.hides.get(target, ())) & set(sent), (folder, target, sent)
+            assert len(sent) == len(set(sent)), sent  # one implementation of each name
+            assert all(f"def {target}(" not in text for m in units["modules"] for _, text in m["functions"])
+            assert all(f"def {target}(" not in m["preamble"] for m in units["modules"])
+        everything = [name for module in reference_units(chapter, None)["modules"] for name, _ in module["functions"]]
+        assert set(chapter.contract.names) <= set(everything)
+    chapter4 = load_contract()
+    assert len(chapter4.listings) > 1  # chapter 4's reference is built on chapters 2 and 3
