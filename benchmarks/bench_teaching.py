@@ -45,11 +45,16 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3)
     runs = parser.parse_args().runs
     cases = {
-        "cgfs check (whole chapter, right answer)": ["check", str(RIGHT), "--out", "img"],
+        "chapter 4: cgfs check (whole chapter, right answer)": ["check", str(RIGHT), "--out", "img"],
         "cgfs trace (600x600 pixel, r=3)": ["trace", "official-reflections-demo", "--pixel", "300,420"],
         "cgfs trace --submission": ["trace", "official-reflections-demo", "--pixel", "300,420",
                                     "--submission", str(RIGHT)],
     }
+    for number in (2, 3, 5):  # every other chapter's whole-chapter check of a right answer, and its trace
+        right = SUBMISSIONS / f"chapter{number}" / "right_book_style.py"
+        cases[f"chapter {number}: cgfs check (whole chapter, right answer)"] = [
+            "check", str(right), "--chapter", str(number), "--out", "img"]
+    cases["chapter 5: cgfs trace (the camera demo, r=3)"] = ["trace", "official-camera-demo", "--pixel", "300,420"]
     with tempfile.TemporaryDirectory() as cwd:
         for label, parts in WRONG.items():
             path = Path(cwd) / f"{parts[0]}.py"
