@@ -26,7 +26,6 @@ def corpus(folder: Path, count: int) -> None:
     """``count`` whole-chapter submissions: right answers, then one catalogued mistake each."""
     from cgfs import listing
     from cgfs.teaching.material import load_chapter
-    from cgfs.teaching.submission import CONTRACT
 
     chapter = load_chapter()
     rights = sorted((ROOT / "tests" / "submissions").glob("right_*.py"))
@@ -37,7 +36,7 @@ def corpus(folder: Path, count: int) -> None:
     )
     files = [p.read_text() for p in rights]
     for mistake in chapter.mistakes:
-        others = "\n\n".join(inspect.getsource(getattr(listing, f)) for f in CONTRACT if f != mistake.function)
+        others = "\n\n".join(inspect.getsource(getattr(listing, f)) for f in chapter.functions if f != mistake.function)
         files.append(header + others + "\n\n" + mistake.source())
     for k in range(count):
         (folder / f"student{k:03d}.py").write_text(files[k % len(files)])
