@@ -50,3 +50,28 @@ def check_text(
     return checker(task_seconds).check(
         source, chapter().select(list(exercise_ids)), name="test", file=file, integrated=integrated
     )
+
+
+def run_walkthrough(exercises_dir: Path, where: Path) -> list[str]:
+    """Run a chapter's walkthrough notebook from top to bottom in ``where``; the text each code cell printed.
+
+    The notebook must ship without outputs and run without an error.
+    """
+    import shutil
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    path = where / "walkthrough.ipynb"
+    shutil.copy(exercises_dir / "walkthrough.ipynb", path)
+    notebook = nbformat.read(path, as_version=4)
+    code = [c for c in notebook.cells if c.cell_type == "code"]
+    assert all(not c.get("outputs") for c in code), "the notebook is shipped with outputs"
+    NotebookClient(notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(where)}}).execute()
+    assert [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"] == []
+    return ["".join(_printed(o) for o in c.get("outputs", [])) for c in code]
+
+
+def _printed(output) -> str:
+    data = output.get("data", {})
+    return output.get("text", "") + data.get("text/plain", "") + data.get("text/html", "")

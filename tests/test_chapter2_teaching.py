@@ -8,7 +8,6 @@ exactly which catalogued mistakes are named (none for a mistake outside the cata
 
 import ast
 import itertools
-import shutil
 import subprocess
 import sys
 from functools import cache
@@ -17,7 +16,7 @@ import pytest
 
 from cgfs.teaching.submission import contract_parameters
 
-from .teaching import SUBMISSIONS
+from .teaching import SUBMISSIONS, run_walkthrough
 
 pytestmark = pytest.mark.xdist_group("chapter2")
 
@@ -279,30 +278,8 @@ def test_check_names_a_mistake_with_its_hint_and_trace_steps_through_the_pixel(t
 # ---- The notebook ----
 
 
-def _text(cell) -> str:
-    parts = []
-    for output in cell.get("outputs", []):
-        parts.append(output.get("text", ""))
-        parts.append(output.get("data", {}).get("text/plain", ""))
-        parts.append(output.get("data", {}).get("text/html", ""))
-    return "".join(parts)
-
-
 def test_the_walkthrough_runs_and_finds_then_clears_the_y_mistake(tmp_path):
-    import nbformat
-    from nbclient import NotebookClient
-
-    path = tmp_path / "walkthrough.ipynb"
-    shutil.copy(chapter().exercises_dir / "walkthrough.ipynb", path)
-    notebook = nbformat.read(path, as_version=4)
-    assert all(not c.get("outputs") for c in notebook.cells if c.cell_type == "code")  # shipped without outputs
-    NotebookClient(
-        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
-    ).execute()
-    code = [c for c in notebook.cells if c.cell_type == "code"]
-    errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
-    assert errors == []
-    text = [_text(c) for c in code]
+    text = run_walkthrough(chapter().exercises_dir, tmp_path)
     assert "pixel (32, 50): rgb [255, 0, 0]" in text[1] and "CanvasToViewport" in text[1]
     assert "mistakes found: ['ctv-y-down']" in text[3]
     assert "canvas_to_viewport returned (0, 0.296875, 1); expected (0, -0.296875, 1)" in text[4]

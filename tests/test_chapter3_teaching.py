@@ -4,7 +4,6 @@ explain every answer, a catalogue whose mistakes the probes tell apart, the comm
 import itertools
 import math
 import os
-import shutil
 import subprocess
 import sys
 from functools import cache
@@ -12,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from .teaching import SUBMISSIONS
+from .teaching import SUBMISSIONS, run_walkthrough
 
 pytestmark = pytest.mark.xdist_group("chapter3")
 
@@ -285,28 +284,8 @@ def test_the_step_through_names_a_submission_s_first_divergence(tmp_path):
 # ---- The walkthrough ----
 
 
-def _text(cell) -> str:
-    parts = []
-    for output in cell.get("outputs", []):
-        parts.append(output.get("text", ""))
-        parts.append(output.get("data", {}).get("text/plain", ""))
-        parts.append(output.get("data", {}).get("text/html", ""))
-    return "".join(parts)
-
-
 def test_the_walkthrough_runs_and_finds_then_clears_the_length_mistake(tmp_path):
-    import nbformat
-    from nbclient import NotebookClient
-
-    path = tmp_path / "walkthrough.ipynb"
-    shutil.copy(chapter().exercises_dir / "walkthrough.ipynb", path)
-    notebook = nbformat.read(path, as_version=4)
-    NotebookClient(
-        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
-    ).execute()
-    code = [c for c in notebook.cells if c.cell_type == "code"]
-    assert [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"] == []
-    text = [_text(c) for c in code]
+    text = run_walkthrough(chapter().exercises_dir, tmp_path)
     assert "lighting changes" in text[0]
     assert "pixel (100, 140): rgb [172, 0, 0]" in text[1] and "ComputeLighting" in text[1]
     assert "mistakes found: ['cl-diffuse-over-l-only']" in text[3]

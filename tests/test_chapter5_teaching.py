@@ -9,7 +9,6 @@ One checker serves the module, so the trusted answers are computed once.
 import ast
 import itertools
 import re
-import shutil
 import subprocess
 import sys
 from functools import cache
@@ -17,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from .teaching import SUBMISSIONS
+from .teaching import SUBMISSIONS, run_walkthrough
 
 pytestmark = pytest.mark.xdist_group("chapter5")
 
@@ -280,20 +279,7 @@ def test_trace_with_a_submission_names_the_first_divergence(tmp_path):
 
 
 def test_the_walkthrough_runs_and_finds_then_clears_the_transposed_matrix(tmp_path):
-    import nbformat
-    from nbclient import NotebookClient
-
-    path = tmp_path / "walkthrough.ipynb"
-    shutil.copy(chapter().exercises_dir / "walkthrough.ipynb", path)
-    notebook = nbformat.read(path, as_version=4)
-    assert all(not c.get("outputs") for c in notebook.cells if c.cell_type == "code")
-    NotebookClient(
-        notebook, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
-    ).execute()
-    code = [c for c in notebook.cells if c.cell_type == "code"]
-    errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
-    assert errors == []
-    text = [_text(c) for c in code]
+    text = run_walkthrough(chapter().exercises_dir, tmp_path)
     assert "camera at (3.0, 0.0, 1.0)" in text[0]
     assert "of the pixels change when the camera is not turned" in text[1]
     assert "pixel (" in text[2] and "camera ray" in text[2] and "ClosestIntersection" in text[2]
@@ -301,12 +287,3 @@ def test_the_walkthrough_runs_and_finds_then_clears_the_transposed_matrix(tmp_pa
     assert "multiply_mv returned" in text[5]
     assert "all passed: True" in text[6]
     assert Path(tmp_path / "my_camera.py").is_file()
-
-
-def _text(cell) -> str:
-    parts = []
-    for output in cell.get("outputs", []):
-        parts.append(output.get("text", ""))
-        parts.append(output.get("data", {}).get("text/plain", ""))
-        parts.append(output.get("data", {}).get("text/html", ""))
-    return "".join(parts)
