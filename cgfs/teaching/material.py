@@ -35,7 +35,7 @@ from ..errors import CgfsError
 from ..tomltable import TomlTable
 from .mistakes import MistakeError, made, made_source, reference_module
 from .submission import Listings
-from .units import ChapterContract, _module_source, load_contract
+from .units import ChapterContract, load_contract, preamble
 
 #: Who sees a check's result on Gradescope (its ``visibility`` values).
 VISIBILITIES = ("visible", "hidden", "after_due_date", "after_published")
@@ -123,11 +123,10 @@ class Mistake:
 
     def submission_text(self) -> str:
         """A stand-alone submission file that makes this mistake (for corpora and demonstrations)."""
-        module = reference_module(self.chapter, self.function)
-        _, preamble, _ = _module_source(module, self.chapter.listings)
-        preamble = re.sub(r"^from \.", "from cgfs.", preamble, flags=re.MULTILINE)  # a file of its own
+        head = preamble(self.chapter, reference_module(self.chapter, self.function))
+        head = re.sub(r"^from \.", "from cgfs.", head, flags=re.MULTILINE)  # relative imports, in a file of its own
         title = f'"""A submission with the catalogued mistake {self.id}: {self.title}."""'
-        return f"{title}\n\n{preamble}\n\n\n{self.source()}"
+        return f"{title}\n\n{head}\n\n\n{self.source()}"
 
 
 

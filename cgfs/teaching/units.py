@@ -220,6 +220,11 @@ def reference_units(chapter: ChapterContract, target: str | None) -> dict:
     return {"modules": modules[::-1]}
 
 
+def preamble(chapter: ChapterContract, module: str) -> str:
+    """A listing module's preamble (its imports and constants) as the child is sent it, for a file of its own."""
+    return _module_source(module, chapter.listings)[1]
+
+
 @cache
 def _module_source(name: str, listings: tuple[str, ...]) -> tuple[str, str, tuple]:
     module = importlib.import_module(name)
