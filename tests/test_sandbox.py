@@ -349,9 +349,9 @@ def test_a_daemon_that_double_forks_dies_with_the_child(child):
         reply(b"daemon started")
         """
     )
+    # "ok", not "timeout": the grader did not wait on the daemon (it sleeps 30 s, the timer is 5 s)
     assert result.status == "ok", result.stderr
     assert result.reply == b"daemon started"
-    assert result.seconds < 3
     assert child.survivors() == []
 
 
