@@ -107,3 +107,32 @@ def test_trace_prints_the_tree_json_and_svg(tmp_path):
     text = run("trace", "official-reflections-demo", "--pixel", "300,420", "--submission", BOOK)
     assert text.returncode == 0
     assert "your functions follow the reference at this pixel" in text.stdout
+
+
+def test_trace_without_a_submission_traces_the_model_cgfs_render_draws(tmp_path):
+    """--lighting none on a chapter-4 scene is chapter 2's model: the tree is chapter 2's, its colour the PNG's."""
+    from cgfs.canvas import read_png
+    from cgfs.chapters import scenes_dir
+
+    args = [scenes_dir() / "official-shadows-demo.toml", "--size", "64x64", "--lighting", "none"]
+    traced = run("trace", *args, "--pixel", "32,40", "--json")
+    assert traced.returncode == 0, traced.stderr
+    tree = json.dumps(json.loads(traced.stdout)["tree"])
+    assert '"intersect_ray_sphere"' in tree
+    assert '"compute_lighting"' not in tree and '"closest_intersection"' not in tree
+    png = tmp_path / "flat.png"
+    assert run("render", *args, "-o", png).returncode == 0
+    assert json.loads(traced.stdout)["rgb"] == [int(v) for v in read_png(png)[40, 32]]
+
+
+def test_a_reader_that_stops_early_ends_the_trace_quietly():
+    """``cgfs trace ... | head -1``: the closed pipe is no error."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "cgfs", "trace", "official-reflections-demo", "--pixel", "300,420"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    process.stdout.readline()
+    process.stdout.close()  # the reader goes away after one line
+    stderr = process.stderr.read().decode()
+    assert process.wait(timeout=120) == 0 and stderr == ""

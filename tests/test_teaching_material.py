@@ -71,6 +71,11 @@ def test_a_malformed_manifest_is_one_line_naming_the_file_and_key(tmp_path):
     )
     with pytest.raises(MaterialError, match="no probe 'blockd' for compute_lighting"):
         load_chapter(folder=folder)
+    manifest.write_text(
+        manifest.read_text().replace('probe = "blockd"', 'probe = "blocked"').replace("points = 1\n", "pionts = 1\n", 1)
+    )
+    with pytest.raises(MaterialError, match=r"\[\[check\]\] 1: unknown key 'pionts' \(did you mean 'points'\?\)"):
+        load_chapter(folder=folder)
 
 
 @pytest.mark.xdist_group("wheel")
@@ -86,6 +91,9 @@ def test_the_material_works_from_the_wheel(wheel, tmp_path):
         "scenes/book-online.toml",
     ]:
         assert f"cgfs/chapters/04-shadows-and-reflections/{part}" in names, part
+    for part in ["02-basic-raytracing/chapter.toml", "03-light/probes.py", "05-extending-the-raytracer/mistakes.toml",
+                 "raytracer/explain.py", "raytracer/relations.py"]:  # fmt: skip
+        assert f"cgfs/chapters/{part}" in names, part  # every chapter, and what their helpers know
     unpacked = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(unpacked)
     site_packages = next(p for p in sys.path if p.endswith("site-packages"))
