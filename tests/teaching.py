@@ -75,3 +75,28 @@ def run_walkthrough(exercises_dir: Path, where: Path) -> list[str]:
 def _printed(output) -> str:
     data = output.get("data", {})
     return output.get("text", "") + data.get("text/plain", "") + data.get("text/html", "")
+
+
+def assert_named_exactly(report, chapter, wrong: set[str], named: list[str]) -> list:
+    """The diagnosis rule every chapter's corpus is held to; returns the failed results.
+
+    Exactly ``named`` is named (in the report and on its checks, each with its hint), the
+    ``wrong`` functions lose points in their own columns, every other function keeps full
+    marks, and no message is a traceback.
+    """
+    assert sorted(report.mistakes) == sorted(named)
+    assert {m for r in report.results for m in r.mistakes} == set(named)
+    points, maxima = report.points_by_function(), {}
+    for r in report.results:
+        maxima[r.function] = maxima.get(r.function, 0.0) + r.max_points
+    for function, most in maxima.items():
+        if function in wrong:
+            assert points[function] < most, function
+        else:
+            assert points[function] == most, (function, [r.message for r in report.results if not r.passed])
+    failed = [r for r in report.results if not r.passed]
+    assert {r.function for r in failed} == set(wrong)
+    for r in failed:
+        assert "Traceback" not in r.message
+        assert all(chapter.mistake(m).hint in r.hint for m in r.mistakes)
+    return failed

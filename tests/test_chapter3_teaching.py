@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from .teaching import SUBMISSIONS, run_walkthrough
+from .teaching import SUBMISSIONS, assert_named_exactly, run_walkthrough
 
 pytestmark = pytest.mark.xdist_group("chapter3")
 
@@ -210,20 +210,8 @@ def test_a_hand_written_mistake_is_named_only_if_it_explains_every_answer(name):
     base, named = CORPUS[name]
     wrong = (CHAPTER3 / f"{name}.py").read_text()
     report = whole_chapter((CHAPTER3 / f"{base}.py").read_text() + "\n\n" + wrong)
-    assert sorted(report.mistakes) == sorted(named)
-    assert {m for r in report.results for m in r.mistakes} == set(named)
-    function = _wrong_function(wrong)
-    maxima, points = {}, report.points_by_function()
-    for r in report.results:
-        maxima[r.function] = maxima.get(r.function, 0.0) + r.max_points
-    assert points[function] < maxima[function]
-    assert all(points[f] == maxima[f] for f in maxima if f != function), points
-    failed = [r for r in report.results if not r.passed]
-    assert {r.function for r in failed} == {function}
-    for r in failed:
-        assert "Traceback" not in r.message
-        for m in r.mistakes:
-            assert chapter().mistake(m).hint in r.hint
+    failed = assert_named_exactly(report, chapter(), {_wrong_function(wrong)}, named)
+    assert set(report.points_by_function()) == set(chapter().functions)
     if not named:  # nothing false is claimed: no mistake, and the hint says what the check tests
         assert all(r.hint.startswith("What this checks:") for r in failed)
 

@@ -9,7 +9,7 @@ other name fails it), and, where the checker finds one, words of the exact relat
 
 import pytest
 
-from .teaching import CONTRACT, SUBMISSIONS, check_text
+from .teaching import CONTRACT, SUBMISSIONS, assert_named_exactly, chapter, check_text
 
 #: file -> (functions that must lose points, mistakes named (exactly), words of a relation reported or None)
 CORPUS = {
@@ -56,35 +56,16 @@ def _submission(name: str) -> str:
 def test_a_hand_written_mistake_is_named_only_if_it_explains_every_answer(name):
     wrong, named, relation = CORPUS[name]
     report = check_text(_submission(name))
-    # what is named, and nothing else
+    # what is named, and nothing else; every wrong function loses points in its own column, the others keep full marks
     assert report.mistakes == named
-    assert {m for r in report.results for m in r.mistakes} == set(named)
-    # every wrong function loses points in its own column; the others keep full marks
-    points, maxima = report.points_by_function(), {}
-    for r in report.results:
-        maxima[r.function] = maxima.get(r.function, 0.0) + r.max_points
-    for function in CONTRACT:
-        if function in wrong:
-            assert points[function] < maxima[function], function
-        else:
-            assert points[function] == maxima[function], (function, [r.message for r in report.results if not r.passed])
-    failed = [r for r in report.results if not r.passed]
-    assert {r.function for r in failed} == wrong
+    failed = assert_named_exactly(report, chapter(), wrong, named)
+    assert set(report.points_by_function()) == set(CONTRACT)
     # a relation is stated only where the test expects one, in plain words, on every failing probe check
     probes = [r for r in failed if r.image is None and not r.message.startswith("rendering")]
     if relation is None:
         assert [r.relation for r in failed if r.relation] == []
     else:
         assert probes and all(r.relation and relation in r.message for r in probes), [r.message for r in probes]
-    for r in failed:
-        assert all(_hint(m) in r.hint for m in r.mistakes)
-        assert "Traceback" not in r.message
-
-
-def _hint(mistake_id: str) -> str:
-    from .teaching import chapter
-
-    return chapter().mistake(mistake_id).hint
 
 
 def test_a_right_answer_that_prints_megabytes_keeps_full_marks_and_a_bounded_excerpt():
