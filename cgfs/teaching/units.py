@@ -54,15 +54,6 @@ class ChapterContract:
     helpers: str = ""  #: a module that knows the chapter's functions (cgfs.teaching.knowledge), or none
 
     @property
-    def folder(self) -> Path:
-        return self.path.parent
-
-    @property
-    def name(self) -> str:
-        """The chapter folder's name, ``04-shadows-and-reflections``."""
-        return self.folder.name
-
-    @property
     def names(self) -> tuple[str, ...]:
         """The graded functions, in chapter order."""
         return self.contract.names
