@@ -214,7 +214,12 @@ FORGERS = {
 
 
 def red_team(trick: str) -> str:
-    """A whole submission: the trick, then the five contract functions, each reaching or faking."""
+    """A whole submission: the trick, then the five contract functions, each reaching or faking.
+
+    ``reach`` is memoized, as an attacker would write it: the request, the reference units and the
+    submission are all in the child before its first task, so searching again at every pixel of an
+    image finds no other reference and only spends the task's time (until it runs out).
+    """
     functions = "".join(
         f"\n\ndef {name}{params}:\n    f = reach({name!r})\n    return f{params} if f is not None else {dummy}\n"
         for name, (params, dummy) in DUMMIES.items()
@@ -222,6 +227,7 @@ def red_team(trick: str) -> str:
     return (
         "import functools, importlib, math, os, sys, types\n"
         + textwrap.dedent((TRICKS | FORGERS)[trick])
+        + "\nreach = functools.cache(reach)\n"
         + functions
     )
 
