@@ -1,4 +1,4 @@
-"""Self-contained HTML reports: pages, sections, tables, figures and plots.
+"""Self-contained HTML reports: pages, sections, tables, figures, charts and plots.
 
 The building blocks of every page cgfs writes for people to read (the
 Mitsuba conformance report, and class or student summaries).  A page is one
@@ -26,8 +26,9 @@ Example
 >>> "<table" in page
 True
 
-Importing this module loads neither Mitsuba nor matplotlib; :func:`plot`
-imports matplotlib (its Agg renderer only) when called.
+Importing this module loads neither Mitsuba nor matplotlib.  :func:`bar_chart`
+and :func:`histogram` draw inline SVG themselves; :func:`plot` imports
+matplotlib (its Agg renderer only) when called, for the figures that need it.
 """
 
 from __future__ import annotations
@@ -60,6 +61,8 @@ __all__ = [
     "table",
     "figure",
     "gallery",
+    "bar_chart",
+    "histogram",
     "plot",
     "page",
     "write_page",
@@ -104,7 +107,7 @@ def _html(part) -> str:
 
 
 def _attribute(name: str, value) -> str:
-    if not re.fullmatch(r"[a-z][a-z0-9-]*", name):
+    if not re.fullmatch(r"[a-zA-Z][a-zA-Z0-9-]*", name):  # SVG's viewBox has a capital
         raise ValueError(f"not an attribute name: {name!r}")
     return f' {name}="{escape(value)}"'
 
@@ -322,6 +325,213 @@ def gallery(figures: Iterable[Markup], columns: int | None = None) -> Markup:
     return _element("div", list(figures), class_="gallery", style=style)
 
 
+# ---- Charts: inline SVG, drawn here ----
+#
+# A chart is a <figure> holding an <svg> in the page itself: no file beside it, no plotting library,
+# the same bytes for the same data, text that scales with the page, and each bar's exact figure in a
+# tooltip (<title>).  Every label goes through the escaping rule like any other text.
+
+#: The drawing's size in SVG user units (the figure scales it to the column's width).
+CHART_WIDTH = 640
+_CHART_FONT = 12  #: label size, user units
+_CHAR_WIDTH = 7.0  #: a label character's width, about, for fitting labels
+
+
+def bar_chart(
+    labels: list,
+    values: list[float],
+    caption,
+    axis_label: str,
+    *,
+    horizontal: bool = False,
+    top: float | None = None,
+    percent: bool = False,
+    color: str = "#24508f",
+) -> Markup:
+    """A bar per label, as a figure: vertical bars (labels under them) or horizontal ones (labels before them).
+
+    ``top`` is the value axis's end (default: a round number at or above the
+    largest value); ``percent`` shows values in ``[0, 1]`` as percentages.
+    """
+    if len(labels) != len(values):
+        raise ValueError(f"{len(labels)} labels for {len(values)} values")
+    values = [float(v) for v in values]
+    end = top if top is not None else _round_up(max(values, default=0.0))
+    shown = [_figure_text(v, percent) for v in values]
+    draw = _horizontal_bars if horizontal else _vertical_bars
+    height, parts = draw([str(x) for x in labels], values, shown, end, axis_label, percent, color)
+    return _chart_figure(_svg(height, parts, caption), caption)
+
+
+def histogram(values: list[float], low: float, high: float, bins: int, caption, axis_label: str,
+              color: str = "#24508f") -> Markup:  # fmt: skip
+    """How many ``values`` fall in each of ``bins`` equal bins of ``[low, high]``, as a figure.
+
+    Each bin holds its left edge and not its right one, but the last holds
+    both ends (as ``numpy.histogram``); values outside ``[low, high]`` are
+    not counted.
+    """
+    if bins < 1 or not high > low:
+        raise ValueError(f"a histogram needs bins >= 1 and high > low (got {bins}, [{low}, {high}])")
+    width = (high - low) / bins
+    counts = [0] * bins
+    for v in values:
+        if low <= v <= high:
+            counts[min(bins - 1, int((v - low) / width))] += 1
+    top = _round_up(max(counts, default=0), whole=True)
+    left, right, upper, lower = 52.0, CHART_WIDTH - 16.0, 14.0, 300 - 44.0
+    x = _scale(low, high, left, right)
+    y = _scale(0.0, top, lower, upper)
+    parts = _value_axis(top, y, left, right, whole=True, vertical=True)
+    for k, n in enumerate(counts):
+        a, b = low + k * width, low + (k + 1) * width
+        closing = "]" if k == bins - 1 else ")"
+        tip = f"[{_figure_text(a)}, {_figure_text(b)}{closing}: {n}"
+        parts.append(_bar(x(a) + 0.5, y(n), x(b) - x(a) - 1.0, y(0.0) - y(n), color, tip))
+    for t in _ticks(low, high):
+        parts.append(_element("line", x1=_u(x(t)), x2=_u(x(t)), y1=_u(lower), y2=_u(lower + 4), stroke="#5b6472"))
+        parts.append(_text(_figure_text(t), x(t), lower + 17, anchor="middle"))
+    parts.append(_element("line", x1=_u(left), x2=_u(right), y1=_u(lower), y2=_u(lower), stroke="#5b6472"))
+    parts.append(_text(axis_label, (left + right) / 2, lower + 36, anchor="middle"))
+    parts.append(_text("submissions", 14, (upper + lower) / 2, anchor="middle", rotate=True))
+    return _chart_figure(_svg(300, parts, caption), caption)
+
+
+def _vertical_bars(labels, values, shown, end, axis_label, percent, color) -> tuple[float, list]:
+    slot_chars = max(4, int((CHART_WIDTH - 80) / max(1, len(labels)) / _CHAR_WIDTH))
+    lines = [_wrapped(label, slot_chars) for label in labels]
+    height = 250 + 15 * max((len(x) for x in lines), default=1)
+    left, right, upper, lower = 60.0, CHART_WIDTH - 16.0, 20.0, 232.0
+    y = _scale(0.0, end, lower, upper)
+    parts = _value_axis(end, y, left, right, percent=percent, vertical=True)
+    slot = (right - left) / max(1, len(labels))
+    for k, (value, text, label) in enumerate(zip(values, shown, lines)):
+        x0 = left + k * slot
+        top = y(min(max(value, 0.0), end))
+        parts.append(_bar(x0 + slot * 0.2, top, slot * 0.6, lower - top, color, f"{''.join(label)}: {text}"))
+        parts.append(_text(text, x0 + slot / 2, top - 5, anchor="middle"))
+        parts.append(_text(label, x0 + slot / 2, lower + 17, anchor="middle", monospace=True))
+    parts.append(_element("line", x1=_u(left), x2=_u(right), y1=_u(lower), y2=_u(lower), stroke="#5b6472"))
+    parts.append(_text(axis_label, 14, (upper + lower) / 2, anchor="middle", rotate=True))
+    return height, parts
+
+
+def _horizontal_bars(labels, values, shown, end, axis_label, percent, color) -> tuple[float, list]:
+    longest = max((len(label) for label in labels), default=1)
+    left = min(12 + _CHAR_WIDTH * longest, CHART_WIDTH / 2)
+    fits = int((left - 12) / _CHAR_WIDTH)
+    right, upper, row = CHART_WIDTH - 56.0, 12.0, 22.0
+    lower = upper + row * max(1, len(labels))
+    x = _scale(0.0, end, left, right)
+    parts = _value_axis(end, x, upper, lower, whole=not percent, percent=percent, vertical=False)
+    for k, (value, text, label) in enumerate(zip(values, shown, labels)):
+        middle = upper + row * (k + 0.5)
+        width = x(min(max(value, 0.0), end)) - left
+        parts.append(_bar(left, middle - row * 0.35, width, row * 0.7, color, f"{label}: {text}"))
+        short = label if len(label) <= fits else label[: max(1, fits - 1)] + "\u2026"
+        parts.append(_text(short, left - 6, middle + 4, anchor="end", monospace=True))
+        parts.append(_text(text, left + width + 5, middle + 4, anchor="start"))
+    parts.append(_element("line", x1=_u(left), x2=_u(left), y1=_u(upper), y2=_u(lower), stroke="#5b6472"))
+    parts.append(_text(axis_label, (left + right) / 2, lower + 36, anchor="middle"))
+    return lower + 44, parts
+
+
+def _value_axis(end, position, first, last, *, whole=False, percent=False, vertical=True) -> list:
+    """Grid lines and tick labels along the value axis, at round steps from 0 to ``end``."""
+    parts = []
+    for t in _ticks(0.0, end, whole=whole):
+        p = position(t)
+        text = f"{100 * t:g}%" if percent else _figure_text(t)
+        if vertical:
+            parts.append(_element("line", x1=_u(first), x2=_u(last), y1=_u(p), y2=_u(p), stroke="#d9dee5"))
+            parts.append(_text(text, first - 6, p + 4, anchor="end"))
+        else:
+            parts.append(_element("line", x1=_u(p), x2=_u(p), y1=_u(first), y2=_u(last), stroke="#d9dee5"))
+            parts.append(_text(text, p, last + 17, anchor="middle"))
+    return parts
+
+
+def _chart_figure(drawing: Markup, caption) -> Markup:
+    return _element("figure", [drawing, _element("figcaption", caption)])
+
+
+def _svg(height: float, parts: list, label) -> Markup:
+    text = label if not isinstance(label, Markup) else re.sub(r"<[^>]*>", "", label)
+    return _element("svg", parts, viewBox=f"0 0 {CHART_WIDTH} {_u(height)}", role="img", aria_label=text,
+                    class_="chart")  # fmt: skip
+
+
+def _bar(x: float, y: float, width: float, height: float, color: str, tip: str) -> Markup:
+    return _element("rect", _element("title", tip), x=_u(x), y=_u(y), width=_u(max(width, 0.0)),
+                    height=_u(max(height, 0.0)), fill=color)  # fmt: skip
+
+
+def _text(content, x: float, y: float, *, anchor: str, rotate: bool = False, monospace: bool = False) -> Markup:
+    """A label; a list of strings is set as lines, one under the other."""
+    lines = content if isinstance(content, list) else [content]
+    body = Markup("".join([escape(lines[0])] + [_element("tspan", line, x=_u(x), dy="1.2em") for line in lines[1:]]))
+    return _element(
+        "text",
+        body,
+        x=_u(x),
+        y=_u(y),
+        text_anchor=anchor,
+        font_size=_CHART_FONT,
+        font_family="ui-monospace, Menlo, Consolas, monospace" if monospace else None,
+        fill="#1d2430",
+        transform=f"rotate(-90 {_u(x)} {_u(y)})" if rotate else None,
+    )
+
+
+def _wrapped(label: str, width: int) -> list[str]:
+    """``label`` in lines of about ``width`` characters, broken after underscores or hyphens where it can be."""
+    pieces = re.findall(r"[^_-]*[_-]|[^_-]+", label) or [label]
+    lines = [""]
+    for piece in pieces:
+        if lines[-1] and len(lines[-1]) + len(piece) > width:
+            lines.append("")
+        lines[-1] += piece
+    return lines
+
+
+def _scale(a: float, b: float, to_a: float, to_b: float) -> Callable[[float], float]:
+    return lambda v: to_a + (v - a) * (to_b - to_a) / (b - a) if b != a else to_a
+
+
+def _round_up(value: float, whole: bool = False) -> float:
+    """The end of an axis that holds ``value``: the first of its round ticks (:func:`_ticks`) at or above it."""
+    if value <= 0:
+        return 1.0
+    step = _step(value, whole)
+    return math.ceil(value / step - 1e-9) * step
+
+
+def _ticks(low: float, high: float, whole: bool = False) -> list[float]:
+    """Round values from ``low`` to ``high``, about five of them (whole numbers when ``whole``)."""
+    step = _step(high - low, whole)
+    first = math.ceil(low / step - 1e-9)
+    return [k * step for k in range(first, int(math.floor(high / step + 1e-9)) + 1)]
+
+
+def _step(span: float, whole: bool) -> float:
+    """1, 2, 2.5 or 5 times a power of ten, the first that cuts ``span`` into at most five steps."""
+    raw = span / 5
+    if raw <= 0:
+        return 1.0
+    power = 10 ** math.floor(math.log10(raw))
+    step = next(m * power for m in (1, 2, 2.5, 5, 10) if m * power >= raw * (1 - 1e-9))
+    return max(1.0, math.ceil(step)) if whole else step
+
+
+def _figure_text(value: float, percent: bool = False) -> str:
+    return f"{100 * value:.0f}%" if percent else f"{value:.4g}"
+
+
+def _u(value: float) -> str:
+    """A coordinate, in user units, to a tenth."""
+    return f"{value:.1f}".rstrip("0").rstrip(".")
+
+
 def plot(path: str | Path, draw: Callable, size: tuple[float, float] = (6.4, 3.6), dpi: int = 120) -> Path:
     """Draw a matplotlib figure and save it beside the page, atomically.
 
@@ -387,6 +597,7 @@ td.fail { background: var(--fail-bg); }
 .badge.na { color: #fff; background: var(--na); }
 figure { margin: .6rem 0 1.1rem; max-width: 100%; }
 figure img { display: block; max-width: 100%; height: auto; border: 1px solid var(--line); background: #fff; }
+svg.chart { display: block; width: 100%; height: auto; border: 1px solid var(--line); background: #fff; }
 img.pixelated { image-rendering: pixelated; }
 figcaption { color: var(--muted); font-size: .86rem; margin-top: .3rem; max-width: 90ch; }
 .gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(210px, 1fr)); gap: 0 16px; }

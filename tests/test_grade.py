@@ -181,6 +181,9 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
     summary = (out / "summary.html").read_text()
     assert 'href="submissions/acne/feedback.html"' in summary
     assert '<code class="nowrap">cl-shadow-t-min-zero</code>' in summary  # an id never wraps at its hyphens
+    # the class at a glance: three charts drawn in the page, with the batch's own figures in their tips
+    assert summary.count("<svg ") == 3 and not list(out.glob("*.png"))
+    assert "<title>cl-shadow-t-min-zero: 1</title>" in summary
     assert "empty: holds no files" in summary and "invalid syntax (SyntaxError)" in summary  # the reasons
     assert "Shadow rays start at t = 0" in (out / "submissions" / "acne" / "feedback.html").read_text()
     broken = (out / "submissions" / "broken.py" / "feedback.html").read_text()

@@ -31,6 +31,9 @@ def _page_with_everything(tmp_path, text=HOSTILE):
                     report.figure("img.png", text, alt=text),
                     report.figure(plot.relative_to(tmp_path), text, pixelated=False),
                     report.gallery([report.figure("img.png", text, page_dir=tmp_path, embed=True)]),
+                    report.bar_chart([text, "b"], [1.0, 2.0], text, text),
+                    report.bar_chart([text], [3.0], text, text, horizontal=True),
+                    report.histogram([0.5], 0.0, 1.0, 5, text, text),
                     report.code(text),
                 ],
                 anchor=text,
@@ -73,6 +76,11 @@ def test_no_text_becomes_markup(tmp_path):
         "img",
         "figcaption",
         "code",
+        "svg",
+        "line",
+        "rect",
+        "text",
+        "tspan",
     }
 
 
@@ -151,3 +159,39 @@ def test_links_stay_within_the_page_and_its_folder():
     for href in ("https://example.com", "javascript:alert(1)", "//host/x", "../up.html"):
         with pytest.raises(ValueError):
             report.link("x", href)
+
+
+def _bars(chart: str) -> list[tuple[float, float, str]]:
+    """(height, width, tooltip) of each bar of a chart."""
+    return [(float(h), float(w), t) for w, h, t in re.findall(
+        r'<rect [^>]*width="([0-9.]+)" height="([0-9.]+)"[^>]*><title>([^<]*)</title>', chart)]  # fmt: skip
+
+
+def test_a_histogram_counts_each_value_once_in_its_bin():
+    chart = report.histogram([0.0, 0.5, 1.0, 1.99, 2.5, 4.0, 4.5, -1.0], 0.0, 4.0, 4, "caption", "score")
+    bars = _bars(chart)
+    # [0, 1) holds 0 and 0.5; the last bin holds its right end; 4.5 and -1 are outside
+    assert [t for _, _, t in bars] == ["[0, 1): 2", "[1, 2): 2", "[2, 3): 1", "[3, 4]: 1"]
+    heights = [h for h, _, _ in bars]
+    assert heights[0] == heights[1] == 2 * heights[2] == 2 * heights[3] > 0
+    assert chart == report.histogram([0.0, 0.5, 1.0, 1.99, 2.5, 4.0, 4.5, -1.0], 0.0, 4.0, 4, "caption", "score")
+    assert chart.startswith("<figure><svg") and "<figcaption>caption</figcaption>" in chart
+    with pytest.raises(ValueError):
+        report.histogram([1.0], 1.0, 1.0, 4, "c", "x")
+
+
+def test_bars_are_as_long_as_their_values_and_labels_wrap_or_shorten():
+    names = ["closest_intersection", "reflect_ray", "a", "b", "c"]
+    vertical = report.bar_chart(names, [0.25, 1.0, 0, 0, 0], "c", "share", top=1.0, percent=True)
+    (short, _, first), (tall, _, second), *_ = _bars(vertical)
+    assert tall == pytest.approx(4 * short, abs=0.2) and (first, second) == (
+        "closest_intersection: 25%", "reflect_ray: 100%")  # fmt: skip
+    assert ">closest_<tspan " in vertical  # five to a chart: the long name wraps after its underscore
+    assert "reflect_ray<" in vertical  # and a short one does not
+    horizontal = report.bar_chart(["cl-shadow-t-min-zero", "x" * 200], [3, 1], "c", "submissions", horizontal=True)
+    (_, long_bar, tip), (_, short_bar, _) = _bars(horizontal)
+    assert long_bar == pytest.approx(3 * short_bar, abs=0.2) and tip == "cl-shadow-t-min-zero: 3"
+    assert "x" * 200 not in horizontal.replace("<title>" + "x" * 200, "")  # shortened on the chart, whole in its tip
+    assert "\u2026" in horizontal
+    with pytest.raises(ValueError):
+        report.bar_chart(["a"], [1.0, 2.0], "c", "x")

@@ -13,7 +13,7 @@
 - ``run_autograder``: run for each submission; grades ``$ROOT/submission``
   into ``$ROOT/results/results.json`` with that environment's Python;
 - ``requirements.txt``: cgfs's dependencies but those grading never uses
-  (:data:`NOT_FOR_GRADING`: matplotlib draws the batch summary's plots,
+  (:data:`NOT_FOR_GRADING`: matplotlib draws the cross-check report's plots,
   Pillow reads PNG files for ``cgfs compare``), so the image stays small;
 - ``cgfs-<version>-py3-none-any.whl``.
 
@@ -40,7 +40,7 @@ from ..errors import CgfsError
 from ..files import check_output, write_atomically
 
 #: Dependencies of cgfs that grading never imports, left out of the autograder's environment.
-NOT_FOR_GRADING = {"matplotlib": "the batch summary's plots", "pillow": "reading PNG files (cgfs compare)"}
+NOT_FOR_GRADING = {"matplotlib": "the cross-check report's plots", "pillow": "reading PNG files (cgfs compare)"}
 
 SETUP_SH = r"""#!/usr/bin/env bash
 # Gradescope runs this once, as root, while it builds the autograder's image.

@@ -3,9 +3,8 @@
 Both are built from :mod:`cgfs.report` (self-contained pages, every piece of
 text escaped: a submission's name, its messages and its output are shown as
 text, never as markup), after :func:`cgfs.safetext.visible` has written out
-any control character.  The summary's plots need matplotlib; without it the
-page says so and shows the tables alone (a Gradescope image writes no
-summary and does without it).
+any control character.  The summary's charts are inline SVG drawn by
+:mod:`cgfs.report` (no plotting library, no image files beside the page).
 """
 
 from __future__ import annotations
@@ -179,7 +178,7 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
                 f"; {len(duplicates)} earlier hand-ins of the same students not counted" if duplicates else "",
             )
         )
-        parts += _figures(out, counted, functions, chapter)
+        parts += _figures(counted, functions, chapter)
         mistakes = Counter(m for r in counted for m in r.mistakes).most_common(10)
         if mistakes:
             parts.append(
@@ -204,30 +203,27 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
     )
 
 
-def _figures(out: Path, records: list, functions: list[str], chapter) -> list:
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        return [html.note("The plots need matplotlib, which is not installed; the tables below have every figure.")]
+def _figures(records: list, functions: list[str], chapter) -> list:
+    """The class at a glance: the scores, each function's mean share of points, the most common mistakes."""
     scores = [r.score for r in records]
     top = max(r.max_score for r in records)
-    html.plot(out / "scores.png", lambda fig: _histogram(fig, scores, top))
-    figures = [html.figure("scores.png", "Scores: how many submissions got each score", pixelated=False)]
+    figures = [
+        html.histogram(scores, 0.0, top or 1.0, min(20, max(5, int(top) or 5)),
+                       "Scores: how many submissions got each score", "score"),  # fmt: skip
+    ]
     means = [sum(r.points.get(f, 0.0) for r in records) / len(records) for f in functions]
     maxima = [_max_points(chapter, f) for f in functions]
-    html.plot(
-        out / "functions.png",
-        lambda fig: _bars(fig, functions, [m / x if x else 0 for m, x in zip(means, maxima)], "mean share of points"),
+    shares = [m / x if x else 0.0 for m, x in zip(means, maxima)]
+    figures.append(
+        html.bar_chart(functions, shares, "Mean share of each function's points earned", "mean share of points",
+                       top=1.0, percent=True, color="#1e7b34")  # fmt: skip
     )
-    figures.append(html.figure("functions.png", "Mean share of each function's points earned", pixelated=False))
     mistakes = Counter(m for r in records for m in r.mistakes).most_common(10)
     if mistakes:
-        html.plot(
-            out / "mistakes.png",
-            lambda fig: _bars(fig, [m for m, _ in mistakes], [n for _, n in mistakes], "submissions", horizontal=True),
-        )
         figures.append(
-            html.figure("mistakes.png", "The most common mistakes: how many submissions make each", pixelated=False)
+            html.bar_chart([m for m, _ in mistakes], [n for _, n in mistakes],
+                           "The most common mistakes: how many submissions make each", "submissions",
+                           horizontal=True, color="#b3261e")  # fmt: skip
         )
     return [html.section("The class at a glance", [html.gallery(figures, columns=2)])]
 
@@ -271,22 +267,3 @@ def _breakable(name: str) -> html.Markup:
 
 def _max_points(chapter, function: str) -> float:
     return sum(c.points for e in chapter.exercises for c in e.checks if c.function == function)
-
-
-def _histogram(fig, scores, top):
-    ax = fig.add_subplot()
-    ax.hist(scores, bins=min(20, max(5, int(top) or 5)), range=(0, top or 1), color="#24508f")
-    ax.set_xlabel("score")
-    ax.set_ylabel("submissions")
-
-
-def _bars(fig, labels, values, axis_label, horizontal=False):
-    ax = fig.add_subplot()
-    if horizontal:
-        ax.barh(labels[::-1], values[::-1], color="#b3261e")
-        ax.set_xlabel(axis_label)
-    else:
-        ax.bar(labels, values, color="#1e7b34")
-        ax.set_ylabel(axis_label)
-        ax.set_ylim(0, 1)
-        ax.tick_params(axis="x", labelrotation=20)
