@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import cgfs
+from cgfs.scene import IDENTITY
 
 from .paths import GOLDEN_DIR, scene_path
 
@@ -77,7 +78,7 @@ def test_closed_interval_does_not_reproduce_the_acne_demo():
         ("official-basic-demo", dict(lighting="diffuse"), "demo-basic"),  # chapter 2 is unlit
         ("official-diffuse-demo", dict(shadows=True), "demo-diffuse"),  # chapter 3 casts no shadows
         ("official-specular-demo", dict(lighting="diffuse"), "demo-specular"),  # the highlights are the difference
-        ("official-camera-demo", dict(camera_rotation=cgfs.scene.IDENTITY), "demo-camera"),  # the camera is turned
+        ("official-camera-demo", dict(camera_rotation=IDENTITY), "demo-camera"),  # the camera is turned
     ],
 )
 def test_each_chapter_s_feature_is_what_makes_its_demo(scene_name, changes, golden_name):
