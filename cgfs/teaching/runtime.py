@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import atexit
 import compileall
+import functools
 import os
 import shutil
 import sys
@@ -53,8 +54,14 @@ class Runtime:
 
     def command(self, python: str | None = None) -> list[str]:
         """The child's command line: an isolated interpreter without site packages, booting the child."""
-        interpreter = os.path.realpath(python or sys.executable)
+        interpreter = _real(python or sys.executable)
         return [interpreter, "-I", "-S", "-c", BOOT, str(self.python), str(self.site)]
+
+
+@functools.lru_cache(maxsize=8)
+def _real(path: str) -> str:
+    """An interpreter's real file (a virtual environment's ``python`` is a link), found once per path."""
+    return os.path.realpath(path)
 
 
 _lock = threading.Lock()

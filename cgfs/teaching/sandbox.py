@@ -32,6 +32,7 @@ through it, and every :class:`SandboxResult` names the level it used:
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -207,8 +208,9 @@ def _helper_argv(config: dict, program: list[str]) -> list[str]:
     return [_interpreter(), "-I", "-S", "-c", _HELPER, json.dumps(config), *program]
 
 
+@functools.cache
 def _interpreter() -> str:
-    """This interpreter's real file (a virtual environment's ``python`` is a link to it)."""
+    """This interpreter's real file (a virtual environment's ``python`` is a link to it), found once."""
     return os.path.realpath(sys.executable)
 
 
@@ -288,6 +290,11 @@ class View:
 
 def interpreter_paths() -> list[str]:
     """What running this interpreter needs besides shared libraries: its file and its standard library."""
+    return list(_interpreter_paths())
+
+
+@functools.cache
+def _interpreter_paths() -> tuple[str, ...]:
     import sysconfig
 
     paths = [_interpreter()]
@@ -298,7 +305,7 @@ def interpreter_paths() -> list[str]:
         dynload = os.path.realpath(sysconfig.get_config_var("DESTSHARED") or "")
         if dynload and not dynload.startswith(stdlib + "/"):
             paths.append(dynload)
-    return [p for p in dict.fromkeys(paths) if os.path.exists(p)]
+    return tuple(p for p in dict.fromkeys(paths) if os.path.exists(p))
 
 
 _linked: list[list[tuple[str, str]]] = []
@@ -362,11 +369,12 @@ def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
     return args + ["--perms", "0777", "--size", size, "--tmpfs", workdir]  # private to this sandbox
 
 
-def _installed_packages() -> list[str]:
+@functools.cache
+def _installed_packages() -> tuple[str, ...]:
     """The interpreter's own ``site-packages`` (inside its mounted stdlib): hidden under a tmpfs."""
     stdlib = os.path.realpath(os.path.dirname(os.__file__))
     folders = [os.path.join(stdlib, "site-packages"), os.path.join(stdlib, "dist-packages")]
-    return [f for f in folders if os.path.isdir(f) and not os.path.islink(f)]
+    return tuple(f for f in folders if os.path.isdir(f) and not os.path.islink(f))
 
 
 def _under_bound(folder: str, mounts) -> bool:
@@ -498,7 +506,7 @@ def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limi
         # without a mount namespace the job's temporary files go to its workdir
         "env": _environment(workdir, reply_fd, "/tmp" if bubblewrap else workdir),
         # the helper is an isolated interpreter without site packages already: such a child runs in it
-        "inline": os.path.realpath(argv[0]) == _interpreter() and argv[1:4] == ["-I", "-S", "-c"] and len(argv) > 4,
+        "inline": argv[1:4] == ["-I", "-S", "-c"] and len(argv) > 4 and os.path.realpath(argv[0]) == _interpreter(),
     }
     helper = _helper_argv(config, [shutil.which(argv[0]) or argv[0], *argv[1:]])
     if not bubblewrap:
