@@ -10,4 +10,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/setup.sh"
 cd "$root"
 .venv/bin/ruff check .
+# The checkout's bytecode, compiled once: the suite starts hundreds of Python processes, and where
+# PYTHONDONTWRITEBYTECODE is set none of them would keep what it compiled for the next.
+.venv/bin/python -m compileall -q -j 0 cgfs chapters reference tests >/dev/null
 exec .venv/bin/python -m pytest -n "${CGFS_TEST_WORKERS:-3}" --dist loadgroup --durations=15 "$@"
