@@ -52,8 +52,8 @@ def pytest_sessionstart(session):
 ONE_WORKER = {
     # its cleanup removes every sandbox workdir of slot 7 that appeared while it ran
     "test_sandbox.py": "sandbox-slots",
-    # a module fixture builds the autograder zip once, and a test holds that building it changes nothing
-    # in the checkout (so it shares its worker with the test below that writes there)
+    # a session fixture builds the autograder zip once per worker and holds that building it changes
+    # nothing in the checkout (so it shares its worker with the test below that writes there)
     "test_autograder.py": "checkout",
     # a module fixture grades the red-team batch once
     "test_integrity.py": "red-team-batch",
@@ -62,6 +62,9 @@ ONE_WORKER = {
 ONE_WORKER_TESTS = {
     # grades a class laid out inside the checkout, as the README has it
     "test_a_spy_in_the_readme_workflow_finds_no_one_elses_files": "checkout",
+    # sets up a second autograder image beside the first (each takes about half a minute), from a zip
+    # of its own that it does not hold to the checkout
+    "test_debian_12_under_pep_668_gives_a_right_answer_full_marks": "autograder-debian",
 }
 
 

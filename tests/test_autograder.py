@@ -43,11 +43,17 @@ def _checkout_files() -> dict:
     }
 
 
+def _build(folder: Path) -> Path:
+    path = folder / "autograder.zip"
+    assert main(["autograder", "build", str(path), "--exercise", "4.3"]) == 0
+    return path
+
+
 @pytest.fixture(scope="session")
 def autograder_zip(tmp_path_factory):
+    """The zip, built once per worker; building it is shown to leave the checkout as it was."""
     before = _checkout_files()
-    path = tmp_path_factory.mktemp("build") / "autograder.zip"
-    assert main(["autograder", "build", str(path), "--exercise", "4.3"]) == 0
+    path = _build(tmp_path_factory.mktemp("build"))
     assert _checkout_files() == before  # built in a temporary folder: nothing new or changed in the checkout
     assert not (ROOT / "build").exists()
     return path
@@ -133,8 +139,13 @@ def ubuntu_2204(autograder_zip, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def debian_12(autograder_zip, tmp_path_factory):
-    """python3 is the system's, under PEP 668: its pip refuses to install."""
+def debian_12(tmp_path_factory):
+    """python3 is the system's, under PEP 668: its pip refuses to install.
+
+    Its tests run on a worker of their own (beside the other image's, not after it), so this zip is
+    built again there, without the look at the checkout that :func:`autograder_zip` takes: another
+    worker may be writing in the checkout meanwhile (the integrity tests' class).
+    """
     python3 = _system_python("python3")
     if python3 is None or shutil.which("unzip") is None:
         pytest.skip("needs a system python3 >= 3.11 and unzip")
@@ -142,7 +153,7 @@ def debian_12(autograder_zip, tmp_path_factory):
                                  capture_output=True, text=True, timeout=60).stdout.strip()) / "EXTERNALLY-MANAGED"
     if not marker.is_file():
         pytest.skip(f"{python3} is not marked EXTERNALLY-MANAGED (PEP 668)")
-    return _prepare(autograder_zip, tmp_path_factory.mktemp("debian-12") / "autograder", None)
+    return _prepare(_build(tmp_path_factory.mktemp("build")), tmp_path_factory.mktemp("debian-12") / "autograder", None)
 
 
 def _system_python(name: str) -> str | None:
