@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -143,5 +144,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
+def run() -> None:
+    """The ``cgfs`` program: :func:`main`, then an exit that a late Ctrl-C cannot turn into a traceback.
+
+    Once the command has returned, its work is done and written; a SIGINT that arrives while the
+    interpreter shuts down (joining threads, removing temporary folders) is ignored, so it cannot
+    print a traceback from inside that shutdown nor leave a temporary folder behind.
+    """
+    try:
+        code = main()
+    finally:  # argparse's --help and usage errors leave by SystemExit
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -149,6 +149,24 @@ def test_malformed_scene_from_the_console_script_no_traceback(tmp_path):
     assert not (tmp_path / "bad.png").exists()
 
 
+#: A cgfs program whose shutdown gets a Ctrl-C: an exit handler, run after every other, that signals it.
+_LATE_CTRL_C = """
+import atexit, os, signal, sys, time
+atexit.register(lambda: (os.kill(os.getpid(), signal.SIGINT), time.sleep(0.1), print("shut down", file=sys.stderr)))
+sys.argv[0] = "cgfs"
+from cgfs.cli import run
+run()
+"""
+
+
+@pytest.mark.parametrize("argv, code", [(["exercise", "list"], 0), (["render", "--size", "0x0"], 2), (["--help"], 0)])
+def test_a_ctrl_c_while_the_program_shuts_down_prints_no_traceback(argv, code):
+    result = subprocess.run([sys.executable, "-c", _LATE_CTRL_C, *argv], capture_output=True, text=True, timeout=60)
+    assert result.returncode == code, result.stderr
+    assert "Traceback" not in result.stderr and "KeyboardInterrupt" not in result.stderr, result.stderr
+    assert result.stderr.endswith("shut down\n")  # the handler ran, signal and all
+
+
 def test_help_reads_well(capsys):
     with pytest.raises(SystemExit) as info:
         main(["render", "--help"])
