@@ -89,6 +89,9 @@ def test_grade_takes_a_chapter_and_its_starter_name_chooses_the_file(tmp_path):
     assert float(table["ben.py"]["score"]) < float(full) and table["ben.py"]["mistakes"] == "ctv-y-down"
     assert {"canvas_to_viewport", "intersect_ray_sphere", "trace_ray"} <= set(table["ana.py"])  # chapter 2's columns
     assert "compute_lighting" not in table["ana.py"]
+    # the pages name the chapter graded
+    assert "<title>Chapter 2 (Basic Raytracing): the class at a glance</title>" in (out / "summary.html").read_text()
+    assert "<title>Chapter 2 feedback: ben.py</title>" in (out / "submissions" / "ben.py" / "feedback.html").read_text()
 
 
 def test_the_autograder_grades_the_chapter_it_was_built_for(tmp_path):

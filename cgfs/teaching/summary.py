@@ -29,7 +29,7 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
     """``feedback.html`` for one submission: the checks, the messages, the images, the mistakes."""
     parts = []
     subtitle = f"score {record.score:g} of {record.max_score:g} · status {record.status}"
-    title = f"Chapter 4 feedback: {_text(record.submission)}"
+    title = f"Chapter {chapter.number} feedback: {_text(record.submission)}"
     if check_report is None:
         parts.append(html.section("Not graded", [html.paragraph(_text(record.reason))]))
         return html.write_page(path, html.page(title, parts, subtitle))
@@ -199,7 +199,8 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
     sandbox = next((r.sandbox for r in records if r.sandbox), "none")
     return html.write_page(
         out / "summary.html",
-        html.page("Chapter 4: the class at a glance", parts, f"student code ran in the {sandbox} sandbox"),
+        html.page(f"Chapter {chapter.number} ({chapter.title}): the class at a glance", parts,
+                  f"student code ran in the {sandbox} sandbox"),  # fmt: skip
     )
 
 
