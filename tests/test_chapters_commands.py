@@ -91,7 +91,9 @@ def test_grade_takes_a_chapter_and_its_starter_name_chooses_the_file(tmp_path):
     assert "compute_lighting" not in table["ana.py"]
     # the pages name the chapter graded
     assert "<title>Chapter 2 (Basic Raytracing): the class at a glance</title>" in (out / "summary.html").read_text()
-    assert "<title>Chapter 2 feedback: ben.py</title>" in (out / "submissions" / "ben.py" / "feedback.html").read_text()
+    feedback = (out / "submissions" / "ben.py" / "feedback.html").read_text()
+    assert "<title>Chapter 2 feedback: ben.py</title>" in feedback
+    assert "Your whole pipeline (all your functions together), official-basic-demo at 64 x 64:" in feedback
 
 
 def test_the_autograder_grades_the_chapter_it_was_built_for(tmp_path):

@@ -70,13 +70,15 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
         for r in check_report.results
         if r.image is not None and (path.parent / "images" / image_name(r)).exists()
     ]
+    whole = chapter.contract.integrated
     if check_report.integrated is not None and (path.parent / "images" / "whole-pipeline.png").exists():
         figures.insert(
             0,
             html.figure(
                 Path("images") / "whole-pipeline.png",
-                "Your whole pipeline (all your functions together), the reflections demo at "
-                "recursion depth 3: yours | reference | difference",
+                f"Your whole pipeline (all your functions together), {whole.scene} at {whole.size} x {whole.size}"
+                + (f", recursion depth {whole.recursion_depth}" if whole.recursion_depth else "")
+                + ": yours | reference | difference",
                 page_dir=path.parent,
             ),
         )
