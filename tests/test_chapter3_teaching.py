@@ -269,6 +269,29 @@ def test_the_step_through_names_a_submission_s_first_divergence(tmp_path):
     assert "yours is negated" in trace.stdout
 
 
+def test_an_image_check_s_trace_command_runs_as_printed_with_only_the_flags_it_needs(tmp_path, monkeypatch, capsys):
+    import shlex
+
+    from cgfs.cli import main
+
+    # not in the catalogue: the specular term divides by |R| + |V| instead of |R| |V|
+    source = (CHAPTER3 / "right_book_style.py").read_text()
+    assert "(length(R) * length(V))" in source
+    (tmp_path / "chapter3.py").write_text(source.replace("(length(R) * length(V))", "(length(R) + length(V))"))
+    report = checker().check((tmp_path / "chapter3.py").read_text(), chapter().select(["3.2"]), name="chapter3.py",
+                             integrated=False)  # fmt: skip
+    (image,) = [r for r in report.results if r.name == "image"]
+    assert not image.passed and report.mistakes == []
+    command = image.message.split("Step through that pixel: ", 1)[1].split()
+    # the scene file's own depth, epsilons and interval are what the check used: no flag repeats them
+    assert command == shlex.split("cgfs trace official-specular-demo --pixel 0,15 --size 64x64 "
+                                  "--submission chapter3.py")  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    capsys.readouterr()
+    assert main(command[1:]) == 0
+    assert "first divergence in pixel > trace_ray > compute_lighting" in capsys.readouterr().out
+
+
 # ---- The walkthrough ----
 
 

@@ -477,11 +477,20 @@ class Checker:
         column, row = comparison.first
         options = item.task.options
         where = f"pixel ({column}, {row}) of {item.spec.image.scene} at {options.width}x{options.height}"
+        # the flags that change what the scene file gives cgfs trace, and no others
+        given = resolve_options(item.task.scene, width=options.width, height=options.height)
+        flags = [f"--size {options.width}x{options.height}"]
+        if options.recursion_depth != given.recursion_depth:
+            flags.append(f"--recursion-depth {options.recursion_depth}")
+        if options.shadow_epsilon != given.shadow_epsilon:
+            flags.append(f"--shadow-epsilon {options.shadow_epsilon:g}")
+        if options.reflection_epsilon != given.reflection_epsilon:
+            flags.append(f"--reflection-epsilon {options.reflection_epsilon:g}")
+        if options.interval is not given.interval:
+            flags.append(f"--interval {options.interval.value}")
         command = (
-            f"cgfs trace {item.spec.image.scene} --pixel {column},{row} "
-            f"--size {options.width}x{options.height} --recursion-depth {options.recursion_depth} "
-            f"--shadow-epsilon {options.shadow_epsilon:g} --reflection-epsilon {options.reflection_epsilon:g} "
-            f"--interval {options.interval.value} --submission {shlex.quote(visible(file, newlines=False))}"
+            f"cgfs trace {item.spec.image.scene} --pixel {column},{row} {' '.join(flags)} "
+            f"--submission {shlex.quote(visible(file, newlines=False))}"
         )
         return where, command
 
