@@ -289,7 +289,14 @@ def test_an_image_check_s_trace_command_runs_as_printed_with_only_the_flags_it_n
     monkeypatch.chdir(tmp_path)
     capsys.readouterr()
     assert main(command[1:]) == 0
-    assert "first divergence in pixel > trace_ray > compute_lighting" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "first divergence in pixel > trace_ray > compute_lighting" in out
+    assert "(what cgfs render writes at this pixel with these options)" in out
+    # asked for chapter 4's shadows, the chapter 3 submission is still traced with chapter 3's listings
+    assert main([*command[1:], "--shadows"]) == 0
+    out = capsys.readouterr().out
+    assert "what cgfs render writes" not in out
+    assert "with chapter 3's listings; cgfs render draws this scene with these options in chapter 4's model" in out
 
 
 # ---- The walkthrough ----

@@ -349,8 +349,15 @@ def run_trace(args) -> int:
     if args.json:
         print(dumps(result.as_dict()))
         return 0
+    from ..model import model_chapter
+
     print("\n".join(result.lines()))
-    print(f"rgb {result.rgb} (what cgfs render writes at this pixel with these options)")
+    drawn = model_chapter(scene, options)
+    if chapter.number == drawn:
+        print(f"rgb {result.rgb} (what cgfs render writes at this pixel with these options)")
+    else:  # a submission of an earlier chapter traced on a scene that asks for more
+        print(f"rgb {result.rgb} (with chapter {chapter.number}'s listings; cgfs render draws this scene with "
+              f"these options in chapter {drawn}'s model, so its pixel can differ)")  # fmt: skip
     if args.submission is not None:
         if result.submission_error:
             print(f"your functions could not be traced: {visible(result.submission_error)}")
