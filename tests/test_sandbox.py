@@ -631,6 +631,32 @@ def test_bad_arguments_are_refused():
         sandbox.run([sys.executable, "-c", "pass"], b"", sandbox="chroot")
 
 
+def test_the_sweep_walks_only_where_a_job_can_go(tmp_path):
+    """World-writable folders a job can reach are found; those below a folder it cannot enter are not walked."""
+    if os.geteuid() != 0:
+        pytest.skip("needs root to give a folder to a job's uid")
+    job = sandbox.UID_BASE + 3
+
+    def folder(path, mode, owner=None):
+        path.mkdir()
+        path.chmod(mode)
+        if owner is not None:
+            os.chown(path, owner, owner)
+        return path
+
+    open_ = folder(tmp_path / "open", 0o755)
+    reachable = folder(open_ / "shared", 0o777)
+    closed = folder(tmp_path / "closed", 0o700)
+    hidden = folder(closed / "shared", 0o777)
+    given = folder(tmp_path / "given", 0o700, owner=job)  # a job's own folder (left over) it may enter
+    theirs = folder(given / "shared", 0o777)
+    (open_ / "link").symlink_to(hidden)  # not followed
+    tmp_path.chmod(0o755)
+    found = sandbox.writable_below([str(tmp_path)], range(job, job + 1), 10_000, 30.0)
+    assert found == {str(reachable), str(theirs)}
+    assert str(hidden) in sandbox.writable_below([str(closed)], range(job, job + 1), 10_000, 30.0)  # a top is walked
+
+
 def test_nothing_a_job_leaves_in_world_writable_folders_survives_it(child):
     skip_unless_protected(child, "writes outside the working directory when the grader is root")
     folders = list(sandbox.world_writable_folders())

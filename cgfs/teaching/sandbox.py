@@ -801,37 +801,73 @@ _writable: list[tuple[str, ...]] = []
 
 
 def world_writable_folders() -> tuple[str, ...]:
-    """The folders any uid may write in, found once per process by a bounded walk.
+    """The folders a job's uid may write in, found once per process by a bounded walk.
 
     Every mounted file system but the kernel's (proc, sysfs, cgroup, ...) is
     walked, the likeliest places first, skipping the read-only system trees
     (``/usr``, ``/boot``), up to :data:`_SWEEP_MAX_ENTRIES` entries or
     :data:`_SWEEP_SECONDS`; ``/tmp``, ``/var/tmp`` and ``/dev/shm`` are always
-    included.
+    included.  The walk goes only where a job can (:func:`writable_below`).
     """
     with _probe_lock:
         if not _writable:
             found = {f for f in ("/tmp", "/var/tmp", "/dev/shm") if os.path.isdir(f)}
-            end = time.monotonic() + _SWEEP_SECONDS
-            budget = _SWEEP_MAX_ENTRIES
-            walked: list[str] = []
-            for top in _mounted_folders() + _SWEEP_ROOTS:
-                if top in walked or (top in _SWEEP_SKIP and top != "/dev/shm"):
-                    continue
-                for folder, dirs, files in os.walk(top):
-                    budget -= len(dirs) + len(files)
-                    if budget <= 0 or time.monotonic() > end:
-                        break
-                    dirs[:] = [d for d in dirs if os.path.join(folder, d) not in (*_SWEEP_SKIP, *walked)]
-                    try:
-                        mode = os.lstat(folder).st_mode
-                    except OSError:
-                        continue
-                    if stat.S_ISDIR(mode) and mode & stat.S_IWOTH:
-                        found.add(folder)
-                walked.append(top)
+            tops = [t for t in dict.fromkeys(_mounted_folders() + _SWEEP_ROOTS)
+                    if t not in _SWEEP_SKIP or t == "/dev/shm"]  # fmt: skip
+            jobs = range(UID_BASE, UID_BASE + MAX_SLOTS)
+            found |= writable_below(tops, jobs, _SWEEP_MAX_ENTRIES, _SWEEP_SECONDS)
             _writable.append(tuple(sorted(found)))
         return _writable[0]
+
+
+def writable_below(tops: list[str], uids: range, max_entries: int, seconds: float) -> set[str]:
+    """The world-writable folders under ``tops`` that a process of one of ``uids`` can reach.
+
+    Such a process has no groups but its own (a job's uid and gid are the
+    same, and no account has them), so it enters a folder only where the
+    folder lets others search it (``o+x``), or where it owns the folder or has
+    its group: a folder below one it cannot enter is out of its reach whatever
+    its mode, and is not walked.  Links are not followed; the trees of
+    :data:`_SWEEP_SKIP` are left out; the walk stops after ``max_entries``
+    entries or ``seconds``.
+    """
+    found: set[str] = set()
+    end = time.monotonic() + seconds
+    budget = max_entries
+    walked: set[str] = set()
+    for top in tops:
+        pending = [top]
+        try:
+            info = os.lstat(top)
+        except OSError:
+            continue
+        if not stat.S_ISDIR(info.st_mode):
+            continue
+        if info.st_mode & stat.S_IWOTH:
+            found.add(top)
+        while pending and budget > 0 and time.monotonic() < end:
+            folder = pending.pop()
+            if folder in walked:
+                continue
+            walked.add(folder)
+            try:
+                entries = list(os.scandir(folder))
+            except OSError:
+                continue
+            budget -= len(entries)
+            for entry in entries:
+                try:
+                    if not entry.is_dir(follow_symlinks=False) or entry.path in _SWEEP_SKIP:
+                        continue
+                    info = entry.stat(follow_symlinks=False)
+                except OSError:
+                    continue
+                if not (info.st_mode & stat.S_IXOTH or info.st_uid in uids or info.st_gid in uids):
+                    continue  # no job gets in, nor below
+                if info.st_mode & stat.S_IWOTH:
+                    found.add(entry.path)
+                pending.append(entry.path)
+    return found
 
 
 _KERNEL_FILE_SYSTEMS = {"proc", "sysfs", "cgroup", "cgroup2", "devpts", "mqueue", "debugfs", "tracefs", "securityfs",
