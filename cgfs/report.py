@@ -308,7 +308,7 @@ def figure(
         Scale rendered images without smoothing, so single pixels stay sharp.
     """
     if alt is None:
-        alt = caption if not isinstance(caption, Markup) else re.sub(r"<[^>]*>", "", caption)
+        alt = _words(caption)
     style = f"width:{int(width)}px" if width else None
     img = Markup(
         f'<img src="{escape(_image_source(image, page_dir, embed))}" alt="{escape(alt)}" loading="lazy"'
@@ -317,6 +317,11 @@ def figure(
         + ">"
     )
     return _element("figure", [img, _element("figcaption", caption)])
+
+
+def _words(caption):
+    """A caption as plain words, for an ``alt`` or ``aria-label``: a Markup caption without its tags."""
+    return caption if not isinstance(caption, Markup) else re.sub(r"<[^>]*>", "", caption)
 
 
 def gallery(figures: Iterable[Markup], columns: int | None = None) -> Markup:
@@ -456,8 +461,7 @@ def _chart_figure(drawing: Markup, caption) -> Markup:
 
 
 def _svg(height: float, parts: list, label) -> Markup:
-    text = label if not isinstance(label, Markup) else re.sub(r"<[^>]*>", "", label)
-    return _element("svg", parts, viewBox=f"0 0 {CHART_WIDTH} {_u(height)}", role="img", aria_label=text,
+    return _element("svg", parts, viewBox=f"0 0 {CHART_WIDTH} {_u(height)}", role="img", aria_label=_words(label),
                     class_="chart")  # fmt: skip
 
 

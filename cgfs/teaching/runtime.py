@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import atexit
 import compileall
-import functools
 import os
 import shutil
 import sys
@@ -51,17 +50,12 @@ class Runtime:
     python: Path  #: ``cgfs/`` (student API and child), the first entry of ``sys.path``
     site: Path  #: numpy, the second
     mounts: tuple[tuple[str, str], ...]  #: (host path, path in the sandbox), read-only, for bubblewrap
+    interpreter: str  #: this process's interpreter, its real file (a virtual environment's ``python`` links to it)
 
     def command(self, python: str | None = None) -> list[str]:
         """The child's command line: an isolated interpreter without site packages, booting the child."""
-        interpreter = _real(python or sys.executable)
+        interpreter = os.path.realpath(python) if python else self.interpreter
         return [interpreter, "-I", "-S", "-c", BOOT, str(self.python), str(self.site)]
-
-
-@functools.lru_cache(maxsize=8)
-def _real(path: str) -> str:
-    """An interpreter's real file (a virtual environment's ``python`` is a link), found once per path."""
-    return os.path.realpath(path)
 
 
 _lock = threading.Lock()
@@ -101,7 +95,7 @@ def _make() -> Runtime:
         os.chmod(folder, 0o755)
         for name in files:
             os.chmod(os.path.join(folder, name), 0o644)
-    return Runtime(root, python, site, ((str(python), str(python)), *mounts))
+    return Runtime(root, python, site, ((str(python), str(python)), *mounts), os.path.realpath(sys.executable))
 
 
 def _numpy_folders() -> list[Path]:
