@@ -5,6 +5,10 @@
 Each run starts a child that imports numpy and answers on the reply pipe,
 first as a bare ``subprocess.run`` (no sandbox: the baseline), then through
 each sandbox level.  The overhead is the level's median minus the baseline's.
+Then, as root, what the shared-machine mechanisms cost per job on their own:
+a uid lease (taken, marked, cleared, given back), a job's cgroup (made, ended,
+removed), and a ``+uid`` run with its cgroup against one without
+(``CGFS_SANDBOX_CGROUPS=off``).
 For scale: the grading target is 100 whole submissions a minute with 2 jobs,
 that is 1.2 s of wall clock per submission per job, in which a whole-chapter
 submission starts six children.
@@ -19,7 +23,7 @@ import subprocess
 import sys
 import time
 
-from cgfs.teaching import runtime, sandbox
+from cgfs.teaching import cgroups, leases, runtime, sandbox
 
 # The child as graders start it: isolated, no site packages, numpy from the staged runtime's folder.
 CHILD = (
@@ -46,7 +50,7 @@ def bare(python: str) -> float:
 
 
 def sandboxed(level: str, python: str) -> float:
-    result = sandbox.run(command(python), b"", slot=0, sandbox=level, view=sandbox.View(runtime.stage().mounts))
+    result = sandbox.run(command(python), b"", sandbox=level, view=sandbox.View(runtime.stage().mounts))
     if result.status != "ok" or result.reply != b"6":
         raise SystemExit(f"bench_sandbox: {level} failed: {result.status} {result.stderr.strip()[-200:]}")
     return result.seconds
@@ -95,8 +99,56 @@ def main() -> int:
         overhead = seconds - medians[("bare", python)]
         print(f"  {level:15s} {seconds * 1000:7.1f} ms  overhead {overhead * 1000:6.1f} ms"
               f" = {overhead / BUDGET_S:5.1%} of the {BUDGET_S:.0f} s per submission per job")
+    if os.geteuid() == 0:
+        mechanisms(args.repeat)
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     return 0
+
+
+def _median_ms(action, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        action()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times) * 1000
+
+
+def mechanisms(repeat: int) -> None:
+    """The per-job cost of the uid lease and the job's cgroup, each alone and in a whole run."""
+    print("per job, what a shared machine needs (median ms):")
+
+    def lease():
+        with leases.acquire() as held:
+            held.start("bench")
+            held.clean()
+
+    print(f"  uid lease (acquire, mark, clear, release)   {_median_ms(lease, repeat * 10):6.2f} ms")
+    found = cgroups.support()
+    if found is None:
+        print("  job cgroup: none here (no writable cgroup v2 hierarchy)")
+    else:
+        uid = leases.uid_base() + leases.POOL_SIZE - 1
+
+        def group():
+            cgroups.JobGroup(found, uid).make(max_processes=16, memory_bytes=1 << 30).end()
+
+        print(f"  job cgroup (make, end, remove)             {_median_ms(group, repeat * 10):6.2f} ms  "
+              f"[{found.describe()}]")
+    level = sandbox.probe()
+    if not level.endswith("+uid"):
+        return
+    python = interpreter_for(level)
+    runs: dict[str, list[float]] = {"on": [], "off": []}
+    for round_ in range(repeat + 1):
+        for setting, times in runs.items():
+            os.environ["CGFS_SANDBOX_CGROUPS"] = setting
+            seconds = sandboxed(level, python)
+            if round_:
+                times.append(seconds)
+    os.environ.pop("CGFS_SANDBOX_CGROUPS")
+    on, off = (statistics.median(runs[k]) * 1000 for k in ("on", "off"))
+    print(f"  {level} run with its cgroup {on:7.1f} ms, without {off:7.1f} ms: {on - off:+.1f} ms per job")
 
 
 if __name__ == "__main__":

@@ -1,37 +1,18 @@
-"""Fixtures shared by the cgfs test suite, the ``mitsuba`` marker, and each worker's uid range.
+"""Fixtures shared by the cgfs test suite, and the ``mitsuba`` marker.
 
 Paths to the project's files are in :mod:`tests.paths`.  Every test in a
 ``test_reference_*.py`` module is marked ``mitsuba`` (it runs Mitsuba 3), so
 ``pytest -m "not mitsuba"`` runs the core tests alone.
 
-Under pytest-xdist (``scripts/test.sh`` runs the suite on several workers) each
-worker runs its sandboxed children under uids of its own: worker ``gwN`` takes
-``CGFS_SANDBOX_UID_BASE`` (as inherited, default 64000) plus ``100 * N``, set
-here before anything imports :mod:`cgfs.teaching.sandbox`, which reads it once.
-The suite uses slots 0-7 and the probe's slot 999, so up to ten workers stay
-apart from each other and from a checkout run with a base 1000 higher.
+The suite's sandboxed children take their uids from the machine-wide pool
+like any grader's (:mod:`cgfs.teaching.leases`), so its xdist workers, and
+graders running beside the suite, never share one.
 """
 
-import os
 import sys
 from pathlib import Path
 
 import pytest
-
-#: uids between two xdist workers' sandbox ranges.
-UIDS_PER_WORKER = 100
-
-
-def _worker_uid_base() -> None:
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
-    if not worker.startswith("gw"):
-        return
-    assert "cgfs.teaching.sandbox" not in sys.modules, "the sandbox read its uid base before the worker set it"
-    inherited = int(os.environ.get("CGFS_SANDBOX_UID_BASE", "64000"))
-    os.environ["CGFS_SANDBOX_UID_BASE"] = str(inherited + UIDS_PER_WORKER * int(worker[2:]))
-
-
-_worker_uid_base()
 
 
 def pytest_sessionstart(session):
@@ -50,7 +31,7 @@ def pytest_sessionstart(session):
 
 #: Test modules whose tests run on one xdist worker, one after another, and why.
 ONE_WORKER = {
-    # its cleanup removes every sandbox workdir of slot 7 that appeared while it ran
+    # its tests count the processes and files of the jobs they start, and kill a grader midway
     "test_sandbox.py": "sandbox-slots",
     # a session fixture builds the autograder zip once per worker and holds that building it changes
     # nothing in the checkout (so it shares its worker with the test below that writes there)

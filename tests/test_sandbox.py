@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from cgfs.teaching import sandbox
+from cgfs.teaching import leases, sandbox
 from cgfs.teaching.sandbox import Limits
 
 SMALL = Limits(timeout_s=5, cpu_s=10, memory_mb=256, max_processes=16, output_bytes=4000, file_bytes=1_000_000)
@@ -74,12 +74,12 @@ class Child:
         self.view = sandbox.View(((str(folder), str(folder)),))
         self.token = f"cgfs-child-{uuid.uuid4().hex}"
 
-    def run(self, body: str, request: bytes = b"", limits: Limits = SMALL, slot: int = 3):
+    def run(self, body: str, request: bytes = b"", limits: Limits = SMALL):
         path = self.folder / f"{self.token}.py"
         path.write_text(PREAMBLE + textwrap.dedent(body))
         path.chmod(0o644)
         return sandbox.run(
-            [self.python, "-I", str(path)], request, limits, slot=slot, sandbox=self.name, view=self.view
+            [self.python, "-I", str(path)], request, limits, sandbox=self.name, view=self.view
         )
 
     def survivors(self, wait_s: float = 2.0, exact: bool = False) -> list[int]:
@@ -175,9 +175,54 @@ def test_raising_is_an_error(child):
 
 
 def test_dying_of_a_signal_is_an_error_with_that_signal(child):
-    result = child.run("os.kill(os.getpid(), 11)")
-    assert result.status == "error"
+    result = child.run("import ctypes\nctypes.string_at(0)")  # a segmentation fault in native code
+    assert (result.status, result.cause) == ("error", "crash")
     assert result.returncode == -signal.SIGSEGV
+
+
+def test_a_child_can_send_no_signal_not_even_to_itself(child):
+    if sandbox.seccomp.signal_filter() is None:
+        pytest.skip("no seccomp filter for this machine's architecture")
+    result = child.run(
+        """
+        import signal, threading
+        said = {}
+        calls = {
+            "kill itself": lambda: os.kill(os.getpid(), signal.SIGKILL),
+            "kill its group": lambda: os.killpg(0, signal.SIGTERM),
+            "kill every process it may": lambda: os.kill(-1, signal.SIGKILL),
+            "raise": lambda: signal.raise_signal(signal.SIGTERM),
+            "a thread": lambda: signal.pthread_kill(threading.main_thread().ident, signal.SIGUSR1),
+            "ask whether it exists": lambda: os.kill(os.getpid(), 0),
+        }
+        for name, call in calls.items():
+            try:
+                call()
+                said[name] = "sent"
+            except OSError as e:
+                said[name] = e.strerror
+        reply(said)
+        """
+    )
+    said = json.loads(result.reply)
+    assert said.pop("ask whether it exists") == "sent"
+    assert set(said.values()) == {"Operation not permitted"}, said
+    assert (result.status, result.cause) == ("ok", "exit")
+
+
+def test_a_kill_from_outside_is_the_graders_fault_not_the_childs(child):
+    results = {}
+    thread = threading.Thread(target=lambda: results.setdefault("result", child.run("time.sleep(30)")))
+    thread.start()
+    end = time.monotonic() + 20
+    while not child.survivors(wait_s=0, exact=True) and time.monotonic() < end:
+        time.sleep(0.01)
+    for pid in child.survivors(wait_s=0, exact=True):
+        os.kill(pid, signal.SIGKILL)  # as another tenant, an operator or a full machine's OOM killer would
+    thread.join()
+    result = results["result"]
+    assert (result.status, result.cause) == ("grader-fault", "outside"), result
+    assert "SIGKILL, which the grader did not send" in result.why
 
 
 def test_huge_output_is_truncated(child):
@@ -205,8 +250,11 @@ def test_an_infinite_loop_times_out(child):
         BUSY_FOR_30_S + 'reply(b"busy for 30 s")\n',
         limits=QUICK_TIMEOUT,
     )
-    assert result.status == "timeout"
-    assert result.returncode == -signal.SIGKILL  # the grader's timer (the CPU limit would be SIGXCPU)
+    # the grader's timer (the CPU limit would be SIGXCPU): the child's own doing where it ran flat out,
+    # the machine's where a busy machine kept it waiting for a core (a suite beside other load)
+    assert (result.status, result.cause) in (("timeout", "wall"), ("grader-fault", "busy")), result
+    assert result.cause == "wall" or "waited" in result.why
+    assert result.returncode == -signal.SIGKILL
     assert result.reply == b""  # killed before its 30 s were up
     assert child.survivors() == []
 
@@ -234,8 +282,32 @@ def test_the_cpu_limit_ends_a_busy_child(child):
         BUSY_FOR_30_S,
         limits=limits,
     )
-    assert result.status == "timeout"
-    assert result.returncode == -signal.SIGXCPU  # the CPU limit, not the wall clock
+    assert (result.status, result.cause) == ("timeout", "cpu")  # the CPU limit, not the wall clock
+    assert result.seconds < 5.0
+    # by RLIMIT_CPU's SIGXCPU, or first by the job's cgroup where it has one (it counts all its processes)
+    assert result.returncode in ((-signal.SIGKILL, -signal.SIGXCPU) if "cgroup" in result.confinement else
+                                 (-signal.SIGXCPU,))  # fmt: skip
+    if "cgroup" in result.confinement or not child.name.startswith("bubblewrap"):  # else bwrap hides its CPU
+        assert 0.9 <= result.cpu_seconds < 3.0  # the kernel's CPU limit ticks a little before rusage's count
+
+
+def test_a_busy_child_of_many_processes_is_held_to_its_cpu_time_in_all(child):
+    if "cgroup" not in sandbox.confinement(child.name):
+        pytest.skip("without a cgroup, RLIMIT_CPU holds each process to the limit, not the job")
+    result = child.run(
+        """
+        for _ in range(3):  # four busy processes: 1.5 s of CPU each stays under RLIMIT_CPU
+            if os.fork() == 0:
+                break
+        start = time.process_time()
+        while time.process_time() - start < 1.5:
+            pass
+        reply(b"done")
+        """,
+        limits=Limits(timeout_s=20, cpu_s=2, memory_mb=256),
+    )
+    assert (result.status, result.cause) == ("timeout", "cpu"), result
+    assert 2.0 <= result.cpu_seconds < 4.0
 
 
 def test_a_memory_bomb_hits_the_memory_limit(child):
@@ -384,7 +456,7 @@ def test_the_child_cannot_kill_the_grader(child, scripts):
         from cgfs.teaching import sandbox
         request = json.dumps({{"grader": os.getpid(), "group": os.getpgid(0), "test": {os.getpid()}}}).encode()
         result = sandbox.run([{child.python!r}, "-I", {str(path)!r}], request, sandbox.{SMALL!r},
-                             slot=4, sandbox={child.name!r}, view=sandbox.{child.view!r})
+                             sandbox={child.name!r}, view=sandbox.{child.view!r})
         print(json.dumps({{"status": result.status, "reply": result.reply.decode()}}))
         """
     )
@@ -409,9 +481,9 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
     path.write_text(PREAMBLE + "if os.fork() == 0:\n    os.setsid()\ntime.sleep(30)\n")
     path.chmod(0o644)
     grader = (f"from cgfs.teaching import sandbox\n"
-              f"sandbox.run([{child.python!r}, '-I', {str(path)!r}], b'', sandbox.{SMALL!r}, slot=7, "
+              f"sandbox.run([{child.python!r}, '-I', {str(path)!r}], b'', sandbox.{SMALL!r}, "
               f"sandbox={child.name!r}, view=sandbox.{child.view!r})\n")
-    workdirs = set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-7-*"))
+    own = set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-own-*"))  # the workdirs of jobs with no uid
     proc = subprocess.Popen([sys.executable, "-c", grader], start_new_session=True)
     try:
         end = time.monotonic() + 20
@@ -419,12 +491,15 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
             time.sleep(0.05)
         left = child.survivors(wait_s=0, exact=True)
         assert len(left) == 2, "the child and its daemon did not start"
+        uid = os.stat(f"/proc/{left[0]}").st_uid
+        if has_uid(child) and ROOT:
+            assert list(Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*")), "no workdir for the job's uid"
     finally:
         proc.kill()
         proc.wait()
-        for folder in set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-7-*")) - workdirs:
-            shutil.rmtree(folder, ignore_errors=True)  # the killed grader could not remove its workdir
-    # bubblewrap dies with its parent; a uid's leftovers go before its slot's next job starts
+        for folder in set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-own-*")) - own:
+            shutil.rmtree(folder, ignore_errors=True)  # without a uid nothing marks it as the dead grader's
+    # bubblewrap dies with its parent; a dead grader's uid is cleared before the machine's next job starts
     result = child.run(
         """
         alive = []
@@ -437,10 +512,10 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
         reply(alive)
         """,
         request=json.dumps(left).encode(),
-        slot=7,
     )
     assert json.loads(result.reply) == []
     assert child.survivors() == []
+    assert not list(Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*"))  # its workdir went with it
 
 
 def test_the_graders_open_files_are_not_inherited(child, tmp_path):
@@ -551,7 +626,7 @@ def test_parallel_slots_do_not_see_each_other(child):
     results = {}
 
     def sleeper():
-        results["sleeper"] = child.run("open('notes.txt', 'w').write('mine'); time.sleep(1.5)", slot=5)
+        results["sleeper"] = child.run("open('notes.txt', 'w').write('mine'); time.sleep(1.5)")
 
     thread = threading.Thread(target=sleeper)
     thread.start()
@@ -560,14 +635,13 @@ def test_parallel_slots_do_not_see_each_other(child):
         """
         import glob
         found = []
-        for folder in glob.glob(os.path.join(os.path.dirname(os.getcwd()), "cgfs-sandbox-5-*")):
+        for folder in glob.glob(os.path.join(os.path.dirname(os.getcwd()), "cgfs-sandbox-*")):
             try:
                 found.append(open(os.path.join(folder, "notes.txt")).read())
             except OSError as e:
                 found.append(e.strerror)
         reply(found)
-        """,
-        slot=6,
+        """
     )
     thread.join()
     assert results["sleeper"].status == "ok"
@@ -616,17 +690,19 @@ def test_a_forced_level_must_exist(monkeypatch):
         sandbox.probe()
 
 
-def test_a_slot_uid_that_belongs_to_an_account_is_refused(monkeypatch):
-    monkeypatch.setattr(sandbox, "UID_BASE", 0)  # slot 0 would be root: its processes are all killed after a job
-    with pytest.raises(sandbox.SandboxError, match="uid 0 .job slot 0. belongs to the account 'root'"):
-        sandbox.run([sys.executable, "-c", "pass"], b"", slot=0, sandbox="rlimits+uid")
+def test_a_pool_uid_that_belongs_to_an_account_is_refused(monkeypatch, tmp_path):
+    if not ROOT:
+        pytest.skip("the pool's uids are used as root only")
+    monkeypatch.setenv("CGFS_SANDBOX_LOCKS", str(tmp_path / "locks"))  # a pool of its own: nobody else's turn
+    monkeypatch.setenv("CGFS_SANDBOX_UID_BASE", "1")  # uid 1 is an account (daemon) on every Debian
+    owner = __import__("pwd").getpwuid(1).pw_name
+    with pytest.raises(sandbox.SandboxError, match=f"uid 1 of the sandbox's pool belongs to the account '{owner}'"):
+        sandbox.run([sys.executable, "-c", "pass"], b"", sandbox="rlimits+uid")
 
 
 def test_bad_arguments_are_refused():
     with pytest.raises(ValueError, match="Limits.timeout_s must be a positive number"):
         Limits(timeout_s=0)
-    with pytest.raises(ValueError, match="slot must be a whole number"):
-        sandbox.run([sys.executable, "-c", "pass"], b"", slot=1000, sandbox="rlimits")
     with pytest.raises(ValueError, match="unknown sandbox level"):
         sandbox.run([sys.executable, "-c", "pass"], b"", sandbox="chroot")
 
@@ -635,7 +711,7 @@ def test_the_sweep_walks_only_where_a_job_can_go(tmp_path):
     """World-writable folders a job can reach are found; those below a folder it cannot enter are not walked."""
     if os.geteuid() != 0:
         pytest.skip("needs root to give a folder to a job's uid")
-    job = sandbox.UID_BASE + 3
+    job = leases.uid_base() + 3
 
     def folder(path, mode, owner=None):
         path.mkdir()

@@ -15,17 +15,29 @@ through it, and every :class:`SandboxResult` names the level it used:
     of an allow-list (:class:`View`): the system's shared libraries, the
     interpreter and its standard library, and the folders the caller names,
     all read-only, with a private ``/tmp``; no capabilities; inside, the child
-    drops to an unprivileged uid of its own (one per job slot), so
+    drops to an unprivileged uid of its own (leased for the job), so
     ``RLIMIT_NPROC`` binds.
 ``bubblewrap`` (grader is not root, or forced)
     the same namespaces in a user namespace, as the grader's own uid.
 ``rlimits+uid`` (grader is root, bubblewrap unusable, e.g. Docker without
-    user namespaces): a new session, resource limits, the slot's own uid and,
+    user namespaces): a new session, resource limits, the job's own uid and,
     where the kernel allows it, a new network namespace (``+netns``).  There
     is no mount namespace: the child sees what any other uid may read, and
     what it leaves in world-writable folders is removed after each job.
 ``rlimits`` (last resort): a new session and resource limits.  It cannot stop
     the child from signalling the grader; as root it is refused unless forced.
+
+At the ``+uid`` levels a job's uid is leased machine-wide for the job's
+length (:mod:`cgfs.teaching.leases`), so whatever counts or kills per uid
+touches this job alone, and, where the machine gives one, the job runs in a
+cgroup of its own (:mod:`cgfs.teaching.cgroups`) that measures its CPU time
+and ends it whole.
+
+Every result says why the child ended (:attr:`SandboxResult.cause`), from
+what this process saw: its own clock, the CPU and memory the job used, the
+exit.  A death the grader did not cause (a kill from outside, a set-up that
+failed, a machine so busy the job could not run) is ``grader-fault``, never
+the student's.
 
 ``CGFS_SANDBOX=LEVEL`` forces a level; docs/sandbox.md has the threat model.
 """
@@ -51,18 +63,23 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import CgfsError
+from . import cgroups, leases, seccomp
 
 LEVELS = ("bubblewrap+uid", "bubblewrap", "rlimits+uid", "rlimits")
 """Isolation levels, strongest first."""
 
-UID_BASE = int(os.environ.get("CGFS_SANDBOX_UID_BASE", "64000"))
-"""Job slot ``n`` runs as uid and gid ``UID_BASE + n`` in the ``+uid`` levels."""
-
-MAX_SLOTS = 1000
 REPLY_BYTES = 16 * 1024 * 1024
 """The most of the reply pipe that is kept; the rest is read and dropped."""
 
 _DRAIN_GRACE_S = 0.2  # how long pipes still held open are read once the child has gone
+_CPU_POLL_S = 0.25  # how often a job's cgroup CPU time is read against its limit
+#: A child past its wall-clock deadline that spent at least this share of it waiting for a core (and more
+#: of the time it was not running waiting than sleeping) was starved by a busy machine: the grader's fault.
+#: One that slept or blocked, or ran at full speed, reached its own limit.
+_STARVED_SHARE = 0.25
+#: Wall-clock seconds a child may take per CPU second it is allowed: only a backstop for a child that
+#: sleeps or blocks (load 8 on two cores slows a CPU-bound child about 4.5 times).
+WALL_PER_CPU = 6.0
 _REAP_WAIT_S = 2.0  # how long the processes of a killed uid are given to be reaped
 # Folders walked for world-writable folders (the rlimits levels sweep those after each job), and
 # the bounds of that walk: it runs once per process.
@@ -118,10 +135,16 @@ def resume() -> None:
 
 @dataclass(frozen=True)
 class Limits:
-    """What one child may use.  Defaults fit inside Gradescope's 768 MB container."""
+    """What one child may use.  Defaults fit inside Gradescope's 768 MB container.
 
-    timeout_s: float = 20.0  # wall clock for the whole child, then the whole tree is killed
-    cpu_s: int = 60  # RLIMIT_CPU
+    "Too slow" is judged on CPU time (``cpu_s``): the job's cgroup where it
+    has one, else ``RLIMIT_CPU`` and the child's rusage.  The wall clock
+    (``timeout_s``) is a generous backstop for a child that sleeps or
+    blocks: :meth:`for_cpu` makes it :data:`WALL_PER_CPU` times the CPU.
+    """
+
+    timeout_s: float = 120.0  # wall clock for the whole child, then the whole tree is killed
+    cpu_s: float = 20.0  # CPU seconds of the whole child: RLIMIT_CPU per process, the cgroup's count for the job
     memory_mb: int = 768  # RLIMIT_AS (address space) of every process of the child
     max_processes: int = 16  # RLIMIT_NPROC where it binds (an unprivileged uid); a pid namespace always
     output_bytes: int = 64_000  # stdout and stderr are each truncated to this
@@ -133,19 +156,41 @@ class Limits:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
                 raise ValueError(f"Limits.{name} must be a positive number, got {value!r}")
 
+    @classmethod
+    def for_cpu(cls, cpu_s: float, **others) -> Limits:
+        """Limits of ``cpu_s`` CPU seconds, with the wall clock as a backstop :data:`WALL_PER_CPU` times that."""
+        return cls(timeout_s=cpu_s * WALL_PER_CPU, cpu_s=cpu_s, **others)
+
 
 @dataclass(frozen=True)
 class SandboxResult:
     """What came back from one child.  Only ``reply`` is meant for scoring."""
 
-    status: str  # "ok" (exit 0), "error" (other exit or a signal), "timeout", "memory"
+    status: str  # "ok" (exit 0), "error" (other exit, a crash), "timeout", "memory", "grader-fault"
     returncode: int | None  # exit status; -N when killed by signal N; None if it never started
     reply: bytes  # what the child wrote on the reply pipe (at most REPLY_BYTES), nothing else
     stdout: str  # captured, truncated to Limits.output_bytes, decoded with errors="replace"
     stderr: str
     seconds: float  # wall clock
     sandbox: str  # the isolation used, e.g. "bubblewrap+uid"
-    reply_times: tuple = ()  # (bytes of reply read so far, time.monotonic() then), per chunk read
+    reply_times: tuple = ()  # (bytes of reply read so far, time.monotonic() then, job's CPU s then), per chunk
+    cause: str = ""  # why it ended: see CAUSES
+    cpu_seconds: float = 0.0  # CPU time of the whole job (its cgroup's, else its rusage)
+    why: str = ""  # for a grader-fault: what went wrong, in words an instructor can act on
+    confinement: str = ""  # the mechanisms that held this job (uid lease, cgroup, rlimits)
+
+
+#: Why a child ended, as the grader observed it, and the status each gives.
+CAUSES = {
+    "exit": "ok or error",  # it exited by itself (status 0: ok)
+    "crash": "error",  # a fatal signal of its own making (SIGSEGV, SIGABRT, SIGFPE, ...)
+    "wall": "timeout",  # the grader's clock ran out while it slept or blocked
+    "cpu": "timeout",  # its CPU limit (SIGXCPU, RLIMIT_CPU's SIGKILL, or the cgroup's count)
+    "memory": "memory",  # the OOM killer inside its memory limit (cgroup event, or near RLIMIT_AS)
+    "outside": "grader-fault",  # a signal the grader did not send, no limit reached
+    "setup": "grader-fault",  # the sandbox's set-up failed before the student's program ran
+    "busy": "grader-fault",  # the wall clock ran out while it waited for a core, not for itself
+}
 
 
 # ---- Locating bubblewrap ----
@@ -172,8 +217,16 @@ def bwrap_path() -> str | None:
 _HELPER = r"""
 import ctypes, json, os, resource, sys
 c = json.loads(sys.argv[1])
+started = c["started"]  # the grader's evidence that the set-up worked: "ok" here, before the program runs
 def fail(what, err):
-    os.write(2, ("cgfs sandbox: %s: %s\n" % (what, err)).encode()); os._exit(125)
+    text = ("cgfs sandbox: %s: %s\n" % (what, err)).encode()
+    os.write(2, text)
+    if started is not None:
+        try:
+            os.write(started, b"failed: " + text)
+        except OSError:
+            pass
+    os._exit(125)
 libc = ctypes.CDLL(None, use_errno=True)
 if c["netns"] and libc.unshare(0x40000000) != 0:
     fail("no network namespace", os.strerror(ctypes.get_errno()))
@@ -191,12 +244,24 @@ if libc.prctl(38, 1, 0, 0, 0) != 0:  # PR_SET_NO_NEW_PRIVS: setuid programs give
     fail("no_new_privs", os.strerror(ctypes.get_errno()))
 if c["parent"] and (libc.prctl(1, 9, 0, 0, 0) != 0 or os.getppid() != c["parent"]):  # PR_SET_PDEATHSIG
     fail("parent", "gone")
+if c["seccomp"]:  # no signal may be sent from here on (cgfs.teaching.seccomp)
+    program = ctypes.create_string_buffer(bytes.fromhex(c["seccomp"]))
+    class Program(ctypes.Structure):
+        _fields_ = [("len", ctypes.c_ushort), ("filter", ctypes.c_void_p)]
+    if libc.prctl(22, 2, ctypes.byref(Program(len(c["seccomp"]) // 16, ctypes.addressof(program))), 0, 0) != 0:
+        fail("seccomp", os.strerror(ctypes.get_errno()))  # PR_SET_SECCOMP, SECCOMP_MODE_FILTER
+    del program, Program
 if c["inline"]:  # PROGRAM is this interpreter with -I -S -c CODE: run CODE here, one start fewer
     os.environ.clear(); os.environ.update(c["env"])
     code, sys.argv = sys.argv[6], ["-c", *sys.argv[7:]]
-    del c, fail, libc
+    if started is not None:
+        os.write(started, b"ok"); os.close(started)
+    del c, fail, libc, started
     exec(compile(code, "<string>", "exec"), {"__name__": "__main__", "__builtins__": __builtins__})
     sys.exit(0)
+if started is not None:
+    os.set_inheritable(started, False)  # closed by a successful exec
+    os.write(started, b"ok")
 try:
     os.execve(sys.argv[2], sys.argv[2:], c["env"])
 except OSError as e:
@@ -206,6 +271,13 @@ except OSError as e:
 
 def _helper_argv(config: dict, program: list[str]) -> list[str]:
     return [_interpreter(), "-I", "-S", "-c", _HELPER, json.dumps(config), *program]
+
+
+@functools.cache
+def _signal_filter() -> str | None:
+    """The job's seccomp filter (:mod:`cgfs.teaching.seccomp`) as hex for the helper, None where there is none."""
+    program = seccomp.signal_filter()
+    return None if program is None else program.hex()
 
 
 @functools.cache
@@ -254,7 +326,7 @@ def _rlimits(limits: Limits, nproc: int | None) -> list[list[int]]:
 def _nproc(limits: Limits, uid: int | None) -> int | None:
     """RLIMIT_NPROC for the child: it counts every task of the uid, and never binds root."""
     if uid is not None:
-        return int(limits.max_processes)  # the slot's own uid: nothing else runs under it
+        return int(limits.max_processes)  # the job's leased uid: nothing else runs under it
     if os.geteuid() == 0:
         return None
     return int(limits.max_processes) + _processes_of(os.getuid())
@@ -415,7 +487,7 @@ def _try_level(level: str, python: str) -> str | None:
     # as the job's uid, as every real child that is not so run does.
     try:
         argv = [python, "-I", "-B", "-S", "-c", code]
-        result = _run_level(level, argv, b"", limits, slot=MAX_SLOTS - 1, view=View())
+        result = _run_level(level, argv, b"", limits, view=View())
     except OSError as e:
         return f"could not start: {e}"
     if result.status == "ok" and result.reply == b"cgfs-sandbox-ok":
@@ -463,38 +535,39 @@ def run(
     request: bytes,
     limits: Limits = Limits(),
     *,
-    slot: int = 0,
     sandbox: str | None = None,
     view: View = View(),
 ) -> SandboxResult:
     """Run ``argv`` sandboxed with ``request`` on stdin; see the module docstring.
 
-    ``slot`` is the job slot (0 <= slot < 1000): jobs running at the same time
-    must use different slots, since a slot's uid is its own.  ``sandbox``
-    picks a level (default: :func:`probe`).  ``view`` names what the child may
-    read besides the interpreter (bubblewrap levels only).
+    ``sandbox`` picks a level (default: :func:`probe`).  ``view`` names what
+    the child may read besides the interpreter (bubblewrap levels only).  At
+    the ``+uid`` levels the job's uid is leased for the run
+    (:mod:`cgfs.teaching.leases`): runs may go on at once in any number of
+    threads and processes of the machine.
     """
     if _interrupted.is_set():
         raise Interrupted("the sandbox was interrupted; no new child is started")
     level = sandbox or probe()
     if level not in LEVELS:
         raise ValueError(f"unknown sandbox level {level!r}; the levels are {', '.join(LEVELS)}")
-    return _run_level(level, list(argv), request, limits, slot=slot, view=view)
+    return _run_level(level, list(argv), request, limits, view=view)
 
 
 @dataclass
 class _Plan:
     command: list[str]
-    uid: int | None  # the job's own uid, when it has one
+    uid: int | None  # the job's own (leased) uid, when it has one
     workdir: str
     label: str
+    group: cgroups.JobGroup | None = None  # the job's cgroup, where the machine gives one
+    confinement: str = ""
 
 
-def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limits, slot: int, view: View) -> _Plan:
+def _plan(level: str, argv: list[str], workdir: str, fds: tuple[int, int], limits: Limits, uid: int | None,
+          view: View) -> _Plan:  # fmt: skip
     root = os.geteuid() == 0
-    uid = UID_BASE + slot if level.endswith("+uid") else None
-    if uid is not None:
-        _check_unused(uid)
+    reply_fd, started_fd = fds
     bubblewrap = level.startswith("bubblewrap")
     netns = not bubblewrap and root and _netns_works()  # bubblewrap makes its own
     config = {
@@ -507,6 +580,8 @@ def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limi
         "env": _environment(workdir, reply_fd, "/tmp" if bubblewrap else workdir),
         # the helper is an isolated interpreter without site packages already: such a child runs in it
         "inline": argv[1:4] == ["-I", "-S", "-c"] and len(argv) > 4 and os.path.realpath(argv[0]) == _interpreter(),
+        "started": started_fd,
+        "seccomp": _signal_filter(),
     }
     helper = _helper_argv(config, [shutil.which(argv[0]) or argv[0], *argv[1:]])
     if not bubblewrap:
@@ -524,13 +599,34 @@ def _plan(level: str, argv: list[str], workdir: str, reply_fd: int, limits: Limi
 
 
 def _check_unused(uid: int) -> None:
-    """A slot's uid must belong to no account: all its processes are killed after each job."""
+    """A job's uid must belong to no account: all its processes are killed after each job."""
     try:
         owner = pwd.getpwuid(uid).pw_name
     except KeyError:
         return
-    raise SandboxError(f"uid {uid} (job slot {uid - UID_BASE}) belongs to the account '{owner}'; "
-                       f"set CGFS_SANDBOX_UID_BASE to a free range of {MAX_SLOTS} uids")
+    raise SandboxError(f"uid {uid} of the sandbox's pool belongs to the account '{owner}'; "
+                       f"set CGFS_SANDBOX_UID_BASE to the first of {leases.POOL_SIZE} free uids")
+
+
+def confinement(level: str) -> str:
+    """The mechanisms that hold a job at ``level`` on this machine, in words (reports and docs name them)."""
+    parts = []
+    if level.endswith("+uid"):
+        parts.append("a uid leased machine-wide")
+        found = cgroups.support()
+        if found is not None:
+            parts.append(found.describe())
+        rlimits = ["CPU", "file size"]
+        if not (found and found.memory):
+            rlimits.insert(1, "memory")
+        if not (found and found.pids):
+            rlimits.insert(1, "processes")
+        parts.append("rlimits (" + ", ".join(rlimits) + ")")
+    else:
+        parts.append("rlimits (CPU, memory, file size" + (", processes)" if os.geteuid() != 0 else ")"))
+    if level.startswith("bubblewrap"):
+        parts.insert(0, "namespaces (pid, network, ipc, mount)")
+    return "; ".join(parts)
 
 
 _netns: list[bool] = []
@@ -540,70 +636,121 @@ def _netns_works() -> bool:
     """Whether this (root) process's children can have a network namespace of their own."""
     with _probe_lock:
         if not _netns:
-            config = {"rlimits": [], "uid": None, "cwd": "/", "netns": True, "parent": 0, "env": {}, "inline": False}
+            config = {"rlimits": [], "uid": None, "cwd": "/", "netns": True, "parent": 0, "env": {}, "inline": False,
+                      "started": None, "seccomp": None}
             done = subprocess.run(_helper_argv(config, ["/bin/true"]), capture_output=True, timeout=30)
             _netns.append(done.returncode == 0)
         return _netns[0]
 
 
-def _run_level(
-    level: str, argv: list[str], request: bytes, limits: Limits, *, slot: int, view: View
-) -> SandboxResult:
-    if not (isinstance(slot, int) and 0 <= slot < MAX_SLOTS):
-        raise ValueError(f"slot must be a whole number from 0 to {MAX_SLOTS - 1}, got {slot!r}")
+def _run_level(level: str, argv: list[str], request: bytes, limits: Limits, *, view: View) -> SandboxResult:
     if not argv:
         raise ValueError("argv is empty")
-    workdir = tempfile.mkdtemp(prefix=f"cgfs-sandbox-{slot}-")
+    lease = None
+    if level.endswith("+uid"):
+        for orphan in leases.orphans():  # jobs whose grader died (anywhere on the machine): cleared first
+            with orphan:
+                _clear_uid(orphan.uid, orphan.left)
+                orphan.clean()
+        try:
+            lease = leases.acquire(_interrupted)
+        except InterruptedError:
+            raise Interrupted("the sandbox was interrupted while waiting for a uid") from None
+    try:
+        uid = None if lease is None else lease.uid
+        if uid is not None:
+            _check_unused(uid)
+            if lease.left is not None:  # its last job's grader died during it: what that job left goes first
+                _clear_uid(uid, lease.left)
+            lease.start(level)
+        result = _run_in_workdir(level, argv, request, limits, uid, view)
+        if lease is not None:
+            lease.clean()
+        return result
+    finally:
+        if lease is not None:
+            lease.release()
+
+
+def _run_in_workdir(level, argv, request, limits, uid, view) -> SandboxResult:
+    workdir = tempfile.mkdtemp(prefix="cgfs-sandbox-own-" if uid is None else f"cgfs-sandbox-{uid}-")
     read_fd, write_fd = os.pipe()
+    started_r, started_w = os.pipe()
     # file objects close their descriptor once only: a number closed twice could be another thread's by then
     reply_r, reply_w = open(read_fd, "rb", buffering=0), open(write_fd, "wb", buffering=0)
+    setup_r, setup_w = open(started_r, "rb", buffering=0), open(started_w, "wb", buffering=0)
+    plan = None
     try:
-        plan = _plan(level, argv, workdir, write_fd, limits, slot, view)
-        if plan.uid is not None:
-            if not plan.label.startswith("bubblewrap"):
-                _kill_uid(plan.uid)  # left over from a grader that was killed itself
-            os.chown(workdir, plan.uid, plan.uid)
+        plan = _plan(level, argv, workdir, (write_fd, started_w), limits, uid, view)
+        plan.confinement = confinement(level)
+        if uid is not None:
+            os.chown(workdir, uid, uid)
+            found = cgroups.support()
+            if found is not None:
+                plan.group = cgroups.JobGroup(found, uid).make(max_processes=limits.max_processes,
+                                                               memory_bytes=int(limits.memory_mb * 1024 * 1024))
+                plan.command = plan.group.join_command(plan.command)
         os.chmod(workdir, 0o700)
-        return _supervise(plan, request, limits, reply_r, reply_w)
+        return _supervise(plan, request, limits, (reply_r, reply_w), (setup_r, setup_w))
     finally:
-        reply_r.close()
-        reply_w.close()
+        for pipe in (reply_r, reply_w, setup_r, setup_w):
+            pipe.close()
+        if plan is not None and plan.group is not None:
+            plan.group.end()
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r, reply_w) -> SandboxResult:
+def _clear_uid(uid: int, level: str) -> None:
+    """Everything a job of ``uid`` may have left when its grader died: processes, its cgroup, its files."""
+    found = cgroups.support()
+    if found is not None:
+        cgroups.JobGroup(found, uid).end()
+    _kill_uid(uid)
+    for workdir in Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*"):  # the dead grader's, not removed
+        shutil.rmtree(workdir, ignore_errors=True)
+    if not level.startswith("bubblewrap"):
+        _remove_files_of(uid)
+
+
+def _supervise(plan: _Plan, request: bytes, limits: Limits, reply, setup) -> SandboxResult:
+    reply_r, reply_w = reply
+    setup_r, setup_w = setup
     start = time.monotonic()
     proc = subprocess.Popen(
         plan.command,
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        pass_fds=(reply_w.fileno(),),
+        pass_fds=(reply_w.fileno(), setup_w.fileno()),
         close_fds=True,
         start_new_session=True,
         env={},
         cwd="/",
     )
-    reply_w.close()  # the child holds the only write end now
+    reply_w.close()  # the child holds the only write ends now
+    setup_w.close()
     with _live_lock:
         _live[proc.pid] = proc
     if _interrupted.is_set():
         interrupt()
-    streams = _Streams(proc, request, reply_r.fileno(), limits)
+    streams = _Streams(proc, request, reply_r.fileno(), setup_r.fileno(), limits, plan.group)
     deadline = start + limits.timeout_s
-    timed_out = False
+    stopped = None  # why this process killed the child: "wall" or "cpu"
     exited = None
     ended = False
+    cpu = waited = None
     try:
         exited = streams.pump(deadline)
         if exited is None:
-            timed_out = True
+            stopped = streams.stopped or "wall"
+            cpu, waited = _usage(plan)  # before the kill: what the job did until its deadline
         else:
+            cpu, waited = _usage(plan)
             _end_tree(proc, plan)  # whatever it left behind (daemons) goes with it
             ended = True
             streams.pump(min(deadline, time.monotonic() + _DRAIN_GRACE_S), until_closed=True)
     finally:
-        if exited is None:  # the deadline passed (or the grader was interrupted)
+        if exited is None:  # a limit ran out (or the grader was interrupted)
             try:
                 os.kill(proc.pid, signal.SIGKILL)  # for bubblewrap this ends the pid namespace
             except ProcessLookupError:
@@ -621,7 +768,15 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r, reply_w) ->
     seconds = time.monotonic() - start
     status_word, rusage = exited
     returncode = _returncode(status_word, plan.label)
-    status = _classify(timed_out, returncode, rusage, limits)
+    if cpu is None:
+        cpu = rusage.ru_utime + rusage.ru_stime
+    started = bytes(streams.setup) == b"ok"
+    ending = _Ending(stopped, returncode, started, cpu, waited, seconds, rusage.ru_maxrss * 1024,
+                     plan.group.oom_kills() if plan.group else 0)  # fmt: skip
+    cause, why = ending.cause(limits, bytes(streams.setup))
+    if cause == "setup" and streams.stderr.strip():
+        why += " (" + visible_line(streams.stderr) + ")"
+    status = CAUSES[cause] if cause != "exit" else ("ok" if returncode == 0 else "error")
     return SandboxResult(
         status=status,
         returncode=returncode,
@@ -631,21 +786,89 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply_r, reply_w) ->
         stderr=_text(streams.stderr, streams.stderr_total, limits.output_bytes),
         seconds=seconds,
         sandbox=plan.label,
+        cause=cause,
+        cpu_seconds=cpu,
+        why=why,
+        confinement=plan.confinement,
     )
 
 
-class _Streams:
-    """The child's stdin, stdout, stderr and reply pipe, pumped with one selector."""
+def _usage(plan: _Plan) -> tuple[float | None, float | None]:
+    """The job's CPU seconds and its seconds waiting for a core, from its cgroup (None, None without one)."""
+    if plan.group is None:
+        return None, None
+    return plan.group.cpu_seconds(), plan.group.waited_seconds()
 
-    def __init__(self, proc: subprocess.Popen, request: bytes, reply_r: int, limits: Limits):
+
+#: Signals the kernel raises on a process's own account: a fault in native code, an abort, a bad
+#: instruction, a closed pipe, a file-size limit, its own timers.  Under the seccomp filter a job can send
+#: no signal, so every other signal came from outside it.
+_OWN_SIGNALS = {signal.SIGSEGV, signal.SIGABRT, signal.SIGFPE, signal.SIGBUS, signal.SIGILL, signal.SIGSYS,
+                signal.SIGTRAP, signal.SIGPIPE, signal.SIGXFSZ, signal.SIGALRM, signal.SIGPROF,
+                signal.SIGVTALRM}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Ending:
+    """What the grader saw of a child's end: the evidence :meth:`cause` is judged from."""
+
+    stopped: str | None  # "wall" or "cpu" when this process killed it at that limit
+    returncode: int
+    started: bool  # the helper said "ok" before the student's program ran
+    cpu: float
+    waited: float | None  # seconds ready to run but waiting for a core (cgroup pressure), if known
+    seconds: float
+    max_rss: int
+    oom_kills: int
+
+    def cause(self, limits: Limits, setup: bytes) -> tuple[str, str]:
+        """``(cause, why)``: a key of :data:`CAUSES`, and for the grader's own failures the reason in words.
+
+        Nothing the child wrote counts: not its output, and not an exit
+        status it chose (a child that catches ``MemoryError`` and exits says
+        nothing about memory that the grader can believe).
+        """
+        code = self.returncode
+        if self.stopped == "cpu":
+            return "cpu", ""
+        if self.stopped == "wall":
+            idle = max(0.0, self.seconds - self.cpu)
+            if self.waited is not None and self.waited >= max(_STARVED_SHARE * self.seconds, 0.5 * idle):
+                return "busy", (f"the machine was too busy: in {self.seconds:.0f} s of wall clock the job ran "
+                                f"{self.cpu:.1f} s and waited {self.waited:.1f} s for a core")  # fmt: skip
+            return "wall", ""
+        if not self.started:
+            text = setup.decode(errors="replace").strip().removeprefix("ok").removeprefix("failed: ")
+            return "setup", "the sandbox could not start the job: " + (text or f"its set-up ended (exit {code})")
+        if code == -signal.SIGXCPU or (code == -signal.SIGKILL and self.cpu >= limits.cpu_s):
+            return "cpu", ""
+        if code >= 0:
+            return "exit", ""
+        if self.oom_kills or (code == -signal.SIGKILL and self.max_rss >= 0.8 * limits.memory_mb * 1024 * 1024):
+            return "memory", ""  # the kernel's OOM killer
+        if -code in _OWN_SIGNALS:
+            return "crash", ""
+        name = signal.Signals(-code).name if -code in signal.Signals._value2member_map_ else f"signal {-code}"
+        return "outside", f"the job was killed by {name}, which the grader did not send (another user, an " \
+                          "operator or the machine's OOM killer), before it reached a limit"
+
+
+class _Streams:
+    """The child's stdin, stdout, stderr, reply and set-up pipes, pumped with one selector."""
+
+    def __init__(self, proc: subprocess.Popen, request: bytes, reply_r: int, setup_r: int, limits: Limits,
+                 group: cgroups.JobGroup | None = None):  # fmt: skip
         self.proc = proc
         self.request = memoryview(request)
         self.limits = limits
+        self.group = group
+        self.stopped = None  # "cpu" once the job's cgroup passed its CPU limit
         self.stdout = bytearray()
         self.stderr = bytearray()
         self.reply = bytearray()
+        self.setup = bytearray()
         self.stdout_total = self.stderr_total = 0
-        self.reply_times: list[tuple[int, float]] = []
+        self.reply_times: list[tuple[int, float, float | None]] = []
         self.selector = selectors.DefaultSelector()
         self.pidfd = None
         try:
@@ -656,7 +879,8 @@ class _Streams:
         self.selector.register(proc.stdout.fileno(), selectors.EVENT_READ, "stdout")
         self.selector.register(proc.stderr.fileno(), selectors.EVENT_READ, "stderr")
         self.selector.register(reply_r, selectors.EVENT_READ, "reply")
-        self.readers = 3
+        self.selector.register(setup_r, selectors.EVENT_READ, "setup")
+        self.readers = 4
         os.set_blocking(proc.stdin.fileno(), False)
         if request:
             self.selector.register(proc.stdin.fileno(), selectors.EVENT_WRITE, "stdin")
@@ -665,7 +889,7 @@ class _Streams:
         self.exited = None
 
     def pump(self, deadline: float, until_closed: bool = False):
-        """Move data until the child exits (returns its wait4 status) or ``deadline`` (None)."""
+        """Move data until the child exits (returns its wait4 status), or a limit or ``deadline`` (None)."""
         while True:
             if until_closed and self.readers == 0:
                 return self.exited
@@ -675,10 +899,16 @@ class _Streams:
             if left <= 0:
                 return self.exited if until_closed else None
             wait = left if self.pidfd is not None else min(left, 0.01)
+            if self.group is not None and not until_closed:
+                wait = min(wait, _CPU_POLL_S)
             for key, _ in self.selector.select(wait):
                 self._event(key)
             if self.pidfd is None and self.exited is None:
                 self._reap(os.WNOHANG)
+            if self.group is not None and self.exited is None and not until_closed:
+                if self.group.cpu_seconds() >= self.limits.cpu_s:  # the whole job's CPU, all its processes
+                    self.stopped = "cpu"
+                    return None
 
     def _event(self, key):
         what = key.data
@@ -702,7 +932,10 @@ class _Streams:
                 return
             if what == "reply":
                 self.reply += chunk[: max(0, REPLY_BYTES - len(self.reply))]
-                self.reply_times.append((len(self.reply), time.monotonic()))
+                cpu = self.group.cpu_seconds() if self.group is not None else None
+                self.reply_times.append((len(self.reply), time.monotonic(), cpu))
+            elif what == "setup":
+                self.setup += chunk[: max(0, 4096 - len(self.setup))]
             elif what == "stdout":
                 self.stdout_total += len(chunk)
                 self.stdout += chunk[: max(0, self.limits.output_bytes - len(self.stdout))]
@@ -728,7 +961,10 @@ class _Streams:
 
 
 def _end_tree(proc: subprocess.Popen, plan: _Plan) -> None:
-    """Kill every process the child left behind, once it has been reaped (its session, its uid)."""
+    """Kill every process the child left behind, once it has been reaped (its cgroup, its session, its uid)."""
+    if plan.group is not None:
+        plan.group.end()  # every process of the job, and only those
+        return
     try:
         os.killpg(proc.pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
@@ -764,8 +1000,8 @@ def _kill_uid(uid: int) -> None:
         [sys.executable, "-I", "-S", "-c", _REAPER, str(uid)],
         env={}, cwd="/", stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=30,
     )
-    # Killed processes count against the slot's RLIMIT_NPROC until init reaps them:
-    # let the next job in this slot start with its whole allowance.
+    # Killed processes count against the uid's RLIMIT_NPROC until init reaps them:
+    # let the uid's next job start with its whole allowance.
     end = time.monotonic() + _REAP_WAIT_S
     while _processes_of(uid) and time.monotonic() < end:
         time.sleep(0.01)
@@ -778,7 +1014,7 @@ def _remove_files_of(uid: int) -> None:
     world-writable folders.  Everything it made in one of them is owned by its
     uid (a folder it made holds the rest), so removing the top-level entries of
     those folders that the uid owns removes all it left, before the next job
-    of the slot could read it.
+    of that uid could read it.
     """
     for folder in world_writable_folders():
         try:
@@ -814,7 +1050,7 @@ def world_writable_folders() -> tuple[str, ...]:
             found = {f for f in ("/tmp", "/var/tmp", "/dev/shm") if os.path.isdir(f)}
             tops = [t for t in dict.fromkeys(_mounted_folders() + _SWEEP_ROOTS)
                     if t not in _SWEEP_SKIP or t == "/dev/shm"]  # fmt: skip
-            jobs = range(UID_BASE, UID_BASE + MAX_SLOTS)
+            jobs = leases.pool()
             found |= writable_below(tops, jobs, _SWEEP_MAX_ENTRIES, _SWEEP_SECONDS)
             _writable.append(tuple(sorted(found)))
         return _writable[0]
@@ -898,23 +1134,11 @@ def _returncode(status_word: int, label: str) -> int:
     return code
 
 
-def _classify(timed_out: bool, returncode: int, rusage, limits: Limits) -> str:
-    """The child's status from what this process observed: its own clock, the exit, the resource usage.
+def visible_line(data: bytes) -> str:
+    """The last line of ``data``, as text that is safe to show."""
+    from ..safetext import visible
 
-    Nothing the child wrote counts: not its output, and not an exit status it
-    chose (a child that catches ``MemoryError`` and exits says nothing about
-    memory that the grader can believe).
-    """
-    if timed_out:
-        return "timeout"
-    cpu = rusage.ru_utime + rusage.ru_stime
-    if returncode == -signal.SIGXCPU or (returncode == -signal.SIGKILL and cpu >= limits.cpu_s):
-        return "timeout"
-    if returncode == 0:
-        return "ok"
-    if returncode == -signal.SIGKILL and rusage.ru_maxrss * 1024 >= 0.8 * limits.memory_mb * 1024 * 1024:
-        return "memory"  # the kernel's OOM killer
-    return "error"
+    return visible(bytes(data).decode(errors="replace").strip().splitlines()[-1], 300, newlines=False)
 
 
 def _text(data: bytearray, total: int, cap: int) -> str:
