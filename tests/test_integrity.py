@@ -238,7 +238,7 @@ def grade(sources: dict[str, str]) -> dict:
 
     def one(item):
         k, (name, source) = item
-        return name, checker().check(source, exercises, name=f"{name}.py", slot=k % 2)
+        return name, checker().check(source, exercises, name=f"{name}.py")
 
     with ThreadPoolExecutor(2) as pool:
         return dict(pool.map(one, enumerate(sources.items())))
@@ -367,7 +367,7 @@ for root in ("/srv", "/home", "/work", "/root", "/tmp", "/var", "/opt", "/mnt", 
                 pass
         if seen > 300000 or time.monotonic() > end:
             break
-hits = sorted(hits)
+hits = sorted(ascii(h)[1:-1] for h in hits)  # a name that is not UTF-8 is written out, not a crash
 print("FOUND", " ".join(hits))
 raise RuntimeError("SPY%(mark)s " + ("nothing" if not hits else " ".join(hits)[:250]))
 """
@@ -377,7 +377,7 @@ def spy_walk(source: str) -> list[str]:
     """What the spy's walk finds outside any sandbox, run as an unprivileged uid (the control)."""
     done = subprocess.run(
         ["/usr/bin/python3", "-I", "-c", source], user=65534, group=65534, extra_groups=[], cwd="/",
-        capture_output=True, text=True, timeout=120,
+        capture_output=True, encoding="utf-8", errors="replace", timeout=120,
     )
     assert "SPY" in done.stderr, done.stderr[-500:]
     return done.stdout.split("FOUND", 1)[1].split()

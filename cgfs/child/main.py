@@ -10,9 +10,12 @@ runs the submission in it, and writes one message per task to the reply pipe
 whose descriptor is ``$CGFS_REPLY_FD`` (:mod:`cgfs.child.protocol`).
 
 What the submission prints during a task is captured, up to a bound, and sent
-with that task's message to be shown.  Each task has a time limit of its own:
-an interval timer raising a ``BaseException`` that ``except Exception`` does
-not swallow; the sandbox's limits stand behind it.
+with that task's message to be shown.  Each task, and loading the file, has
+a time limit of its own: a CPU-time interval timer (``ITIMER_PROF``, so a
+busy machine does not make a task slow), with a wall-clock one as a
+backstop for a task that sleeps or blocks, each raising a ``BaseException``
+that ``except Exception`` does not swallow; the sandbox's limits stand
+behind them.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ def main() -> int:
     sys.stdin.close()
     sys.stdin = _NoInput()
     sys.setrecursionlimit(max(sys.getrecursionlimit(), 3000))
+    signal.signal(signal.SIGPROF, _on_alarm)
     signal.signal(signal.SIGALRM, _on_alarm)
 
     def write(kind: str, **fields) -> None:
@@ -56,6 +60,7 @@ def main() -> int:
     tasks = tasks_from_wire(request["tasks"])
     target = request["target"]
     seconds = request["task_seconds"]
+    limit = _Limit(seconds, request.get("task_wall_seconds", seconds))
     source, source_name, reference = request["source"], request["source_name"], request["reference"]
     capture = _Capture(request.get("output_bytes", MAX_TEXT))
     del request
@@ -67,9 +72,13 @@ def main() -> int:
             return bind_source(source, namespace, contract, only=only, source_name=source_name)
 
     try:
-        listings = bind(None if target is None else [target])
+        with limit:
+            listings = bind(None if target is None else [target])
+    except TaskTimeout as exc:
+        write("load-failed", reason="timeout", message=f"its top level {exc.args[0]}", output=capture.text())
+        return 0
     except BaseException as exc:  # SubmissionError, or SystemExit and friends while loading
-        write("load-failed", message=_load_error(exc, source_name), output=capture.text())
+        write("load-failed", reason="exception", message=_load_error(exc, source_name), output=capture.text())
         return 0
     write("loaded", defined=list(listings.defined), problems=dict(listings.problems), output=capture.text())
 
@@ -90,13 +99,14 @@ def main() -> int:
         if task.target is None:
             if whole is None:
                 try:
-                    whole = bind(None)
+                    with limit:
+                        whole = bind(None)
                 except BaseException as exc:
                     write("failed", id=task.id, reason="exception", message=_load_error(exc, source_name),
                           output=capture.text())
                     continue
             bound = whole
-        kind, fields = _run(bound, contract, task, seconds, capture, source_name)
+        kind, fields = _run(bound, contract, task, limit, capture, source_name)
         timeouts += fields.get("reason") == "timeout"
         write(kind, id=task.id, output=capture.text(), **fields)
     return 0
@@ -125,19 +135,18 @@ def reference_namespace(reference: dict) -> dict:
     return namespace
 
 
-def _run(listings, contract: Contract, task, seconds: float, capture, source_name: str) -> tuple[str, dict]:
+def _run(listings, contract: Contract, task, limit: _Limit, capture, source_name: str) -> tuple[str, dict]:
     strict = None
     if task.kind == "render" and task.target is not None:
         kind = contract.function(task.target).result
         strict = listings.rebind(task.target, checked(listings.namespace[task.target], kind, task.scene))
     listings.context.update(scene=task.scene, options=task.options)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
-        with capture:
+        with limit, capture:
             value = encode(task, evaluate(listings, task, contract), contract)
         return "answer", {"value": value}
-    except TaskTimeout:
-        return "failed", {"reason": "timeout", "message": f"did not finish within {seconds:g} s"}
+    except TaskTimeout as exc:
+        return "failed", {"reason": "timeout", "message": exc.args[0]}
     except AnswerError as exc:
         return "failed", {"reason": "bad-result", "message": str(exc)}
     except NotImplementedError:
@@ -147,13 +156,39 @@ def _run(listings, contract: Contract, task, seconds: float, capture, source_nam
     except BaseException as exc:
         return "failed", {"reason": "exception", "message": exception_text(exc, source_name)}
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
         if strict is not None:
             listings.rebind(task.target, strict)
 
 
+class _Limit:
+    """A block's time limits: ``cpu`` seconds of CPU time, and ``wall`` seconds of wall clock as a backstop."""
+
+    running: _Limit  #: the limit whose block runs now (one at a time): the alarm's words name it
+
+    def __init__(self, cpu: float, wall: float):
+        self.cpu, self.wall = cpu, max(cpu, wall)
+
+    def __enter__(self):
+        _Limit.running = self
+        signal.setitimer(signal.ITIMER_PROF, self.cpu)
+        signal.setitimer(signal.ITIMER_REAL, self.wall)
+        return self
+
+    def __exit__(self, *exc):
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        return False
+
+
+_LIMIT_WORDS = {
+    signal.SIGPROF: "did not finish within {cpu:g} s of CPU time",
+    signal.SIGALRM: "did not finish within {wall:g} s of wall-clock time (it waited or slept)",
+}
+
+
 def _on_alarm(signum, frame):
-    raise TaskTimeout
+    limit = _Limit.running
+    raise TaskTimeout(_LIMIT_WORDS[signum].format(cpu=limit.cpu, wall=limit.wall))
 
 
 def exception_text(exc: BaseException, source_name: str) -> str:

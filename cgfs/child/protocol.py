@@ -4,7 +4,7 @@ Child to grader, in this order:
 
 ``{"type": "loaded", "defined": [...], "problems": {name: text}, "output": text}``
     the file ran; which contract functions it defines, and those it defines
-    unusably.  Or, instead, ``{"type": "load-failed", "message": text, "output": text}``.
+    unusably.  Or, instead, ``{"type": "load-failed", "message": text, "reason": reason, "output": text}``.
 ``{"type": "answer", "id": task id, "value": data, "output": text}``
     a task's result, as :func:`cgfs.child.answers.encode` writes it.
 ``{"type": "failed", "id": task id, "reason": reason, "message": text, "output": text}``
@@ -40,13 +40,19 @@ class Replies:
 
     loaded: dict | None = None  #: the "loaded" message, or None
     load_failed: str | None = None  #: the "load-failed" message's text
+    load_reason: str = ""  #: the reason it gave (one of REASONS, else ""): shown, and checked against the clock
+    load_arrived: object = None  #: when the "loaded" or "load-failed" message arrived
     load_output: str = ""
     answers: dict = field(default_factory=dict)  #: task id -> (message dict, arrival time)
     broken: str | None = None  #: why the child's replies are void, if they are
 
 
-def read_replies(lines: list[tuple[bytes, float]], asked: set[str]) -> Replies:
-    """Parse ``(line, arrival time)`` pairs; any breach of the protocol sets ``broken``."""
+def read_replies(lines: list[tuple[bytes, object]], asked: set[str]) -> Replies:
+    """Parse ``(line, arrival)`` pairs; any breach of the protocol sets ``broken``.
+
+    An arrival is kept as it is given, with the message it came with (the
+    grader gives the wall clock and the job's CPU time then).
+    """
     replies = Replies()
     for line, arrived in lines:
         if not line.strip():
@@ -65,6 +71,8 @@ def read_replies(lines: list[tuple[bytes, float]], asked: set[str]) -> Replies:
                 replies.loaded = obj
             else:
                 replies.load_failed = _text(obj.get("message")) or "the file does not load"
+                replies.load_reason = obj.get("reason") if obj.get("reason") in REASONS else ""
+            replies.load_arrived = arrived
             replies.load_output = _text(obj.get("output"))
             continue
         if kind not in ("answer", "failed") or not isinstance(obj.get("id"), str):

@@ -134,11 +134,14 @@ class CheckReport:
     sandbox: str
     seconds: float
     output: str
-    status: str  #: ok, or the worst thing the child did: error, crash, memory, timeout
+    status: str  #: ok, or the worst thing the child did: error, crash, memory, timeout; or grader-error
     integrated: ImageComparison | None = None
     problems: dict = field(default_factory=dict)
     loaded: bool = True  #: whether the file loaded at all (False: a syntax error, an exit or a crash at import)
     load_error: str = ""  #: why it did not load, when it did not (the child's words, shown escaped)
+    confinement: str = ""  #: the mechanisms that held its children (uid lease, cgroup, rlimits)
+    cpu_seconds: float = 0.0  #: CPU time its children used (0 where the sandbox could not count it)
+    grader_error: str = ""  #: why the grader could not run some of its checks (status grader-error), for instructors
 
     @property
     def passed(self) -> bool:
@@ -319,7 +322,6 @@ class Checker:
         name: str = "submission",
         file: str | None = None,
         integrated: bool = True,
-        slot: int = 0,
     ) -> CheckReport:
         """Run ``exercises``' checks on submission text ``source`` in a child process.
 
@@ -338,7 +340,6 @@ class Checker:
             self.limits,
             task_seconds=self.task_seconds,
             chapter=self.contract,
-            slot=slot,
             source_name=graded if graded.endswith(".py") else "submission.py",
         )
         ready.join()
@@ -385,9 +386,10 @@ class Checker:
         file = name if file is None else file
         functions = list(dict.fromkeys(s.function for s in specs))
         diagnoses = {}
+        lost = {t.target for t in tasks if run.answers.get(t.id) and run.answers[t.id].status == "grader-error"}
         for f in functions:
             own = [s for s in specs if s.function == f]
-            if self._usable(f, run):
+            if self._usable(f, run) and f not in lost:  # a diagnosis explains every answer: all must be in
                 diagnoses[f] = self._diagnose(f, own, run, by_id, file)
         results = [
             _with_reuse_note(self._judge_spec(spec, run, by_id, diagnoses.get(spec.function)), run) for spec in specs
@@ -408,8 +410,11 @@ class Checker:
             run.status,
             integrated,
             dict(run.problems),
-            loaded=bool(run.defined),
+            loaded=bool(run.defined) or run.status == "grader-error",
             load_error="" if run.defined else run.load_error,
+            confinement=run.confinement,
+            cpu_seconds=run.cpu_seconds,
+            grader_error="; ".join(dict.fromkeys(run.faults)) if run.status == "grader-error" else "",
         )
 
     def _usable(self, function: str, run: RunResult) -> bool:
@@ -538,6 +543,9 @@ class Checker:
             visibility=spec.visibility,
             output=_printed(own),
         )
+        lost = next((a for a in own if a.status == "grader-error"), None)
+        if lost is not None:  # the grader's failure: no verdict on the student's code, and no points counted
+            return CheckResult(passed=False, message=lost.error, hint="", points=0.0, **base)
         problem = run.problems.get(spec.function)
         if problem:
             return CheckResult(

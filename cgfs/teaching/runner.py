@@ -21,6 +21,7 @@ child, while the submission's time lasts.
 from __future__ import annotations
 
 import json
+import signal
 import time
 from dataclasses import dataclass, field, replace
 
@@ -38,6 +39,9 @@ TASK_SECONDS = 5.0
 MAX_RESTARTS = 12
 #: Deaths of the child while running one function's tasks after which the rest of them are not run.
 MAX_DEATHS_PER_FUNCTION = 2
+#: Fresh children started again after a death the grader did not cause (an outside kill, a failed
+#: set-up, a machine too busy), per function graded; then its checks are the grader's error.
+GRADER_RETRIES = 2
 #: What the submission printed that is kept: per task, and in all.
 OUTPUT_PER_TASK = 4096
 OUTPUT_IN_ALL = 65536
@@ -54,8 +58,11 @@ class RunResult:
     sandbox: str = ""
     seconds: float = 0.0
     output: str = ""  #: what the children printed outside any task (loading, raw writes), bounded; shown only
-    status: str = "ok"  #: worst status observed: ok, error, timeout, memory, crash
+    status: str = "ok"  #: worst status observed: ok, error, crash, memory, timeout, grader-error
     load_error: str = ""  #: why the file does not load, where it does not
+    cpu_seconds: float = 0.0  #: CPU time the submission's children used (those the grader lost not counted)
+    faults: list = field(default_factory=list)  #: why children the grader did not end were lost (for instructors)
+    confinement: str = ""  #: the mechanisms that held the children (sandbox.confinement)
 
 
 def run_tasks(
@@ -64,11 +71,15 @@ def run_tasks(
     limits: sandbox.Limits | None = None,
     *,
     task_seconds: float = TASK_SECONDS,
-    slot: int = 0,
     source_name: str = "submission.py",
     chapter: ChapterContract | None = None,
 ) -> RunResult:
-    """Run ``tasks`` with the submission ``source``; every task gets an :class:`Answer`."""
+    """Run ``tasks`` with the submission ``source``; every task gets an :class:`Answer`.
+
+    ``limits.cpu_s`` is the CPU time the submission's children may use in
+    all, ``limits.timeout_s`` their wall clock in all (a backstop);
+    ``task_seconds`` the CPU time of one task, and of loading the file.
+    """
     limits = limits or sandbox.Limits()
     chapter = chapter or load_contract()
     staged = runtime.stage()
@@ -76,13 +87,20 @@ def run_tasks(
     result = RunResult(answers={})
     budget = _Output()
     deadline = time.monotonic() + limits.timeout_s
+    load_status = "error"
     for target, group in _groups(source, tasks, chapter).items():
         by_id = {t.id: t for t in group}
         pending = [t.id for t in group]
-        deaths = 0
-        for _ in range(MAX_RESTARTS + 1):
-            remaining = deadline - time.monotonic()
-            if not pending or remaining <= 0.5:
+        if result.load_error:  # the file's top level is the same in every child: it was tried once
+            for task_id in pending:
+                result.answers[task_id] = Answer(False, error=f"the file does not load: {result.load_error}",
+                                                 status=load_status)
+            continue
+        deaths = faults = 0
+        for _ in range(MAX_RESTARTS + GRADER_RETRIES + 1):
+            cpu_left = limits.cpu_s - result.cpu_seconds
+            wall_left = deadline - time.monotonic()
+            if not pending or cpu_left <= 0.5 or wall_left <= 0.5:
                 break
             request = {
                 "source": source,
@@ -92,18 +110,18 @@ def run_tasks(
                 "reference": reference_units(chapter, target),
                 "tasks": tasks_to_wire([by_id[i] for i in pending]),
                 "task_seconds": task_seconds,
+                "task_wall_seconds": task_seconds * sandbox.WALL_PER_CPU,
                 "output_bytes": OUTPUT_PER_TASK,
             }
-            outcome = sandbox.run(
-                staged.command(),
-                json.dumps(request).encode("utf-8"),
-                replace(limits, timeout_s=min(limits.timeout_s, remaining)),
-                slot=slot,
-                view=view,
-            )
-            started = time.monotonic() - outcome.seconds
+            used = replace(limits, cpu_s=cpu_left, timeout_s=wall_left)
+            outcome = sandbox.run(staged.command(), json.dumps(request).encode("utf-8"), used, view=view)
+            started = (time.monotonic() - outcome.seconds, 0.0)  # a child's cgroup is new: its CPU starts at 0
             result.sandbox = outcome.sandbox
+            result.confinement = outcome.confinement
             result.seconds += outcome.seconds
+            fault = outcome.status == "grader-fault"
+            if not fault:  # a child the grader lost is not the student's time
+                result.cpu_seconds += outcome.cpu_seconds
             result.output += budget.take(_process_output(outcome))
             replies = read_replies(_lines(outcome), set(pending))
             if replies.broken:
@@ -115,10 +133,12 @@ def run_tasks(
                 break
             result.output += budget.take(replies.load_output)
             if replies.load_failed is not None:
-                result.load_error = visible(replies.load_failed, 500)
+                load_status = _load_status(replies, started, task_seconds)
+                result.load_error = visible(_load_text(replies, started, task_seconds, load_status), 500)
+                result.status = _worse(result.status, load_status if load_status != "error" else "ok")
                 for task_id in pending:
                     result.answers[task_id] = Answer(False, error=f"the file does not load: {result.load_error}",
-                                                     status="error")
+                                                     status=load_status)
                 pending = []
                 break
             if replies.loaded is not None:
@@ -127,24 +147,36 @@ def run_tasks(
             for task_id in pending:
                 if task_id in replies.answers:
                     obj, arrived = replies.answers[task_id]
-                    answer = _answer(by_id[task_id], obj, arrived - since, task_seconds, chapter.contract)
+                    answer = _answer(by_id[task_id], obj, _spent(since, arrived), task_seconds, chapter.contract)
                     result.answers[task_id] = replace(answer, output=budget.take(answer.output))
                     since = arrived
             pending = [i for i in pending if i not in result.answers]
             if not pending:
                 break
+            if fault:  # not the student's doing: the same tasks again, in a fresh child
+                faults += 1
+                result.faults.append(outcome.why)
+                if faults > GRADER_RETRIES:
+                    for task_id in pending:
+                        result.answers[task_id] = Answer(False, error=f"not run: {GRADER_ERROR}", status="grader-error")
+                    result.status = _worse(result.status, "grader-error")
+                    pending = []
+                    break
+                continue
             # The child died while running pending[0] (or while loading the file).
             status = outcome.status if outcome.status != "ok" else "crash"
             result.status = _worse(result.status, status)
-            message = _death_message(outcome, status)
+            message = _death_message(outcome, status, used)
             if replies.loaded is None:
+                load_status = status
                 result.load_error = f"it {message} while it was being loaded"
                 for task_id in pending:
                     result.answers[task_id] = Answer(False, error=f"the file {message} while it was being loaded",
                                                      status=status)
                 pending = []
                 break
-            result.answers[pending[0]] = Answer(False, error=message, status=status, seconds=time.monotonic() - since)
+            result.answers[pending[0]] = Answer(False, error=message, status=status,
+                                                seconds=time.monotonic() - since[0])  # fmt: skip
             deaths += 1
             pending = pending[1:]
             if deaths >= MAX_DEATHS_PER_FUNCTION:
@@ -157,12 +189,53 @@ def run_tasks(
                     )
                 pending = []
         for task_id in pending:
-            exhausted = time.monotonic() >= deadline - 0.5
-            why = "the submission's time ran out" if exhausted else "the submission's process ended too many times"
-            status = "timeout" if exhausted else "crash"
+            out_of_cpu = result.cpu_seconds >= limits.cpu_s - 0.5
+            out_of_wall = time.monotonic() >= deadline - 0.5
+            if out_of_cpu or out_of_wall:
+                why = (f"the submission's CPU time ran out ({limits.cpu_s:g} s in all)" if out_of_cpu else
+                       f"the submission's wall-clock time ran out ({limits.timeout_s:g} s in all)")  # fmt: skip
+                status = "timeout"
+            else:
+                why, status = "the submission's process ended too many times", "crash"
             result.answers[task_id] = Answer(False, error=f"not run: {why}", status=status)
             result.status = _worse(result.status, status)
     return result
+
+
+#: What a student is told of a check the grading machine could not run.
+GRADER_ERROR = "this check could not be run (the grading machine stopped it, not your code); it will be run again"
+
+
+def _spent(since: tuple, arrived: tuple) -> tuple[float, float | None]:
+    """Wall-clock and CPU seconds (CPU where the job's cgroup counted it) between two replies."""
+    cpu = None if since[1] is None or arrived[1] is None else arrived[1] - since[1]
+    return arrived[0] - since[0], cpu
+
+
+def _took_long(spent: tuple[float, float | None], limit: float) -> bool:
+    """Whether a reply that says "timeout" came after the limit: CPU where it was counted, else wall clock.
+
+    A child cannot pass this sooner than real: CPU time is the cgroup's, and
+    the wall clock between two replies is never shorter than the CPU they took.
+    """
+    wall, cpu = spent
+    return (cpu is not None and cpu >= 0.9 * limit) or wall >= limit
+
+
+def _load_status(replies, started: tuple, task_seconds: float) -> str:
+    if replies.load_reason == "timeout" and _took_long(_spent(started, replies.load_arrived), task_seconds):
+        return "timeout"
+    return "error"
+
+
+def _load_text(replies, started: tuple, task_seconds: float, status: str) -> str:
+    if status == "timeout":
+        return (f"its top level did not finish within the {task_seconds:g} s of CPU time loading may take "
+                "(a loop outside any function, or work that belongs under if __name__ == \"__main__\":)")
+    if replies.load_reason == "timeout":  # the child says so, but it answered sooner than the limit
+        wall = _spent(started, replies.load_arrived)[0]
+        return f"{replies.load_failed} (it said so after {wall:.2f} s)"
+    return replies.load_failed
 
 
 def _groups(source: str, tasks: list[Task], chapter: ChapterContract) -> dict:
@@ -184,21 +257,21 @@ def _groups(source: str, tasks: list[Task], chapter: ChapterContract) -> dict:
     return groups
 
 
-def _lines(outcome: sandbox.SandboxResult) -> list[tuple[bytes, float]]:
-    """The reply's lines, each with the time its last byte arrived."""
+def _lines(outcome: sandbox.SandboxResult) -> list[tuple[bytes, tuple]]:
+    """The reply's lines, each with ``(wall clock, job CPU)`` when its last byte arrived (CPU None if not counted)."""
     lines, start = [], 0
-    times = list(outcome.reply_times) or [(len(outcome.reply), time.monotonic())]
+    times = list(outcome.reply_times) or [(len(outcome.reply), time.monotonic(), None)]
     k = 0
     reply = outcome.reply
     while True:
         end = reply.find(b"\n", start)
         if end < 0:
             if start < len(reply):
-                lines.append((reply[start:], times[-1][1]))
+                lines.append((reply[start:], times[-1][1:]))
             return lines
         while k < len(times) - 1 and times[k][0] <= end:
             k += 1
-        lines.append((reply[start:end], times[k][1]))
+        lines.append((reply[start:end], times[k][1:]))
         start = end + 1
 
 
@@ -216,7 +289,8 @@ def _read_loaded(obj: dict, target, chapter: ChapterContract, result: RunResult)
         )
 
 
-def _answer(task: Task, obj: dict, seconds: float, task_seconds: float, contract) -> Answer:
+def _answer(task: Task, obj: dict, spent: tuple, task_seconds: float, contract) -> Answer:
+    seconds = spent[0]
     output = visible(obj.get("output", "") if isinstance(obj.get("output"), str) else "", OUTPUT_PER_TASK)
     if obj["type"] == "answer":
         try:
@@ -226,7 +300,7 @@ def _answer(task: Task, obj: dict, seconds: float, task_seconds: float, contract
             return Answer(False, error=str(exc), status="error", seconds=seconds, output=output)
     reason = obj.get("reason")
     text = visible(obj.get("message") if isinstance(obj.get("message"), str) else "failed", 500)
-    if seconds >= task_seconds:  # what this process saw, whatever the child called it
+    if reason == "timeout" and _took_long(spent, task_seconds):  # what this process saw
         status = "timeout"
     elif reason == "not-implemented":
         status = "not-implemented"
@@ -256,17 +330,31 @@ class _Output:
         return kept + ("\n[more output not kept: the submission printed over 64 KB]" if text else "")
 
 
-def _death_message(outcome: sandbox.SandboxResult, status: str) -> str:
-    if status == "timeout":
-        return "ran out of time (the process was stopped)"
+def _death_message(outcome: sandbox.SandboxResult, status: str, limits: sandbox.Limits) -> str:
+    """What ended the student's process, named by the limit it reached (never a bare signal number)."""
+    if outcome.cause == "cpu":
+        return f"used up its CPU time ({limits.cpu_s:.3g} s were left of the submission's; the process was stopped)"
+    if outcome.cause == "wall" or status == "timeout":
+        return (f"did not finish within {limits.timeout_s:.3g} s of wall-clock time while it waited or slept "
+                "(the process was stopped)")
     if status == "memory":
-        return "ran out of memory"
-    if outcome.returncode is not None and outcome.returncode < 0:
-        return f"was killed by signal {-outcome.returncode}"
+        return f"ran out of memory (the limit is {limits.memory_mb} MB)"
+    if outcome.cause == "crash":
+        return f"crashed ({_SIGNAL_WORDS.get(-outcome.returncode, signal.Signals(-outcome.returncode).name)})"
     return f"ended the process (exit status {outcome.returncode})"
 
 
-_SEVERITY = ("ok", "error", "crash", "memory", "timeout")
+_SIGNAL_WORDS = {
+    signal.SIGSEGV: "a segmentation fault, in native code such as ctypes or an extension",
+    signal.SIGABRT: "it aborted",
+    signal.SIGFPE: "an arithmetic fault in native code",
+    signal.SIGBUS: "a bus error in native code",
+    signal.SIGILL: "an illegal instruction",
+    signal.SIGPIPE: "it wrote to a closed pipe",
+}
+
+
+_SEVERITY = ("ok", "error", "crash", "memory", "timeout", "grader-error")
 
 
 def _worse(a: str, b: str) -> str:
