@@ -240,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
     results = args.root / "results" / "results.json"
     try:
         from .checks import Checker
-        from .grade import grade_one
+        from .grade import GRADER_ERROR, grade_one
         from .material import load_chapter
         from .submissions import single
 
@@ -249,10 +249,13 @@ def main(argv: list[str] | None = None) -> int:
         submission = single(args.root / "submission", chapter.contract)
         with tempfile.TemporaryDirectory(prefix="cgfs-grade-") as work:
             folder = Path(work) / "submission"
-            grade_one(submission, "gradescope", folder, exercises, Checker(chapter))
+            record = grade_one(submission, "gradescope", folder, exercises, Checker(chapter))
             data = (folder / "results.json").read_bytes()
         results.parent.mkdir(parents=True, exist_ok=True)
         write_atomically(results, data)
+        if record.status == GRADER_ERROR:  # Gradescope shows the run as failed: regrade it
+            print(f"cgfs autograder: {record.reason}", file=sys.stderr)
+            return 1
         return 0
     except Exception as exc:  # tell the student something rather than leave Gradescope without results
         from ..safetext import visible

@@ -37,9 +37,14 @@ GRADE_EPILOG = """\
 Every entry of an export folder gets a row: graded, or rejected with the reason.
 --out must be a new or empty folder, or one that cgfs grade wrote; it may not be or
 hold an input. Exit status 0: every submission got a row (whatever its score); 1: the
-batch could not finish; 2: bad input; 130: stopped with Ctrl-C (the gradebook and
-summary hold what was done). Run it again with the same --out to resume: what is
-already graded and unchanged is kept.
+batch could not finish; 2: bad input; 3: some rows are grader-error (the grading
+machine lost their checks: a kill it did not send, or too much load), to be run
+again; 130: stopped with Ctrl-C (the gradebook and summary hold what was done). Run
+it again with the same --out to resume: what is already graded and unchanged is
+kept, and grader-error rows are graded again.
+
+--timeout is CPU time, so a busy machine does not make a submission slow; the wall
+clock only stops one that sleeps or blocks, at 6 times that.
 
 examples:
   cgfs grade submissions/ --out grades/
@@ -171,7 +176,7 @@ def register(commands) -> None:
         metavar="S",
         type=limited(Limit(1, 3600)),
         default=60.0,
-        help="wall-clock seconds one submission may take in all (default 60)",
+        help="CPU seconds one submission may use in all (default 60)",
     )
     p.add_argument(
         "--memory",
@@ -381,7 +386,7 @@ def run_grade(args) -> int:
     from ..progress import ProgressBar
     from . import sandbox
     from .checks import Checker
-    from .grade import check_out_folder, grade_batch
+    from .grade import GRADER_ERROR, check_out_folder, grade_batch
     from .sandbox import Limits
     from .submissions import discover
 
@@ -392,7 +397,7 @@ def run_grade(args) -> int:
     if not submissions:
         raise CgfsError("no submissions found (.py files, folders or .zip files)")
     exercises = chapter.select(args.exercise)
-    limits = Limits(timeout_s=args.timeout, memory_mb=args.memory)
+    limits = Limits.for_cpu(args.timeout, memory_mb=args.memory)
     checker = Checker(chapter, limits)
     if not args.quiet:
         for kind, n in sorted(found.ignored.items()):
@@ -446,6 +451,15 @@ def run_grade(args) -> int:
             + f"{doubles}; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
             f"{result.sandbox or 'none'}) and {shown}/summary.html"
         )
+    lost = sum(r.status == GRADER_ERROR for r in result.records)
+    if lost:
+        print(
+            f"cgfs: {lost} {'submission needs' if lost == 1 else 'submissions need'} a rerun: the grading machine "
+            f"could not run some of their checks (status {GRADER_ERROR}, reason in grades.csv; not counted); run "
+            "the same command again to grade them",
+            file=sys.stderr,
+        )
+        return 3
     return 0
 
 

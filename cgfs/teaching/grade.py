@@ -20,7 +20,9 @@ the gradebook or another student's results.
 Resuming: a record holds the SHA-256 of the graded source together with the
 grading setup (cgfs's version, the material, the exercises, the limits).  A
 batch started again with the same ``--out`` keeps every record whose hash
-still matches and grades only what is missing or changed; since the
+still matches, but never one of status ``grader-error`` (a fault of the
+grading machine, not of the submission), and grades only what is missing,
+changed or lost; since the
 gradebook is made from the records, no row is ever written twice.  Rows and
 folders of hand-ins that are no longer given are removed.
 
@@ -38,7 +40,6 @@ import io
 import json
 import math
 import os
-import queue
 import shutil
 import threading
 import time
@@ -60,8 +61,12 @@ from .submission import SOURCE_NAME
 from .submissions import GRADEBOOK_MARKER, Submission, duplicates
 from .views import dumps, write_images
 
-#: The gradebook's status values.
-STATUSES = ("graded", "error", "timeout", "memory", "rejected")
+#: The gradebook's status values.  ``grader-error``: the grader could not run some checks (a kill it did
+#: not send, a failed set-up, a machine too busy) after trying again; the row's points are not counted,
+#: its score cell is empty, and the next run of the same command grades it again.
+STATUSES = ("graded", "error", "timeout", "memory", "rejected", "grader-error")
+#: The status whose rows a resumed batch never keeps.
+GRADER_ERROR = "grader-error"
 RECORD = "grade.json"
 #: The folder of ``DIR`` that holds one folder of results per submission.
 SUBMISSIONS = "submissions"
@@ -232,15 +237,12 @@ def grade_batch(
         for s in submissions:
             digest = hashlib.sha256(f"{s.digest}\n{setup}".encode()).hexdigest()
             old = Record.read(out / SUBMISSIONS / s.key / RECORD)
-            if old is not None and old.digest == digest:
+            if old is not None and old.digest == digest and old.status != GRADER_ERROR:
                 records[s.key] = old.identified(s)
             else:
                 todo.append((s, digest))
         order = [s.key for s in submissions]
         lock = threading.Lock()
-        slots: queue.Queue = queue.Queue()
-        for slot in range(max(1, jobs)):
-            slots.put(slot)
         done = len(records)
         if progress:
             progress(done, len(submissions))
@@ -255,16 +257,13 @@ def grade_batch(
             s, digest = item
             if stop.is_set():
                 return
-            slot = slots.get()
             try:
-                record = grade_one(s, digest, out / SUBMISSIONS / s.key, exercises, checker, slot=slot)
+                record = grade_one(s, digest, out / SUBMISSIONS / s.key, exercises, checker)
             except sandbox.Interrupted:
                 return  # stopped midway: no record, so the next run grades it
             except BaseException:
                 stop.set()  # the batch fails: start nothing more
                 raise
-            finally:
-                slots.put(slot)
             with lock:
                 records[s.key] = record
                 done += 1
@@ -296,9 +295,7 @@ def grade_batch(
     )
 
 
-def grade_one(
-    s: Submission, digest: str, folder: Path, exercises: list[Exercise], checker: Checker, slot: int = 0
-) -> Record:
+def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise], checker: Checker) -> Record:
     """Grade one submission into ``folder``: images, feedback, results.json, then the record."""
     from .summary import write_feedback
 
@@ -315,12 +312,12 @@ def grade_one(
         report = None
     else:
         graded_file = visible(PurePath(s.file or s.source).name, 200, newlines=False)  # what messages name
-        report = checker.check(s.code, exercises, name=s.key, file=graded_file, slot=slot)
+        report = checker.check(s.code, exercises, name=s.key, file=graded_file)
         folder.mkdir(exist_ok=True)
-        points = report.points_by_function()
         status = _status(report)
+        points = report.points_by_function() if status != GRADER_ERROR else {}  # not counted: graded again
         record = Record(
-            s.key, digest, status, report.score, report.max_score, {f: points.get(f, 0.0) for f in functions},
+            s.key, digest, status, sum(points.values()), report.max_score, {f: points.get(f, 0.0) for f in functions},
             list(report.mistakes), round(report.seconds, 3), report.sandbox,
             **identity, origin=s.origin, file=s.file, reason=_reason(status, report, s.file, checker.limits),
         )  # fmt: skip
@@ -335,7 +332,7 @@ def grade_one(
 
 
 def _status(report: CheckReport) -> str:
-    if report.status in ("timeout", "memory"):
+    if report.status in ("timeout", "memory", GRADER_ERROR):
         return report.status
     return "graded" if report.loaded else "error"
 
@@ -349,8 +346,13 @@ def _reason(status: str, report: CheckReport, file: str, limits: Limits) -> str:
                 error = error[len(name) :].lstrip(",: ")
                 break
         return visible(f"{Path(file).name or 'the file'} did not load: {error}", 500, newlines=False)
+    if status == GRADER_ERROR:
+        lost = sum(r.message.startswith("not run: this check could not be run") for r in report.results)
+        return visible(f"the grader could not run {lost} of its checks ({report.grader_error}); not counted: "
+                       "run the same command again to grade it", 500, newlines=False)  # fmt: skip
     if status == "timeout":
-        return f"its process ran out of time ({limits.timeout_s:g} s in all); the checks that finished count"
+        return (f"its process ran out of time ({limits.cpu_s:g} s of CPU time in all, or {limits.timeout_s:g} s of "
+                "wall clock while it waited); the checks that finished count")
     if status == "memory":
         return f"its process ran out of memory ({limits.memory_mb} MB); the checks that finished count"
     return ""
@@ -408,10 +410,10 @@ def _write_gradebook(out: Path, records: list[Record], functions: list[str], dou
         writer.writerow(
             [
                 *(csv_cell(getattr(r, column)) for column in IDENTITY),
-                f"{r.score:g}",
+                "" if r.status == GRADER_ERROR else f"{r.score:g}",  # no grade rather than a wrong one
                 f"{r.max_score:g}",
                 r.status,
-                *(f"{r.points.get(f, 0.0):g}" for f in functions),
+                *("" if r.status == GRADER_ERROR else f"{r.points.get(f, 0.0):g}" for f in functions),
                 ";".join(r.mistakes),
                 csv_cell(doubles.get(r.submission, "")),
                 csv_cell(r.reason),
