@@ -62,7 +62,7 @@ def submissions(port: int) -> dict[str, str]:
             """),
         "signals": textwrap.dedent("""
             import signal
-            for sig in (signal.SIGTERM, signal.SIGALRM, signal.SIGINT, signal.SIGHUP):
+            for sig in (signal.SIGTERM, signal.SIGALRM, signal.SIGPROF, signal.SIGINT, signal.SIGHUP):
                 signal.signal(sig, signal.SIG_IGN)
             def compute_lighting(P, N, V, s, scene, options):
                 import time
