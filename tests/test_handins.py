@@ -351,7 +351,15 @@ def test_links_devices_and_fifos_are_rejected_with_the_reason_and_read_nothing(t
     assert leaked == [] and b"cgfs-secret-token" not in result.stdout + result.stderr
 
 
-def test_hostile_names_a_surrogate_and_escape_sequences_in_one_batch_each_get_a_row(tmp_path):
+@pytest.fixture
+def removed_after(tmp_path):
+    """``tmp_path``, removed when the test ends: names that are not UTF-8 stay out of pytest's kept folders."""
+    yield tmp_path
+    shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def test_hostile_names_a_surrogate_and_escape_sequences_in_one_batch_each_get_a_row(removed_after):
+    tmp_path = removed_after
     export = tmp_path / "export"
     export.mkdir()
     names = ["grades.csv.py", "summary.html.py", "scores.png.py", "submissions.py", "\x1b[2J\x1b]0;owned\x07x.py",
