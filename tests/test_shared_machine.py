@@ -189,8 +189,8 @@ def _owner(pid: int) -> int | None:
         return None
 
 
-#: A right answer whose loading takes half a second: a kill from outside lands in it.
-SLOW_LOADING_RIGHT_REFLECT = "import time\ntime.sleep(0.5)\n" + RIGHT_REFLECT
+#: A right answer whose loading takes a second: a kill from outside lands in it, even on a busy machine.
+SLOW_LOADING_RIGHT_REFLECT = "import time\ntime.sleep(1.0)\n" + RIGHT_REFLECT
 
 
 @needs_uids
@@ -279,15 +279,17 @@ BUSY_RIGHT_REFLECT = textwrap.dedent("""
 
 @needs_uids
 def test_two_graders_at_once_give_every_right_answer_full_marks(tmp_path):
+    """Beside each other: one grader whose jobs have cgroups, one held by its leased uids' rlimits alone."""
     runs = []
-    for batch in ("monday", "tuesday"):
+    for batch, cgroups in (("monday", "on"), ("tuesday", "off")):
         export = tmp_path / batch
         export.mkdir()
         for k in range(4):
             (export / f"student{k}.py").write_text(BUSY_RIGHT_REFLECT + f"# {batch} {k}\n")
         command = [sys.executable, "-m", "cgfs", "grade", str(export), "--out", str(tmp_path / f"{batch}-grades"),
                    "--exercise", "reflect-ray", "--jobs", "2", "-q"]  # fmt: skip
-        runs.append(subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+        env = {**os.environ, "CGFS_SANDBOX_CGROUPS": cgroups}
+        runs.append(subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env))
     for proc in runs:
         _, err = proc.communicate(timeout=300)
         assert proc.returncode == 0, err

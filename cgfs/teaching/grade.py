@@ -87,6 +87,7 @@ class Record:
     mistakes: list = field(default_factory=list)
     seconds: float = 0.0
     sandbox: str = ""
+    confinement: str = ""  #: the mechanisms that held its children (uid lease, cgroup, rlimits, namespaces)
     source: str = ""  #: the hand-in's name on disk
     student: str = ""
     student_id: str = ""
@@ -318,7 +319,7 @@ def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise
         points = report.points_by_function() if status != GRADER_ERROR else {}  # not counted: graded again
         record = Record(
             s.key, digest, status, sum(points.values()), report.max_score, {f: points.get(f, 0.0) for f in functions},
-            list(report.mistakes), round(report.seconds, 3), report.sandbox,
+            list(report.mistakes), round(report.seconds, 3), report.sandbox, report.confinement,
             **identity, origin=s.origin, file=s.file, reason=_reason(status, report, s.file, checker.limits),
         )  # fmt: skip
         (folder / "images").mkdir(exist_ok=True)

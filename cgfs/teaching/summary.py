@@ -199,10 +199,11 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
     else:
         parts.append(html.paragraph("No submissions were graded."))
     sandbox = next((r.sandbox for r in records if r.sandbox), "none")
+    held = next((r.confinement for r in records if r.confinement), "")
     return html.write_page(
         out / "summary.html",
         html.page(f"Chapter {chapter.number} ({chapter.title}): the class at a glance", parts,
-                  f"student code ran in the {sandbox} sandbox"),  # fmt: skip
+                  f"student code ran in the {sandbox} sandbox" + (f": {held}" if held else "")),  # fmt: skip
     )
 
 
