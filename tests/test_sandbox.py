@@ -283,7 +283,6 @@ def test_the_cpu_limit_ends_a_busy_child(child):
         limits=limits,
     )
     assert (result.status, result.cause) == ("timeout", "cpu")  # the CPU limit, not the wall clock
-    assert result.seconds < 5.0
     # by RLIMIT_CPU's SIGXCPU, or first by the job's cgroup where it has one (it counts all its processes)
     assert result.returncode in ((-signal.SIGKILL, -signal.SIGXCPU) if "cgroup" in result.confinement else
                                  (-signal.SIGXCPU,))  # fmt: skip

@@ -16,7 +16,7 @@ The pool is ``CGFS_SANDBOX_UID_BASE`` (default 64000) and the
 (a counter in the lock folder, under a lock of its own), so the next job
 never gets the uid the last job had.
 
-While a job runs, a marker ``uid-N.dirty`` beside the lock says so (and
+While a job runs, a marker ``running/uid-N`` in the lock folder says so (and
 names the job's sandbox level); the job's clean-up removes it.  A marker
 whose lock nobody holds is a job whose grader died: :func:`orphans` hands
 such uids out, locked, so that the next job to start anywhere on the machine
@@ -38,7 +38,7 @@ POOL_SIZE = 1000
 """How many uids the pool holds, from the base up."""
 
 _COUNTER = "next-uid"
-_DIRTY = ".dirty"
+_RUNNING = "running"  # the lock folder's folder of markers, one per job whose clean-up is not done
 
 
 class LeaseError(CgfsError):
@@ -90,6 +90,10 @@ def lock_folder() -> str:
             f"{folder}: the sandbox's lock folder must be owned by uid {os.geteuid()} with mode 0700 "
             f"(it is uid {info.st_uid}, mode {stat.S_IMODE(info.st_mode):04o}); remove it or fix it"
         )
+    try:
+        os.mkdir(os.path.join(folder, _RUNNING), 0o700)
+    except FileExistsError:
+        pass
     return folder
 
 
@@ -166,11 +170,11 @@ def orphans() -> list[Lease]:
     """
     folder = lock_folder()
     found = []
-    for entry in os.scandir(folder):
+    for entry in os.scandir(os.path.join(folder, _RUNNING)):
         name = entry.name
-        if not (name.startswith("uid-") and name.endswith(_DIRTY) and name[4:-len(_DIRTY)].isdigit()):
+        if not (name.startswith("uid-") and name[4:].isdigit()):
             continue
-        lease = _try(folder, int(name[4:-len(_DIRTY)]))  # held: that job is running now
+        lease = _try(folder, int(name[4:]))  # held: that job is running now
         if lease is not None:
             if lease.left is None:  # cleaned between the listing and the lock
                 lease.release()
@@ -189,7 +193,7 @@ def _try(folder: str, uid: int) -> Lease | None:
         if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
             return None
         raise
-    marker = os.path.join(folder, f"uid-{uid}{_DIRTY}")
+    marker = os.path.join(folder, _RUNNING, f"uid-{uid}")
     try:
         with open(marker, "rb") as f:
             left = f.read(64).decode(errors="replace") or "unknown"
