@@ -69,7 +69,21 @@ def encode(task: Task, result, contract) -> object:
 
 
 def decode(task: Task, payload, contract) -> object:
-    """Validate a child's JSON answer for ``task`` under ``contract``; its value, or :class:`AnswerError`."""
+    """Validate a child's JSON answer for ``task`` under ``contract``; its value, or :class:`AnswerError`.
+
+    Total: whatever JSON value a child sends (a 400-digit integer, deep
+    nesting, a long string) is decoded or refused with :class:`AnswerError`,
+    never another exception.
+    """
+    try:
+        return _decode(task, payload, contract)
+    except AnswerError:
+        raise
+    except (ArithmeticError, ValueError, TypeError, LookupError, RecursionError, MemoryError) as exc:
+        raise AnswerError(f"malformed answer: {exc.__class__.__name__}") from None
+
+
+def _decode(task: Task, payload, contract) -> object:
     if task.kind == "render":
         return _decode_canvas(task, payload)
     if task.kind == "trace":
@@ -145,7 +159,10 @@ def validate_tree(tree, contract) -> dict:
 def _plain_number(x) -> float:
     if type(x) not in (int, float) or x != x:
         raise AnswerError("malformed answer: not a number")
-    return float(x)
+    try:
+        return float(x)
+    except OverflowError:  # an integer past float's range
+        raise AnswerError("malformed answer: a number too large for a float") from None
 
 
 def _decode_canvas(task: Task, payload) -> np.ndarray:
