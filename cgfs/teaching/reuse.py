@@ -13,8 +13,10 @@ that merely resembles the listing is not reuse: the pseudocode is public; a
 docstring or comment that names a file is not either.
 
 :func:`static_reuse` reads the source's syntax tree in the trusted process
-(nothing runs).  The student API (:data:`cgfs.teaching.runtime.STUDENT_API`)
-is allowed.
+(nothing runs), in time linear in its size, and not at all past
+:data:`MAX_SOURCE` characters or :data:`MAX_NODES` syntax nodes: the note is
+a courtesy, and a hostile hand-in must not hold the grader.  The student API
+(:data:`cgfs.teaching.runtime.STUDENT_API`) is allowed.
 """
 
 from __future__ import annotations
@@ -65,6 +67,9 @@ _FORBIDDEN_TEXT = re.compile(
     r"\b(listing|fast)\.py\b"
 )
 _FORBIDDEN_NAMES = {"getsource", "getsourcelines", "getsourcefile", "reload"}
+#: Past these, no note is looked for (it changes no point).
+MAX_SOURCE = 200_000
+MAX_NODES = 60_000
 
 
 def static_reuse(source: str, chapter: ChapterContract | None = None) -> dict[str, str]:
@@ -76,14 +81,19 @@ def static_reuse(source: str, chapter: ChapterContract | None = None) -> dict[st
     forbidden_text = re.compile(
         _FORBIDDEN_TEXT.pattern + "".join(rf"|cgfs[./]{re.escape(m)}\b|\b{re.escape(m)}\.py\b" for m in listing_modules)
     )
+    if len(source) > MAX_SOURCE:
+        return {}
     try:
         tree = ast.parse(source)
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return {}
+    nodes = list(ast.walk(tree))
+    if len(nodes) > MAX_NODES:
+        return {}
     cgfs_aliases, tainted = set(), {}
     # Strings that are statements of their own (docstrings, commented-out text) are no code.
-    prose = {id(n.value) for n in ast.walk(tree) if isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)}
-    for node in ast.walk(tree):
+    prose = {id(n.value) for n in nodes if isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)}
+    for node in nodes:
         if isinstance(node, ast.Import):
             for alias in node.names:
                 bound = alias.asname or alias.name.split(".")[0]
@@ -108,15 +118,18 @@ def static_reuse(source: str, chapter: ChapterContract | None = None) -> dict[st
                 else:
                     tainted[bound] = f"imports {alias.name} from {node.module}"
 
-    def reason(body: ast.AST) -> str | None:
+    def events(body: ast.AST) -> list[tuple[str, str]]:
+        """What in ``body`` may make it reuse, in the order :func:`ast.walk` meets it: a name to look up
+        among the tainted (``("name", id)``), or a reason of its own (``("why", text)``)."""
+        found = []
         for node in ast.walk(body):
-            if isinstance(node, ast.Name) and node.id in tainted and node.id not in contract:
-                return tainted[node.id]  # calling another chapter function by name is not reuse
+            if isinstance(node, ast.Name) and node.id not in contract:  # another chapter function: not reuse
+                found.append(("name", node.id))
             if isinstance(node, ast.Name) and node.id in _FORBIDDEN_NAMES:
-                return f"uses {node.id}"
+                found.append(("why", f"uses {node.id}"))
             if isinstance(node, ast.Attribute):
                 if node.attr in _FORBIDDEN_NAMES:
-                    return f"uses {node.attr}"
+                    found.append(("why", f"uses {node.attr}"))
                 root = node
                 while isinstance(root, ast.Attribute):
                     if (
@@ -124,7 +137,8 @@ def static_reuse(source: str, chapter: ChapterContract | None = None) -> dict[st
                         and root.value.id in cgfs_aliases
                         and root.attr in forbidden_attributes
                     ):
-                        return f"calls into {root.value.id}.{root.attr}"
+                        found.append(("why", f"calls into {root.value.id}.{root.attr}"))
+                        break
                     root = root.value
             if (
                 isinstance(node, ast.Constant)
@@ -132,28 +146,35 @@ def static_reuse(source: str, chapter: ChapterContract | None = None) -> dict[st
                 and id(node) not in prose
                 and forbidden_text.search(node.value)
             ):
-                return f"names cgfs's source ({node.value[:40]!r})"
-        return None
+                found.append(("why", f"names cgfs's source ({node.value[:40]!r})"))
+        return found
 
-    # Module-level names tainted by what they are bound to, to a fixed point (helpers calling helpers).
+    # Module-level names tainted by what they are bound to, to a fixed point (helpers calling helpers):
+    # each statement is walked once, and looked at again only when a name it uses becomes tainted, so a
+    # chain of thousands of helpers costs its length, not its square.
     top = [
         n
         for n in tree.body
         if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Assign, ast.AnnAssign))
     ]
-    changed = True
-    while changed:
-        changed = False
-        for node in top:
-            names = _bound_names(node)
-            if all(n in tainted for n in names):
-                continue
-            why = reason(node)
-            if why:
-                for n in names:
-                    if n not in tainted:
-                        tainted[n] = why
-                        changed = True
+    seen = [events(node) for node in top]
+    users: dict[str, list[int]] = {}
+    for k, found in enumerate(seen):
+        for kind, what in found:
+            if kind == "name":
+                users.setdefault(what, []).append(k)
+    pending = list(range(len(top)))[::-1]
+    while pending:
+        k = pending.pop()
+        names = _bound_names(top[k])
+        if all(n in tainted for n in names):
+            continue
+        why = next((w if kind == "why" else tainted[w] for kind, w in seen[k] if kind == "why" or w in tainted), None)
+        if why:
+            for n in names:
+                if n not in tainted:
+                    tainted[n] = why
+                    pending.extend(users.get(n, ())[::-1])
     return {name: tainted[name] for name in contract if name in tainted}
 
 
