@@ -168,7 +168,6 @@ submission_1001:
       Compiling
       ...
       - :name: not a submitter
-...
 submission_1002:
   :created_at: 2024-03-01 11:00:00.000000000 +01:00
   :submitters:
@@ -197,6 +196,32 @@ def test_a_gradescope_export_names_each_submissions_students(tmp_path):
     assert who["submission_1001"].email == "zoe@example.edu"
     assert (who["submission_1002"].student_id, who["submission_1002"].email) == ("58; 59", "li明@example.edu")
     assert who["submission_1003"].student == ""  # not in the metadata: no identity, still a row
+
+
+def test_an_id_is_taken_only_from_where_the_lms_writes_it_and_an_ambiguous_name_names_no_one():
+    # Moodle: the full name is the student's to write; the participant id is the one Moodle appends
+    spoof = identity("Mallory_4242_assignsubmission_file_x_5555_assignsubmission_file_")
+    assert (spoof.student_id, spoof.convention) == ("", "ambiguous")
+    # Canvas: a file named with Moodle's marker fits both conventions
+    spoof = identity("mallory_999_100_jane_4242_assignsubmission_file_chapter4.py")
+    assert (spoof.student_id, spoof.convention) == ("", "ambiguous")
+    canvas = identity("mallory_999_100_jane_4242_chapter4.py")  # Canvas's id is the field after the name
+    assert (canvas.student, canvas.student_id) == ("mallory", "999")
+    # Gradescope: a name written as a block scalar is a name, whatever its lines say
+    metadata = gradescope_metadata(
+        "submission_7:\n  :submitters:\n  - :name: |\n      Mallory\n      :sid: '4242'\n    :sid: '999'\n"
+    )
+    assert metadata["submission_7"].student_id == "999" and ":sid:" in metadata["submission_7"].student
+    assert gradescope_metadata("submission_8: [unclosed\n") == {}  # not YAML: no one named, no crash
+    assert gradescope_metadata("!!python/object/apply:os.system ['true']\n") == {}  # safe mode: no objects
+
+
+def test_one_id_under_two_names_is_no_duplicate_both_hand_ins_count(tmp_path):
+    export = tmp_path / "export"
+    export.mkdir()
+    (export / "janedoe_4242_100_chapter4.py").write_text(RIGHT_REFLECT)
+    (export / "mallory_4242_200_chapter4.py").write_text("def reflect_ray(R, N):\n    return R\n")
+    assert duplicates(discover([export]).submissions) == {}
 
 
 def test_a_resubmission_is_marked_duplicate_of_the_latest_and_not_counted(tmp_path):

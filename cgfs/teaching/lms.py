@@ -10,8 +10,16 @@ conventions of
 
 and :func:`gradescope_metadata` reads the ``submission_metadata.yml`` of a
 Gradescope "export submissions" folder, which names the students of each
-``submission_NNN`` folder.  Where no convention matches, the identity is
-empty.
+``submission_NNN`` folder, with a real YAML parser in safe mode.  Where no
+convention matches, the identity is empty.
+
+Names are written by students (a Moodle full name, a Canvas file's name), so
+an id is taken only from the field where the LMS writes it: Canvas's user id
+is the field after the name it lowercases (which holds no ``_``), Moodle's
+participant id the one before its ``_assignsubmission_`` marker.  A name that
+fits both conventions, or holds Moodle's marker twice, is ambiguous: its
+identity is empty (convention ``ambiguous``), so no student is guessed and it
+is never taken for another student's hand-in.
 
 :func:`submission_key` turns a hand-in's own name into the key of its row
 and of its folder of results.  The key is the name itself, in NFC, whenever
@@ -40,7 +48,7 @@ _UNSAFE = re.compile('[\x00-\x1f\x7f-\x9f/\\\\:*?"<>|\ud800-\udfff\u2028\u2029\u
 MAX_KEY = 60
 
 _CANVAS = re.compile(r"(?P<student>[^_]+)_(?:(?P<late>late)_)?(?P<id>\d+)_(?P<attempt>\d+)_(?P<file>.+)", re.IGNORECASE)
-_MOODLE = re.compile(r"(?P<student>.+?)_(?P<id>\d+)_assignsubmission_(?:file|onlinetext)_(?P<file>.*)")
+_MOODLE_MARK = re.compile(r"_(?P<id>\d+)_assignsubmission_(?:file|onlinetext)_")
 #: The file of a Gradescope export that names the students of each submission folder.
 GRADESCOPE_METADATA = "submission_metadata.yml"
 
@@ -52,7 +60,7 @@ class Identity:
     student: str = ""  #: the name as the export writes it (Canvas: ``lastfirst``)
     student_id: str = ""  #: Canvas user id, Moodle participant id, Gradescope SID
     email: str = ""  #: Gradescope only
-    convention: str = ""  #: canvas, moodle, gradescope, or "" when none matched
+    convention: str = ""  #: canvas, moodle, gradescope; ambiguous (no id taken); or "" when none matched
     attempt: int = -1  #: orders one student's hand-ins, later is larger (Canvas: the submission id)
     late: bool = False  #: Canvas marks late hand-ins
 
@@ -60,10 +68,12 @@ class Identity:
 def identity(name: str) -> Identity:
     """The student named by a Canvas or Moodle hand-in name (a file or a folder), or an empty identity."""
     name = unicodedata.normalize("NFC", name)
-    match = _MOODLE.fullmatch(name)
-    if match:
-        return Identity(match["student"].strip(), match["id"], convention="moodle")
+    marks = list(_MOODLE_MARK.finditer(name))
     match = _CANVAS.fullmatch(name)
+    if len(marks) > 1 or (marks and match):
+        return Identity(convention="ambiguous")
+    if marks and marks[0].start() > 0:
+        return Identity(name[: marks[0].start()].strip(), marks[0]["id"], convention="moodle")
     if match:
         return Identity(
             match["student"], match["id"], convention="canvas", attempt=int(match["attempt"]), late=bool(match["late"])
@@ -98,81 +108,46 @@ def name_hash(name: str, digits: int = 8) -> str:
 
 # ---- Gradescope's submission_metadata.yml ----
 
-_TOP_KEY = re.compile(r"(?P<key>[^\s#:'\"][^:]*|'[^']*'|\"[^\"]*\"):\s*(?:#.*)?")
-_FIELD = re.compile(r"(?P<indent> *)(?P<dash>- +)?:?(?P<key>[A-Za-z_]+):(?:\s+(?P<value>.*))?")
-
 
 def gradescope_metadata(text: str) -> dict[str, Identity]:
     """Each submission folder's students from a Gradescope ``submission_metadata.yml``.
 
-    Reads the one subset of YAML that file uses for this (no YAML library
-    needed): top-level keys naming the folders, and under each, the
-    ``:submitters:`` list of ``:name:``, ``:sid:`` and ``:email:``.  Every
-    other key is skipped, block scalars included.  Several submitters (a
-    group) are joined with ``"; "``.
+    Parsed with PyYAML's ``safe_load_all`` (no tag builds an object): the
+    top-level keys name the folders, and under each, the ``:submitters:``
+    list of ``:name:``, ``:sid:`` and ``:email:`` (Ruby symbols, so the keys
+    are ``":name"`` and so on).  Scalars are taken as text; anything else
+    where a name, id or email belongs is left out.  Several submitters (a
+    group) are joined with ``"; "``.  A file that is not YAML names no one.
     """
-    people: dict[str, list[dict[str, str]]] = {}
-    attempts: dict[str, int] = {}
-    folder = None
-    submitters_indent = None  # the indent of ":submitters:" while inside its list
-    for raw in text.replace("\r\n", "\n").split("\n"):
-        line = raw.rstrip()
-        if not line.strip() or line.lstrip().startswith("#") or line in ("---", "..."):
-            continue
-        if not line.startswith((" ", "-")):
-            top = _TOP_KEY.fullmatch(line)
-            folder = _scalar(top["key"]) if top else None
-            submitters_indent = None
-            if folder is not None:
-                people.setdefault(folder, [])
-                digits = re.search(r"(\d+)$", folder)
-                attempts[folder] = int(digits.group(1)) if digits else -1
-            continue
-        if folder is None:
-            continue
-        field = _FIELD.fullmatch(line)
-        if field is None:
-            continue
-        indent = len(field["indent"])
-        if field["key"] == "submitters" and not field["dash"]:
-            submitters_indent = indent
-            continue
-        if submitters_indent is None:
-            continue
-        if indent < submitters_indent or (indent == submitters_indent and not field["dash"]):
-            submitters_indent = None  # the next key of the submission: the list has ended
-            continue
-        if field["dash"]:
-            people[folder].append({})
-        if people[folder] and field["key"] in ("name", "sid", "email"):
-            people[folder][-1][field["key"]] = _scalar(field["value"] or "")
-    return {
-        folder: Identity(
-            "; ".join(p.get("name", "") for p in found),
-            "; ".join(p.get("sid", "") for p in found if p.get("sid")),
-            "; ".join(p.get("email", "") for p in found if p.get("email")),
-            convention="gradescope",
-            attempt=attempts[folder],
-        )
-        for folder, found in people.items()
-    }
+    import yaml
+
+    try:
+        documents = [d for d in yaml.safe_load_all(text) if isinstance(d, dict)]
+    except (yaml.YAMLError, ValueError, RecursionError):
+        return {}
+    found: dict[str, Identity] = {}
+    for document in documents:
+        for folder, entry in document.items():
+            if not isinstance(folder, str):
+                continue
+            submitters = entry.get(":submitters") if isinstance(entry, dict) else None
+            people = [p for p in submitters if isinstance(p, dict)] if isinstance(submitters, list) else []
+            fields = {key: [_text(p.get(f":{key}")) for p in people] for key in ("name", "sid", "email")}
+            digits = re.search(r"(\d+)$", folder)
+            found[folder] = Identity(
+                "; ".join(fields["name"]),
+                "; ".join(v for v in fields["sid"] if v),
+                "; ".join(v for v in fields["email"] if v),
+                convention="gradescope",
+                attempt=int(digits.group(1)) if digits else -1,
+            )
+    return found
 
 
-_ESCAPES = {"n": "\n", "t": "\t", "\\": "\\", '"': '"', "/": "/", "0": "\0", "r": "\r", " ": " "}
+def _text(value) -> str:
+    """A scalar as text (``59`` is ``"59"``); anything else, such as a list or a table, is no text."""
+    if isinstance(value, bool) or value is None or isinstance(value, (list, dict)):
+        return ""
+    return str(value)
 
 
-def _scalar(value: str) -> str:
-    """A YAML scalar as text: plain, 'single-quoted' or "double-quoted" (with its escapes)."""
-    value = value.strip()
-    if len(value) >= 2 and value[0] == value[-1] == "'":
-        return value[1:-1].replace("''", "'")
-    if len(value) >= 2 and value[0] == value[-1] == '"':
-        return re.sub(r"\\(x[0-9a-fA-F]{2}|u[0-9a-fA-F]{4}|U[0-9a-fA-F]{8}|.)", _unescape, value[1:-1])
-    return re.sub(r"\s+#.*$", "", value)
-
-
-def _unescape(match: re.Match) -> str:
-    code = match.group(1)
-    if code[0] in "xuU" and len(code) > 1:
-        return chr(int(code[1:], 16)) if int(code[1:], 16) < 0x110000 else "\ufffd"
-    return _ESCAPES.get(code, code)

@@ -328,7 +328,10 @@ def duplicates(submissions: list[Submission], preferred: str | None = None) -> d
 
     A student (the same convention and ``student_id``) with several hand-ins
     is counted once, by the latest: the largest ``attempt`` (Canvas's
-    submission id, Gradescope's submission number).  Among the files of one
+    submission id, Gradescope's submission number), but only where their
+    names agree too: hand-ins with one id and two names are all counted (an
+    id is the LMS's word, a name the student's, and a disagreement is not
+    resolved by guessing which one lost).  Among the files of one
     attempt (a Canvas or Moodle submission of several files), a gradable one
     is preferred to a rejected one, then the one named ``preferred`` (the
     chapter's starter name, by default the default chapter's), then the
@@ -341,7 +344,7 @@ def duplicates(submissions: list[Submission], preferred: str | None = None) -> d
             groups.setdefault((s.identity.convention, s.identity.student_id), []).append(s)
     result = {}
     for group in groups.values():
-        if len(group) < 2:
+        if len(group) < 2 or len({s.identity.student for s in group}) > 1:
             continue
         counted = min(
             group,
