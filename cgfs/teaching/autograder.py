@@ -14,7 +14,8 @@
   into ``$ROOT/results/results.json`` with that environment's Python;
 - ``requirements.txt``: cgfs's dependencies but those grading never uses
   (:data:`NOT_FOR_GRADING`: matplotlib draws the cross-check report's plots,
-  Pillow reads PNG files for ``cgfs compare``), so the image stays small;
+  Pillow reads PNG files for ``cgfs compare``, PyYAML a Gradescope export's
+  metadata for ``cgfs grade``), so the image stays small;
 - ``cgfs-<version>-py3-none-any.whl``.
 
 ``$ROOT`` is ``/autograder``, or ``CGFS_AUTOGRADER_ROOT`` when set (to run the
@@ -40,7 +41,8 @@ from ..errors import CgfsError
 from ..files import check_output, write_atomically
 
 #: Dependencies of cgfs that grading never imports, left out of the autograder's environment.
-NOT_FOR_GRADING = {"matplotlib": "the cross-check report's plots", "pillow": "reading PNG files (cgfs compare)"}
+NOT_FOR_GRADING = {"matplotlib": "the cross-check report's plots", "pillow": "reading PNG files (cgfs compare)",
+                   "pyyaml": "reading a Gradescope export's metadata (cgfs grade, not the autograder)"}
 
 SETUP_SH = r"""#!/usr/bin/env bash
 # Gradescope runs this once, as root, while it builds the autograder's image.
