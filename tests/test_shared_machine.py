@@ -130,6 +130,7 @@ def test_the_cause_of_an_end_is_judged_from_what_the_grader_saw():
     assert ending(returncode=-9) == "outside"  # no limit reached: nobody here sent it
     assert ending(returncode=-signal.SIGTERM) == "outside"
     assert ending(returncode=1, started=False) == "setup"
+    assert ending(returncode=-9, started=False) == "outside"  # killed during the set-up: not the student's code
     for cause in ("outside", "setup", "busy"):
         assert sandbox.CAUSES[cause] == "grader-fault"
 

@@ -838,6 +838,8 @@ class _Ending:
                                 f"{self.cpu:.1f} s and waited {self.waited:.1f} s for a core")  # fmt: skip
             return "wall", ""
         if not self.started:
+            if code < 0:  # killed before the student's code ran: it cannot have been the student's doing
+                return "outside", _killed_from_outside(code)
             text = setup.decode(errors="replace").strip().removeprefix("ok").removeprefix("failed: ")
             return "setup", "the sandbox could not start the job: " + (text or f"its set-up ended (exit {code})")
         if code == -signal.SIGXCPU or (code == -signal.SIGKILL and self.cpu >= limits.cpu_s):
@@ -848,9 +850,13 @@ class _Ending:
             return "memory", ""  # the kernel's OOM killer
         if -code in _OWN_SIGNALS:
             return "crash", ""
-        name = signal.Signals(-code).name if -code in signal.Signals._value2member_map_ else f"signal {-code}"
-        return "outside", f"the job was killed by {name}, which the grader did not send (another user, an " \
-                          "operator or the machine's OOM killer), before it reached a limit"
+        return "outside", _killed_from_outside(code)
+
+
+def _killed_from_outside(code: int) -> str:
+    name = signal.Signals(-code).name if -code in signal.Signals._value2member_map_ else f"signal {-code}"
+    return (f"the job was killed by {name}, which the grader did not send (another user, an operator or the "
+            "machine's OOM killer), before it reached a limit")
 
 
 class _Streams:
