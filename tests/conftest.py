@@ -32,7 +32,7 @@ def pytest_sessionstart(session):
 #: Test modules whose tests run on one xdist worker, one after another, and why.
 ONE_WORKER = {
     # its tests count the processes and files of the jobs they start, and kill a grader midway
-    "test_sandbox.py": "sandbox-slots",
+    "test_sandbox.py": "sandbox",
     # a session fixture builds the autograder zip once per worker and holds that building it changes
     # nothing in the checkout (so it shares its worker with the test below that writes there)
     "test_autograder.py": "checkout",

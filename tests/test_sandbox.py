@@ -620,7 +620,7 @@ def test_no_network(child):
     assert not accepted
 
 
-def test_parallel_slots_do_not_see_each_other(child):
+def test_jobs_running_at_once_do_not_see_each_other(child):
     skip_unless_protected(child, "one job reading another's files")
     results = {}
 
@@ -744,7 +744,7 @@ def test_nothing_a_job_leaves_in_world_writable_folders_survives_it(child):
             try:
                 os.makedirs(path)
                 with open(os.path.join(path, "left-behind"), "w") as f:
-                    f.write("for the next job of this slot")
+                    f.write("for the next job")
                 made.append(path)
             except OSError:
                 pass
