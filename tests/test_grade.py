@@ -369,8 +369,8 @@ def test_reuse_of_cgfs_s_own_functions_is_found_in_the_source(source, reused):
 
 
 def test_reuse_is_followed_through_a_chain_of_two_thousand_helpers_and_a_huge_file_is_not_read():
-    # Each helper is tainted only by the one before it, written after it: the old fixed point walked the
-    # whole file once per link (137 s for this chain); now each statement is walked once.
+    # Each helper is tainted only by the one written after it: the note follows the whole chain, walking
+    # each statement once, and a file past the size the note reads gets no note at all.
     links = "".join(f"f{k} = lambda *a: f{k - 1}(*a)\n" for k in range(2000, 0, -1))
     source = "def reflect_ray(R, N):\n    return f2000(R, N)\n" + links + "from cgfs.listing import trace_ray as f0\n"
     assert static_reuse(source) == {"reflect_ray": "imports trace_ray from cgfs.listing"}
