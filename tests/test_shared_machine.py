@@ -33,9 +33,18 @@ ROOT = os.geteuid() == 0
 RIGHT_REFLECT = (
     "def reflect_ray(R, N):\n    return tuple(2 * sum(n * r for n, r in zip(N, R)) * n - r for n, r in zip(N, R))\n"
 )
-needs_uids = pytest.mark.skipif(
-    not ROOT or not sandbox.probe().endswith("+uid"), reason="uid leases are taken by a root grader's +uid levels"
-)
+
+
+def _leases_taken_here() -> bool:
+    if not ROOT:
+        return False
+    try:
+        return sandbox.probe().endswith("+uid")
+    except sandbox.SandboxError:  # no level works here: the sandbox's own tests say why
+        return False
+
+
+needs_uids = pytest.mark.skipif(not _leases_taken_here(), reason="uid leases are taken by a root grader's +uid levels")
 
 
 # ---- Leases: one job per uid, machine-wide ----
