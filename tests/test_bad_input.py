@@ -487,3 +487,25 @@ def test_conform_interrupted_over_an_old_report_leaves_it_whole(tmp_path):
     _, err = child.communicate(timeout=60)
     assert child.returncode == 130 and err.strip().endswith("cgfs: interrupted"), err
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize(
+    "setting, words",
+    [
+        ({"CGFS_SANDBOX": "nonsense"}, "CGFS_SANDBOX=nonsense: unknown sandbox level"),
+        ({"CGFS_SANDBOX_UID_BASE": "abc"}, "CGFS_SANDBOX_UID_BASE=abc: not a whole number"),
+        ({"CGFS_SANDBOX_LOCKS": "{open}"}, "lock folder must be owned by uid"),
+    ],
+)
+def test_a_bad_sandbox_setting_is_one_line_before_any_thread_starts(setting, words, tmp_path):
+    if "CGFS_SANDBOX" not in setting and os.geteuid() != 0:
+        pytest.skip("the uid pool is used as root only")
+    shared = tmp_path / "locks"
+    shared.mkdir(mode=0o755)
+    shared.chmod(0o755)
+    env = {**os.environ, **{k: v.format(open=shared) for k, v in setting.items()}}
+    command = [sys.executable, "-m", "cgfs", "check", str(ROOT / "tests" / "submissions" / "right_book_style.py")]
+    for _ in range(3):  # a thread left running once printed a traceback at shutdown, now and then
+        done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=120)
+        assert done.returncode == 2, done.stderr
+        assert done.stderr.count("\n") == 1 and words in done.stderr and done.stdout == "", done.stderr

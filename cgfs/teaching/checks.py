@@ -331,10 +331,23 @@ class Checker:
         """
         tasks = self.tasks(exercises, integrated)
         # The trusted answers need no submission: compute them while the child runs.
-        ready = threading.Thread(target=self.prepare, args=(tasks,), daemon=True)
+        sandbox.preflight()  # bad environment input is one line, before any thread starts
+        stop = threading.Event()
+        ready = threading.Thread(target=self.prepare, args=(tasks, stop), daemon=True)
         ready.start()
         graded = (file or name).replace("\\", "/").rsplit("/", 1)[-1]
-        run = run_tasks(
+        try:
+            run = self._run(source, tasks, graded)
+        except BaseException:
+            stop.set()  # nothing to judge: the answers computed ahead are not waited for
+            raise
+        finally:
+            ready.join()
+        run.reuse = {**static_reuse(source, self.contract), **run.reuse}
+        return self.judge(run, exercises, name=name, tasks=tasks, file=file)
+
+    def _run(self, source: str, tasks: list[Task], graded: str) -> RunResult:
+        return run_tasks(
             source,
             tasks,
             self.limits,
@@ -342,25 +355,26 @@ class Checker:
             chapter=self.contract,
             source_name=graded if graded.endswith(".py") else "submission.py",
         )
-        ready.join()
-        run.reuse = {**static_reuse(source, self.contract), **run.reuse}
-        return self.judge(run, exercises, name=name, tasks=tasks, file=file)
 
-    def prepare(self, tasks: list[Task]) -> None:
+    def prepare(self, tasks: list[Task], stop: threading.Event | None = None) -> None:
         """Compute the trusted answers of ``tasks`` ahead of judging: the reference's, and each mistake's alone.
 
         Everything computed here is kept; :meth:`judge` computes whatever is
         missing itself, so calling this is never needed for correctness.  It
-        stops early once the batch is interrupted (Ctrl-C), so as not to hold
-        the grader while it writes what is done.
+        stops early once the batch is interrupted (Ctrl-C), or ``stop`` is set,
+        so as not to hold the grader while it writes what is done.
         """
+
+        def stopped() -> bool:
+            return sandbox.interrupted() or (stop is not None and stop.is_set())
+
         for task in tasks:
-            if sandbox.interrupted():
+            if stopped():
                 return
             if task.kind == "render":
                 self._reference_images(task)
         for task in tasks:
-            if sandbox.interrupted():
+            if stopped():
                 return
             if task.kind != "call":
                 continue
@@ -373,7 +387,7 @@ class Checker:
         for function in dict.fromkeys(t.target for t in tasks if t.target is not None):
             candidates = [m.id for m in self.chapter.mistakes_of(function)]
             for combo in combinations(candidates):
-                if sandbox.interrupted():
+                if stopped():
                     return
                 self._combination(combo)
 

@@ -42,9 +42,9 @@ _RUNNING = "running"  # the lock folder's folder of markers, one per job whose c
 
 
 class LeaseError(CgfsError):
-    """The lock folder cannot be used safely (not root's own, or not private)."""
+    """The uid pool or its lock folder is set up wrong (a bad base, a folder not root's own or not private)."""
 
-    exit_code = 1
+    exit_code = 2  # the machine's configuration, given by the user
 
 
 def uid_base() -> int:

@@ -95,6 +95,12 @@ class SandboxError(CgfsError):
     exit_code = 1  # not the user's input: the batch cannot run here
 
 
+class SandboxLevelError(SandboxError):
+    """``CGFS_SANDBOX`` names no level: bad input, not a machine that cannot run one."""
+
+    exit_code = 2
+
+
 class Interrupted(KeyboardInterrupt):
     """:func:`interrupt` stopped this run: its child was killed, or never started."""
 
@@ -510,7 +516,9 @@ def probe() -> str:
     forced = os.environ.get("CGFS_SANDBOX")
     if forced:
         if forced not in LEVELS:
-            raise SandboxError(f"CGFS_SANDBOX={forced}: unknown sandbox level; the levels are {', '.join(LEVELS)}")
+            raise SandboxLevelError(
+                f"CGFS_SANDBOX={forced}: unknown sandbox level; the levels are {', '.join(LEVELS)}"
+            )
         why = check(forced)
         if why:
             raise SandboxError(f"CGFS_SANDBOX={forced}: this sandbox level does not work here: {why}")
@@ -525,6 +533,20 @@ def probe() -> str:
             return level
         reasons.append(f"{level}: {why}")
     raise SandboxError("no sandbox level works here: " + "; ".join(reasons))
+
+
+def preflight() -> str:
+    """The level this process runs children at, with what it needs checked now (one-line errors).
+
+    :class:`SandboxError` for a level that is unknown or does not work,
+    :class:`cgfs.teaching.leases.LeaseError` for a uid pool or lock folder that
+    cannot be used.  Callers check this before they start threads.
+    """
+    level = probe()
+    if level.endswith("+uid"):
+        leases.uid_base()
+        leases.lock_folder()
+    return level
 
 
 # ---- Running one child ----
