@@ -320,7 +320,9 @@ def test_a_top_level_infinite_loop_costs_one_loading_limit_of_cpu_time():
     assert "top level did not finish within the 1 s of CPU time" in run.load_error
     assert run.status == "timeout"
     if "cgroup" in run.confinement or not run.sandbox.startswith("bubblewrap"):  # CPU counted
-        assert 1.0 <= run.cpu_seconds < 2.0  # one child loaded it, not one per function
+        # one child loaded it, not one per function (two would be 1.8 s or more); the timer fires within the
+        # tolerance the runner allows between its CPU count and the kernel's timer
+        assert 0.9 <= run.cpu_seconds < 1.6
 
 
 @pytest.fixture
