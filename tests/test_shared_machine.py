@@ -119,8 +119,8 @@ def test_the_lock_folder_must_be_root_only(pool):
 
 
 def ending(**evidence):
-    fields = dict(stopped=None, returncode=0, started=True, cpu=0.1, waited=0.0, seconds=1.0, max_rss=0, oom_kills=0)
-    return sandbox._Ending(**{**fields, **evidence}).cause(Limits(timeout_s=10, cpu_s=5, memory_mb=100), b"ok")[0]
+    fields = dict(stopped=None, returncode=0, setup=b"ok", cpu=0.1, waited=0.0, seconds=1.0, max_rss=0, oom_kills=0)
+    return sandbox._Ending(**{**fields, **evidence}).cause(Limits(timeout_s=10, cpu_s=5, memory_mb=100))[0]
 
 
 def test_the_cause_of_an_end_is_judged_from_what_the_grader_saw():
@@ -138,8 +138,9 @@ def test_the_cause_of_an_end_is_judged_from_what_the_grader_saw():
     assert ending(returncode=-signal.SIGSEGV) == "crash"
     assert ending(returncode=-9) == "outside"  # no limit reached: nobody here sent it
     assert ending(returncode=-signal.SIGTERM) == "outside"
-    assert ending(returncode=1, started=False) == "setup"
-    assert ending(returncode=-9, started=False) == "outside"  # killed during the set-up: not the student's code
+    assert ending(returncode=1, setup=b"failed: cgfs sandbox: uid: still root") == "setup"
+    assert ending(returncode=1, setup=b"") == "setup"  # bubblewrap failed before the helper ran
+    assert ending(returncode=-9, setup=b"") == "outside"  # killed during the set-up: not the student's code
     for cause in ("outside", "setup", "busy"):
         assert sandbox.CAUSES[cause] == "grader-fault"
 

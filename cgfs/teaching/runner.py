@@ -133,8 +133,8 @@ def run_tasks(
                 break
             result.output += budget.take(replies.load_output)
             if replies.load_failed is not None:
-                load_status = _load_status(replies, started, task_seconds)
-                result.load_error = visible(_load_text(replies, started, task_seconds, load_status), 500)
+                load_status, text = _load_failure(replies, started, task_seconds)
+                result.load_error = visible(text, 500)
                 result.status = _worse(result.status, load_status if load_status != "error" else "ok")
                 for task_id in pending:
                     result.answers[task_id] = Answer(False, error=f"the file does not load: {result.load_error}",
@@ -222,20 +222,28 @@ def _took_long(spent: tuple[float, float | None], limit: float) -> bool:
     return (cpu is not None and cpu >= 0.9 * limit) or wall >= limit
 
 
-def _load_status(replies, started: tuple, task_seconds: float) -> str:
-    if replies.load_reason == "timeout" and _took_long(_spent(started, replies.load_arrived), task_seconds):
-        return "timeout"
-    return "error"
+def _judged_timeout(reason: str, text: str, spent: tuple, limit: float) -> tuple[bool, str]:
+    """Whether a reply that gave up was out of time by what this process saw, and its words to show.
+
+    A child that says "timeout" sooner than the limit is not believed: its
+    words get the time it really took.
+    """
+    if reason != "timeout":
+        return False, text
+    if _took_long(spent, limit):
+        return True, text
+    return False, f"{text} (it said so after {spent[0]:.2f} s)"
 
 
-def _load_text(replies, started: tuple, task_seconds: float, status: str) -> str:
-    if status == "timeout":
-        return (f"its top level did not finish within the {task_seconds:g} s of CPU time loading may take "
-                "(a loop outside any function, or work that belongs under if __name__ == \"__main__\":)")
-    if replies.load_reason == "timeout":  # the child says so, but it answered sooner than the limit
-        wall = _spent(started, replies.load_arrived)[0]
-        return f"{replies.load_failed} (it said so after {wall:.2f} s)"
-    return replies.load_failed
+def _load_failure(replies, started: tuple, task_seconds: float) -> tuple[str, str]:
+    """The status and the words of a file that did not load."""
+    timed_out, text = _judged_timeout(replies.load_reason, replies.load_failed,
+                                      _spent(started, replies.load_arrived), task_seconds)  # fmt: skip
+    if timed_out:
+        return "timeout", (f"its top level did not finish within the {task_seconds:g} s of CPU time loading may "
+                           "take (a loop outside any function, or work that belongs under if __name__ == "
+                           "\"__main__\":)")  # fmt: skip
+    return "error", text
 
 
 def _groups(source: str, tasks: list[Task], chapter: ChapterContract) -> dict:
@@ -300,14 +308,8 @@ def _answer(task: Task, obj: dict, spent: tuple, task_seconds: float, contract) 
             return Answer(False, error=str(exc), status="error", seconds=seconds, output=output)
     reason = obj.get("reason")
     text = visible(obj.get("message") if isinstance(obj.get("message"), str) else "failed", 500)
-    if reason == "timeout" and _took_long(spent, task_seconds):  # what this process saw
-        status = "timeout"
-    elif reason == "not-implemented":
-        status = "not-implemented"
-    else:
-        status = "error"
-        if reason == "timeout":  # the child says so, but it answered sooner than the limit
-            text = f"{text} (it said so after {seconds:.2f} s)"
+    timed_out, text = _judged_timeout(reason, text, spent, task_seconds)
+    status = "timeout" if timed_out else "not-implemented" if reason == "not-implemented" else "error"
     return Answer(False, error=text, status=status, seconds=seconds, output=output)
 
 

@@ -63,6 +63,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import CgfsError
+from ..safetext import visible
 from . import cgroups, leases, seccomp
 
 LEVELS = ("bubblewrap+uid", "bubblewrap", "rlimits+uid", "rlimits")
@@ -792,12 +793,12 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply, setup) -> San
     returncode = _returncode(status_word, plan.label)
     if cpu is None:
         cpu = rusage.ru_utime + rusage.ru_stime
-    started = bytes(streams.setup) == b"ok"
-    ending = _Ending(stopped, returncode, started, cpu, waited, seconds, rusage.ru_maxrss * 1024,
+    ending = _Ending(stopped, returncode, bytes(streams.setup), cpu, waited, seconds, rusage.ru_maxrss * 1024,
                      plan.group.oom_kills() if plan.group else 0)  # fmt: skip
-    cause, why = ending.cause(limits, bytes(streams.setup))
+    cause, why = ending.cause(limits)
     if cause == "setup" and streams.stderr.strip():
-        why += " (" + visible_line(streams.stderr) + ")"
+        last = bytes(streams.stderr).decode(errors="replace").strip().splitlines()[-1]
+        why += " (" + visible(last, 300, newlines=False) + ")"
     status = CAUSES[cause] if cause != "exit" else ("ok" if returncode == 0 else "error")
     return SandboxResult(
         status=status,
@@ -836,14 +837,18 @@ class _Ending:
 
     stopped: str | None  # "wall" or "cpu" when this process killed it at that limit
     returncode: int
-    started: bool  # the helper said "ok" before the student's program ran
+    setup: bytes  # what the helper wrote on its set-up pipe: "ok" before the student's program ran, or why not
     cpu: float
     waited: float | None  # seconds ready to run but waiting for a core (cgroup pressure), if known
     seconds: float
     max_rss: int
     oom_kills: int
 
-    def cause(self, limits: Limits, setup: bytes) -> tuple[str, str]:
+    @property
+    def started(self) -> bool:
+        return self.setup == b"ok"
+
+    def cause(self, limits: Limits) -> tuple[str, str]:
         """``(cause, why)``: a key of :data:`CAUSES`, and for the grader's own failures the reason in words.
 
         Nothing the child wrote counts: not its output, and not an exit
@@ -862,7 +867,7 @@ class _Ending:
         if not self.started:
             if code < 0:  # killed before the student's code ran: it cannot have been the student's doing
                 return "outside", _killed_from_outside(code)
-            text = setup.decode(errors="replace").strip().removeprefix("ok").removeprefix("failed: ")
+            text = self.setup.decode(errors="replace").strip().removeprefix("ok").removeprefix("failed: ")
             return "setup", "the sandbox could not start the job: " + (text or f"its set-up ended (exit {code})")
         if code == -signal.SIGXCPU or (code == -signal.SIGKILL and self.cpu >= limits.cpu_s):
             return "cpu", ""
@@ -1160,13 +1165,6 @@ def _returncode(status_word: int, label: str) -> int:
     if label.startswith("bubblewrap") and 128 < code < 128 + signal.NSIG:
         return -(code - 128)
     return code
-
-
-def visible_line(data: bytes) -> str:
-    """The last line of ``data``, as text that is safe to show."""
-    from ..safetext import visible
-
-    return visible(bytes(data).decode(errors="replace").strip().splitlines()[-1], 300, newlines=False)
 
 
 def _text(data: bytearray, total: int, cap: int) -> str:
