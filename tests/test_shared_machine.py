@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import os
 import queue
+import re
 import signal
 import subprocess
 import sys
@@ -226,6 +227,17 @@ def test_a_child_killed_every_time_is_the_graders_error_never_a_score(monkeypatc
     assert run.status == "grader-error" and not run.load_error
 
 
+@needs_uids
+def test_cgfs_check_says_which_checks_the_machine_could_not_run(monkeypatch):
+    from cgfs.teaching.views import summary_line
+
+    OutsideKiller(monkeypatch, times=3)
+    report = checker().check(SLOW_LOADING_RIGHT_REFLECT, chapter().select(["reflect-ray"]), integrated=False)
+    assert report.status == "grader-error" and report.score == 0
+    assert report.lost == len(report.results) > 0 and report.mistakes == []  # no diagnosis of lost answers
+    assert f"{report.lost} could not be run (the machine stopped them, not your code)" in summary_line(report)
+
+
 #: ``cgfs grade ARGS`` with an outside killer of its first KILLS jobs (``python -c KILLED_GRADE KILLS ARGS``).
 KILLED_GRADE = """
 import sys
@@ -261,6 +273,7 @@ def test_cgfs_grade_reports_lost_checks_as_grader_error_and_a_rerun_grades_them(
     assert len(lost) == 1 and len(kept) == 1
     assert lost[0]["score"] == "" and lost[0]["reflect_ray"] == ""  # no grade rather than a wrong one
     assert "SIGKILL, which the grader did not send" in lost[0]["reason"] and "run the same command" in lost[0]["reason"]
+    assert re.search(r"the grader could not run [1-9]\d* of its checks", lost[0]["reason"])
     assert kept[0]["score"] == kept[0]["max_score"]
     feedback = (out / "submissions" / lost[0]["submission"] / "feedback.html").read_text()
     assert "killed by signal" not in feedback and "could not be run" in feedback

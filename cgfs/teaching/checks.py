@@ -49,7 +49,7 @@ from .material import Chapter, CheckSpec, Exercise, ImageSetup, load_chapter
 from .mistakes import made
 from .probes import PROBE_OPTIONS
 from .reuse import static_reuse
-from .runner import TASK_SECONDS, RunResult, run_tasks
+from .runner import GRADER_ERROR, TASK_SECONDS, RunResult, run_tasks
 from .sandbox import Limits
 from .submission import contract_parameters, reference_listings, signature_text
 from .tasks import Answer, AnswerError, Task, decode, encode, evaluate, results_match
@@ -154,6 +154,11 @@ class CheckReport:
     @property
     def max_score(self) -> float:
         return sum(r.max_points for r in self.results)
+
+    @property
+    def lost(self) -> int:
+        """Checks the grading machine could not run (status grader-error): no verdict on the student's code."""
+        return sum(r.message == f"not run: {GRADER_ERROR}" for r in self.results)
 
     def points_by_function(self) -> dict[str, float]:
         points = {}

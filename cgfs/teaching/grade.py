@@ -348,8 +348,7 @@ def _reason(status: str, report: CheckReport, file: str, limits: Limits) -> str:
                 break
         return visible(f"{Path(file).name or 'the file'} did not load: {error}", 500, newlines=False)
     if status == GRADER_ERROR:
-        lost = sum(r.message.startswith("not run: this check could not be run") for r in report.results)
-        return visible(f"the grader could not run {lost} of its checks ({report.grader_error}); not counted: "
+        return visible(f"the grader could not run {report.lost} of its checks ({report.grader_error}); not counted: "
                        "run the same command again to grade it", 500, newlines=False)  # fmt: skip
     if status == "timeout":
         return (f"its process ran out of time ({limits.cpu_s:g} s of CPU time in all, or {limits.timeout_s:g} s of "

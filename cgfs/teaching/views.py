@@ -55,9 +55,8 @@ def summary_line(report) -> str:
         parts.append(f"{not_implemented} not implemented")
     if report.mistakes:
         parts.append("mistakes: " + ", ".join(report.mistakes))
-    lost = sum(r.message.startswith("not run: this check could not be run") for r in report.results)
-    if lost:
-        parts.append(f"{lost} could not be run (the machine stopped them, not your code): run it again")
+    if report.lost:
+        parts.append(f"{report.lost} could not be run (the machine stopped them, not your code): run it again")
     parts.append(f"sandbox {report.sandbox}" + (f" ({report.confinement})" if report.confinement else ""))
     return " \u00b7 ".join(parts)
 
