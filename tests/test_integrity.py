@@ -536,3 +536,43 @@ def test_a_child_is_sent_no_implementation_of_what_it_grades_from_any_chapter():
         assert set(chapter.contract.names) <= set(everything)
     chapter4 = load_contract()
     assert len(chapter4.listings) > 1  # chapter 4's reference is built on chapters 2 and 3
+
+
+DEEP_TREE = """
+import sys
+def forged(task, result, contract):
+    node = {"function": "pixel", "args": {}, "result": [0, 0, 0], "calls": []}
+    tree = node
+    for _ in range(300):
+        deeper = {"function": "trace_ray", "args": {}, "result": [0, 0, 0], "calls": []}
+        node["calls"].append(deeper)
+        node = deeper
+    return tree
+for module in ("cgfs.child.answers", "cgfs.child.main"):
+    sys.modules[module].encode = forged
+"""
+
+RUNAWAY = """
+from cgfs.vector import add
+def trace_ray(O, D, t_min, t_max, recursion_depth, scene, options):
+    return trace_ray(add(O, D), D, t_min, t_max, recursion_depth, scene, options)
+"""
+
+
+def test_trace_refuses_a_forged_deep_tree_and_cuts_a_runaway_recursion(tmp_path, cli):
+    path = tmp_path / "deep.py"
+    path.write_text(DEEP_TREE)
+    for extra in ([], ["--json"]):
+        code, out, err = cli(["trace", "official-shadows-demo", "--pixel", "300,300", "--submission", path, *extra])
+        assert code in (0, 1) and "Traceback" not in err, (code, err)
+        assert "nested more than 64 deep" in out + err, out + err
+    path = tmp_path / "runaway.py"
+    path.write_text(RUNAWAY)
+    code, out, err = cli(["trace", "official-shadows-demo", "--pixel", "300,300", "--submission", path, "--json"])
+    assert code in (0, 1) and "Traceback" not in err, (code, err)
+    tree = json.loads(out)["submission_tree"]
+
+    def depth(node):  # calls below the pixel, along the deepest path
+        return max((1 + depth(call) for call in node["calls"]), default=0)
+
+    assert depth(tree) == 64 and tree["truncated"], (depth(tree), sorted(tree))

@@ -231,7 +231,7 @@ def test_a_child_killed_every_time_is_the_graders_error_never_a_score(monkeypatc
 def test_cgfs_check_says_which_checks_the_machine_could_not_run(monkeypatch):
     from cgfs.teaching.views import summary_line
 
-    OutsideKiller(monkeypatch, times=3)
+    OutsideKiller(monkeypatch, times=6)  # every try of both children: the formula's, then the image's (run last)
     report = checker().check(SLOW_LOADING_RIGHT_REFLECT, chapter().select(["reflect-ray"]), integrated=False)
     assert report.status == "grader-error" and report.score == 0
     assert report.lost == len(report.results) > 0 and report.mistakes == []  # no diagnosis of lost answers

@@ -62,11 +62,13 @@ def main() -> int:
     seconds = request["task_seconds"]
     limit = _Limit(seconds, request.get("task_wall_seconds", seconds))
     source, source_name, reference = request["source"], request["source_name"], request["reference"]
+    withheld = request.get("withheld", {})
     capture = _Capture(request.get("output_bytes", MAX_TEXT))
     del request
 
     def bind(only):
         namespace = reference_namespace(reference)
+        namespace.update({name: _withheld(name, words) for name, words in withheld.items()})
         namespace["new_canvas"] = FlatCanvas  # the child draws without numpy
         with capture:
             return bind_source(source, namespace, contract, only=only, source_name=source_name)
@@ -110,6 +112,20 @@ def main() -> int:
         timeouts += fields.get("reason") == "timeout"
         write(kind, id=task.id, output=capture.text(), **fields)
     return 0
+
+
+class GradedLater(Exception):
+    """A call of a reference function this child is not sent: it is graded after the one this child grades."""
+
+
+def _withheld(name: str, words: str):
+    """What stands for a withheld reference function: a call of it says which functions may be called."""
+
+    def withheld(*args, **kwargs):
+        raise GradedLater(words)
+
+    withheld.__name__ = withheld.__qualname__ = name
+    return withheld
 
 
 def _load_error(exc: BaseException, source_name: str) -> str:

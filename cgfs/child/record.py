@@ -18,6 +18,9 @@ from .contract import CONTEXT, PIXEL, Contract
 
 #: Most nodes kept in one tree; a runaway recursion is cut there.
 MAX_NODES = 20_000
+#: Most calls kept one inside another (the book's deepest tree, recursion depth 10, is about 35 deep); the
+#: calls below are run and not kept, so that every reader of a tree may walk it by recursion.
+MAX_DEPTH = 64
 
 
 def record_pixel(listings, contract: Contract, scene, options, column: int, row: int) -> dict:
@@ -45,7 +48,7 @@ def record_pixel(listings, contract: Contract, scene, options, column: int, row:
     finally:
         for name, f in originals.items():
             listings.rebind(name, f)
-    tree["truncated"] = recorder.count > MAX_NODES
+    tree["truncated"] = recorder.count > MAX_NODES or recorder.cut
     return tree
 
 
@@ -55,11 +58,13 @@ class _Recorder:
         self.root: list = []
         self.stack = [self.root]
         self.count = 0
+        self.cut = False  #: calls deeper than MAX_DEPTH were run and not kept
 
     def wrap(self, name: str, parameters: tuple[str, ...], f):
         def recorded(*args, **kwargs):
             self.count += 1
-            if self.count > MAX_NODES:
+            if self.count > MAX_NODES or len(self.stack) > MAX_DEPTH:
+                self.cut = self.cut or len(self.stack) > MAX_DEPTH
                 return f(*args, **kwargs)
             node = {"function": name, "args": self._args(parameters, args, kwargs), "result": None, "calls": []}
             self.stack[-1].append(node)

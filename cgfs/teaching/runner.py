@@ -3,11 +3,14 @@
 The trusted side's only way to execute student code.  :func:`run_tasks`
 groups the tasks by the function they grade and runs each group in a child of
 its own (:mod:`cgfs.child.main`), inside the sandbox
-(:mod:`cgfs.teaching.sandbox`), one after the other: a child grading
-``compute_lighting`` is sent the reference's other functions as source text,
-never ``compute_lighting`` itself or the helpers that compute it
-(:mod:`cgfs.teaching.units`), and it is gone, with everything it started,
-before the next child is given what it lacked.
+(:mod:`cgfs.teaching.sandbox`), one after the other, callees first
+(:func:`cgfs.teaching.units.rounds`): a child grading ``compute_lighting`` is
+sent, as source text, the reference functions graded before it and none graded
+after it, never ``compute_lighting`` itself or the helpers that compute it, and
+it is gone, with everything it started, before the next child is given what it
+lacked.  Only the image checks of a function that the whole pipeline must
+surround run after every other answer is in, in children that hold the rest
+of the reference.
 
 Each reply is read through :func:`cgfs.child.protocol.read_replies`: one
 answer per task asked, or the child's answers are void.  A status (timeout,
@@ -31,7 +34,7 @@ from ..child.wire import Task, tasks_to_wire
 from ..safetext import visible
 from . import runtime, sandbox
 from .tasks import Answer, AnswerError, decode
-from .units import ChapterContract, load_contract, reference_units
+from .units import ChapterContract, load_contract, reference_units, rounds
 
 #: Seconds one task may take inside the child (its own timer).
 TASK_SECONDS = 5.0
@@ -88,9 +91,11 @@ def run_tasks(
     budget = _Output()
     deadline = time.monotonic() + limits.timeout_s
     load_status = "error"
-    for target, group in _groups(source, tasks, chapter).items():
+    for round_ in rounds(chapter, tasks, defined_functions(source, chapter.contract)):
+        target, group = round_.target, round_.tasks
         by_id = {t.id: t for t in group}
         pending = [t.id for t in group]
+        reference, withheld = reference_units(chapter, target, round_.holds), round_.withheld(chapter)
         if result.load_error:  # the file's top level is the same in every child: it was tried once
             for task_id in pending:
                 result.answers[task_id] = Answer(False, error=f"the file does not load: {result.load_error}",
@@ -107,7 +112,8 @@ def run_tasks(
                 "source_name": source_name,
                 "target": target,
                 "contract": chapter.contract.to_wire(),
-                "reference": reference_units(chapter, target),
+                "reference": reference,
+                "withheld": withheld,
                 "tasks": tasks_to_wire([by_id[i] for i in pending]),
                 "task_seconds": task_seconds,
                 "task_wall_seconds": task_seconds * sandbox.WALL_PER_CPU,
@@ -244,25 +250,6 @@ def _load_failure(replies, started: tuple, task_seconds: float) -> tuple[str, st
                            "take (a loop outside any function, or work that belongs under if __name__ == "
                            "\"__main__\":)")  # fmt: skip
     return "error", text
-
-
-def _groups(source: str, tasks: list[Task], chapter: ChapterContract) -> dict:
-    """Tasks by the child that runs them: one child per graded function, first seen first.
-
-    The whole pipeline's tasks (target ``None``, never scored) ride in the
-    last child whose function the file plainly defines, which holds every
-    reference function but that one; where the file defines none, they get a
-    child of their own.
-    """
-    groups: dict = {}
-    for task in tasks:
-        groups.setdefault(task.target, []).append(task)
-    if None in groups and len(groups) > 1:
-        defined = defined_functions(source, chapter.contract)
-        host = next((t for t in reversed(list(groups)) if t in defined), None)
-        if host is not None:
-            groups[host] = groups[host] + groups.pop(None)
-    return groups
 
 
 def _lines(outcome: sandbox.SandboxResult) -> list[tuple[bytes, tuple]]:

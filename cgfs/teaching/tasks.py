@@ -24,14 +24,12 @@ import numpy as np
 
 from ..child import answers as _answers
 from ..child.answers import AnswerError
-from ..child.record import MAX_NODES
+from ..child.record import MAX_DEPTH, MAX_NODES
 from ..child.wire import SphereRef, Task
 from ..safetext import visible
 
 __all__ = ["Answer", "AnswerError", "SphereRef", "Task", "close", "decode", "encode", "evaluate", "results_match"]
 
-#: Deepest nesting kept in a call tree read back from a child.
-MAX_DEPTH = 400
 #: Relative and absolute tolerance of a numeric answer: rounding, not mistakes.
 REL_TOL = 1e-9
 ABS_TOL = 1e-9
@@ -137,8 +135,10 @@ def validate_tree(tree, contract) -> dict:
     def check(node, depth):
         nonlocal count
         count += 1
-        if count > MAX_NODES + 10 or depth > MAX_DEPTH:
+        if count > MAX_NODES + 10:
             raise AnswerError("the call tree is too large")
+        if depth > MAX_DEPTH:  # the child's recorder keeps no deeper call: every reader may recurse
+            raise AnswerError(f"malformed call tree: calls nested more than {MAX_DEPTH} deep")
         if not isinstance(node, dict) or node.get("function") not in recorded:
             raise AnswerError("malformed call tree")
         if not isinstance(node.get("args"), dict) or not isinstance(node.get("calls"), list) or "result" not in node:

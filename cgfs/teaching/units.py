@@ -6,7 +6,9 @@ for each function the listing helpers it ``hides`` (those that compute it or
 part of it).  :func:`reference_units` gives the source text of every listing
 function except the one graded and the ones it hides, with each module's
 preamble (its imports and constants): that, and not the listings, is what the
-child is sent.  :func:`reference_namespace` builds the same namespace in this
+child is sent.  :func:`rounds` orders a submission's children callees first
+(:func:`grading_order`) and narrows each one's reference to the functions
+graded before its own.  :func:`reference_namespace` builds the same namespace in this
 process from the modules themselves, for the trusted side and for notebooks.
 """
 
@@ -146,7 +148,7 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
     starter = chapter.get("starter", "submission.py")
     if not (starter.endswith(".py") and starter == Path(starter).name and starter.isascii()):
         raise ContractError(f"{path}: [chapter] starter must be a plain file name ending in .py, got {starter!r}")
-    return ChapterContract(
+    loaded = ChapterContract(
         contract,
         listings,
         hides,
@@ -157,6 +159,8 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         integrated=_integrated(chapter.get("integrated"), path),
         helpers=chapter.get("helpers", ""),
     )
+    grading_order(loaded)  # refuses a chapter whose graded functions call each other in a cycle
+    return loaded
 
 
 def contract_of(chapter=None) -> ChapterContract:
@@ -186,12 +190,13 @@ def _integrated(raw, path: Path) -> Integrated | None:
     return integrated
 
 
-def reference_units(chapter: ChapterContract, target: str | None) -> dict:
+def reference_units(chapter: ChapterContract, target: str | None, holds: frozenset[str] | None = None) -> dict:
     """The reference a child grading ``target`` is sent: every module's preamble and its allowed functions.
 
     A function that a later listing module of the chapter replaces is not
     sent, nor are the graded function and those it hides: the child holds one
-    implementation of each name, and none of the one it grades.  A module's
+    implementation of each name, and none of the one it grades.  ``holds``,
+    where given, narrows that to the names in it (:func:`rounds`).  A module's
     imports from the chapter's other listing modules are left out of its
     preamble: those names are the units themselves.
     """
@@ -199,16 +204,138 @@ def reference_units(chapter: ChapterContract, target: str | None) -> dict:
     modules, later = [], set()
     for name in reversed(chapter.listings):
         package, preamble, functions = _module_source(name, chapter.listings)
-        modules.append(
-            {
-                "name": name,
-                "package": package,
-                "preamble": preamble,
-                "functions": [[f, text] for f, text in functions if f not in hidden and f not in later],
-            }
-        )
+        kept = [[f, text] for f, text in functions
+                if f not in hidden and f not in later and (holds is None or f in holds)]  # fmt: skip
+        modules.append({"name": name, "package": package, "preamble": preamble, "functions": kept})
         later |= {f for f, _ in functions}
     return {"modules": modules[::-1]}
+
+
+# ---- The order in which a submission's functions are graded, and what each child holds ----
+
+
+def call_graph(chapter: ChapterContract) -> dict[str, frozenset[str]]:
+    """Each reference function (the one in force where listings replace one) -> the reference functions it names."""
+    texts: dict[str, str] = {}
+    for name in chapter.listings:
+        texts.update(_module_source(name, chapter.listings)[2])
+    graph = {}
+    for name, text in texts.items():
+        named = {n.id for n in ast.walk(ast.parse(text)) if isinstance(n, ast.Name)}
+        graph[name] = frozenset(named & set(texts) - {name})
+    return graph
+
+
+def unit(chapter: ChapterContract, function: str) -> frozenset[str]:
+    """A graded function with the listing helpers it hides: what its child may not hold until its answers are in."""
+    return frozenset((function, *chapter.hides.get(function, ())))
+
+
+@cache
+def grading_order(chapter: ChapterContract) -> tuple[str, ...]:
+    """The graded functions, callees first (chapter order among those that do not depend on each other).
+
+    ``F`` depends on ``G`` where the reference's ``F`` reaches ``G`` through the
+    listings' calls, directly or through helpers (chapter 4's ComputeLighting
+    reaches ClosestIntersection through its shadow ray).  A cycle between graded
+    functions is refused when the chapter loads: no order could then keep each
+    child from holding a function graded after it.
+    """
+    graph = call_graph(chapter)
+    needs = {f: _reach(graph, [f]) & set(chapter.names) - {f} for f in chapter.names}
+    order: list[str] = []
+    while len(order) < len(chapter.names):
+        ready = [f for f in chapter.names if f not in order and needs[f] <= set(order)]
+        if not ready:
+            left = [f for f in chapter.names if f not in order]
+            raise ContractError(f"{chapter.path}: the graded functions {', '.join(left)} call each other in a "
+                                "cycle; each must be gradable after those it calls")  # fmt: skip
+        order.append(ready[0])
+    return tuple(order)
+
+
+def _reach(graph: dict, start, skip: frozenset = frozenset()) -> set[str]:
+    """The functions reached from ``start`` (included) through ``graph``, not entering ``skip``."""
+    seen, todo = set(), [s for s in start if s not in skip]
+    while todo:
+        name = todo.pop()
+        if name not in seen:
+            seen.add(name)
+            todo.extend(n for n in graph.get(name, ()) if n not in skip)
+    return seen
+
+
+@dataclass(frozen=True)
+class Round:
+    """One child of a submission's grading: its function, the reference it holds, and its tasks."""
+
+    target: str | None
+    holds: frozenset[str]  #: the reference functions sent to it
+    tasks: tuple  #: the :class:`~cgfs.child.wire.Task` it runs
+    late: bool = False  #: it holds functions graded after its own (its tasks need the whole pipeline)
+
+    def withheld(self, chapter: ChapterContract) -> dict[str, str]:
+        """The reference functions not sent, each with the one-line error a call of it raises in the child."""
+        graph = call_graph(chapter)
+        before = [f for f in grading_order(chapter) if unit(chapter, f) <= self.holds]
+        may = f"only {', '.join(before)}" if before else "none of them"
+        words = {}
+        for owner in chapter.names:
+            for name in sorted(unit(chapter, owner) - self.holds):
+                if name in graph and name not in chapter.hidden(self.target):
+                    part = name if name == owner else f"{name} (part of {owner})"
+                    words[name] = (f"{part} is graded after {self.target} and is not here while {self.target} is "
+                                   f"graded: of the graded functions, {self.target} may call {may}")  # fmt: skip
+        return words
+
+
+def rounds(chapter: ChapterContract, tasks, defined: frozenset[str] = frozenset()) -> list[Round]:
+    """``tasks`` cut into the children that run them, in the order they run; each child holds only what it must.
+
+    Each graded function's tasks run in :func:`grading_order`, and its child
+    holds the reference of the functions graded before it and of the helpers
+    that no graded function hides, never of one graded after it: whatever a
+    child holds belongs to functions whose answers are already in.  Tasks
+    that need the whole pipeline around an earlier function (an image check
+    of IntersectRaySphere needs the reference's TraceRay) cannot run so: they
+    run last, after every function's other answers, each in a child that
+    holds every reference function but its own (``late``).  The whole
+    pipeline's tasks (target ``None``, never scored) ride in the last such
+    child whose function the file ``defined``, or get a child of their own at
+    the end.
+    """
+    graph = call_graph(chapter)
+    everything = frozenset(graph)
+    order = grading_order(chapter)
+    hidden_by_some = frozenset().union(*(unit(chapter, f) for f in chapter.names))
+    entry = {"render": RENDER, "trace": PIXEL}
+    early: list[Round] = []
+    late: list[Round] = []
+    for k, target in enumerate(order):
+        mine = [t for t in tasks if t.target == target]
+        if not mine:
+            continue
+        holds = everything - hidden_by_some | frozenset().union(*(unit(chapter, f) for f in order[:k]))
+        ready, rest = [], []
+        for task in mine:
+            start = task.function if task.kind == "call" else entry.get(task.kind, RENDER)
+            needs = _reach(graph, [start], unit(chapter, target))  # the student's function stands in for its unit
+            (ready if needs <= holds else rest).append(task)
+        if ready:
+            early.append(Round(target, holds, tuple(ready)))
+        if rest:
+            late.append(Round(target, everything - unit(chapter, target), tuple(rest), late=True))
+    plan = early + late
+    whole = tuple(t for t in tasks if t.target is None)
+    if whole:
+        hosts = [i for i, r in enumerate(plan)
+                 if r.target in defined and r.holds == everything - unit(chapter, r.target)]  # fmt: skip
+        if hosts and plan:
+            host = plan[hosts[-1]]
+            plan[hosts[-1]] = Round(host.target, host.holds, host.tasks + whole, host.late)
+        else:
+            plan.append(Round(None, everything, whole, late=True))
+    return plan
 
 
 def preamble(chapter: ChapterContract, module: str) -> str:
