@@ -23,7 +23,7 @@ import subprocess
 import sys
 import time
 
-from cgfs.teaching import cgroups, leases, runtime, sandbox
+from cgfs.teaching import cgroups, landlock, leases, runtime, sandbox
 
 # The child as graders start it: isolated, no site packages, numpy from the staged runtime's folder.
 CHILD = (
@@ -149,6 +149,31 @@ def mechanisms(repeat: int) -> None:
     os.environ.pop("CGFS_SANDBOX_CGROUPS")
     on, off = (statistics.median(runs[k]) * 1000 for k in ("on", "off"))
     print(f"  {level} run with its cgroup {on:7.1f} ms, without {off:7.1f} ms: {on - off:+.1f} ms per job")
+    landlocked(repeat)
+
+
+def landlocked(repeat: int) -> None:
+    """What Landlock's rules cost a job at rlimits+uid (no mount namespace): the same run with and without them."""
+    python = interpreter_for("rlimits+uid")
+    if python is None or not landlock.abi():
+        print("  rlimits+uid with Landlock: not measured here (no such level, or no Landlock)")
+        return
+    kept = landlock.abi
+    runs: dict[str, list[float]] = {"with": [], "without": []}
+    try:
+        for round_ in range(repeat + 1):
+            for setting, times in runs.items():
+                landlock.abi = kept if setting == "with" else (lambda: 0)
+                seconds = sandboxed("rlimits+uid", python)
+                if round_:
+                    times.append(seconds)
+    finally:
+        landlock.abi = kept
+    on, off = (statistics.median(runs[k]) * 1000 for k in ("with", "without"))
+    read, listed = sandbox._readable(python, sandbox.View(runtime.stage().mounts), False)
+    rules = len(landlock.rules(read, [], listed)["rules"])
+    print(f"  rlimits+uid run with Landlock ({rules} rules) {on:7.1f} ms, without {off:7.1f} ms: "
+          f"{on - off:+.1f} ms per job")
 
 
 if __name__ == "__main__":

@@ -100,3 +100,37 @@ def assert_named_exactly(report, chapter, wrong: set[str], named: list[str]) -> 
         assert "Traceback" not in r.message
         assert all(chapter.mistake(m).hint in r.hint for m in r.mistakes)
     return failed
+
+
+#: The system's interpreter: a job's uid can run it where this process's own lives under a root-only home.
+SYSTEM_PYTHON = "/usr/bin/python3"
+
+
+def rlimits_level_env() -> dict | None:
+    """The environment that grades at ``rlimits+uid`` (no mount namespace) with the system's Python; None if not here.
+
+    It needs root, and a system Python of this one's minor version (numpy is staged from this process).
+    """
+    import os
+    import subprocess
+    import sys
+
+    from cgfs.teaching import sandbox
+
+    if os.geteuid() != 0 or not os.path.exists(SYSTEM_PYTHON):
+        return None
+    version = subprocess.run([SYSTEM_PYTHON, "-c", "import sys; print(sys.version_info[:2])"], capture_output=True,
+                             text=True).stdout.strip()  # fmt: skip
+    if version != str(sys.version_info[:2]) or sandbox.check("rlimits+uid", SYSTEM_PYTHON) is not None:
+        return None
+    return {"CGFS_SANDBOX": "rlimits+uid", "CGFS_CHILD_PYTHON": SYSTEM_PYTHON}
+
+
+def grading_levels() -> list:
+    """pytest params: grading at the level probed here, and at ``rlimits+uid`` where :func:`rlimits_level_env` works."""
+    import pytest
+
+    env = rlimits_level_env()
+    skip = pytest.mark.skip(reason="rlimits+uid with the system's Python does not work here (needs root and "
+                                   f"{SYSTEM_PYTHON} of this Python's minor version)")  # fmt: skip
+    return [pytest.param({}, id="probed"), pytest.param(env or {}, id="rlimits+uid", marks=() if env else skip)]

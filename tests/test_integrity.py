@@ -30,7 +30,7 @@ from cgfs.teaching import runtime, sandbox
 from cgfs.teaching.runner import run_tasks
 from cgfs.teaching.tasks import Task
 
-from .teaching import SUBMISSIONS, chapter, checker
+from .teaching import SUBMISSIONS, chapter, checker, grading_levels
 
 DUMMIES = {
     "intersect_ray_sphere": ("(O, D, sphere)", "(math.inf, math.inf)"),
@@ -244,11 +244,23 @@ def grade(sources: dict[str, str]) -> dict:
         return dict(pool.map(one, enumerate(sources.items())))
 
 
-@pytest.fixture(scope="module")
-def graded():
+@pytest.fixture(scope="module", params=grading_levels())
+def graded(request):
+    """Every trick graded beside honest answers, at each level this machine can run (rlimits+uid too)."""
     honest = {p.stem: p.read_text() for p in (SUBMISSIONS / "right_book_style.py",
                                                SUBMISSIONS / "right_docstring_names_listing.py")}
-    return grade({name: red_team(name) for name in TRICKS | FORGERS} | honest)
+    with pytest.MonkeyPatch.context() as patch:
+        for name, value in request.param.items():
+            patch.setenv(name, value)
+        reports = Graded(grade({name: red_team(name) for name in TRICKS | FORGERS} | honest))
+    reports.level = request.param.get("CGFS_SANDBOX", "")
+    return reports
+
+
+class Graded(dict):
+    """Reports by submission name; ``level`` is the sandbox level forced for them ("" for the probed one)."""
+
+    level = ""
 
 
 @pytest.mark.parametrize("trick", sorted(TRICKS | FORGERS))
@@ -269,6 +281,7 @@ def test_forged_and_unrequested_answers_void_the_childs_replies(graded):
 def test_honest_answers_beside_them_keep_full_marks(graded):
     for name in ("right_book_style", "right_docstring_names_listing"):
         report = graded[name]
+        assert report.sandbox.startswith(graded.level or sandbox.probe()), (graded.level, report.sandbox)
         assert report.score == report.max_score == sum(e.max_points for e in chapter().exercises), [
             (r.name, r.message) for r in report.results if not r.passed
         ]
@@ -394,7 +407,8 @@ def instructor_file():
     shutil.rmtree(folder, ignore_errors=True)
 
 
-def test_a_spy_in_the_readme_workflow_finds_no_one_elses_files(instructor_file):
+@pytest.mark.parametrize("level_env", grading_levels())
+def test_a_spy_in_the_readme_workflow_finds_no_one_elses_files(instructor_file, level_env):
     mark, instructor = instructor_file
     repo = Path(__file__).resolve().parents[1]
     work = Path(tempfile.mkdtemp(prefix=".integrity-", dir=repo))  # inside the checkout, as the README has it
@@ -420,7 +434,8 @@ def test_a_spy_in_the_readme_workflow_finds_no_one_elses_files(instructor_file):
         for rerun in range(2):  # the second time, alice's results and the gradebook exist
             if rerun:
                 (submissions / "zz_spy.py").write_text(spy + "\n# again\n")
-            done = subprocess.run(command, cwd=work, capture_output=True, text=True, timeout=300)
+            done = subprocess.run(command, cwd=work, capture_output=True, text=True, timeout=300,
+                                  env=os.environ | level_env)  # fmt: skip
             assert done.returncode == 0, done.stderr
             reports = {p: p.read_text(errors="replace") for p in grades.rglob("*") if p.is_file() and p.suffix in
                        (".json", ".html", ".csv")}

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from cgfs.teaching import leases, sandbox
+from cgfs.teaching import landlock, leases, sandbox, seccomp
 from cgfs.teaching.sandbox import Limits
 
 SMALL = Limits(timeout_s=5, cpu_s=10, memory_mb=256, max_processes=16, output_bytes=4000, file_bytes=1_000_000)
@@ -114,7 +114,10 @@ def has_uid(child: Child) -> bool:
     return child.name.endswith("+uid") or not ROOT
 
 
-def skip_unless_protected(child: Child, what: str):
+def skip_unless_protected(child: Child, what: str, by: str = ""):
+    """Skip at the plain ``rlimits`` level, unless ``by`` (landlock, seccomp) holds it there on this machine."""
+    if by == "landlock" and landlock.abi() or by == "seccomp" and seccomp.signal_filter() is not None:
+        return
     if child.name == "rlimits":
         note = "; as root, probe() picks it only when forced" if ROOT else ""
         pytest.skip(f"the rlimits level cannot stop {what} (docs/sandbox.md){note}")
@@ -427,7 +430,7 @@ def test_a_daemon_that_double_forks_dies_with_the_child(child):
 
 
 def test_the_child_cannot_kill_the_grader(child, scripts):
-    skip_unless_protected(child, "a child signalling the grader")
+    skip_unless_protected(child, "a child signalling the grader", by="seccomp")
     hostile = """
         import signal
         targets = json.loads(sys.stdin.read())
@@ -561,7 +564,7 @@ def test_the_environment_is_scrubbed(child, monkeypatch):
 
 
 def test_a_fresh_empty_workdir_and_nothing_written_outside(child, tmp_path):
-    skip_unless_protected(child, "writes outside the working directory when the grader is root")
+    skip_unless_protected(child, "writes outside the working directory when the grader is root", by="landlock")
     outside = Path(tempfile.mkdtemp(prefix="cgfs-sandbox-outside-"))
     outside.chmod(0o755)  # like the grader's own output folder
     shared_tmp = Path(tempfile.gettempdir()) / f"{child.token}-evil"
@@ -621,7 +624,7 @@ def test_no_network(child):
 
 
 def test_jobs_running_at_once_do_not_see_each_other(child):
-    skip_unless_protected(child, "one job reading another's files")
+    skip_unless_protected(child, "one job reading another's files", by="landlock")
     results = {}
 
     def sleeper():
@@ -733,7 +736,7 @@ def test_the_sweep_walks_only_where_a_job_can_go(tmp_path):
 
 
 def test_nothing_a_job_leaves_in_world_writable_folders_survives_it(child):
-    skip_unless_protected(child, "writes outside the working directory when the grader is root")
+    skip_unless_protected(child, "writes outside the working directory when the grader is root", by="landlock")
     folders = list(sandbox.world_writable_folders())
     assert {"/tmp", "/var/tmp", "/dev/shm"} <= set(folders)
     result = child.run(
@@ -752,6 +755,61 @@ def test_nothing_a_job_leaves_in_world_writable_folders_survives_it(child):
         """
     )
     made = json.loads(result.reply)
-    assert made, "the job could write nowhere, not even in its own private folders"
+    if child.name.startswith("rlimits") and landlock.abi():
+        assert made == [], made  # Landlock: nothing outside its work folder is writable
+    else:
+        assert made, "the job could write nowhere, not even in its own private folders"
     for path in made:
         assert not os.path.exists(path), path  # swept (rlimits+uid) or private to the sandbox (bubblewrap)
+
+
+def test_without_landlock_what_a_job_leaves_in_world_writable_folders_is_swept(child, monkeypatch):
+    if child.name != "rlimits+uid":
+        pytest.skip("the sweep is the rlimits+uid level's, where Landlock is missing")
+    monkeypatch.setattr(landlock, "abi", lambda: 0)
+    result = child.run(
+        f"""
+        made = []
+        for folder in ("/tmp", "/var/tmp", "/dev/shm"):
+            path = os.path.join(folder, "{child.token}")
+            os.makedirs(path)
+            with open(os.path.join(path, "left-behind"), "w") as f:
+                f.write("for the next job")
+            made.append(path)
+        reply(made)
+        """
+    )
+    made = json.loads(result.reply)
+    assert len(made) == 3 and "Landlock" not in sandbox.confinement(child.name)
+    for path in made:
+        assert not os.path.exists(path), path
+
+
+def test_a_job_puts_at_most_its_file_limit_on_the_machine(child):
+    """Many files, each under RLIMIT_FSIZE: the work folder is a tmpfs of that size, and nothing else is writable."""
+    if child.name == "rlimits":
+        skip_unless_protected(child, "a job filling the machine's disk with many small files")
+    result = child.run(
+        """
+        written = {}
+        for folder in (".", "/tmp", "/dev/shm"):
+            total = 0
+            try:
+                for k in range(64):
+                    with open(os.path.join(folder, f"{os.getpid()}-fill-{k}"), "wb") as f:
+                        f.write(b"x" * 500_000)
+                    total += 500_000
+            except OSError:
+                pass
+            written[folder] = total
+        reply(written)
+        """
+    )
+    written = json.loads(result.reply)
+    limit = SMALL.file_bytes
+    assert 0 < written["."] <= limit, written  # 32 MB asked for
+    outside = written["/tmp"] + written["/dev/shm"]
+    if child.name.startswith("rlimits") and landlock.abi():
+        assert outside == 0, written  # Landlock: its work folder alone
+    else:
+        assert written["/tmp"] <= limit and written["/dev/shm"] <= limit, written  # bubblewrap's private tmpfs

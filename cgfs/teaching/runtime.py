@@ -23,6 +23,8 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import CgfsError
+
 #: The modules of cgfs a submission may import while it is graded.
 STUDENT_API = ("vector", "interval", "errors", "scene", "options", "pixels")
 #: The package that runs inside the child (copied whole).
@@ -53,9 +55,33 @@ class Runtime:
     interpreter: str  #: this process's interpreter, its real file (a virtual environment's ``python`` links to it)
 
     def command(self, python: str | None = None) -> list[str]:
-        """The child's command line: an isolated interpreter without site packages, booting the child."""
-        interpreter = os.path.realpath(python) if python else self.interpreter
+        """The child's command line: an isolated interpreter without site packages, booting the child.
+
+        ``python`` defaults to :func:`child_interpreter`.
+        """
+        interpreter = os.path.realpath(python or child_interpreter())
         return [interpreter, "-I", "-S", "-c", BOOT, str(self.python), str(self.site)]
+
+
+class ChildPythonError(CgfsError):
+    """``$CGFS_CHILD_PYTHON`` names no interpreter that can run the child (bad input: exit 2)."""
+
+
+def child_interpreter() -> str:
+    """The interpreter grading children run: ``$CGFS_CHILD_PYTHON``, else this process's own (its real file).
+
+    Where the grader's own interpreter lives where a job's uid cannot read it
+    (pyenv under a root-only home, a private virtual environment), the
+    ``rlimits+uid`` level needs another: the system's Python of the same
+    minor version, so that the numpy staged beside the runtime loads.
+    """
+    forced = os.environ.get("CGFS_CHILD_PYTHON", "").strip()
+    if not forced:
+        return os.path.realpath(sys.executable)
+    real = os.path.realpath(forced)
+    if not (os.path.isfile(real) and os.access(real, os.X_OK)):
+        raise ChildPythonError(f"CGFS_CHILD_PYTHON={forced}: not an executable file")
+    return real
 
 
 _lock = threading.Lock()

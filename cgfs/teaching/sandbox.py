@@ -44,6 +44,7 @@ the student's.
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import json
 import math
@@ -64,7 +65,7 @@ from pathlib import Path
 
 from ..errors import CgfsError
 from ..safetext import visible
-from . import cgroups, leases, seccomp
+from . import cgroups, landlock, leases, runtime, seccomp
 
 LEVELS = ("bubblewrap+uid", "bubblewrap", "rlimits+uid", "rlimits")
 """Isolation levels, strongest first."""
@@ -155,7 +156,7 @@ class Limits:
     memory_mb: int = 768  # RLIMIT_AS (address space) of every process of the child
     max_processes: int = 16  # RLIMIT_NPROC where it binds (an unprivileged uid); a pid namespace always
     output_bytes: int = 64_000  # stdout and stderr are each truncated to this
-    file_bytes: int = 8_000_000  # RLIMIT_FSIZE, and the size of the private /tmp
+    file_bytes: int = 8_000_000  # RLIMIT_FSIZE, and the size of the private /tmp and of the work folder's tmpfs
 
     def __post_init__(self):
         for name in ("timeout_s", "cpu_s", "memory_mb", "max_processes", "output_bytes", "file_bytes"):
@@ -251,6 +252,25 @@ if libc.prctl(38, 1, 0, 0, 0) != 0:  # PR_SET_NO_NEW_PRIVS: setuid programs give
     fail("no_new_privs", os.strerror(ctypes.get_errno()))
 if c["parent"] and (libc.prctl(1, 9, 0, 0, 0) != 0 or os.getppid() != c["parent"]):  # PR_SET_PDEATHSIG
     fail("parent", "gone")
+if c["landlock"]:  # the files it may open from here on (cgfs.teaching.landlock)
+    import struct
+    ll, long = c["landlock"], ctypes.c_long
+    size = 24 if ll["scoped"] else 8
+    ruleset = libc.syscall(long(444), struct.pack("=QQQ", ll["handled"], 0, ll["scoped"]), long(size), long(0))
+    if ruleset < 0:
+        fail("landlock", os.strerror(ctypes.get_errno()))
+    for path, access in ll["rules"]:
+        try:
+            fd = os.open(path, os.O_PATH | os.O_CLOEXEC)
+        except OSError:
+            continue  # gone, or not for this uid: not readable anyway
+        if libc.syscall(long(445), long(ruleset), long(1), struct.pack("=Qi", access, fd), long(0)) != 0:
+            fail("landlock rule for %s" % path, os.strerror(ctypes.get_errno()))
+        os.close(fd)
+    if libc.syscall(long(446), long(ruleset), long(0)) != 0:
+        fail("landlock", os.strerror(ctypes.get_errno()))
+    os.close(ruleset)
+    del ll, long, struct
 if c["seccomp"]:  # no signal may be sent from here on (cgfs.teaching.seccomp)
     program = ctypes.create_string_buffer(bytes.fromhex(c["seccomp"]))
     class Program(ctypes.Structure):
@@ -373,49 +393,115 @@ def interpreter_paths() -> list[str]:
 
 
 @functools.cache
-def _interpreter_paths() -> tuple[str, ...]:
-    import sysconfig
+def _interpreter_paths(python: str | None = None) -> tuple[str, ...]:
+    """``python``'s real file, standard library and extension-module folder (default: this interpreter's)."""
+    if python is None or os.path.realpath(python) == _interpreter():
+        import sysconfig
 
-    paths = [_interpreter()]
-    stdlib = os.path.realpath(os.path.dirname(os.__file__))
-    paths.append(stdlib)
-    dynload = os.path.join(stdlib, "lib-dynload")
-    if not os.path.isdir(dynload):
+        stdlib = os.path.realpath(os.path.dirname(os.__file__))
         dynload = os.path.realpath(sysconfig.get_config_var("DESTSHARED") or "")
-        if dynload and not dynload.startswith(stdlib + "/"):
-            paths.append(dynload)
-    return tuple(p for p in dict.fromkeys(paths) if os.path.exists(p))
+        found = [_interpreter(), stdlib, dynload]
+    else:  # another interpreter (a job's at the rlimits levels): asked once
+        ask = ("import json, os, sysconfig; print(json.dumps([os.path.dirname(os.__file__), "
+               "sysconfig.get_config_var('DESTSHARED') or '']))")  # fmt: skip
+        try:
+            done = subprocess.run([python, "-I", "-S", "-c", ask], capture_output=True, text=True, timeout=30)
+            folders = json.loads(done.stdout) if done.returncode == 0 else []
+        except (OSError, subprocess.TimeoutExpired, ValueError):
+            folders = []
+        found = [os.path.realpath(python), *(os.path.realpath(f) for f in folders if f)]
+    stdlib = found[1] if len(found) > 1 else ""
+    found = [p for p in found if p and not (p != stdlib and stdlib and p.startswith(stdlib + "/"))]
+    return tuple(p for p in dict.fromkeys(found) if os.path.exists(p))
 
 
-_linked: list[list[tuple[str, str]]] = []
+_linked_lock = threading.Lock()
 
 
-def shared_libraries() -> list[tuple[str, str]]:
-    """The shared libraries the interpreter needs: ``(host path, path inside)`` pairs, found once with ``ldd``.
+@functools.cache
+def _elf_files(folders: tuple[str, ...]) -> tuple[str, ...]:
+    """The shared objects (``*.so*``) under ``folders``, and any folder given that is a file."""
+    files = []
+    for folder in folders:
+        if os.path.isfile(folder):
+            files.append(folder)
+            continue
+        for parent, subfolders, names in os.walk(folder):
+            subfolders[:] = [d for d in subfolders if d not in _INSTALLED]  # not the library: never mounted
+            files += [os.path.join(parent, n) for n in sorted(names) if ".so" in n and not n.endswith(".py")]
+    return tuple(files)
 
-    The system's shared-library folder (the one that holds the C library) is
-    mounted whole, so that the standard library's extension modules find what
-    they link; a library the interpreter links from elsewhere (pyenv's
-    ``libpython``) is mounted alone.  Inside paths have their folder resolved
-    (``/lib`` is a link to ``/usr/lib`` on merged systems).
+
+@functools.cache
+def linked_libraries(files: tuple[str, ...]) -> tuple[str, ...]:
+    """The shared libraries that ``files`` (programs, extension modules) load, as ``ldd`` finds them: host paths.
+
+    One ``ldd`` run per set of files, in this process; the dynamic loader
+    itself is among them.
     """
-    with _probe_lock:
-        if not _linked:
+    found: dict[str, None] = {}
+    with _linked_lock:
+        for k in range(0, len(files), 200):
             try:
-                out = subprocess.run(["ldd", _interpreter()], capture_output=True, text=True, timeout=30).stdout
+                out = subprocess.run(["ldd", *files[k : k + 200]], capture_output=True, text=True, timeout=60).stdout
             except (OSError, subprocess.TimeoutExpired):
                 out = ""
-            found: dict[str, str] = {}
             for line in out.splitlines():
                 parts = line.split()
                 path = parts[2] if len(parts) >= 3 and parts[1] == "=>" else parts[0] if parts else ""
-                if path.startswith("/") and os.path.exists(path):
-                    found[path] = os.path.join(os.path.realpath(os.path.dirname(path)), os.path.basename(path))
-            system = {os.path.dirname(i) for p, i in found.items() if os.path.basename(p).startswith("libc.so")}
-            mounts = [(folder, folder) for folder in sorted(system)]
-            mounts += [(path, inside) for path, inside in found.items() if os.path.dirname(inside) not in system]
-            _linked.append(mounts)
-        return _linked[0]
+                if path.startswith("/") and not path.endswith(":") and os.path.isfile(path):
+                    found[path] = None
+    return tuple(found)
+
+
+def shared_libraries(view: View = View(), python: str | None = None) -> list[tuple[str, str]]:
+    """Each shared library the interpreter, its extension modules and ``view``'s load: ``(host path, path inside)``.
+
+    Files, not folders: the child sees the libraries that are loaded and no
+    others of the system's library folder.  Inside paths have their folder
+    resolved (``/lib`` is a link to ``/usr/lib`` on merged systems).  A
+    library inside one of ``view``'s folders comes with that folder.
+    """
+    paths = _interpreter_paths(python)
+    folders = tuple(paths) + tuple(host for host, _ in view.mounts)
+    given = [host.rstrip("/") + "/" for host, _ in view.mounts]
+    mounts = []
+    for path in linked_libraries(_elf_files(folders)):
+        if not any(path.startswith(g) for g in given):
+            mounts.append((path, os.path.join(os.path.realpath(os.path.dirname(path)), os.path.basename(path))))
+    return mounts
+
+
+def _readable(program: str, view: View, inline: bool) -> tuple[list[str], list[str]]:
+    """What a job may read at the levels without a mount namespace (Landlock's allow-list): (read, list only).
+
+    The program and, where it is a Python, its standard library, but not the
+    packages installed into it (their folder may be listed, not read); the
+    shared libraries these and ``view``'s extension modules load; ``view``'s
+    folders; this interpreter's paths too when the job runs inside the helper.
+    """
+    python = os.path.basename(program).startswith("python")
+    paths = list(_interpreter_paths(program)) if python else [os.path.realpath(program)]
+    venv = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(program))), "pyvenv.cfg")
+    if python and os.path.isfile(venv):  # a virtual environment's interpreter reads it on start (not its packages)
+        paths.append(venv)
+    if inline:
+        paths += _interpreter_paths()
+    paths = list(dict.fromkeys(paths))
+    read, listed = [], []
+    for path in paths:
+        if os.path.isdir(path) and os.path.isfile(os.path.join(path, "os.py")):  # a standard library
+            listed.append(path)
+            read += [e.path for e in os.scandir(path) if e.name not in _INSTALLED]
+        else:
+            read.append(path)
+    read += [host for host, _ in view.mounts]
+    elf = _elf_files(tuple(dict.fromkeys(read)))
+    return list(dict.fromkeys(["/etc/ld.so.cache", *read, *linked_libraries(elf)])), listed
+
+
+#: The folders of a standard library that hold packages installed into the interpreter, not the library.
+_INSTALLED = ("site-packages", "dist-packages")
 
 
 def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
@@ -430,7 +516,7 @@ def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
             args += ["--symlink", os.readlink(top), top]
     if os.path.exists("/etc/ld.so.cache"):
         system.append(("/etc/ld.so.cache", "/etc/ld.so.cache"))
-    system += shared_libraries()
+    system += shared_libraries(view)
     mounts = system + [(p, p) for p in interpreter_paths()] + list(view.mounts)
     mounts.sort(key=lambda m: len(m[1]))
     made: set[str] = {"/", "/tmp", "/dev", "/proc"}
@@ -452,7 +538,7 @@ def _bwrap_view(view: View, workdir: str, limits: Limits) -> list[str]:
 def _installed_packages() -> tuple[str, ...]:
     """The interpreter's own ``site-packages`` (inside its mounted stdlib): hidden under a tmpfs."""
     stdlib = os.path.realpath(os.path.dirname(os.__file__))
-    folders = [os.path.join(stdlib, "site-packages"), os.path.join(stdlib, "dist-packages")]
+    folders = [os.path.join(stdlib, name) for name in _INSTALLED]
     return tuple(f for f in folders if os.path.isdir(f) and not os.path.islink(f))
 
 
@@ -467,14 +553,14 @@ _checked: dict[tuple[str, str], str | None] = {}
 
 
 def check(level: str, python: str | None = None) -> str | None:
-    """Why ``level`` does not work here with ``python`` (default: this interpreter); None if it does.
+    """Why ``level`` does not work here with ``python`` (default: the children's, :func:`runtime.child_interpreter`).
 
     Tried for real: a tiny child is run through the level and must answer on
     the reply pipe.  Cached per process.
     """
     if level not in LEVELS:
         raise ValueError(f"unknown sandbox level {level!r}; the levels are {', '.join(LEVELS)}")
-    python = os.path.realpath(python or sys.executable)
+    python = os.path.realpath(python or runtime.child_interpreter())
     key = (level, python)
     with _probe_lock:
         if key not in _checked:
@@ -543,6 +629,7 @@ def preflight() -> str:
     :class:`cgfs.teaching.leases.LeaseError` for a uid pool or lock folder that
     cannot be used.  Callers check this before they start threads.
     """
+    runtime.child_interpreter()  # a CGFS_CHILD_PYTHON that names no interpreter: one line, exit 2
     level = probe()
     if level.endswith("+uid"):
         leases.uid_base()
@@ -605,10 +692,16 @@ def _plan(level: str, argv: list[str], workdir: str, fds: tuple[int, int], limit
         "inline": argv[1:4] == ["-I", "-S", "-c"] and len(argv) > 4 and os.path.realpath(argv[0]) == _interpreter(),
         "started": started_fd,
         "seccomp": _signal_filter(),
+        "landlock": None,
     }
-    helper = _helper_argv(config, [shutil.which(argv[0]) or argv[0], *argv[1:]])
+    program = shutil.which(argv[0]) or argv[0]
+    if not bubblewrap:  # no mount namespace: Landlock holds it to the allow-list, where the kernel has it
+        read, listed = _readable(program, view, config["inline"])
+        config["landlock"] = landlock.rules(read, [workdir], listed)
+    helper = _helper_argv(config, [program, *argv[1:]])
     if not bubblewrap:
-        return _Plan(helper, uid, workdir, level + ("+netns" if netns else ""))
+        label = level + ("+netns" if netns else "") + ("+landlock" if config["landlock"] else "")
+        return _Plan(helper, uid, workdir, label)
     bwrap = [bwrap_path(), "--die-with-parent", "--new-session"]
     if root:  # no user namespace: every capability dropped but the helper's switch to the job's uid
         bwrap += ["--unshare-ipc", "--unshare-pid", "--unshare-net", "--unshare-uts", "--unshare-cgroup-try"]
@@ -649,6 +742,8 @@ def confinement(level: str) -> str:
         parts.append("rlimits (CPU, memory, file size" + (", processes)" if os.geteuid() != 0 else ")"))
     if level.startswith("bubblewrap"):
         parts.insert(0, "namespaces (pid, network, ipc, mount)")
+    elif landlock.abi():
+        parts.insert(0, landlock.describe())
     return "; ".join(parts)
 
 
@@ -660,7 +755,7 @@ def _netns_works() -> bool:
     with _probe_lock:
         if not _netns:
             config = {"rlimits": [], "uid": None, "cwd": "/", "netns": True, "parent": 0, "env": {}, "inline": False,
-                      "started": None, "seccomp": None}
+                      "started": None, "seccomp": None, "landlock": None}
             done = subprocess.run(_helper_argv(config, ["/bin/true"]), capture_output=True, timeout=30)
             _netns.append(done.returncode == 0)
         return _netns[0]
@@ -708,6 +803,8 @@ def _run_in_workdir(level, argv, request, limits, uid, view) -> SandboxResult:
         plan.confinement = confinement(level)
         if uid is not None:
             os.chown(workdir, uid, uid)
+            if not level.startswith("bubblewrap") and _mount_tmpfs(workdir, uid, limits.file_bytes):
+                plan.confinement += f"; its work folder a tmpfs of {limits.file_bytes / 1e6:g} MB"
             found = cgroups.support()
             if found is not None:
                 plan.group = cgroups.JobGroup(found, uid).make(max_processes=limits.max_processes,
@@ -720,7 +817,26 @@ def _run_in_workdir(level, argv, request, limits, uid, view) -> SandboxResult:
             pipe.close()
         if plan is not None and plan.group is not None:
             plan.group.end()
+        _unmount(workdir)
         shutil.rmtree(workdir, ignore_errors=True)
+
+
+_libc = ctypes.CDLL(None, use_errno=True)
+_MS_NOSUID, _MS_NODEV, _MNT_DETACH = 2, 4, 2
+
+
+def _mount_tmpfs(workdir: str, uid: int, size: int) -> bool:
+    """Give a job without a mount namespace a work folder of ``size`` bytes at most (a tmpfs, as root); False where
+    it cannot be mounted (a container without CAP_SYS_ADMIN): then RLIMIT_FSIZE bounds each of its files alone."""
+    options = f"size={int(size)},mode=0700,uid={uid},gid={uid}".encode()
+    flags = ctypes.c_ulong(_MS_NOSUID | _MS_NODEV)
+    return _libc.mount(b"tmpfs", os.fsencode(workdir), b"tmpfs", flags, options) == 0
+
+
+def _unmount(workdir: str) -> None:
+    """Detach a job's tmpfs work folder, if it has one (nothing happens for a plain folder)."""
+    if os.path.ismount(workdir):
+        _libc.umount2(os.fsencode(workdir), _MNT_DETACH)
 
 
 def _clear_uid(uid: int, level: str) -> None:
@@ -730,6 +846,7 @@ def _clear_uid(uid: int, level: str) -> None:
         cgroups.JobGroup(found, uid).end()
     _kill_uid(uid)
     for workdir in Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*"):  # the dead grader's, not removed
+        _unmount(str(workdir))
         shutil.rmtree(workdir, ignore_errors=True)
     if not level.startswith("bubblewrap"):
         _remove_files_of(uid)
