@@ -493,12 +493,13 @@ def test_conform_interrupted_over_an_old_report_leaves_it_whole(tmp_path):
     "setting, words",
     [
         ({"CGFS_SANDBOX": "nonsense"}, "CGFS_SANDBOX=nonsense: unknown sandbox level"),
+        ({"CGFS_CHILD_PYTHON": "/no/such/python"}, "CGFS_CHILD_PYTHON=/no/such/python: not an executable file"),
         ({"CGFS_SANDBOX_UID_BASE": "abc"}, "CGFS_SANDBOX_UID_BASE=abc: not a whole number"),
         ({"CGFS_SANDBOX_LOCKS": "{open}"}, "lock folder must be owned by uid"),
     ],
 )
 def test_a_bad_sandbox_setting_is_one_line_before_any_thread_starts(setting, words, tmp_path):
-    if "CGFS_SANDBOX" not in setting and os.geteuid() != 0:
+    if ("CGFS_SANDBOX_UID_BASE" in setting or "CGFS_SANDBOX_LOCKS" in setting) and os.geteuid() != 0:
         pytest.skip("the uid pool is used as root only")
     shared = tmp_path / "locks"
     shared.mkdir(mode=0o755)
@@ -509,3 +510,30 @@ def test_a_bad_sandbox_setting_is_one_line_before_any_thread_starts(setting, wor
         done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=120)
         assert done.returncode == 2, done.stderr
         assert done.stderr.count("\n") == 1 and words in done.stderr and done.stdout == "", done.stderr
+
+
+def test_a_class_folder_others_can_read_is_refused_where_a_child_could_read_it(tmp_path, cli, monkeypatch):
+    """At a level with neither a mount namespace nor Landlock, a world-readable export is not graded: one line."""
+    from cgfs.teaching import landlock, sandbox
+
+    from .teaching import rlimits_level_env
+
+    env = rlimits_level_env()
+    if env is None:
+        pytest.skip("rlimits+uid with the system's Python does not work here")
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    export = tmp_path / "export"
+    export.mkdir()
+    (export / "alice.py").write_text((ROOT / "tests" / "submissions" / "right_book_style.py").read_text())
+    for path in (tmp_path, export):
+        path.chmod(0o755)
+    out = tmp_path / "grades"
+    monkeypatch.setattr(landlock, "abi", lambda: 0)
+    code, stdout, err = cli(["grade", export, "--out", out, "--exercise", "4.4", "-q"])
+    assert code == 2 and err.count("\n") == 1 and "can be read by other users" in err, err
+    assert "chmod -R go-rwx" in err and not (out / "grades.csv").exists()
+    export.chmod(0o700)  # made private, as the message says: graded
+    code, stdout, err = cli(["grade", export, "--out", out, "--exercise", "4.4", "-q"])
+    assert code == 0 and (out / "grades.csv").exists(), err
+    assert sandbox.probe() == "rlimits+uid"

@@ -396,13 +396,13 @@ def run_grade(args) -> int:
     submissions = found.submissions
     if not submissions:
         raise CgfsError("no submissions found (.py files, folders or .zip files)")
+    _refuse_readable_inputs(args.submissions)
     exercises = chapter.select(args.exercise)
     limits = Limits.for_cpu(args.timeout, memory_mb=args.memory)
     checker = Checker(chapter, limits)
     if not args.quiet:
         for kind, n in sorted(found.ignored.items()):
             print(f"ignored {n} {'entry' if n == 1 else 'entries'}: {kind}")
-        _note_readable_inputs(args.submissions)
     bar = None if args.quiet else ProgressBar(f"grading {len(submissions)} submissions")
     stop = threading.Event()
 
@@ -463,17 +463,19 @@ def run_grade(args) -> int:
     return 0
 
 
-def _note_readable_inputs(paths: list[Path]) -> None:
-    """Warn when, without a mount namespace, a sandboxed child could read the hand-ins of others."""
-    from . import sandbox
+def _refuse_readable_inputs(paths: list[Path]) -> None:
+    """Refuse hand-ins other users can read where a sandboxed child could read them too (no mount namespace, no
+    Landlock): one line, exit 2."""
+    from . import landlock, sandbox
 
     readable = [p for p in paths if p.is_dir() and os.stat(p).st_mode & 0o005]
-    if not readable or sandbox.probe().startswith("bubblewrap"):
+    level = sandbox.probe()
+    if not readable or level.startswith("bubblewrap") or landlock.abi():
         return
-    print(
-        f"note: {visible(readable[0])} can be read by other users; under the {sandbox.probe()} sandbox a "
-        f"submission could read its classmates' files there: chmod -R go-rwx {visible(readable[0])}",
-        file=sys.stderr,
+    raise CgfsError(
+        f"{visible(readable[0])} can be read by other users, and the {level} sandbox here has neither a mount "
+        f"namespace nor Landlock: a submission could read its classmates' files there. Make it private "
+        f"(chmod -R go-rwx {visible(readable[0])}) and run again"
     )
 
 
