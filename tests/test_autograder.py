@@ -12,11 +12,13 @@ Nothing but PATH (the image) and ``CGFS_AUTOGRADER_ROOT`` (the stand-in for ``/a
 from this test process's environment.
 """
 
+import contextlib
 import json
 import os
 import shutil
 import stat
 import subprocess
+import tempfile
 import time
 import zipfile
 from pathlib import Path
@@ -135,7 +137,8 @@ def ubuntu_2204(autograder_zip, tmp_path_factory):
     fake = tmp_path_factory.mktemp("ubuntu-2204-bin")
     for name in ("python3", "python"):
         (fake / name).symlink_to(python310)
-    return _prepare(autograder_zip, tmp_path_factory.mktemp("ubuntu-2204") / "autograder", fake)
+    with _image_root("ubuntu-2204") as root:
+        yield _prepare(autograder_zip, root, fake)
 
 
 @pytest.fixture(scope="session")
@@ -153,7 +156,19 @@ def debian_12(tmp_path_factory):
                                  capture_output=True, text=True, timeout=60).stdout.strip()) / "EXTERNALLY-MANAGED"
     if not marker.is_file():
         pytest.skip(f"{python3} is not marked EXTERNALLY-MANAGED (PEP 668)")
-    return _prepare(_build(tmp_path_factory.mktemp("build")), tmp_path_factory.mktemp("debian-12") / "autograder", None)
+    with _image_root("debian-12") as root:
+        yield _prepare(_build(tmp_path_factory.mktemp("build")), root, None)
+
+
+@contextlib.contextmanager
+def _image_root(name: str):
+    """An image's /autograder: a folder that other uids may pass through, as Gradescope's is (pytest's are 0700)."""
+    folder = Path(tempfile.mkdtemp(prefix=f"cgfs-image-{name}-"))
+    folder.chmod(0o711)
+    try:
+        yield folder / "autograder"
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _system_python(name: str) -> str | None:
@@ -175,6 +190,24 @@ def _check_image(image: Image, python: str) -> None:
     assert probe.stdout.startswith("True [] ") and str(image.root / "cgfs-venv") in probe.stdout, probe
     kernels = list((image.root / "cgfs-cache").glob("kernel-*.o"))
     assert len(kernels) == 1 and "built the compiled kernel" in image.setup.stdout, image.setup.stdout
+    _check_a_job_reads_numpy_and_nothing_else_of_the_venv(image)
+
+
+def _check_a_job_reads_numpy_and_nothing_else_of_the_venv(image: Image) -> None:
+    """As a job's uid: numpy's files open; cgfs's listings, and the venv's folders' contents, do not."""
+    venv = image.root / "cgfs-venv"
+    site = next(venv.glob("lib/python3*/site-packages"))
+    paths = {"numpy": site / "numpy" / "__init__.py", "listing": site / "cgfs" / "listing.py", "site": site,
+             "bin": venv / "bin"}  # fmt: skip
+    assert all(p.exists() for p in paths.values()), paths
+    code = ("import json, os, sys\nseen = {}\nfor name, path in json.loads(sys.argv[1]).items():\n"
+            "    try:\n        seen[name] = bool(os.listdir(path) if os.path.isdir(path) else open(path).read(1))\n"
+            "    except OSError as e:\n        seen[name] = e.strerror\nprint(json.dumps(seen))")  # fmt: skip
+    argv = ["/usr/bin/python3", "-I", "-c", code, json.dumps({k: str(v) for k, v in paths.items()})]
+    done = subprocess.run(argv, user=65534, group=65534, extra_groups=[], capture_output=True, text=True, timeout=60)
+    seen = json.loads(done.stdout)
+    assert seen == {"numpy": True, "listing": "Permission denied", "site": "Permission denied",
+                    "bin": "Permission denied"}, seen  # fmt: skip
 
 
 def _right_lighting() -> str:
@@ -200,6 +233,22 @@ def test_a_mistake_is_named_in_results_json(ubuntu_2204):
     acne = next(t for t in results["tests"] if t["name"] == "4.3 compute_lighting: no shadow acne")
     assert acne["status"] == "failed" and "shadow acne" in acne["output"]
     assert all(t["tags"][0] == "compute_lighting" for t in results["tests"])
+
+
+def test_the_image_grades_at_rlimits_uid_as_a_container_without_user_namespaces_would(ubuntu_2204, monkeypatch):
+    """Where bubblewrap cannot run (Docker), the job is held by its uid, Landlock and the venv's modes alone."""
+    if os.geteuid() != 0:
+        pytest.skip("rlimits+uid needs root")
+    monkeypatch.setitem(ubuntu_2204.env, "CGFS_SANDBOX", "rlimits+uid")
+    results, run, _ = ubuntu_2204.grade(_right_lighting())
+    assert run.returncode == 0, run.stderr
+    assert results["score"] == EXERCISE_POINTS and "rlimits+uid" in results["output"], results["output"]
+    spy = (_right_lighting() + "\n\nimport glob\nfound = glob.glob('/autograder/**/listing.py', recursive=True)"
+           f" + glob.glob({str(ubuntu_2204.root)!r} + '/**/listing.py', recursive=True)\n"
+           "raise RuntimeError(f'FOUND {found}')\n")  # fmt: skip
+    results, run, _ = ubuntu_2204.grade(spy)
+    said = json.dumps(results)
+    assert "FOUND []" in said and results["score"] == 0, said[-2000:]
 
 
 def test_debian_12_under_pep_668_gives_a_right_answer_full_marks(debian_12):

@@ -110,7 +110,18 @@ cd "$here"  # and every Python below runs isolated (-I): nothing of the working 
 "$venv/bin/python" -I -m pip install --disable-pip-version-check --no-input -q -r "$here/requirements.txt"
 "$venv/bin/python" -I -m pip install --disable-pip-version-check --no-input -q --no-deps --force-reinstall \
     "$here"/cgfs-*.whl
-chmod -R go+rX "$venv"  # sandboxed children run as other users and must be able to run this Python
+# Sandboxed children run as other uids: they may read numpy (the staged runtime links to it) and nothing else
+# of the venv, not cgfs and its listings. The folders on the way to numpy may be passed through, not listed.
+chmod -R go-rwx "$venv"
+site="$("$venv/bin/python" -I -c 'import numpy, os; print(os.path.dirname(os.path.dirname(numpy.__file__)))')"
+case "$site" in "$venv"/*) ;; *) fail "numpy is not inside $venv but in $site" ;; esac
+folder="$site"
+while [ "${#folder}" -gt 1 ]; do
+    chmod go+x "$folder"
+    [ "$folder" = "$venv" ] && break
+    folder="$(dirname "$folder")"
+done
+for package in numpy numpy.libs; do [ -d "$site/$package" ] && chmod -R go+rX "$site/$package"; done
 say "installed cgfs into $venv ($(du -sh "$venv" | cut -f1))"
 
 # The compiled kernel is built once here and loaded by every run (a cache private to root).
