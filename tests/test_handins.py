@@ -16,7 +16,7 @@ import zipfile
 import pytest
 
 from cgfs.teaching.lms import gradescope_metadata, identity, submission_key
-from cgfs.teaching.submissions import IGNORED_LITTER, IGNORED_METADATA, discover, duplicates
+from cgfs.teaching.submissions import IGNORED_LITTER, IGNORED_METADATA, discover, duplicates, identity_conflicts
 
 from .teaching import SUBMISSIONS
 
@@ -221,7 +221,22 @@ def test_one_id_under_two_names_is_no_duplicate_both_hand_ins_count(tmp_path):
     export.mkdir()
     (export / "janedoe_4242_100_chapter4.py").write_text(RIGHT_REFLECT)
     (export / "mallory_4242_200_chapter4.py").write_text("def reflect_ray(R, N):\n    return R\n")
-    assert duplicates(discover([export]).submissions) == {}
+    (export / "x_7_300_jane_4242_assignsubmission_file_chapter4.py").write_text(RIGHT_REFLECT)  # two conventions
+    found = discover([export]).submissions
+    assert duplicates(found) == {}
+    assert identity_conflicts(found) == {
+        "janedoe_4242_100_chapter4.py": "student id 4242 is also handed in under 'mallory': both counted; check",
+        "mallory_4242_200_chapter4.py": "student id 4242 is also handed in under 'janedoe': both counted; check",
+        "x_7_300_jane_4242_assignsubmission_file_chapter4.py":
+            "its name fits two LMS conventions; no student id was taken from it",
+    }  # fmt: skip
+    out = tmp_path / "grades"
+    result = grade(export, "--out", out, "--exercise", "4.4")
+    assert result.returncode == 0, result.stderr.decode()
+    summary = (out / "summary.html").read_text()
+    assert "3 with an identity to check" in summary and summary.count("identity: ") == 3, summary[-3000:]
+    assert "student id 4242 is also handed in under &#x27;mallory&#x27;" in summary or (
+        "student id 4242 is also handed in under &#39;mallory&#39;" in summary)
 
 
 def test_a_resubmission_is_marked_duplicate_of_the_latest_and_not_counted(tmp_path):

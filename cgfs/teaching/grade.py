@@ -58,7 +58,7 @@ from .checks import Checker, CheckReport
 from .material import Chapter, Exercise
 from .sandbox import Limits
 from .submission import SOURCE_NAME
-from .submissions import GRADEBOOK_MARKER, Submission, duplicates
+from .submissions import GRADEBOOK_MARKER, Submission, duplicates, identity_conflicts
 from .views import dumps, write_images
 
 #: The gradebook's status values.  ``grader-error``: the grader could not run some checks (a kill it did
@@ -282,7 +282,8 @@ def grade_batch(
         from .summary import write_summary
 
         interrupted = len(final) < len(order)
-        write_summary(out, final, functions, checker.chapter, doubles, missing=len(order) - len(final))
+        write_summary(out, final, functions, checker.chapter, doubles, missing=len(order) - len(final),
+                      conflicts=identity_conflicts(submissions))
     graded = len(final) - (len(submissions) - len(todo))
     sandbox_level = next((r.sandbox for r in final if r.sandbox), "")
     return BatchResult(

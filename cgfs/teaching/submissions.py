@@ -357,3 +357,25 @@ def duplicates(submissions: list[Submission], preferred: str | None = None) -> d
         )
         result.update({s.key: counted.key for s in group if s is not counted})
     return result
+
+
+def identity_conflicts(submissions: list[Submission]) -> dict[str, str]:
+    """Hand-ins whose identity the grader would not guess, each with why: key -> one line for the summary.
+
+    A name that fits two LMS conventions (convention ``ambiguous``: no id was
+    taken from it), and hand-ins that give one student id with two names
+    (all of them counted, see :func:`duplicates`).
+    """
+    result = {s.key: "its name fits two LMS conventions; no student id was taken from it"
+              for s in submissions if s.identity.convention == "ambiguous"}  # fmt: skip
+    groups: dict[tuple[str, str], list[Submission]] = {}
+    for s in submissions:
+        if s.identity.student_id:
+            groups.setdefault((s.identity.convention, s.identity.student_id), []).append(s)
+    for (_, student_id), group in groups.items():
+        names = sorted({s.identity.student for s in group})
+        if len(names) > 1:
+            for s in group:
+                others = ", ".join(repr(n) for n in names if n != s.identity.student)
+                result[s.key] = f"student id {student_id} is also handed in under {others}: both counted; check"
+    return result

@@ -148,7 +148,8 @@ def _printed(check_report) -> list:
     ]
 
 
-def write_summary(out: Path, records: list, functions: list[str], chapter, duplicates=None, missing: int = 0) -> Path:
+def write_summary(out: Path, records: list, functions: list[str], chapter, duplicates=None, missing: int = 0,
+                  conflicts=None) -> Path:  # fmt: skip
     """``summary.html``: score histogram, mean per function, most common mistakes, a row linking each feedback.
 
     ``duplicates`` (key -> the key of the same student's counted hand-in)
@@ -156,7 +157,7 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
     not graded (the batch was stopped).
     """
     out = Path(out)
-    duplicates = duplicates or {}
+    duplicates, conflicts = duplicates or {}, conflicts or {}
     counted = [r for r in records if r.submission not in duplicates]
     parts = []
     if missing:
@@ -178,6 +179,7 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
                 f" of {top:g}; ",
                 ", ".join(f"{n} {s}" for s, n in sorted(statuses.items())),
                 f"; {len(duplicates)} earlier hand-ins of the same students not counted" if duplicates else "",
+                f"; {len(conflicts)} with an identity to check (see their rows)" if conflicts else "",
             )
         )
         parts += _figures(counted, functions, chapter)
@@ -195,7 +197,7 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
                 )
             )
     if records:
-        parts.append(html.section("Submissions", [_submissions_table(records, functions, duplicates)]))
+        parts.append(html.section("Submissions", [_submissions_table(records, functions, duplicates, conflicts)]))
     else:
         parts.append(html.paragraph("No submissions were graded."))
     sandbox = next((r.sandbox for r in records if r.sandbox), "none")
@@ -232,7 +234,7 @@ def _figures(records: list, functions: list[str], chapter) -> list:
     return [html.section("The class at a glance", [html.gallery(figures, columns=2)])]
 
 
-def _submissions_table(records: list, functions: list[str], duplicates: dict) -> html.Markup:
+def _submissions_table(records: list, functions: list[str], duplicates: dict, conflicts: dict) -> html.Markup:
     """One row per submission, narrow enough for a 1366-pixel screen.
 
     The key (which may wrap anywhere) with the hand-in's name and the student
@@ -249,6 +251,8 @@ def _submissions_table(records: list, functions: list[str], duplicates: dict) ->
         state = html.status(r.status == "graded", r.status)
         if r.submission in duplicates:
             state = state + html.note("not counted: a later hand-in is ", html.code(_text(duplicates[r.submission])))
+        if r.submission in conflicts:
+            state = state + html.note("identity: " + _text(conflicts[r.submission], 300))
         if r.reason:
             state = state + html.note(_text(r.reason, 300))
         rows.append(
