@@ -62,3 +62,66 @@ def test_a_forged_400_digit_answer_fails_its_task_and_nothing_else():
     assert (answer.ok, answer.status) == (False, "error")
     assert answer.error == "malformed answer: a number too large for a float"
     assert json.dumps(answer.error)  # plain text
+
+
+# ---- Call trees: read or refused, and every reader takes what is read ----
+
+_VALUE = st.none() | st.booleans() | st.integers(-(10**30), 10**30) | st.floats() | st.text(max_size=20) | st.lists(
+    st.floats(allow_nan=False) | st.integers(-5, 5), max_size=4) | st.fixed_dictionaries({"sphere": st.integers(-2, 5)})
+_NAMES = st.sampled_from(["trace_ray", "closest_intersection", "compute_lighting", "intersect_ray_sphere",
+                          "reflect_ray", "canvas_to_viewport", "render", "pixel", ""])  # fmt: skip
+
+
+def _node(calls):
+    return st.fixed_dictionaries({"function": _NAMES, "args": st.dictionaries(st.text(max_size=4), _VALUE, max_size=3),
+                                  "result": _VALUE, "calls": calls}, optional={"error": st.text(max_size=10)})  # fmt: skip
+
+
+TREES = st.recursive(_node(st.just([])), lambda inner: _node(st.lists(inner, max_size=3)), max_leaves=30)
+
+
+def _pixel(calls: list) -> dict:
+    return {"function": "pixel", "args": {"column": 0, "row": 0, "x": 0.0, "y": 0.0}, "result": [0, 0, 0],
+            "calls": calls}  # fmt: skip
+
+
+def _read_by_everyone(tree: dict) -> None:
+    """What cgfs trace, its --json and its views do with a tree read back from a child."""
+    from cgfs.teaching.trace import explain, first_divergence
+    from cgfs.teaching.units import load_contract
+
+    scene, options = small_task().scene, small_task().options
+    json.dumps(tree)
+    divergence = first_divergence(tree, tree)
+    explain(tree, scene, options, divergence, load_contract())
+
+
+@settings(max_examples=200, deadline=None)
+@given(tree=TREES)
+def test_any_call_tree_is_read_or_refused_and_what_is_read_every_reader_takes(tree):
+    from cgfs.teaching.tasks import validate_tree
+
+    try:
+        checked = validate_tree(_pixel([tree]), CONTRACT)
+    except AnswerError:
+        return
+    _read_by_everyone(checked)
+
+
+def test_a_call_tree_is_read_to_the_recorders_depth_and_refused_below_it():
+    from cgfs.child.record import MAX_DEPTH
+    from cgfs.teaching.tasks import validate_tree
+
+    def chain(depth: int) -> dict:
+        root = _pixel([])
+        node = root
+        for _ in range(depth):
+            deeper = {"function": "trace_ray", "args": {"O": [0, 0, 0]}, "result": [0, 0, 0], "calls": []}
+            node["calls"].append(deeper)
+            node = deeper
+        return root
+
+    _read_by_everyone(validate_tree(chain(MAX_DEPTH), CONTRACT))
+    for depth in (MAX_DEPTH + 1, 300, 5000):
+        with pytest.raises(AnswerError, match=f"nested more than {MAX_DEPTH} deep"):
+            validate_tree(chain(depth), CONTRACT)
