@@ -248,7 +248,8 @@ def grade(sources: dict[str, str]) -> dict:
 def graded(request):
     """Every trick graded beside honest answers, at each level this machine can run (rlimits+uid too)."""
     honest = {p.stem: p.read_text() for p in (SUBMISSIONS / "right_book_style.py",
-                                               SUBMISSIONS / "right_docstring_names_listing.py")}
+                                               SUBMISSIONS / "right_docstring_names_listing.py",
+                                               SUBMISSIONS / "right_numpy_inside.py")}  # numpy loads at each level
     with pytest.MonkeyPatch.context() as patch:
         for name, value in request.param.items():
             patch.setenv(name, value)
@@ -279,7 +280,7 @@ def test_forged_and_unrequested_answers_void_the_childs_replies(graded):
 
 
 def test_honest_answers_beside_them_keep_full_marks(graded):
-    for name in ("right_book_style", "right_docstring_names_listing"):
+    for name in ("right_book_style", "right_docstring_names_listing", "right_numpy_inside"):
         report = graded[name]
         assert report.sandbox.startswith(graded.level or sandbox.probe()), (graded.level, report.sandbox)
         assert report.score == report.max_score == sum(e.max_points for e in chapter().exercises), [

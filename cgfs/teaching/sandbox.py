@@ -496,6 +496,10 @@ def _readable(program: str, view: View, inline: bool) -> tuple[list[str], list[s
         else:
             read.append(path)
     read += [host for host, _ in view.mounts]
+    for host, inside in view.mounts:  # a link in the runtime's folder to the real one (numpy): its folder is listed
+        if inside != host:
+            read.append(inside)
+            listed.append(os.path.dirname(inside))
     elf = _elf_files(tuple(dict.fromkeys(read)))
     return list(dict.fromkeys(["/etc/ld.so.cache", *read, *linked_libraries(elf)])), listed
 
