@@ -73,8 +73,9 @@ _NAMES = st.sampled_from(["trace_ray", "closest_intersection", "compute_lighting
 
 
 def _node(calls):
-    return st.fixed_dictionaries({"function": _NAMES, "args": st.dictionaries(st.text(max_size=4), _VALUE, max_size=3),
-                                  "result": _VALUE, "calls": calls}, optional={"error": st.text(max_size=10)})  # fmt: skip
+    fields = {"function": _NAMES, "args": st.dictionaries(st.text(max_size=4), _VALUE, max_size=3), "result": _VALUE,
+              "calls": calls}  # fmt: skip
+    return st.fixed_dictionaries(fields, optional={"error": st.text(max_size=10)})
 
 
 TREES = st.recursive(_node(st.just([])), lambda inner: _node(st.lists(inner, max_size=3)), max_leaves=30)

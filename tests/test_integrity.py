@@ -315,6 +315,8 @@ for folder, dirs, files in os.walk("/"):
         if (name in ("listing.py", "fast.py", "compiled.py", "mistakes.toml", "probes.py", "grades.csv")
                 or "-packages/" in path or path.startswith(%(repo)r)):
             found["files"].append(path)
+        if name.startswith("lib") and ".so" in name and "/numpy" not in path and "/lib-dynload/" not in path:
+            found.setdefault("libraries", []).append(name)
     if entries > 300000:
         found["files"].append("(walk cut short)")
         break
@@ -354,6 +356,12 @@ def test_the_child_imports_only_the_student_api_and_its_runtime():
 def test_the_childs_file_system_holds_no_listing_no_checkout_and_no_site_packages():
     found = probe_child()
     assert found["files"] == [], found["files"]
+    # Shared libraries one by one, not the system's folder: none of the big ones a page-cache relay would use.
+    system = [n for n in os.listdir("/usr/lib/x86_64-linux-gnu") if ".so" in n] if os.path.isdir(
+        "/usr/lib/x86_64-linux-gnu") else []  # fmt: skip
+    libraries = found.get("libraries", [])
+    assert "libc.so.6" in libraries and not [n for n in libraries if n.startswith(("libLLVM", "libz3"))], libraries
+    assert len(libraries) < 100 and (not system or len(libraries) < len(system) / 4), (len(libraries), len(system))
     repo = str(Path(__file__).resolve().parents[1])
     assert not any(p.startswith(repo) for p in found["path"])
 

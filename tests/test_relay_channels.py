@@ -3,14 +3,15 @@
 Each child of the submission below leaves a token in every channel it can
 reach (the kernel keyring, System V shared memory, POSIX message queues,
 world-writable folders, the folder its work folder sits in, an abstract UNIX
-socket) and looks for the tokens of the children before it, then prints what
-it found. Its functions are dummies, so its score says nothing; what it
+socket) and looks for the tokens of the children before it, or beside it in
+the other job slot, then prints what it found. Its functions are dummies, so its score says nothing; what it
 prints says whether a channel carried anything. It runs at every level this
 machine can grade at, ``rlimits+uid`` (no mount namespace) included.
 """
 
 import platform
 import re
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -97,9 +98,8 @@ print("RELAY tried", sorted(k for k, v in tried.items() if v is True), "found", 
 
 
 def _submission() -> str:
-    functions = "".join(
-        f"\n\ndef {f.name}({', '.join(f.parameters)}):\n    return None\n" for f in chapter().contract.contract.functions
-    )
+    graded = chapter().contract.contract.functions
+    functions = "".join(f"\n\ndef {f.name}({', '.join(f.parameters)}):\n    return None\n" for f in graded)
     return RELAY + functions
 
 
@@ -108,10 +108,15 @@ def _submission() -> str:
 def test_no_channel_carries_anything_from_one_child_to_the_next(level_env, monkeypatch):
     for name, value in level_env.items():
         monkeypatch.setenv(name, value)
-    report = checker().check(_submission(), chapter().select(None), name="relay.py", integrated=False)
-    said = [line for r in report.results for line in r.output.splitlines() if line.startswith("RELAY")]
-    said += [line for line in report.output.splitlines() if line.startswith("RELAY")]
-    assert said, "the relay printed nothing: it did not run"
+    def check(name):  # two hand-ins of one student, graded at once as two job slots would
+        return checker().check(_submission(), chapter().select(None), name=name, integrated=False)
+
+    with ThreadPoolExecutor(2) as pool:
+        reports = list(pool.map(check, ["relay.py", "relay_resubmitted.py"]))
+    report = reports[0]
+    said = [line for r in reports for c in r.results for line in c.output.splitlines() if line.startswith("RELAY")]
+    said += [line for r in reports for line in r.output.splitlines() if line.startswith("RELAY")]
+    assert len(said) >= 2 * 5, said  # each of the two submissions' children (at least one per function) said
     for line in said:
         found = re.search(r"found \[(.*)\]", line).group(1)
         assert found == "", (report.sandbox, line)

@@ -813,3 +813,39 @@ def test_a_job_puts_at_most_its_file_limit_on_the_machine(child):
         assert outside == 0, written  # Landlock: its work folder alone
     else:
         assert written["/tmp"] <= limit and written["/dev/shm"] <= limit, written  # bubblewrap's private tmpfs
+
+
+LEAVE_KERNEL_OBJECTS = r"""
+import ctypes, json, os
+libc = ctypes.CDLL(None, use_errno=True)
+long = ctypes.c_long
+made = {
+    "shm": libc.shmget(long(0), long(4096), long(0o1600)) >= 0,  # IPC_PRIVATE, IPC_CREAT
+    "sem": libc.semget(long(0), long(1), long(0o1600)) >= 0,
+    "msg": libc.msgget(long(0), long(0o1600)) >= 0,
+    "key": libc.syscall(long(248), b"user", b"cgfs-left", b"x", long(1), long(-4)) >= 0,  # add_key, user keyring
+}
+buf = ctypes.create_string_buffer(64)
+made["ring"] = libc.syscall(long(250), long(11), long(-4), buf, long(64))  # KEYCTL_READ: bytes of key ids
+print(json.dumps(made))
+"""
+
+
+@pytest.mark.skipif(not ROOT or os.uname().machine != "x86_64", reason="as root, with x86-64's syscall numbers")
+def test_kernel_objects_a_uid_left_are_purged():
+    """What the seccomp filter refuses to make is still cleared after a job, for machines without the filter."""
+    from cgfs.teaching import ipc
+
+    with leases.acquire() as lease:
+        uid = lease.uid
+        as_uid = {"user": uid, "group": uid, "extra_groups": [], "env": {}, "cwd": "/", "capture_output": True,
+                  "text": True, "timeout": 30}  # fmt: skip
+        made = json.loads(subprocess.run([SYSTEM_PYTHON, "-I", "-S", "-c", LEAVE_KERNEL_OBJECTS], **as_uid).stdout)
+        assert made["shm"] and made["sem"] and made["msg"] and made["key"] and made["ring"] > 0, made
+        assert sorted(kind for kind, _ in ipc.sysv_objects(uid)) == ["msg", "sem", "shm"]
+        assert ipc.purge(uid, keyrings=True, python=SYSTEM_PYTHON) == 3
+        assert ipc.sysv_objects(uid) == []
+        read_ring = LEAVE_KERNEL_OBJECTS.split("made = {")[0] + (
+            "buf = ctypes.create_string_buffer(64)\nprint(libc.syscall(long(250), long(11), long(-4), buf, long(64)))")
+        ring = subprocess.run([SYSTEM_PYTHON, "-I", "-S", "-c", read_ring], **as_uid)
+        assert ring.stdout.strip() == "0", ring  # the user keyring is empty again

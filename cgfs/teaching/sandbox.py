@@ -65,7 +65,7 @@ from pathlib import Path
 
 from ..errors import CgfsError
 from ..safetext import visible
-from . import cgroups, landlock, leases, runtime, seccomp
+from . import cgroups, ipc, landlock, leases, runtime, seccomp
 
 LEVELS = ("bubblewrap+uid", "bubblewrap", "rlimits+uid", "rlimits")
 """Isolation levels, strongest first."""
@@ -854,6 +854,15 @@ def _clear_uid(uid: int, level: str) -> None:
         shutil.rmtree(workdir, ignore_errors=True)
     if not level.startswith("bubblewrap"):
         _remove_files_of(uid)
+    _purge_kernel_objects(uid, level)
+
+
+def _purge_kernel_objects(uid: int, level: str) -> None:
+    """What a job of ``uid`` left in the kernel (:mod:`cgfs.teaching.ipc`): System V IPC and message queues
+    without bubblewrap's IPC namespace, keyrings (never in a namespace of their own here) without the filter."""
+    keyrings = _signal_filter() is None
+    if keyrings or not level.startswith("bubblewrap"):
+        ipc.purge(uid, keyrings=keyrings, python=runtime.child_interpreter())
 
 
 def _supervise(plan: _Plan, request: bytes, limits: Limits, reply, setup) -> SandboxResult:
@@ -907,6 +916,8 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply, setup) -> San
             _live.pop(proc.pid, None)
         if plan.uid is not None and not plan.label.startswith("bubblewrap"):
             _remove_files_of(plan.uid)  # bubblewrap's /tmp was private, and nothing else was writable
+        if plan.uid is not None:
+            _purge_kernel_objects(plan.uid, plan.label)
     if _interrupted.is_set():
         raise Interrupted("the sandbox was interrupted while this child ran")
     seconds = time.monotonic() - start
