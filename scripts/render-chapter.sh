@@ -3,7 +3,7 @@
 # (the book's online text, recursion depth 3) and print where it went.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$root/scripts/setup.sh"
+bash "$root/scripts/setup.sh" render  # only what rendering needs
 mkdir -p "$root/out"
 exec "$root/.venv/bin/cgfs" render "$root/chapters/04-shadows-and-reflections/scenes/book-online.toml" \
     -o "$root/out/chapter4.png" "$@"

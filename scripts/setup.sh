@@ -1,8 +1,16 @@
 #!/usr/bin/env bash
 # Set up cgfs on a fresh machine: a virtual environment in .venv with the
-# package (editable) and its test tools, plus a libLLVM that Mitsuba's LLVM
-# variants can use. Safe to run again: it only does what is missing.
+# package (editable). `setup.sh` (or `setup.sh all`) adds the test tools, the
+# Mitsuba cross-check and a libLLVM that Mitsuba's LLVM variants can use;
+# `setup.sh render` installs only what rendering, the exercises and grading
+# need. Safe to run again: it only does what is missing.
 set -euo pipefail
+mode="${1:-all}"
+case "$mode" in
+    render) extras="" ;;
+    all) extras="[test,reference]" ;;
+    *) echo "setup: unknown mode '$mode' (render or all)" >&2; exit 2 ;;
+esac
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -21,18 +29,20 @@ if [ ! -x .venv/bin/python ]; then
     "$python" -m venv .venv
 fi
 stamp=.venv/.cgfs-installed
-want="$(sha256sum pyproject.toml | cut -d' ' -f1)"
-if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-    say "installing cgfs and its dependencies into .venv"
+hash="$(sha256sum pyproject.toml | cut -d' ' -f1)"
+have="$(cat "$stamp" 2>/dev/null || true)"
+# what is installed: "HASH all" serves both modes, "HASH render" the render mode only
+if [ "$have" != "$hash $mode" ] && [ "$have" != "$hash all" ]; then
+    say "installing cgfs and its dependencies into .venv ($mode)"
     log=.venv/install.log
-    if ! { .venv/bin/python -m pip install --disable-pip-version-check --upgrade pip \
-           && .venv/bin/python -m pip install --disable-pip-version-check -e '.[test,reference]'; } >"$log" 2>&1; then
+    if ! .venv/bin/python -m pip install --disable-pip-version-check -q -e ".$extras" >"$log" 2>&1; then
         cat "$log" >&2
         say "installing failed; the log above is also in $log"
         exit 1
     fi
-    echo "$want" > "$stamp"
+    echo "$hash $mode" > "$stamp"
 fi
+[ "$mode" = render ] && exit 0  # the rest is the Mitsuba cross-check's
 
 # ---- libLLVM for Mitsuba's LLVM variants ----
 # Dr.Jit's LLVM backend needs libLLVM >= 16; Debian bookworm's default 15

@@ -29,6 +29,21 @@ def pytest_sessionstart(session):
         cgfs.render(scene, width=1, height=1)
 
 
+def _visible_entries(folder: Path) -> set[str]:
+    """The entries of ``folder`` that a command could have written (hidden ones are the tools' caches)."""
+    return {p.name for p in folder.iterdir() if not p.name.startswith(".") and p.name != "__pycache__"}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def nothing_written_in_the_current_folder():
+    """The suite leaves the folder it runs in as it found it: no command writes there by default."""
+    here = Path.cwd()
+    before = _visible_entries(here)
+    yield
+    added = sorted(_visible_entries(here) - before)
+    assert not added, f"the tests left {added} in {here}"
+
+
 #: Test modules whose tests run on one xdist worker, one after another, and why.
 ONE_WORKER = {
     # its tests count the processes and files of the jobs they start, and kill a grader midway

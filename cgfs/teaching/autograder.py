@@ -13,8 +13,7 @@
 - ``run_autograder``: run for each submission; grades ``$ROOT/submission``
   into ``$ROOT/results/results.json`` with that environment's Python;
 - ``requirements.txt``: cgfs's dependencies but those grading never uses
-  (:data:`NOT_FOR_GRADING`: matplotlib draws the cross-check report's plots,
-  Pillow reads PNG files for ``cgfs compare``, PyYAML a Gradescope export's
+  (:data:`NOT_FOR_GRADING`: Pillow reads PNG files for ``cgfs compare``, PyYAML a Gradescope export's
   metadata for ``cgfs grade``), so the image stays small;
 - ``cgfs-<version>-py3-none-any.whl``.
 
@@ -41,7 +40,7 @@ from ..errors import CgfsError
 from ..files import check_output, write_atomically
 
 #: Dependencies of cgfs that grading never imports, left out of the autograder's environment.
-NOT_FOR_GRADING = {"matplotlib": "the cross-check report's plots", "pillow": "reading PNG files (cgfs compare)",
+NOT_FOR_GRADING = {"pillow": "reading PNG files (cgfs compare)",
                    "pyyaml": "reading a Gradescope export's metadata (cgfs grade, not the autograder)"}
 
 SETUP_SH = r"""#!/usr/bin/env bash

@@ -119,7 +119,8 @@ def register(commands) -> None:
         "--out",
         metavar="DIR",
         type=Path,
-        help="write the images (yours | reference | difference) here (default: ./check-<name>)",
+        help="write the images (yours | reference | difference) here (default: a folder per file in the user's "
+        "cache, ~/.cache/cgfs/check/; the path is printed)",
     )
     p.set_defaults(func=run_check)
 
@@ -270,7 +271,13 @@ def run_check(args) -> int:
     source = read_source(args.submission)
     chapter = _chapter(args, args.submission.name)
     exercises = chapter.select(args.exercise)
-    out = check_output_folder(args.out if args.out is not None else Path(f"check-{args.submission.stem}"))
+    if args.out is None:
+        out = images_folder(args.submission)
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise CgfsError(f"{visible(out.parent)}: cannot be made ({e.strerror}); give --out DIR") from None
+    out = check_output_folder(args.out if args.out is not None else out)
     report = Checker(chapter).check(source, exercises, name=str(args.submission))
     out.mkdir(exist_ok=True)
     images = write_images(report, out)
@@ -283,6 +290,23 @@ def run_check(args) -> int:
         if images:
             print(f"images (yours | reference | difference) in {out}/")
     return 0 if report.passed else 1
+
+
+def images_folder(submission: Path) -> Path:
+    """Where ``cgfs check`` puts a file's images without ``--out``: the user's cache, one folder per file.
+
+    ``$CGFS_CACHE_DIR/check/<name>-<hash>`` (else ``~/.cache/cgfs/check/...``,
+    else the temporary folder): never the current folder. The hash is of the
+    file's absolute path, so two ``chapter4.py`` of one user do not mix.
+    """
+    import hashlib
+    import tempfile
+
+    from ..compiled import cache_dir
+
+    where = cache_dir() or Path(tempfile.gettempdir()) / f"cgfs-{os.getuid()}"
+    mark = hashlib.sha256(os.fsencode(os.path.abspath(submission))).hexdigest()[:8]
+    return where / "check" / f"{submission.stem}-{mark}"
 
 
 # ---- trace ----
