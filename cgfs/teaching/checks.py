@@ -261,6 +261,10 @@ class Checker:
         self._scenes: dict = {}
         self._relation_memo: dict = {}  #: the expected values' parts and variants (relations)
         self._conventions: dict = {}  #: task id -> the task under its convention, then under the other
+        #: Held while a trusted answer, image, scene or mistake's listings is computed: the caches above are
+        #: shared by the preparing thread, the judging one and every worker of a batch, and a namespace of
+        #: listings is rebound while a pixel is traced, so one computation runs at a time, each key once.
+        self._trusted = threading.RLock()
 
     # ---- Planning ----
 
@@ -313,9 +317,10 @@ class Checker:
         return scene, options
 
     def _scene(self, name: str):
-        if name not in self._scenes:
-            self._scenes[name] = load_scene(self.chapter.scenes_dir / f"{name}.toml")
-        return self._scenes[name]
+        with self._trusted:
+            if name not in self._scenes:
+                self._scenes[name] = load_scene(self.chapter.scenes_dir / f"{name}.toml")
+            return self._scenes[name]
 
     # ---- Running ----
 
@@ -482,7 +487,8 @@ class Checker:
                 if e.task.kind == "call" and e.student.ok and self._reference_outcomes(e.task)[0].ok
             ]
             if failures and len(failures) == len([e for e in diagnosis.failing if e.task.kind == "call"]):
-                diagnosis.relation = self._knowledge.relation(function, failures, self._relation_memo)
+                with self._trusted:  # the memo is shared, and the relations run the reference's functions
+                    diagnosis.relation = self._knowledge.relation(function, failures, self._relation_memo)
                 if diagnosis.relation is not None:
                     diagnosis.sentences = {f.task.id: s for f, s in zip(failures, diagnosis.relation.sentences)}
         return diagnosis
@@ -543,9 +549,10 @@ class Checker:
 
     def _combination(self, mistakes: tuple[str, ...]):
         key = "+".join(mistakes)
-        if key not in self._mistake_listings:
-            self._mistake_listings[key] = made([self.chapter.mistake(m) for m in mistakes])
-        return self._mistake_listings[key]
+        with self._trusted:
+            if key not in self._mistake_listings:
+                self._mistake_listings[key] = made([self.chapter.mistake(m) for m in mistakes])
+            return self._mistake_listings[key]
 
     # ---- Results ----
 
@@ -733,48 +740,55 @@ class Checker:
         return [self._outcome("reference", self._reference, t) for t in self._both(task)]
 
     def _both(self, task: Task) -> list[Task]:
-        if task.id not in self._conventions or self._conventions[task.id][0] is not task:
-            self._conventions[task.id] = _both_conventions(task)
-        return self._conventions[task.id]
+        with self._trusted:
+            if task.id not in self._conventions or self._conventions[task.id][0] is not task:
+                self._conventions[task.id] = _both_conventions(task)
+            return self._conventions[task.id]
 
     def _outcome(self, who: str, listings, task: Task) -> _Outcome:
         key = (who, task.id, task.options.interval)
-        if key not in self._outcomes:
-            try:
-                contract = self.contract.contract
-                value = decode(task, encode(task, evaluate(listings, task, contract), contract), contract)
-                self._outcomes[key] = _Outcome(True, value)
-            except AnswerError as exc:
-                self._outcomes[key] = _Outcome(False, error=f"AnswerError: {exc}")
-            except RecursionError:
-                self._outcomes[key] = _Outcome(False, error="RecursionError")
-            except Exception as exc:
-                self._outcomes[key] = _Outcome(False, error=exc.__class__.__name__)
-        return self._outcomes[key]
+        with self._trusted:
+            if key not in self._outcomes:
+                self._outcomes[key] = _evaluated(listings, task, self.contract.contract)
+            return self._outcomes[key]
 
     def _reference_images(self, task: Task) -> list[np.ndarray]:
         images = []
         for t in _both_conventions(task):
             key = ("reference", t.id, t.options)
-            if key not in self._images:
-                if self._book_model:  # the fast backend renders the book's models bit for bit, faster
-                    canvas = render_canvas(t.scene, t.options, "fast")
-                else:  # a chapter of listings of its own: they are the reference
-                    canvas = self._reference.render(t.scene, t.options)
-                self._images[key] = quantize(canvas)
-            images.append(self._images[key])
+            with self._trusted:
+                if key not in self._images:
+                    if self._book_model:  # the fast backend renders the book's models bit for bit, faster
+                        canvas = render_canvas(t.scene, t.options, "fast")
+                    else:  # a chapter of listings of its own: they are the reference
+                        canvas = self._reference.render(t.scene, t.options)
+                    self._images[key] = quantize(canvas)
+                images.append(self._images[key])
         return images
 
     def _image_outcome(self, who: str, listings, task: Task) -> _Outcome:
         key = (who, task.id, task.options)
-        if key not in self._images:
-            try:
-                self._images[key] = _Outcome(True, quantize(listings.render(task.scene, task.options)))
-            except RecursionError:
-                self._images[key] = _Outcome(False, error="RecursionError")
-            except Exception as exc:
-                self._images[key] = _Outcome(False, error=exc.__class__.__name__)
-        return self._images[key]
+        with self._trusted:
+            if key not in self._images:
+                try:
+                    self._images[key] = _Outcome(True, quantize(listings.render(task.scene, task.options)))
+                except RecursionError:
+                    self._images[key] = _Outcome(False, error="RecursionError")
+                except Exception as exc:
+                    self._images[key] = _Outcome(False, error=exc.__class__.__name__)
+            return self._images[key]
+
+
+def _evaluated(listings, task: Task, contract) -> _Outcome:
+    """``task`` run with trusted ``listings`` in this process, as the child would answer it."""
+    try:
+        return _Outcome(True, decode(task, encode(task, evaluate(listings, task, contract), contract), contract))
+    except AnswerError as exc:
+        return _Outcome(False, error=f"AnswerError: {exc}")
+    except RecursionError:
+        return _Outcome(False, error="RecursionError")
+    except Exception as exc:
+        return _Outcome(False, error=exc.__class__.__name__)
 
 
 # ---- Comparisons ----
