@@ -64,8 +64,19 @@ ONE_WORKER_TESTS = {
 }
 
 
+#: Test modules left out of the quick tier (``scripts/test.sh --quick``, marker ``slow``): sandboxed batches
+#: and whole-chapter checks, stock autograder images, kernel builds, notebooks (each module over 30 s of the
+#: suite's time). What they prove the full run, which CI runs, still proves.
+SLOW = {"test_hostile.py", "test_autograder.py", "test_shared_machine.py", "test_integrity.py", "test_grade.py",
+        "test_handins.py", "test_grading_order.py", "test_relay_channels.py", "test_kernels.py", "test_notebook.py",
+        "test_teaching_diagnosis.py", "test_teaching_checks.py", "test_sandbox.py", "test_chapter2_teaching.py",
+        "test_chapter3_teaching.py", "test_chapter5_teaching.py"}  # fmt: skip
+
+
 def pytest_collection_modifyitems(config, items):
     for item in items:
+        if item.path.name in SLOW:
+            item.add_marker(pytest.mark.slow)
         if item.path.name.startswith("test_reference_"):
             item.add_marker(pytest.mark.mitsuba)
             # one process starts Mitsuba and probes its variants, not one per worker
