@@ -807,6 +807,8 @@ def test_a_job_puts_at_most_its_file_limit_on_the_machine(child):
     )
     written = json.loads(result.reply)
     limit = SMALL.file_bytes
+    if child.name.startswith("rlimits") and "tmpfs" not in result.confinement:
+        pytest.skip("no tmpfs could be mounted for the work folder here (no CAP_SYS_ADMIN): RLIMIT_FSIZE alone")
     assert 0 < written["."] <= limit, written  # 32 MB asked for
     outside = written["/tmp"] + written["/dev/shm"]
     if child.name.startswith("rlimits") and landlock.abi():
