@@ -179,3 +179,25 @@ def test_a_perfect_relay_between_children_forges_only_the_late_image_checks(rela
     assert all(r.passed for r in late_images)  # the relay works: these are exactly what structure cannot protect
     # Bounded at about a quarter of the points, the images of every function but the last-graded one.
     assert report.score <= math.ceil(report.max_score / 4), (report.score, report.max_score)
+
+
+def test_a_function_this_run_does_not_grade_is_held_so_one_exercise_needs_one_child_a_function():
+    """Only the functions a run scores are withheld: a check of exercise 4.3 alone starts one child."""
+    chapter = load_chapter("04-shadows-and-reflections")
+    for exercise, expected in (("4.3", [("compute_lighting", False)]),
+                               ("4.1", [("intersect_ray_sphere", False), ("closest_intersection", False),
+                                        ("intersect_ray_sphere", True)])):  # fmt: skip
+        relay = Relay(sandbox.run)
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(sandbox, "run", relay)
+            Checker(chapter).check(_attack(chapter), chapter.select([exercise]), name="one.py", integrated=False)
+        names = set(chapter.contract.names)
+        got = [(target, "render" in kinds and "call" not in kinds) for target, _, kinds, _ in relay.children]
+        assert got == expected, (exercise, got)
+        order = BOOK_ORDER["04-shadows-and-reflections"]
+        graded_here = {t for t, _ in expected}
+        for (target, held, _, _), (_, late) in zip(relay.children, got):
+            assert names - graded_here <= held | {target}  # the functions this run does not grade are there
+            if not late:  # nothing graded at or after it in this run
+                later = {f for f in graded_here if order.index(f) >= order.index(target)}
+                assert not held & later, (target, held & later)

@@ -293,9 +293,10 @@ def rounds(chapter: ChapterContract, tasks, defined: frozenset[str] = frozenset(
     """``tasks`` cut into the children that run them, in the order they run; each child holds only what it must.
 
     Each graded function's tasks run in :func:`grading_order`, and its child
-    holds the reference of the functions graded before it and of the helpers
-    that no graded function hides, never of one graded after it: whatever a
-    child holds belongs to functions whose answers are already in.  Tasks
+    holds the reference of the functions graded before it, of those this run
+    does not grade, and of the helpers that none of them hides, never of one
+    graded after it: whatever a child holds belongs to functions whose answers
+    are already in, or to none this run scores.  Tasks
     that need the whole pipeline around an earlier function (an image check
     of IntersectRaySphere needs the reference's TraceRay) cannot run so: they
     run last, after every function's other answers, each in a child that
@@ -306,16 +307,14 @@ def rounds(chapter: ChapterContract, tasks, defined: frozenset[str] = frozenset(
     """
     graph = call_graph(chapter)
     everything = frozenset(graph)
-    order = grading_order(chapter)
-    hidden_by_some = frozenset().union(*(unit(chapter, f) for f in chapter.names))
+    present = {t.target for t in tasks}
+    order = [f for f in grading_order(chapter) if f in present]  # the functions this run grades
     entry = {"render": RENDER, "trace": PIXEL}
     early: list[Round] = []
     late: list[Round] = []
     for k, target in enumerate(order):
         mine = [t for t in tasks if t.target == target]
-        if not mine:
-            continue
-        holds = everything - hidden_by_some | frozenset().union(*(unit(chapter, f) for f in order[:k]))
+        holds = everything - frozenset().union(*(unit(chapter, f) for f in order[k:]))  # its own and later ones
         ready, rest = [], []
         for task in mine:
             start = task.function if task.kind == "call" else entry.get(task.kind, RENDER)
