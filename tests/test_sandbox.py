@@ -286,11 +286,14 @@ def test_the_cpu_limit_ends_a_busy_child(child):
         limits=limits,
     )
     assert (result.status, result.cause) == ("timeout", "cpu")  # the CPU limit, not the wall clock
-    # by RLIMIT_CPU's SIGXCPU, or first by the job's cgroup where it has one (it counts all its processes)
-    assert result.returncode in ((-signal.SIGKILL, -signal.SIGXCPU) if "cgroup" in result.confinement else
-                                 (-signal.SIGXCPU,))  # fmt: skip
-    if "cgroup" in result.confinement or not child.name.startswith("bubblewrap"):  # else bwrap hides its CPU
-        assert 0.9 <= result.cpu_seconds < 3.0  # the kernel's CPU limit ticks a little before rusage's count
+    if "cgroup" in result.confinement:  # the cgroup counts exactly and the supervisor ends the job there
+        assert result.returncode == -signal.SIGKILL and 1.0 <= result.cpu_seconds < 3.0, result
+    elif not child.name.startswith("bubblewrap"):  # else bwrap hides its CPU from rusage
+        # RLIMIT_CPU's SIGXCPU: the kernel checks CPU time sampled at its ticks, which rusage's exact count
+        # trails a little, and more where the job waited for a core (a third of its time or more)
+        assert result.returncode == -signal.SIGXCPU and result.cpu_seconds < 3.0, result
+        if result.seconds < 1.5 * result.cpu_seconds:
+            assert result.cpu_seconds >= 0.9, result
 
 
 def test_a_busy_child_of_many_processes_is_held_to_its_cpu_time_in_all(child):

@@ -335,9 +335,12 @@ def _environment(workdir: str, reply_fd: int, tmp: str) -> dict[str, str]:
     return env
 
 
-def _rlimits(limits: Limits, nproc: int | None) -> list[list[int]]:
+def _rlimits(limits: Limits, nproc: int | None, counted: bool = False) -> list[list[int]]:
+    """The job's resource limits. ``counted``: a cgroup counts its CPU time exactly and the supervisor ends it
+    there, so RLIMIT_CPU is only a backstop, set past the limit: the kernel checks it against CPU time sampled
+    at each tick, which on a contended machine runs ahead of the exact count (a 1 s limit fired at 0.83 s)."""
     memory = int(limits.memory_mb * 1024 * 1024)
-    cpu = math.ceil(limits.cpu_s)
+    cpu = math.ceil(limits.cpu_s * 1.25) + 1 if counted else math.ceil(limits.cpu_s)
     size = int(limits.file_bytes)
     table = [
         [resource.RLIMIT_CPU, cpu, cpu + 1],  # SIGXCPU, then SIGKILL a second later
@@ -685,7 +688,7 @@ def _plan(level: str, argv: list[str], workdir: str, fds: tuple[int, int], limit
     bubblewrap = level.startswith("bubblewrap")
     netns = not bubblewrap and root and _netns_works()  # bubblewrap makes its own
     config = {
-        "rlimits": _rlimits(limits, _nproc(limits, uid)),
+        "rlimits": _rlimits(limits, _nproc(limits, uid), counted=uid is not None and cgroups.support() is not None),
         "uid": uid,
         "cwd": workdir,
         "netns": netns,
