@@ -518,9 +518,20 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
         """,
         request=json.dumps(left).encode(),
     )
-    assert json.loads(result.reply) == []
+    # a process killed but not yet reaped by the machine's init (slow on a loaded machine) answers kill(pid, 0)
+    # too: it runs nothing, so only a live one counts
+    assert [pid for pid in json.loads(result.reply) if _state(pid) not in ("Z", "gone")] == []
     assert child.survivors() == []
     assert not list(Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*"))  # its workdir went with it
+
+
+def _state(pid: int) -> str:
+    """A process's state letter from /proc (``Z`` for a zombie), or ``gone``."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            return f.read().rsplit(b")", 1)[1].split()[0].decode()
+    except (OSError, IndexError):
+        return "gone"
 
 
 def test_the_graders_open_files_are_not_inherited(child, tmp_path):

@@ -30,6 +30,7 @@ import ctypes
 import functools
 import os
 import stat
+from collections.abc import Sequence
 
 #: Syscall numbers, the same on every architecture (they were added to all at once).
 CREATE_RULESET, ADD_RULE, RESTRICT_SELF = 444, 445, 446
@@ -67,7 +68,8 @@ def handled(version: int) -> int:
     return _RIGHTS_BY_ABI.get(version, (1 << 16) - 1) if version >= 1 else 0
 
 
-def rules(read: list[str], write: list[str], listed: list[str] = (), version: int | None = None) -> dict | None:
+def rules(read: Sequence[str], write: Sequence[str], listed: Sequence[str] = (),
+          version: int | None = None) -> dict | None:  # fmt: skip
     """The helper's Landlock configuration for a job: ``read`` paths read-only, ``write`` folders read-write.
 
     ``listed`` folders (and those beneath) may be listed, their files not read

@@ -91,16 +91,18 @@ def run_tasks(
     budget = _Output()
     deadline = time.monotonic() + limits.timeout_s
     load_status = "error"
-    for round_ in rounds(chapter, tasks, defined_functions(source, chapter.contract)):
+    # the whole pipeline's tasks ride with a function the file defines (units.rounds): parsed only for them
+    defined = defined_functions(source, chapter.contract) if any(t.target is None for t in tasks) else set()
+    for round_ in rounds(chapter, tasks, frozenset(defined)):
         target, group = round_.target, round_.tasks
         by_id = {t.id: t for t in group}
         pending = [t.id for t in group]
-        reference, withheld = reference_units(chapter, target, round_.holds), round_.withheld(chapter)
         if result.load_error:  # the file's top level is the same in every child: it was tried once
             for task_id in pending:
                 result.answers[task_id] = Answer(False, error=f"the file does not load: {result.load_error}",
                                                  status=load_status)
             continue
+        reference, withheld = reference_units(chapter, target, round_.holds), round_.withheld(chapter)
         deaths = faults = 0
         for _ in range(MAX_RESTARTS + GRADER_RETRIES + 1):
             cpu_left = limits.cpu_s - result.cpu_seconds

@@ -475,13 +475,15 @@ def shared_libraries(view: View = View(), python: str | None = None) -> list[tup
     return mounts
 
 
-def _readable(program: str, view: View, inline: bool) -> tuple[list[str], list[str]]:
+@functools.cache
+def _readable(program: str, view: View, inline: bool) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """What a job may read at the levels without a mount namespace (Landlock's allow-list): (read, list only).
 
     The program and, where it is a Python, its standard library, but not the
     packages installed into it (their folder may be listed, not read); the
     shared libraries these and ``view``'s extension modules load; ``view``'s
     folders; this interpreter's paths too when the job runs inside the helper.
+    Found once per program and view.
     """
     python = os.path.basename(program).startswith("python")
     paths = list(_interpreter_paths(program)) if python else [os.path.realpath(program)]
@@ -504,7 +506,7 @@ def _readable(program: str, view: View, inline: bool) -> tuple[list[str], list[s
             read.append(inside)
             listed.append(os.path.dirname(inside))
     elf = _elf_files(tuple(dict.fromkeys(read)))
-    return list(dict.fromkeys(["/etc/ld.so.cache", *read, *linked_libraries(elf)])), listed
+    return tuple(dict.fromkeys(["/etc/ld.so.cache", *read, *linked_libraries(elf)])), tuple(listed)
 
 
 #: The folders of a standard library that hold packages installed into the interpreter, not the library.

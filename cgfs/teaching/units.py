@@ -7,8 +7,8 @@ part of it).  :func:`reference_units` gives the source text of every listing
 function except the one graded and the ones it hides, with each module's
 preamble (its imports and constants): that, and not the listings, is what the
 child is sent.  :func:`rounds` orders a submission's children callees first
-(:func:`grading_order`) and narrows each one's reference to the functions
-graded before its own.  :func:`reference_namespace` builds the same namespace in this
+(:func:`grading_order`) and narrows each one's reference to what is not
+graded at or after its own function in the same run.  :func:`reference_namespace` builds the same namespace in this
 process from the modules themselves, for the trusted side and for notebooks.
 """
 
@@ -18,9 +18,11 @@ import ast
 import importlib
 import inspect
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from types import MappingProxyType
 
 from ..chapters import find_chapter
 from ..child.contract import PIXEL, RENDER, RESULT_KINDS, Contract, Function
@@ -214,8 +216,12 @@ def reference_units(chapter: ChapterContract, target: str | None, holds: frozens
 # ---- The order in which a submission's functions are graded, and what each child holds ----
 
 
-def call_graph(chapter: ChapterContract) -> dict[str, frozenset[str]]:
-    """Each reference function (the one in force where listings replace one) -> the reference functions it names."""
+@cache
+def call_graph(chapter: ChapterContract) -> Mapping[str, frozenset[str]]:
+    """Each reference function (the one in force where listings replace one) -> the reference functions it names.
+
+    Read once per chapter (the listings' text is parsed), and shared: read-only.
+    """
     texts: dict[str, str] = {}
     for name in chapter.listings:
         texts.update(_module_source(name, chapter.listings)[2])
@@ -223,7 +229,7 @@ def call_graph(chapter: ChapterContract) -> dict[str, frozenset[str]]:
     for name, text in texts.items():
         named = {n.id for n in ast.walk(ast.parse(text)) if isinstance(n, ast.Name)}
         graph[name] = frozenset(named & set(texts) - {name})
-    return graph
+    return MappingProxyType(graph)
 
 
 def unit(chapter: ChapterContract, function: str) -> frozenset[str]:
@@ -329,7 +335,7 @@ def rounds(chapter: ChapterContract, tasks, defined: frozenset[str] = frozenset(
     if whole:
         hosts = [i for i, r in enumerate(plan)
                  if r.target in defined and r.holds == everything - unit(chapter, r.target)]  # fmt: skip
-        if hosts and plan:
+        if hosts:
             host = plan[hosts[-1]]
             plan[hosts[-1]] = Round(host.target, host.holds, host.tasks + whole, host.late)
         else:
