@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 from ..errors import CgfsError
 from .contract import CONTEXT, Contract
+from .syntax import parse
 
 
 class SubmissionError(CgfsError):
@@ -155,7 +156,7 @@ def stub_definitions(source: str, names: Iterable[str]) -> set[tuple[str, int]]:
     """``(name, first line)`` of top-level functions named in ``names`` whose body is a stub."""
     names = set(names)
     try:
-        tree = ast.parse(source)
+        tree = parse(source)
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return set()
     stubs = set()
@@ -169,7 +170,7 @@ def stub_definitions(source: str, names: Iterable[str]) -> set[tuple[str, int]]:
 def defined_functions(source: str, contract: Contract) -> set[str]:
     """The contract functions ``source`` defines at its top level with a body that is not a stub (no code runs)."""
     try:
-        tree = ast.parse(source)
+        tree = parse(source)
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return set()
     names = set(contract.names)

@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 
+from ..child.syntax import parse
 from ..errors import CgfsError
 from .submission import Listings, bind_listings
 from .units import ChapterContract, reference_namespace
@@ -120,7 +121,7 @@ def _made(mistakes: Sequence) -> str | ast.Module | None:
     rewrites = [m for m in mistakes if m.rewrite is not None]
     if not rewrites:
         return text
-    tree = ast.parse(text)
+    tree = parse(text)
     for m in rewrites:
         try:
             m.rewrite(tree.body[0])

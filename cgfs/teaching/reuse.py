@@ -24,6 +24,7 @@ from __future__ import annotations
 import ast
 import re
 
+from ..child.syntax import parse
 from .runtime import STUDENT_API
 from .units import ChapterContract, load_contract
 
@@ -84,7 +85,7 @@ def static_reuse(source: str, chapter: ChapterContract | None = None) -> dict[st
     if len(source) > MAX_SOURCE:
         return {}
     try:
-        tree = ast.parse(source)
+        tree = parse(source)
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return {}
     nodes = list(ast.walk(tree))

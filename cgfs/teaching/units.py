@@ -26,6 +26,7 @@ from types import MappingProxyType
 
 from ..chapters import find_chapter
 from ..child.contract import PIXEL, RENDER, RESULT_KINDS, Contract, Function
+from ..child.syntax import parse
 from ..errors import CgfsError
 from ..model import namespace
 
@@ -227,7 +228,7 @@ def call_graph(chapter: ChapterContract) -> Mapping[str, frozenset[str]]:
         texts.update(_module_source(name, chapter.listings)[2])
     graph = {}
     for name, text in texts.items():
-        named = {n.id for n in ast.walk(ast.parse(text)) if isinstance(n, ast.Name)}
+        named = {n.id for n in ast.walk(parse(text)) if isinstance(n, ast.Name)}
         graph[name] = frozenset(named & set(texts) - {name})
     return MappingProxyType(graph)
 
@@ -353,7 +354,7 @@ def _module_source(name: str, listings: tuple[str, ...]) -> tuple[str, str, tupl
     module = importlib.import_module(name)
     source = inspect.getsource(module)
     lines = source.splitlines(keepends=True)
-    tree = ast.parse(source)
+    tree = parse(source)
     preamble, functions = [], []
     for node in tree.body:
         first = node.decorator_list[0].lineno if getattr(node, "decorator_list", None) else node.lineno
