@@ -1,6 +1,7 @@
 """The student's commands as a student types them: exercise list/start, check, trace."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -53,6 +54,20 @@ def test_check_passes_a_right_answer_and_writes_the_images(tmp_path):
     assert "score 17/17" in result.stdout
     assert (tmp_path / "img" / "4.3-compute_lighting-image.png").is_file()
     assert (tmp_path / "img" / "whole-pipeline.png").is_file()
+
+
+def test_check_without_out_writes_the_images_in_the_user_cache_and_says_where(tmp_path):
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "chapter4.py").write_text(BOOK.read_text())
+    env = {**os.environ, "CGFS_CACHE_DIR": str(tmp_path / "cache")}
+    result = subprocess.run([sys.executable, "-m", "cgfs", "check", "chapter4.py", "--exercise", "4.3"], cwd=work,
+                            env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert result.returncode == 0, result.stdout + result.stderr
+    (folder,) = (tmp_path / "cache" / "check").iterdir()
+    assert folder.name.startswith("chapter4-") and (folder / "4.3-compute_lighting-image.png").is_file()
+    assert f"images (yours | reference | difference) in {folder}/" in result.stdout
+    assert sorted(p.name for p in work.iterdir()) == ["chapter4.py"]  # nothing in the current folder
 
 
 def test_check_fails_a_mistake_with_its_hint_and_exit_1(tmp_path):
