@@ -23,8 +23,8 @@ import os
 import subprocess
 
 _IPC_RMID = 0
-#: The /proc/sysvipc tables and how each kind is removed: (file, id column, remover).
-_TABLES = (("shm", "shmid", "shmctl"), ("sem", "semid", "semctl"), ("msg", "msqid", "msgctl"))
+#: The /proc/sysvipc tables and their id columns; each kind is removed by its ``<kind>ctl``.
+_TABLES = (("shm", "shmid"), ("sem", "semid"), ("msg", "msqid"))
 _MQUEUE = "/dev/mqueue"
 #: keyctl's syscall number per machine (asm-generic's 219 on the newer ones).
 _KEYCTL = {"x86_64": 250, "aarch64": 219, "riscv64": 219, "loongarch64": 219, "ppc64le": 271, "ppc64": 271,
@@ -39,7 +39,7 @@ _CLEAR_KEYRINGS = (
 def sysv_objects(uid: int) -> list[tuple[str, int]]:
     """The System V IPC objects ``uid`` owns or made: (kind, id)."""
     found = []
-    for kind, column, _ in _TABLES:
+    for kind, column in _TABLES:
         try:
             with open(f"/proc/sysvipc/{kind}", encoding="ascii") as f:
                 header, *rows = f.read().splitlines()

@@ -338,12 +338,8 @@ def duplicates(submissions: list[Submission], preferred: str | None = None) -> d
     first key in order.
     """
     preferred = (preferred or load_contract().starter).lower()
-    groups: dict[tuple[str, str], list[Submission]] = {}
-    for s in submissions:
-        if s.identity.student_id:
-            groups.setdefault((s.identity.convention, s.identity.student_id), []).append(s)
     result = {}
-    for group in groups.values():
+    for group in _by_student(submissions).values():
         if len(group) < 2 or len({s.identity.student for s in group}) > 1:
             continue
         counted = min(
@@ -368,14 +364,19 @@ def identity_conflicts(submissions: list[Submission]) -> dict[str, str]:
     """
     result = {s.key: "its name fits two LMS conventions; no student id was taken from it"
               for s in submissions if s.identity.convention == "ambiguous"}  # fmt: skip
-    groups: dict[tuple[str, str], list[Submission]] = {}
-    for s in submissions:
-        if s.identity.student_id:
-            groups.setdefault((s.identity.convention, s.identity.student_id), []).append(s)
-    for (_, student_id), group in groups.items():
+    for (_, student_id), group in _by_student(submissions).items():
         names = sorted({s.identity.student for s in group})
         if len(names) > 1:
             for s in group:
                 others = ", ".join(repr(n) for n in names if n != s.identity.student)
                 result[s.key] = f"student id {student_id} is also handed in under {others}: both counted; check"
     return result
+
+
+def _by_student(submissions: list[Submission]) -> dict[tuple[str, str], list[Submission]]:
+    """The hand-ins that carry a student id, by (convention, student id)."""
+    groups: dict[tuple[str, str], list[Submission]] = {}
+    for s in submissions:
+        if s.identity.student_id:
+            groups.setdefault((s.identity.convention, s.identity.student_id), []).append(s)
+    return groups
