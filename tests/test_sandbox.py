@@ -290,9 +290,9 @@ def test_the_cpu_limit_ends_a_busy_child(child):
         assert result.returncode == -signal.SIGKILL and 1.0 <= result.cpu_seconds < 3.0, result
     elif not child.name.startswith("bubblewrap"):  # else bwrap hides its CPU from rusage
         # RLIMIT_CPU's SIGXCPU: the kernel checks CPU time sampled at its ticks, which rusage's exact count
-        # trails a little, and more where the job waited for a core (a third of its time or more)
+        # trails a little, and more where the job waited for a core at all (0.895 s at 1.15 s of wall clock)
         assert result.returncode == -signal.SIGXCPU and result.cpu_seconds < 3.0, result
-        if result.seconds < 1.5 * result.cpu_seconds:
+        if result.seconds < 1.1 * result.cpu_seconds:
             assert result.cpu_seconds >= 0.9, result
 
 
