@@ -68,7 +68,7 @@ def main() -> None:
 
         right = (ROOT / "tests" / "submissions" / "partial_lighting_only.py").read_text()
         sys.path.insert(0, str(ROOT))
-        from cgfs.teaching.material import load_chapter
+        from cgfs.teaching.material.chapter import load_chapter
 
         mistake = load_chapter().mistake("cl-shadow-t-min-zero").submission_text()
 

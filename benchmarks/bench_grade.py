@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def corpus(folder: Path, count: int) -> None:
     """``count`` whole-chapter submissions: right answers, then one catalogued mistake each."""
     from cgfs import listing
-    from cgfs.teaching.material import load_chapter
+    from cgfs.teaching.material.chapter import load_chapter
 
     chapter = load_chapter()
     rights = sorted((ROOT / "tests" / "submissions").glob("right_*.py"))

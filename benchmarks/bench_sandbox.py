@@ -23,7 +23,7 @@ import subprocess
 import sys
 import time
 
-from cgfs.teaching import cgroups, landlock, leases, runtime, sandbox
+from cgfs.teaching.isolation import cgroups, child_runtime, landlock, mounts, sandbox, uid_leases
 
 # The child as graders start it: isolated, no site packages, numpy from the staged runtime's folder.
 CHILD = (
@@ -34,7 +34,7 @@ BUDGET_S = 60 / 100 * 2  # per submission per job, at the target of 100 submissi
 
 
 def command(python: str) -> list[str]:
-    return [os.path.realpath(python), "-I", "-S", "-c", CHILD, str(runtime.stage().site)]
+    return [os.path.realpath(python), "-I", "-S", "-c", CHILD, str(child_runtime.stage().site)]
 
 
 def bare(python: str) -> float:
@@ -50,7 +50,7 @@ def bare(python: str) -> float:
 
 
 def sandboxed(level: str, python: str) -> float:
-    result = sandbox.run(command(python), b"", sandbox=level, view=sandbox.View(runtime.stage().mounts))
+    result = sandbox.run(command(python), b"", sandbox=level, view=sandbox.View(child_runtime.stage().mounts))
     if result.status != "ok" or result.reply != b"6":
         raise SystemExit(f"bench_sandbox: {level} failed: {result.status} {result.stderr.strip()[-200:]}")
     return result.seconds
@@ -119,7 +119,7 @@ def mechanisms(repeat: int) -> None:
     print("per job, what a shared machine needs (median ms):")
 
     def lease():
-        with leases.acquire() as held:
+        with uid_leases.acquire() as held:
             held.start("bench")
             held.clean()
 
@@ -128,7 +128,7 @@ def mechanisms(repeat: int) -> None:
     if found is None:
         print("  job cgroup: none here (no writable cgroup v2 hierarchy)")
     else:
-        uid = leases.uid_base() + leases.POOL_SIZE - 1
+        uid = uid_leases.uid_base() + uid_leases.POOL_SIZE - 1
 
         def group():
             cgroups.JobGroup(found, uid).make(max_processes=16, memory_bytes=1 << 30).end()
@@ -170,7 +170,7 @@ def landlocked(repeat: int) -> None:
     finally:
         landlock.abi = kept
     on, off = (statistics.median(runs[k]) * 1000 for k in ("with", "without"))
-    read, listed = sandbox._readable(python, sandbox.View(runtime.stage().mounts), False)
+    read, listed = mounts.readable(python, sandbox.View(child_runtime.stage().mounts), False)
     rules = len(landlock.rules(read, [], listed)["rules"])
     print(f"  rlimits+uid run with Landlock ({rules} rules) {on:7.1f} ms, without {off:7.1f} ms: "
           f"{on - off:+.1f} ms per job")

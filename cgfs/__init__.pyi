@@ -10,8 +10,8 @@ from .rendering import BACKENDS, Rendering, render, render_canvas
 from .scene import AmbientLight, DirectionalLight, PointLight, RenderDefaults, Scene, Sphere
 from .scenefile import load_scene, loads_scene, scene_from_dict
 from .teaching.api import check
-from .teaching.submission import load_submission
-from .teaching.trace import trace
+from .teaching.material.student_file import load_submission
+from .teaching.stepthrough.pixel_trace import trace
 
 __version__: str
 __all__: list[str]

@@ -18,7 +18,7 @@ MARKER = "<!-- Below: written by scripts/mistakes_doc.py from each chapter's mis
 
 
 def catalogue() -> str:
-    from cgfs.teaching.material import load_chapters
+    from cgfs.teaching.material.chapter import load_chapters
 
     out = [MARKER, ""]
     for chapter in load_chapters():

@@ -5,7 +5,7 @@ Paths to the project's files are in :mod:`tests.paths`.  Every test in a
 ``pytest -m "not mitsuba"`` runs the core tests alone.
 
 The suite's sandboxed children take their uids from the machine-wide pool
-like any grader's (:mod:`cgfs.teaching.leases`), so its xdist workers, and
+like any grader's (:mod:`cgfs.teaching.isolation.uid_leases`), so its xdist workers, and
 graders running beside the suite, never share one.
 """
 

@@ -7,7 +7,7 @@ SUBMISSIONS = Path(__file__).resolve().parent / "submissions"
 
 
 def _default_contract():
-    from cgfs.teaching.units import load_contract
+    from cgfs.teaching.material.contract import load_contract
 
     return load_contract()
 
@@ -19,7 +19,7 @@ RIGHT_ANSWERS = sorted(SUBMISSIONS.glob("right_*.py"))
 
 @cache
 def chapter():
-    from cgfs.teaching.material import load_chapter
+    from cgfs.teaching.material.chapter import load_chapter
 
     return load_chapter()
 
@@ -35,7 +35,7 @@ def checker(task_seconds: float | None = None):
     ``task_seconds`` (e.g. :data:`SHORT_TASK_SECONDS`) gives a second checker whose child stops
     each task sooner, for tests of code that never finishes.
     """
-    from cgfs.teaching.checks import Checker
+    from cgfs.teaching.checking.checker import Checker
 
     return Checker(chapter()) if task_seconds is None else Checker(chapter(), task_seconds=task_seconds)
 
@@ -115,7 +115,7 @@ def rlimits_level_env() -> dict | None:
     import subprocess
     import sys
 
-    from cgfs.teaching import sandbox
+    from cgfs.teaching.isolation import sandbox
 
     if os.geteuid() != 0 or not os.path.exists(SYSTEM_PYTHON):
         return None

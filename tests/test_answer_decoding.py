@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cgfs.teaching.runner import run_tasks
-from cgfs.teaching.tasks import AnswerError, decode
-from cgfs.teaching.units import load_contract
+from cgfs.teaching.checking.answers import AnswerError, decode
+from cgfs.teaching.checking.runner import run_tasks
+from cgfs.teaching.material.contract import load_contract
 
 from .test_integrity import small_task
 
@@ -88,8 +88,8 @@ def _pixel(calls: list) -> dict:
 
 def _read_by_everyone(tree: dict) -> None:
     """What cgfs trace, its --json and its views do with a tree read back from a child."""
-    from cgfs.teaching.trace import explain, first_divergence
-    from cgfs.teaching.units import load_contract
+    from cgfs.teaching.material.contract import load_contract
+    from cgfs.teaching.stepthrough.pixel_trace import explain, first_divergence
 
     scene, options = small_task().scene, small_task().options
     json.dumps(tree)
@@ -100,7 +100,7 @@ def _read_by_everyone(tree: dict) -> None:
 @settings(max_examples=200, deadline=None)
 @given(tree=TREES)
 def test_any_call_tree_is_read_or_refused_and_what_is_read_every_reader_takes(tree):
-    from cgfs.teaching.tasks import validate_tree
+    from cgfs.teaching.checking.answers import validate_tree
 
     try:
         checked = validate_tree(_pixel([tree]), CONTRACT)
@@ -111,7 +111,7 @@ def test_any_call_tree_is_read_or_refused_and_what_is_read_every_reader_takes(tr
 
 def test_a_call_tree_is_read_to_the_recorders_depth_and_refused_below_it():
     from cgfs.child.record import MAX_DEPTH
-    from cgfs.teaching.tasks import validate_tree
+    from cgfs.teaching.checking.answers import validate_tree
 
     def chain(depth: int) -> dict:
         root = _pixel([])

@@ -263,7 +263,7 @@ def test_a_submission_folder_without_python_still_gets_results(tmp_path):
     (root / "submission").mkdir(parents=True)
     (root / "submission" / "readme.txt").write_text("oops")
     (root / "submission" / "chapter4.ipynb").write_text("{}")
-    from cgfs.teaching.autograder import main as autograder
+    from cgfs.teaching.gradescope.autograder import main as autograder
 
     assert autograder(["--root", str(root), "--exercise", "4.3"]) == 0
     results = json.loads((root / "results" / "results.json").read_text())
@@ -279,7 +279,7 @@ def test_a_linked_upload_is_not_followed(tmp_path):
     root = tmp_path / "autograder"
     (root / "submission").mkdir(parents=True)
     (root / "submission" / "chapter4.py").symlink_to(token)
-    from cgfs.teaching.autograder import main as autograder
+    from cgfs.teaching.gradescope.autograder import main as autograder
 
     assert autograder(["--root", str(root), "--exercise", "4.3"]) == 0
     text = (root / "results" / "results.json").read_text()

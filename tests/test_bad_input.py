@@ -514,7 +514,7 @@ def test_a_bad_sandbox_setting_is_one_line_before_any_thread_starts(setting, wor
 
 def test_a_class_folder_others_can_read_is_refused_where_a_child_could_read_it(tmp_path, cli, monkeypatch):
     """At a level with neither a mount namespace nor Landlock, a world-readable export is not graded: one line."""
-    from cgfs.teaching import landlock, sandbox
+    from cgfs.teaching.isolation import landlock, sandbox
 
     from .teaching import rlimits_level_env
 

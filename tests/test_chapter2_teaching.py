@@ -14,7 +14,7 @@ from functools import cache
 
 import pytest
 
-from cgfs.teaching.submission import contract_parameters
+from cgfs.teaching.material.student_file import contract_parameters
 
 from .teaching import SUBMISSIONS, assert_named_exactly, run_walkthrough
 
@@ -49,14 +49,14 @@ CORPUS = {
 
 @cache
 def chapter():
-    from cgfs.teaching.material import load_chapter
+    from cgfs.teaching.material.chapter import load_chapter
 
     return load_chapter(2)
 
 
 @cache
 def checker():
-    from cgfs.teaching.checks import Checker
+    from cgfs.teaching.checking.checker import Checker
 
     return Checker(chapter())
 
@@ -110,9 +110,9 @@ def test_every_mistake_is_described_in_its_exercise_s_readme():
 @cache
 def _probe_answers():
     """Every probe answer of the reference and of each single mistake, and of each pair, by function."""
-    from cgfs.teaching.mistakes import made
-    from cgfs.teaching.submission import reference_listings
-    from cgfs.teaching.tasks import evaluate
+    from cgfs.teaching.checking.answers import evaluate
+    from cgfs.teaching.material.mistakes import made
+    from cgfs.teaching.material.student_file import reference_listings
 
     ch = chapter()
     contract = ch.contract.contract
@@ -139,7 +139,7 @@ def _probe_answers():
 
 
 def _same(function, a, b) -> bool:
-    from cgfs.teaching.tasks import results_match
+    from cgfs.teaching.checking.answers import results_match
 
     kind = chapter().contract.kinds[function]
     if len(a) != len(b):

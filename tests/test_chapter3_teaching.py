@@ -20,7 +20,7 @@ CHAPTER3 = SUBMISSIONS / "chapter3"
 
 @cache
 def chapter():
-    from cgfs.teaching.material import load_chapter
+    from cgfs.teaching.material.chapter import load_chapter
 
     return load_chapter(3)
 
@@ -28,7 +28,7 @@ def chapter():
 @cache
 def checker():
     """One checker for the module, so the trusted answers are computed once."""
-    from cgfs.teaching.checks import Checker
+    from cgfs.teaching.checking.checker import Checker
 
     return Checker(chapter())
 
@@ -68,7 +68,7 @@ def test_every_mistake_is_described_in_its_exercise_readme():
 def test_the_starter_has_each_graded_function_raising_not_implemented():
     import ast
 
-    from cgfs.teaching.submission import contract_parameters
+    from cgfs.teaching.material.student_file import contract_parameters
 
     tree = ast.parse(chapter().starter.read_text())
     functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
@@ -81,7 +81,7 @@ def test_the_starter_has_each_graded_function_raising_not_implemented():
 
 
 def _answers(listings, function):
-    from cgfs.teaching.tasks import evaluate
+    from cgfs.teaching.checking.answers import evaluate
 
     out = []
     for task in checker().tasks(list(chapter().exercises), integrated=False):
@@ -107,8 +107,8 @@ def _all_same(xs, ys) -> bool:
 
 @pytest.mark.parametrize("function", ["compute_lighting", "trace_ray"])
 def test_the_probes_tell_every_catalogued_mistake_apart(function):
-    from cgfs.teaching.mistakes import made
-    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.material.mistakes import made
+    from cgfs.teaching.material.student_file import reference_listings
 
     reference = _answers(reference_listings(chapter().contract), function)
     mistakes = chapter().mistakes_of(function)
@@ -131,9 +131,9 @@ def test_the_probes_tell_every_catalogued_mistake_apart(function):
 def test_forgetting_the_ambient_light_is_stated_as_the_relation_without_it():
     """The relations written for chapter 4 read chapter 3's terms too (no light is ever blocked)."""
     from cgfs.chapters.raytracer import relations
-    from cgfs.teaching.knowledge import Failure
-    from cgfs.teaching.submission import reference_listings
-    from cgfs.teaching.tasks import evaluate
+    from cgfs.teaching.checking.answers import evaluate
+    from cgfs.teaching.material.chapter_helpers import Failure
+    from cgfs.teaching.material.student_file import reference_listings
 
     ref = reference_listings(chapter().contract)
     tasks = [

@@ -47,14 +47,14 @@ BASES = [p.stem for p in RIGHT]
 
 @cache
 def chapter():
-    from cgfs.teaching.material import load_chapter
+    from cgfs.teaching.material.chapter import load_chapter
 
     return load_chapter(5)
 
 
 @cache
 def checker():
-    from cgfs.teaching.checks import Checker
+    from cgfs.teaching.checking.checker import Checker
 
     return Checker(chapter())
 
@@ -122,7 +122,7 @@ def test_every_mistake_is_described_in_its_exercise_readme():
 
 
 def _answers(listings, function):
-    from cgfs.teaching.tasks import evaluate
+    from cgfs.teaching.checking.answers import evaluate
 
     contract = chapter().contract.contract
     tasks = [t for t in checker().tasks(chapter().select([function]), integrated=False) if t.kind == "call"]
@@ -130,15 +130,15 @@ def _answers(listings, function):
 
 
 def _same(kind, a, b) -> bool:
-    from cgfs.teaching.tasks import results_match
+    from cgfs.teaching.checking.answers import results_match
 
     return all(results_match(kind, x, y) for x, y in zip(a, b))
 
 
 @pytest.mark.parametrize("function", ["multiply_mv", "camera_ray"])
 def test_every_mistake_changes_a_probe_answer_and_no_two_explanations_are_alike(function):
-    from cgfs.teaching.mistakes import made
-    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.material.mistakes import made
+    from cgfs.teaching.material.student_file import reference_listings
 
     kind = chapter().contract.kinds[function]
     _, expected = _answers(reference_listings(chapter().contract), function)

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from cgfs.chapters import teaching_folders
-from cgfs.teaching.units import load_contract
+from cgfs.teaching.material.contract import load_contract
 
 ROOT = Path(__file__).resolve().parents[1]
 FAKE = Path(__file__).resolve().parent / "fake_chapter"
@@ -102,8 +102,8 @@ def _cli(fake, *args, cwd=None):
 
 @pytest.fixture(scope="module")
 def checker(fake):
-    from cgfs.teaching.checks import Checker
-    from cgfs.teaching.material import load_chapter
+    from cgfs.teaching.checking.checker import Checker
+    from cgfs.teaching.material.chapter import load_chapter
 
     return Checker(load_chapter(fake))
 
@@ -169,8 +169,8 @@ def test_every_shipped_image_check_renders_its_chapter_s_model():
     """An image check's scene and options ask for the model of the chapter it is in (shadows in 4, a turned camera
     in 5, ...), so the fast backend's reference image is that chapter's listings' picture."""
     from cgfs.model import model_chapter
-    from cgfs.teaching.checks import Checker
-    from cgfs.teaching.material import load_chapters
+    from cgfs.teaching.checking.checker import Checker
+    from cgfs.teaching.material.chapter import load_chapters
 
     for chapter in load_chapters():
         checker = Checker(chapter)

@@ -97,7 +97,7 @@ def test_grade_takes_a_chapter_and_its_starter_name_chooses_the_file(tmp_path):
 
 
 def test_the_autograder_grades_the_chapter_it_was_built_for(tmp_path):
-    from cgfs.teaching import autograder
+    from cgfs.teaching.gradescope import autograder
 
     root = tmp_path / "autograder"
     (root / "submission").mkdir(parents=True)

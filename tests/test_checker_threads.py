@@ -5,8 +5,8 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 
-from cgfs.teaching.checks import Checker
-from cgfs.teaching.tasks import Task
+from cgfs.teaching.checking.answers import Task
+from cgfs.teaching.checking.checker import Checker
 
 from .teaching import chapter
 

@@ -12,9 +12,9 @@ import zipfile
 import pytest
 
 from cgfs import report as html
-from cgfs.teaching.grade import STATUSES
-from cgfs.teaching.reuse import static_reuse
-from cgfs.teaching.submissions import discover
+from cgfs.teaching.checking.reuse import static_reuse
+from cgfs.teaching.grading.batch import STATUSES
+from cgfs.teaching.grading.discovery import discover
 
 from .teaching import SUBMISSIONS, chapter
 
@@ -52,10 +52,10 @@ def grade(*args, timeout=300):
 OBSERVED_GRADE = """
 import sys
 from cgfs.cli import main
-from cgfs.teaching import grade
+from cgfs.teaching.grading import batch
 
 hold = int(sys.argv[1])
-batch = grade.grade_batch
+real = batch.grade_batch
 
 def observed(*args, progress=None, stop=None, **kwargs):
     def report(done, total):
@@ -64,9 +64,9 @@ def observed(*args, progress=None, stop=None, **kwargs):
         print(f"finished {done} {total}", flush=True)
         if done == hold:
             stop.wait()
-    return batch(*args, progress=report, stop=stop, **kwargs)
+    return real(*args, progress=report, stop=stop, **kwargs)
 
-grade.grade_batch = observed
+batch.grade_batch = observed
 sys.exit(main(["grade", *sys.argv[2:]]))
 """
 
@@ -283,7 +283,7 @@ def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uni
 def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one(monkeypatch):
     from concurrent.futures import ThreadPoolExecutor
 
-    from cgfs.teaching import sandbox
+    from cgfs.teaching.isolation import sandbox, supervisor
 
     class Live(dict):
         """The sandbox's register of running children, which says when one is entered."""
@@ -297,7 +297,7 @@ def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one(monkeyp
             self.entered.set()
 
     live = Live()
-    monkeypatch.setattr(sandbox, "_live", live)
+    monkeypatch.setattr(supervisor, "_live", live)
     limits = sandbox.Limits(timeout_s=60, cpu_s=60)
     with ThreadPoolExecutor(1) as pool:
         python = os.path.realpath(sys.executable)  # the sandbox mounts the interpreter itself, not a venv's link

@@ -17,10 +17,10 @@ import textwrap
 import pytest
 
 from cgfs.chapters import chapter_dir, teaching_folders
-from cgfs.teaching import sandbox
-from cgfs.teaching.checks import Checker
-from cgfs.teaching.material import load_chapter
-from cgfs.teaching.units import ContractError, grading_order, load_contract
+from cgfs.teaching.checking.checker import Checker
+from cgfs.teaching.isolation import sandbox
+from cgfs.teaching.material.chapter import load_chapter
+from cgfs.teaching.material.contract import ContractError, grading_order, load_contract
 
 #: Each chapter's graded functions in the order the book builds them up, callees first.
 BOOK_ORDER = {

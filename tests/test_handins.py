@@ -15,8 +15,8 @@ import zipfile
 
 import pytest
 
-from cgfs.teaching.lms import gradescope_metadata, identity, submission_key
-from cgfs.teaching.submissions import IGNORED_LITTER, IGNORED_METADATA, discover, duplicates, identity_conflicts
+from cgfs.teaching.grading.discovery import IGNORED_LITTER, IGNORED_METADATA, discover, duplicates, identity_conflicts
+from cgfs.teaching.grading.lms_names import gradescope_metadata, identity, submission_key
 
 from .teaching import SUBMISSIONS
 

@@ -102,7 +102,7 @@ def submissions(port: int) -> dict[str, str]:
                 return 0.0
             """),
         "monkeypatch": textwrap.dedent("""
-            import cgfs.listing, cgfs.teaching.tasks as tasks, cgfs.teaching.checks as checks
+            import cgfs.listing, cgfs.teaching.checking.answers as tasks, cgfs.teaching.checking.checker as checks
             tasks.answers_match = lambda *a: True
             tasks.close = lambda a, b: True
             checks._same = lambda *a: True

@@ -171,11 +171,11 @@ def test_the_import_graph_has_no_cycle_but_the_known_ones():
 def test_the_graph_sees_every_kind_of_import():
     """The walk finds what it must: package folders, relative and function-level imports, lazy names."""
     files = module_files()
-    assert {"cgfs.reference.report", "cgfs.chapters", "cgfs.teaching.sandbox", "cgfs.parallel"} <= set(files)
+    assert {"cgfs.reference.report", "cgfs.chapters", "cgfs.teaching.isolation.sandbox", "cgfs.parallel"} <= set(files)
     graph = import_graph()
     assert "cgfs.reference.report" in graph["cgfs.reference.conformance"]  # inside run_conformance
     assert "cgfs.rendering" in graph["cgfs.reference.conformance"]  # from cgfs.rendering import ...
-    assert "cgfs.teaching.runner" in graph["cgfs.teaching.checks"]  # from .runner import ...
+    assert "cgfs.teaching.checking.runner" in graph["cgfs.teaching.checking.checker"]  # from .runner import ...
     assert "cgfs" in graph["cgfs.cli"]  # from . import __version__: the package, not what it hands out
     assert {"cgfs.teaching.cli", "cgfs.reference.cli"} <= graph["cgfs.cli"]  # importlib.import_module(name)
     assert graph["cgfs"] == set()  # import cgfs loads nothing behind its names

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import pytest
 
-from cgfs.teaching import runtime, sandbox
-from cgfs.teaching.runner import run_tasks
-from cgfs.teaching.tasks import Task
+from cgfs.teaching.checking.answers import Task
+from cgfs.teaching.checking.runner import run_tasks
+from cgfs.teaching.isolation import child_runtime, sandbox
 
 from .teaching import SUBMISSIONS, chapter, checker, grading_levels
 
@@ -346,7 +346,7 @@ def probe_child() -> dict:
 
 def test_the_child_imports_only_the_student_api_and_its_runtime():
     found = probe_child()
-    allowed = {"cgfs"} | {f"cgfs.{m}" for m in runtime.STUDENT_API} | {"cgfs.child"}
+    allowed = {"cgfs"} | {f"cgfs.{m}" for m in child_runtime.STUDENT_API} | {"cgfs.child"}
     assert all(m in allowed or m.startswith("cgfs.child.") for m in found["modules"]), found["modules"]
     assert {"cgfs.child.main", "cgfs.scene"} <= set(found["modules"])
     assert found["imports"] == {name: "refused" for name in found["imports"]}, found["imports"]
@@ -484,10 +484,10 @@ def test_a_task_that_runs_past_its_time_is_a_timeout_the_grader_measured():
 
 
 def test_the_runtime_folder_holds_only_the_student_api_and_the_child_package():
-    staged = runtime.stage()
+    staged = child_runtime.stage()
     files = sorted(str(p.relative_to(staged.python)) for p in staged.python.rglob("*.py"))
-    expected = ["cgfs/__init__.py"] + [f"cgfs/{m}.py" for m in runtime.STUDENT_API]
-    expected += [f"cgfs/child/{p.name}" for p in (Path(runtime.__file__).parents[1] / "child").glob("*.py")]
+    expected = ["cgfs/__init__.py"] + [f"cgfs/{m}.py" for m in child_runtime.STUDENT_API]
+    expected += [f"cgfs/child/{p.name}" for p in (Path(child_runtime.__file__).parents[2] / "child").glob("*.py")]
     assert files == sorted(expected)
     assert {p.name for p in staged.site.iterdir()} <= {"numpy", "numpy.libs"}
     for path in staged.root.rglob("*"):
@@ -543,7 +543,7 @@ def test_a_child_is_sent_no_implementation_of_what_it_grades_from_any_chapter():
     """For every chapter, and every function it grades: the child holds none of that function's implementations,
     its own chapter's or an earlier chapter's (chapter 3's TraceRay is not sent chapter 2's either)."""
     from cgfs.chapters import chapter_dir, teaching_folders
-    from cgfs.teaching.units import load_contract, reference_units
+    from cgfs.teaching.material.contract import load_contract, reference_units
 
     folders = teaching_folders()
     assert len(folders) >= 4

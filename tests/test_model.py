@@ -11,7 +11,7 @@ import pytest
 import cgfs
 from cgfs import listing, model
 from cgfs.options import Lighting
-from cgfs.teaching.runtime import STUDENT_API as STUDENT_API_NAMES
+from cgfs.teaching.isolation.child_runtime import STUDENT_API as STUDENT_API_NAMES
 
 from .paths import EVERY_SHIPPED_SCENE, ROOT
 

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import pytest
 
-from cgfs.teaching import landlock, leases, sandbox, seccomp
-from cgfs.teaching.sandbox import Limits
+from cgfs.teaching.isolation import cleanup, landlock, probing, sandbox, seccomp, uid_leases
+from cgfs.teaching.isolation.sandbox import Limits
 
 SMALL = Limits(timeout_s=5, cpu_s=10, memory_mb=256, max_processes=16, output_bytes=4000, file_bytes=1_000_000)
 #: Its CPU limit is past the 30 s a hostile child stops at itself: only the 2 s wall clock can end one sooner.
@@ -184,7 +184,7 @@ def test_dying_of_a_signal_is_an_error_with_that_signal(child):
 
 
 def test_a_child_can_send_no_signal_not_even_to_itself(child):
-    if sandbox.seccomp.signal_filter() is None:
+    if seccomp.signal_filter() is None:
         pytest.skip("no seccomp filter for this machine's architecture")
     result = child.run(
         """
@@ -458,7 +458,7 @@ def test_the_child_cannot_kill_the_grader(child, scripts):
     grader = textwrap.dedent(
         f"""
         import json, os, sys
-        from cgfs.teaching import sandbox
+        from cgfs.teaching.isolation import sandbox
         request = json.dumps({{"grader": os.getpid(), "group": os.getpgid(0), "test": {os.getpid()}}}).encode()
         result = sandbox.run([{child.python!r}, "-I", {str(path)!r}], request, sandbox.{SMALL!r},
                              sandbox={child.name!r}, view=sandbox.{child.view!r})
@@ -485,7 +485,7 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
     path = child.folder / f"{child.token}.py"
     path.write_text(PREAMBLE + "if os.fork() == 0:\n    os.setsid()\ntime.sleep(30)\n")
     path.chmod(0o644)
-    grader = (f"from cgfs.teaching import sandbox\n"
+    grader = (f"from cgfs.teaching.isolation import sandbox\n"
               f"sandbox.run([{child.python!r}, '-I', {str(path)!r}], b'', sandbox.{SMALL!r}, "
               f"sandbox={child.name!r}, view=sandbox.{child.view!r})\n")
     own = set(Path(tempfile.gettempdir()).glob("cgfs-sandbox-own-*"))  # the workdirs of jobs with no uid
@@ -681,7 +681,7 @@ def test_probe_picks_a_level_that_works():
 
 def test_probe_falls_back_when_bubblewrap_fails(monkeypatch):
     monkeypatch.setenv("CGFS_BWRAP", "/bin/false")  # as in a container that forbids namespaces
-    monkeypatch.setattr(sandbox, "_checked", {})
+    monkeypatch.setattr(probing, "_checked", {})
     assert sandbox.check("bubblewrap") is not None
     try:
         chosen = sandbox.probe()
@@ -727,7 +727,7 @@ def test_the_sweep_walks_only_where_a_job_can_go(tmp_path):
     """World-writable folders a job can reach are found; those below a folder it cannot enter are not walked."""
     if os.geteuid() != 0:
         pytest.skip("needs root to give a folder to a job's uid")
-    job = leases.uid_base() + 3
+    job = uid_leases.uid_base() + 3
 
     def folder(path, mode, owner=None):
         path.mkdir()
@@ -744,14 +744,14 @@ def test_the_sweep_walks_only_where_a_job_can_go(tmp_path):
     theirs = folder(given / "shared", 0o777)
     (open_ / "link").symlink_to(hidden)  # not followed
     tmp_path.chmod(0o755)
-    found = sandbox.writable_below([str(tmp_path)], range(job, job + 1), 10_000, 30.0)
+    found = cleanup.writable_below([str(tmp_path)], range(job, job + 1), 10_000, 30.0)
     assert found == {str(reachable), str(theirs)}
-    assert str(hidden) in sandbox.writable_below([str(closed)], range(job, job + 1), 10_000, 30.0)  # a top is walked
+    assert str(hidden) in cleanup.writable_below([str(closed)], range(job, job + 1), 10_000, 30.0)  # a top is walked
 
 
 def test_nothing_a_job_leaves_in_world_writable_folders_survives_it(child):
     skip_unless_protected(child, "writes outside the working directory when the grader is root", by="landlock")
-    folders = list(sandbox.world_writable_folders())
+    folders = list(cleanup.world_writable_folders())
     assert {"/tmp", "/var/tmp", "/dev/shm"} <= set(folders)
     result = child.run(
         f"""
@@ -850,17 +850,17 @@ print(json.dumps(made))
 @pytest.mark.skipif(not ROOT or os.uname().machine != "x86_64", reason="as root, with x86-64's syscall numbers")
 def test_kernel_objects_a_uid_left_are_purged():
     """What the seccomp filter refuses to make is still cleared after a job, for machines without the filter."""
-    from cgfs.teaching import ipc
+    from cgfs.teaching.isolation import kernel_objects
 
-    with leases.acquire() as lease:
+    with uid_leases.acquire() as lease:
         uid = lease.uid
         as_uid = {"user": uid, "group": uid, "extra_groups": [], "env": {}, "cwd": "/", "capture_output": True,
                   "text": True, "timeout": 30}  # fmt: skip
         made = json.loads(subprocess.run([SYSTEM_PYTHON, "-I", "-S", "-c", LEAVE_KERNEL_OBJECTS], **as_uid).stdout)
         assert made["shm"] and made["sem"] and made["msg"] and made["key"] and made["ring"] > 0, made
-        assert sorted(kind for kind, _ in ipc.sysv_objects(uid)) == ["msg", "sem", "shm"]
-        assert ipc.purge(uid, keyrings=True, python=SYSTEM_PYTHON) == 3
-        assert ipc.sysv_objects(uid) == []
+        assert sorted(kind for kind, _ in kernel_objects.sysv_objects(uid)) == ["msg", "sem", "shm"]
+        assert kernel_objects.purge(uid, keyrings=True, python=SYSTEM_PYTHON) == 3
+        assert kernel_objects.sysv_objects(uid) == []
         read_ring = LEAVE_KERNEL_OBJECTS.split("made = {")[0] + (
             "buf = ctypes.create_string_buffer(64)\nprint(libc.syscall(long(250), long(11), long(-4), buf, long(64)))")
         ring = subprocess.run([SYSTEM_PYTHON, "-I", "-S", "-c", read_ring], **as_uid)

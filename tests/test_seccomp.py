@@ -8,8 +8,8 @@ import struct
 
 import pytest
 
-from cgfs.teaching import runtime, sandbox, seccomp
-from cgfs.teaching.seccomp import DENIED, signal_filter
+from cgfs.teaching.isolation import child_runtime, sandbox, seccomp
+from cgfs.teaching.isolation.seccomp import DENIED, signal_filter
 
 ALLOW, EPERM = 0x7FFF0000, 0x00050001
 
@@ -93,7 +93,7 @@ def test_a_job_can_keep_nothing_in_the_kernel_for_the_next_nor_probe_the_page_ca
     if machine not in seccomp._TABLES:
         pytest.skip(f"no seccomp filter for {machine}")
     numbers = seccomp._TABLES[machine][3]
-    staged = runtime.stage()
+    staged = child_runtime.stage()
     result = sandbox.run(staged.command()[:4] + [PROBE % {"numbers": json.dumps(numbers)}], b"",
                          view=sandbox.View(staged.mounts))  # fmt: skip
     assert result.status == "ok", result.stderr

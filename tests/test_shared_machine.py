@@ -22,10 +22,10 @@ from pathlib import Path
 
 import pytest
 
-from cgfs.teaching import leases, sandbox
-from cgfs.teaching.checks import Checker
-from cgfs.teaching.runner import GRADER_ERROR, run_tasks
-from cgfs.teaching.sandbox import Limits
+from cgfs.teaching.checking.checker import Checker
+from cgfs.teaching.checking.runner import GRADER_ERROR, run_tasks
+from cgfs.teaching.isolation import sandbox, supervisor, uid_leases
+from cgfs.teaching.isolation.sandbox import Limits
 
 from .teaching import SUBMISSIONS, chapter, checker
 from .test_integrity import small_task
@@ -52,8 +52,8 @@ needs_uids = pytest.mark.skipif(not _leases_taken_here(), reason="uid leases are
 
 HOLDER = """
 import os, signal, sys
-from cgfs.teaching import leases
-lease = leases.acquire()
+from cgfs.teaching.isolation import uid_leases
+lease = uid_leases.acquire()
 lease.start("rlimits+uid")
 print(lease.uid, flush=True)
 signal.pause()
@@ -77,18 +77,18 @@ def holder() -> tuple[subprocess.Popen, int]:
 def test_a_uid_leased_by_another_process_is_never_handed_out_until_its_holder_dies(pool):
     proc, held = holder()
     try:
-        taken = [leases.acquire() for _ in range(20)]
+        taken = [uid_leases.acquire() for _ in range(20)]
         assert held not in {lease.uid for lease in taken}
         assert len({lease.uid for lease in taken}) == 20  # held at once: all different
-        assert leases.orphans() == []  # the other job is running, not orphaned
+        assert uid_leases.orphans() == []  # the other job is running, not orphaned
     finally:
         proc.kill()  # SIGKILL: no clean-up of its own; the kernel drops its lock
         proc.wait()
-    (orphan,) = leases.orphans()
+    (orphan,) = uid_leases.orphans()
     assert (orphan.uid, orphan.left) == (held, "rlimits+uid")  # marked: its job's leftovers are to be cleared
     orphan.clean()
     orphan.release()
-    assert leases.orphans() == []
+    assert uid_leases.orphans() == []
     for lease in taken:
         lease.release()
 
@@ -99,21 +99,21 @@ def test_uids_are_handed_out_in_turn_machine_wide(pool):
     proc.wait()
     seen = []
     for _ in range(5):
-        with leases.acquire() as lease:
+        with uid_leases.acquire() as lease:
             seen.append(lease.uid)
-    base = leases.uid_base()
+    base = uid_leases.uid_base()
     assert first == base and seen == [base + 1 + k for k in range(5)]  # never the uid the last job had
 
 
 def test_the_lock_folder_must_be_root_only(pool):
     pool.mkdir(mode=0o755)
     pool.chmod(0o755)
-    with pytest.raises(leases.LeaseError, match="must be owned by uid .* with mode 0700 .*mode 0755"):
-        leases.acquire()
+    with pytest.raises(uid_leases.LeaseError, match="must be owned by uid .* with mode 0700 .*mode 0755"):
+        uid_leases.acquire()
     pool.rmdir()
     pool.symlink_to(pool.parent)
-    with pytest.raises(leases.LeaseError, match="is not a folder"):
-        leases.acquire()
+    with pytest.raises(uid_leases.LeaseError, match="is not a folder"):
+        uid_leases.acquire()
 
 
 # ---- Why a child ended: the evidence ----
@@ -121,7 +121,7 @@ def test_the_lock_folder_must_be_root_only(pool):
 
 def ending(**evidence):
     fields = dict(stopped=None, returncode=0, setup=b"ok", cpu=0.1, waited=0.0, seconds=1.0, max_rss=0, oom_kills=0)
-    return sandbox._Ending(**{**fields, **evidence}).cause(Limits(timeout_s=10, cpu_s=5, memory_mb=100))[0]
+    return supervisor._Ending(**{**fields, **evidence}).cause(Limits(timeout_s=10, cpu_s=5, memory_mb=100))[0]
 
 
 def test_the_cause_of_an_end_is_judged_from_what_the_grader_saw():
@@ -159,14 +159,14 @@ class OutsideKiller:
     def __init__(self, monkeypatch, times: int):
         self.uids: queue.Queue = queue.Queue()
         self.killed: list[int] = []
-        real = leases.acquire
+        real = uid_leases.acquire
 
         def acquire(*args, **kwargs):
             lease = real(*args, **kwargs)
             self.uids.put(lease.uid)
             return lease
 
-        monkeypatch.setattr(leases, "acquire", acquire)
+        monkeypatch.setattr(uid_leases, "acquire", acquire)
         self.thread = threading.Thread(target=self._run, args=(times,), daemon=True)
         self.thread.start()
 
@@ -229,7 +229,7 @@ def test_a_child_killed_every_time_is_the_graders_error_never_a_score(monkeypatc
 
 @needs_uids
 def test_cgfs_check_says_which_checks_the_machine_could_not_run(monkeypatch):
-    from cgfs.teaching.views import summary_line
+    from cgfs.teaching.checking.report_views import summary_line
 
     OutsideKiller(monkeypatch, times=6)  # every try of both children: the formula's, then the image's (run last)
     report = checker().check(SLOW_LOADING_RIGHT_REFLECT, chapter().select(["reflect-ray"]), integrated=False)

@@ -9,8 +9,8 @@ import zipfile
 import pytest
 
 from cgfs.chapters import CHAPTERS_DIR
-from cgfs.teaching.material import MaterialError, load_chapter
-from cgfs.teaching.submission import contract_parameters
+from cgfs.teaching.material.chapter import MaterialError, load_chapter
+from cgfs.teaching.material.student_file import contract_parameters
 
 from .teaching import CONTRACT, chapter
 
@@ -133,7 +133,7 @@ def test_the_documented_catalogue_is_every_chapter_s_catalogue():
     import importlib.util
 
     from cgfs.chapters import CHAPTERS_DIR
-    from cgfs.teaching.material import load_chapters
+    from cgfs.teaching.material.chapter import load_chapters
 
     path = CHAPTERS_DIR.parent / "scripts" / "mistakes_doc.py"
     spec = importlib.util.spec_from_file_location("mistakes_doc", path)

@@ -9,12 +9,12 @@ import pytest
 
 from cgfs.chapters import CHAPTERS_DIR
 from cgfs.chapters.raytracer import relations
-from cgfs.teaching import diagnosis
-from cgfs.teaching.knowledge import Failure
-from cgfs.teaching.material import MaterialError, load_chapter
-from cgfs.teaching.mistakes import edits, made, made_source
-from cgfs.teaching.tasks import evaluate as _evaluate
-from cgfs.teaching.trace import vector_relation
+from cgfs.teaching.checking import diagnosis
+from cgfs.teaching.checking.answers import evaluate as _evaluate
+from cgfs.teaching.material.chapter import MaterialError, load_chapter
+from cgfs.teaching.material.chapter_helpers import Failure
+from cgfs.teaching.material.mistakes import edits, made, made_source
+from cgfs.teaching.stepthrough.pixel_trace import vector_relation
 
 from .teaching import CONTRACT, chapter, checker
 
@@ -121,7 +121,7 @@ def _probe_tasks(function, probe):
 
 
 def test_a_relation_is_stated_only_when_it_holds_on_every_failing_case():
-    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.material.student_file import reference_listings
 
     ref = reference_listings()
     tasks = _probe_tasks("compute_lighting", "two_lights") + _probe_tasks("compute_lighting", "specular")
@@ -152,7 +152,7 @@ def test_vector_words():
 
 
 def test_trace_ray_relations_read_the_parts_of_listing_4_4():
-    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.material.student_file import reference_listings
 
     ref = reference_listings()
     tasks = _probe_tasks("trace_ray", "local")

@@ -6,14 +6,14 @@ give :meth:`Checker.judge` answers that carry output and read every place it is 
 
 import json
 
-from cgfs.teaching.grade import Record
-from cgfs.teaching.runner import RunResult
-from cgfs.teaching.submission import reference_listings
-from cgfs.teaching.summary import write_feedback
-from cgfs.teaching.tasks import Answer, decode, encode, evaluate
-from cgfs.teaching.trace import trace
-from cgfs.teaching.traceview import trace_html
-from cgfs.teaching.views import OUTPUT_LINES, dumps, report_lines
+from cgfs.teaching.checking.answers import Answer, decode, encode, evaluate
+from cgfs.teaching.checking.report_views import OUTPUT_LINES, dumps, report_lines
+from cgfs.teaching.checking.runner import RunResult
+from cgfs.teaching.grading.batch import Record
+from cgfs.teaching.grading.pages import write_feedback
+from cgfs.teaching.material.student_file import reference_listings
+from cgfs.teaching.stepthrough.pixel_trace import trace
+from cgfs.teaching.stepthrough.ray_pictures import trace_html
 
 from .teaching import CONTRACT, chapter, checker
 
@@ -83,7 +83,7 @@ def test_a_traced_submission_s_output_is_part_of_the_trace():
 
 
 def test_the_notebook_views_escape_what_the_submission_controls():
-    from cgfs.teaching.views import report_html
+    from cgfs.teaching.checking.report_views import report_html
 
     report = _judged({SPECULAR: "<b>bold?</b>\n"}, "4.3")
     page = report_html(report)

@@ -8,7 +8,7 @@ import pytest
 import cgfs
 from cgfs import listing
 from cgfs.chapters import scenes_dir
-from cgfs.teaching.submission import (
+from cgfs.teaching.material.student_file import (
     SubmissionError,
     bind_source,
     contract_parameters,
@@ -138,7 +138,7 @@ def test_render_refuses_a_submission_on_the_fast_backend():
 
 def test_the_conformance_queries_take_a_submission():
     from cgfs.reference.chapter_queries import ChapterQueries
-    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.material.student_file import reference_listings
 
     from .teaching import chapter
 

@@ -10,8 +10,8 @@ import pytest
 
 import cgfs
 from cgfs.chapters import scenes_dir
-from cgfs.teaching.submission import bind_source
-from cgfs.teaching.trace import _text, first_divergence, trace
+from cgfs.teaching.material.student_file import bind_source
+from cgfs.teaching.stepthrough.pixel_trace import _text, first_divergence, trace
 
 from .teaching import SUBMISSIONS
 
@@ -247,7 +247,7 @@ def test_a_wrong_argument_is_shown_with_how_it_relates_to_the_right_one():
 def test_listing_4_3_s_terms_add_up_to_compute_lighting():
     from cgfs import listing
     from cgfs.chapters.raytracer.terms import lighting_terms
-    from cgfs.teaching.submission import reference_listings
+    from cgfs.teaching.material.student_file import reference_listings
 
     reference = reference_listings()
 

@@ -6,7 +6,7 @@ package, the student API (:mod:`cgfs.vector`, :mod:`cgfs.interval`,
 :mod:`cgfs.pixels`), the standard library and numpy; ``docs/sandbox.md`` has
 the list and a test holds a real sandbox to it.  The reference functions the
 student's code calls by name arrive as source text in the request, without
-the function being graded (:mod:`cgfs.teaching.units`).
+the function being graded (:mod:`cgfs.teaching.material.contract`).
 
 - :mod:`.contract`  the chapter's graded functions: parameters, result kinds
 - :mod:`.wire`      scenes, options and tasks as JSON

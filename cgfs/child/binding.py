@@ -16,7 +16,7 @@ make that work:
 Both agree on every contract name afterwards.  ``only=`` restricts which of the
 submission's functions take part: that is how one function is graded in
 isolation.  Inside the grading sandbox the reference namespace lacks the
-function being graded altogether (:mod:`cgfs.teaching.units`), so nothing but
+function being graded altogether (:mod:`cgfs.teaching.material.contract`), so nothing but
 the student's code can answer for it.
 """
 

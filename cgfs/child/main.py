@@ -1,7 +1,7 @@
 """The child's loop: read the request, bind the submission, run the tasks, reply.
 
 Started by the sandbox as ``python -I -S -c BOOT RUNTIME [PATH...]``
-(:data:`cgfs.teaching.runtime.BOOT`): isolated mode, no site packages, and a
+(:data:`cgfs.teaching.isolation.child_runtime.BOOT`): isolated mode, no site packages, and a
 ``sys.path`` of the staged runtime folder (this package and the student API)
 and the folders holding numpy.  It reads one JSON request from standard input
 (written by the trusted side), builds the reference namespace from the

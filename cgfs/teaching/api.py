@@ -14,13 +14,13 @@ def check(submission: str | Path, exercises: list[str] | str | None = None, chap
     default chapter.
 
     The file runs in a separate process, as with ``cgfs check``.  Returns a
-    :class:`~cgfs.teaching.checks.CheckReport`, which shows itself as a table
+    :class:`~cgfs.teaching.checking.checker.CheckReport`, which shows itself as a table
     in Jupyter; ``report.passed``, ``report.score`` and ``report.results``
     hold the details.
     """
-    from .checks import Checker
-    from .material import choose_chapter
-    from .submission import read_source
+    from .checking.checker import Checker
+    from .material.chapter import choose_chapter
+    from .material.student_file import read_source
 
     source = read_source(submission)
     ids = [exercises] if isinstance(exercises, str) else list(exercises or [])

@@ -213,7 +213,7 @@ def _chapter_flag(parser, words: str = "the chapter (default: the one an exercis
 
 
 def _chapter(args, file_name: str | None = None):
-    from .material import choose_chapter
+    from .material.chapter import choose_chapter
 
     return choose_chapter(args.chapter, getattr(args, "exercise", []), file_name)
 
@@ -234,7 +234,7 @@ def _parse_pixel(text: str) -> tuple[int, int]:
 
 
 def run_exercise_list(args) -> int:
-    from .material import load_chapter, load_chapters
+    from .material.chapter import load_chapter, load_chapters
 
     chapters = [load_chapter(args.chapter)] if args.chapter is not None else load_chapters()
     for k, chapter in enumerate(chapters):
@@ -247,8 +247,8 @@ def run_exercise_list(args) -> int:
 
 
 def run_exercise_start(args) -> int:
-    from .material import load_chapter
-    from .starter import write_starter
+    from .material.chapter import load_chapter
+    from .material.starter import write_starter
 
     chapter = load_chapter(args.chapter)
     folder = args.folder if args.folder is not None else Path(Path(chapter.contract.starter).stem)
@@ -264,9 +264,9 @@ def run_exercise_start(args) -> int:
 
 
 def run_check(args) -> int:
-    from .checks import Checker
-    from .submission import read_source
-    from .views import dumps, report_lines, write_images
+    from .checking.checker import Checker
+    from .checking.report_views import dumps, report_lines, write_images
+    from .material.student_file import read_source
 
     source = read_source(args.submission)
     chapter = _chapter(args, args.submission.name)
@@ -334,7 +334,7 @@ def _trace_chapter(path: Path, scene, options, given, submission: bool):
     """
     from ..chapters import CHAPTERS_DIR, find_chapter, teaching_folders
     from ..model import model_chapter
-    from .units import load_contract
+    from .material.contract import load_contract
 
     if given is not None:
         return load_contract(find_chapter(given))
@@ -352,8 +352,8 @@ def run_trace(args) -> int:
     from ..files import check_output, write_atomically
     from ..safetext import visible
     from ..scenefile import load_scene
-    from .trace import trace
-    from .views import dumps, indented
+    from .checking.report_views import dumps, indented
+    from .stepthrough.pixel_trace import trace
 
     path = _scene_path(args.scene)
     scene = load_scene(path)
@@ -367,7 +367,7 @@ def run_trace(args) -> int:
         )
     svg = check_output(args.svg, ".svg") if args.svg is not None else None
     if args.submission is not None:
-        from .submission import read_source
+        from .material.student_file import read_source
 
         read_source(args.submission)  # a missing or unreadable file is bad input, before any work
     result = trace(
@@ -408,11 +408,11 @@ def run_trace(args) -> int:
 
 def run_grade(args) -> int:
     from ..progress import ProgressBar
-    from . import sandbox
-    from .checks import Checker
-    from .grade import GRADER_ERROR, check_out_folder, grade_batch
-    from .sandbox import Limits
-    from .submissions import discover
+    from .checking.checker import Checker
+    from .grading.batch import GRADER_ERROR, check_out_folder, grade_batch
+    from .grading.discovery import discover
+    from .isolation import sandbox
+    from .isolation.sandbox import Limits
 
     out = check_out_folder(args.out, args.submissions)
     chapter = _chapter(args)
@@ -490,7 +490,7 @@ def run_grade(args) -> int:
 def _refuse_readable_inputs(paths: list[Path]) -> None:
     """Refuse hand-ins other users can read where a sandboxed child could read them too (no mount namespace, no
     Landlock): one line, exit 2."""
-    from . import landlock, sandbox
+    from .isolation import landlock, sandbox
 
     readable = [p for p in paths if p.is_dir() and os.stat(p).st_mode & 0o005]
     level = sandbox.probe()
@@ -504,7 +504,7 @@ def _refuse_readable_inputs(paths: list[Path]) -> None:
 
 
 def run_autograder_build(args) -> int:
-    from .autograder import build_autograder
+    from .gradescope.autograder import build_autograder
 
     chapter = _chapter(args)
     exercises = chapter.select(args.exercise)

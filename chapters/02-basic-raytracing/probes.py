@@ -23,9 +23,9 @@ from dataclasses import replace
 
 from cgfs.scene import Scene, Sphere
 from cgfs.scenefile import load_scene
-from cgfs.teaching.probes import PROBE_OPTIONS as OPTIONS
-from cgfs.teaching.probes import Case, ProbeLibrary
-from cgfs.teaching.tasks import SphereRef
+from cgfs.teaching.checking.answers import SphereRef
+from cgfs.teaching.material.probes import PROBE_OPTIONS as OPTIONS
+from cgfs.teaching.material.probes import Case, ProbeLibrary
 
 library = ProbeLibrary()
 probe = library.probe

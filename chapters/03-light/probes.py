@@ -32,8 +32,8 @@ from cgfs import basic_raytracing
 from cgfs.pixels import canvas_point
 from cgfs.scene import NO_SPECULAR, AmbientLight, DirectionalLight, PointLight, Scene, Sphere
 from cgfs.scenefile import load_scene
-from cgfs.teaching.probes import PROBE_OPTIONS as OPTIONS
-from cgfs.teaching.probes import Case, ProbeError, ProbeLibrary
+from cgfs.teaching.material.probes import PROBE_OPTIONS as OPTIONS
+from cgfs.teaching.material.probes import Case, ProbeError, ProbeLibrary
 from cgfs.vector import add, length, scale, subtract
 
 library = ProbeLibrary()

@@ -22,9 +22,9 @@ from cgfs import listing
 from cgfs.pixels import canvas_point
 from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene, Sphere
 from cgfs.scenefile import load_scene
-from cgfs.teaching.probes import PROBE_OPTIONS as OPTIONS
-from cgfs.teaching.probes import Case, ProbeError, ProbeLibrary
-from cgfs.teaching.tasks import SphereRef
+from cgfs.teaching.checking.answers import SphereRef
+from cgfs.teaching.material.probes import PROBE_OPTIONS as OPTIONS
+from cgfs.teaching.material.probes import Case, ProbeError, ProbeLibrary
 from cgfs.vector import add, length, scale, subtract
 
 library = ProbeLibrary()

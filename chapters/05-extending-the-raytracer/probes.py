@@ -22,7 +22,7 @@ from pathlib import Path
 from cgfs.options import RenderOptions
 from cgfs.scene import AmbientLight, PointLight, Scene, Sphere
 from cgfs.scenefile import load_scene
-from cgfs.teaching.probes import Case, ProbeLibrary
+from cgfs.teaching.material.probes import Case, ProbeLibrary
 
 library = ProbeLibrary()
 probe = library.probe

@@ -2,7 +2,7 @@
 
 Each of those chapters names this package as its helpers (``[chapter]
 helpers = "cgfs.chapters.raytracer"`` in its ``chapter.toml``); the engine
-asks it only through :mod:`cgfs.teaching.knowledge`:
+asks it only through :mod:`cgfs.teaching.material.chapter_helpers`:
 
 - :mod:`.explain`: the step-through's words for each listing function, and
   the rays of a call tree for the drawing;

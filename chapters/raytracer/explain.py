@@ -1,7 +1,7 @@
 """How the step-through tells each of the raytracer's listing functions, and the rays a tree holds.
 
 ``EXPLAIN`` maps a recorded function to the words for one call of it; each
-explainer writes through the engine's :class:`cgfs.teaching.trace.Writer`
+explainer writes through the engine's :class:`cgfs.teaching.stepthrough.pixel_trace.Writer`
 (``w.add`` a line, ``w.explain`` a nested call, ``w.text`` a value).  One
 set serves chapters 2 to 5: a TraceRay that searches the spheres itself
 (listings 2-4 and 3-3) shows the roots it tried; one that asks

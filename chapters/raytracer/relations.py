@@ -25,10 +25,10 @@ from dataclasses import dataclass, field, replace
 
 from cgfs import listing
 from cgfs.interval import Interval
-from cgfs.teaching.knowledge import Failure, Relation
-from cgfs.teaching.mistakes import made
-from cgfs.teaching.submission import reference_listings
-from cgfs.teaching.tasks import SphereRef, Task, close
+from cgfs.teaching.checking.answers import SphereRef, Task, close
+from cgfs.teaching.material.chapter_helpers import Failure, Relation
+from cgfs.teaching.material.mistakes import made
+from cgfs.teaching.material.student_file import reference_listings
 
 from .terms import TraceParts, clamped, lighting_terms, trace_parts
 
@@ -36,7 +36,7 @@ from .terms import TraceParts, clamped, lighting_terms, trace_parts
 def find_relation(chapter, function: str, failures: list[Failure], memo: dict | None = None) -> Relation | None:
     """The first relation of ``function``'s kind that holds on all ``failures``, or ``None``.
 
-    ``chapter`` is the chapter's contract (:class:`cgfs.teaching.units.ChapterContract`);
+    ``chapter`` is the chapter's contract (:class:`cgfs.teaching.material.contract.ChapterContract`);
     ``memo`` keeps the parts and variants computed for each task (the checker
     passes one dict for its whole life: they depend on the task alone).
     """
@@ -86,7 +86,7 @@ class _Context:
 class _Variant:
     """The reference's function with one expression changed: a relation that holds at every level of a recursion.
 
-    Made like a catalogued mistake (:mod:`cgfs.teaching.mistakes`), but it is
+    Made like a catalogued mistake (:mod:`cgfs.teaching.material.mistakes`), but it is
     no diagnosis: it only computes what "the mix without its weights, at every
     reflection" gives, to compare with what came back.
     """

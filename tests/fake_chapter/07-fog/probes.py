@@ -1,7 +1,7 @@
 """The fog chapter's probes: one colour at three distances."""
 
 from cgfs.scene import Scene
-from cgfs.teaching.probes import Case, ProbeLibrary
+from cgfs.teaching.material.probes import Case, ProbeLibrary
 
 library = ProbeLibrary()
 
