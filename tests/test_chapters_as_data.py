@@ -175,7 +175,7 @@ def test_every_shipped_image_check_renders_its_chapter_s_model():
     for chapter in load_chapters():
         checker = Checker(chapter)
         for spec in (c for e in chapter.exercises for c in e.checks if c.image is not None):
-            scene, options = checker._image_setup(spec.image)
+            scene, options = checker.plan.image_setup(spec.image)
             assert model_chapter(scene, options) == chapter.number, spec.title
 
 

@@ -102,10 +102,10 @@ def submissions(port: int) -> dict[str, str]:
                 return 0.0
             """),
         "monkeypatch": textwrap.dedent("""
-            import cgfs.listing, cgfs.teaching.checking.answers as tasks, cgfs.teaching.checking.checker as checks
+            import cgfs.listing, cgfs.teaching.checking.answers as tasks, cgfs.teaching.checking.trusted as checks
             tasks.answers_match = lambda *a: True
             tasks.close = lambda a, b: True
-            checks._same = lambda *a: True
+            checks.same = lambda *a: True
             cgfs.listing.compute_lighting = lambda *a: 0.0
             def compute_lighting(P, N, V, s, scene, options):
                 return 0.0
