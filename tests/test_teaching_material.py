@@ -145,3 +145,22 @@ def test_the_documented_catalogue_is_every_chapter_s_catalogue():
         for mistake in material.mistakes:
             title = mistake.title.replace("|", "\\|")  # a table cell escapes its bars
             assert f"| `{mistake.id}` | {title} |" in text, mistake.id
+
+
+def test_the_probe_kit_builds_what_a_chapter_s_probes_need_and_says_where_a_probe_ray_misses(tmp_path):
+    from cgfs.scene import NO_SPECULAR
+    from cgfs.teaching.material import probes as kit
+
+    ground, ball = kit.sphere((0, -5001, 0), radius=5000), kit.sphere((0, 0, 5), color=(255, 0, 0), specular=10)
+    assert (ground.center, ground.specular, ground.reflective) == ((0.0, -5001.0, 0.0), NO_SPECULAR, 0.0)
+    scene = kit.scene([ball, ground], viewport_width=2.0)
+    assert kit.largest_sphere(scene).index == 1 and scene.viewport_width == 2.0  # the ground wherever it is listed
+    P, N, V, hit = kit.surface(scene, kit.ORIGIN, (0.0, 0.0, 1.0), (ball, 4.0))
+    assert (P, N, V, hit) == ((0.0, 0.0, 4.0), (0.0, 0.0, -1.0), (-0.0, -0.0, -1.0), ball)
+    with pytest.raises(kit.ProbeError, match=r"probe ray \(0.0, 1.0, 0.0\) meets nothing in "):
+        kit.surface(scene, kit.ORIGIN, (0.0, 1.0, 0.0), (None, kit.INF))
+    assert kit.vec((0.5, 1.0, -2.25)) == "(0.5, 1, -2.25)"
+    (tmp_path / "scenes").mkdir()
+    (tmp_path / "scenes" / "one.toml").write_text('[[sphere]]\ncenter = [0, 0, 3]\nradius = 1\ncolor = [1, 2, 3]\n')
+    beside = kit.scene_beside(str(tmp_path / "probes.py"), "one")
+    assert beside.spheres[0].center == (0.0, 0.0, 3.0)

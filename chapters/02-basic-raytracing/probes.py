@@ -18,43 +18,26 @@ as a render at any size other than the scene file's has it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
-from cgfs.scene import Scene, Sphere
-from cgfs.scenefile import load_scene
+from cgfs.scene import Scene
 from cgfs.teaching.checking.answers import SphereRef
+from cgfs.teaching.material import probes as kit
+from cgfs.teaching.material.probes import INF, ORIGIN, Case, ProbeLibrary
 from cgfs.teaching.material.probes import PROBE_OPTIONS as OPTIONS
-from cgfs.teaching.material.probes import Case, ProbeLibrary
 
 library = ProbeLibrary()
 probe = library.probe
 
-INF = math.inf
-ORIGIN = (0.0, 0.0, 0.0)
 AHEAD = (0.0, 0.0, 1.0)
 #: Not black and not white: a miss that returns either is seen.
 BACKGROUND = (40.0, 80.0, 120.0)
 RED, GREEN, BLUE, GREY = (255.0, 0.0, 0.0), (0.0, 255.0, 0.0), (0.0, 0.0, 255.0), (128.0, 128.0, 128.0)
 
 
-def _sphere(center, radius=1.0, color=(200.0, 100.0, 50.0)) -> Sphere:
-    return Sphere(tuple(map(float, center)), float(radius), tuple(map(float, color)))
-
-
-def _scene(spheres=(), background=BACKGROUND, **viewport) -> Scene:
-    return Scene(spheres=tuple(spheres), lights=(), background=background, **viewport)
-
-
-def _demo() -> Scene:
-    from cgfs.chapters import chapter_dir
-
-    return load_scene(chapter_dir("02-basic-raytracing") / "scenes" / "official-basic-demo.toml")
-
-
-def _ground(scene: Scene) -> SphereRef:
-    """The scene's ground: its largest sphere, whatever its place in the scene file."""
-    return SphereRef(max(range(len(scene.spheres)), key=lambda k: scene.spheres[k].radius))
+def _scene(spheres=(), **viewport) -> Scene:
+    """A scene of ``spheres`` on this chapter's background (chapter 2 has no lights)."""
+    return kit.scene(spheres, background=BACKGROUND, **viewport)
 
 
 # ---- CanvasToViewport (listing 2-3) ----
@@ -130,12 +113,12 @@ def distance():
 
 # ---- IntersectRaySphere (listing 2-5) ----
 
-_BALL = _sphere((0, 0, 5))
+_BALL = kit.sphere((0, 0, 5))
 
 
 @probe("intersect_ray_sphere", "roots")
 def roots():
-    scene = _scene([_BALL, _sphere((1, 2, 10), radius=2)])
+    scene = _scene([_BALL, kit.sphere((1, 2, 10), radius=2)])
     return [
         Case((ORIGIN, AHEAD, SphereRef(0)), scene, where="a ray along +z through a sphere of radius 1 at z = 5"),
         Case(
@@ -153,7 +136,7 @@ def roots():
 
 @probe("intersect_ray_sphere", "miss")
 def miss():
-    scene = _scene([_BALL, _sphere((3, 0, 8), radius=2)])
+    scene = _scene([_BALL, kit.sphere((3, 0, 8), radius=2)])
     return [
         Case((ORIGIN, (0.0, 1.0, 1.0), SphereRef(0)), scene, where="a ray that passes above the sphere"),
         Case(
@@ -166,13 +149,13 @@ def miss():
 
 @probe("intersect_ray_sphere", "tangent")
 def tangent():
-    scene = _scene([_sphere((1, 0, 5))])
+    scene = _scene([kit.sphere((1, 0, 5))])
     return [Case((ORIGIN, AHEAD, SphereRef(0)), scene, where="a ray that grazes the sphere (discriminant exactly 0)")]
 
 
 @probe("intersect_ray_sphere", "inside_and_behind")
 def inside_and_behind():
-    scene = _scene([_BALL, _sphere((0, 0, -6), radius=2), _sphere((0, 0, 5), radius=3)])
+    scene = _scene([_BALL, kit.sphere((0, 0, -6), radius=2), kit.sphere((0, 0, 5), radius=3)])
     return [
         Case(((0.0, 0.0, 5.0), AHEAD, SphereRef(0)), scene, where="a ray starting at the sphere's centre"),
         Case(
@@ -186,9 +169,13 @@ def inside_and_behind():
 
 @probe("intersect_ray_sphere", "ground")
 def ground():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-basic-demo")
     return [
-        Case((ORIGIN, (0.1, -0.3, 1.0), _ground(scene)), scene, where="a camera ray down onto the radius-5000 ground")
+        Case(
+            (ORIGIN, (0.1, -0.3, 1.0), kit.largest_sphere(scene)),
+            scene,
+            where="a camera ray down onto the radius-5000 ground",
+        )
     ]
 
 
@@ -197,8 +184,8 @@ def ground():
 
 @probe("trace_ray", "background")
 def background():
-    scene = _demo()
-    own = _scene([_sphere((0, 0, 5), color=RED)])
+    scene = kit.scene_beside(__file__, "official-basic-demo")
+    own = _scene([kit.sphere((0, 0, 5), color=RED)])
     return [
         Case((ORIGIN, (0.0, 0.9, 1.0), 1.0, INF), scene, where="a camera ray into the demo's white sky"),
         Case(
@@ -211,7 +198,7 @@ def background():
 
 @probe("trace_ray", "hit")
 def hit():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-basic-demo")
     return [
         Case((ORIGIN, (0.05, -0.2, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's red sphere"),
         Case((ORIGIN, (-0.45, 0.05, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's green sphere"),
@@ -221,7 +208,9 @@ def hit():
 
 @probe("trace_ray", "nearest")
 def nearest():
-    row = _scene([_sphere((0, 0, 9), color=GREEN), _sphere((0, 0, 5), color=RED), _sphere((0, 0, 13), color=BLUE)])
+    row = _scene(
+        [kit.sphere((0, 0, 9), color=GREEN), kit.sphere((0, 0, 5), color=RED), kit.sphere((0, 0, 13), color=BLUE)]
+    )
     return [
         Case(
             (ORIGIN, AHEAD, 1.0, INF),
@@ -235,7 +224,7 @@ def nearest():
 def overlap():
     # Along this ray the small sphere's two roots lie between the big one's: nearest by the near
     # roots is the big sphere, by the far roots (t1 alone) the small one.
-    scene = _scene([_sphere((0, 2.5, 6), radius=1, color=RED), _sphere((0, 0, 6), radius=3, color=BLUE)])
+    scene = _scene([kit.sphere((0, 2.5, 6), radius=1, color=RED), kit.sphere((0, 0, 6), radius=3, color=BLUE)])
     return [
         Case(
             ((0.0, 2.2, 0.0), AHEAD, 1.0, INF),
@@ -248,9 +237,9 @@ def overlap():
 
 @probe("trace_ray", "t_min")
 def t_min():
-    ahead = _sphere((0, 0, 5), color=GREEN)
-    near = _scene([_sphere((0, 0, 0.5), radius=0.2, color=RED), ahead])
-    behind = _scene([ahead, _sphere((0, 0, -4), radius=1, color=BLUE)])
+    ahead = kit.sphere((0, 0, 5), color=GREEN)
+    near = _scene([kit.sphere((0, 0, 0.5), radius=0.2, color=RED), ahead])
+    behind = _scene([ahead, kit.sphere((0, 0, -4), radius=1, color=BLUE)])
     return [
         Case(
             (ORIGIN, AHEAD, 1.0, INF),
@@ -267,8 +256,8 @@ def t_min():
 
 @probe("trace_ray", "t_max")
 def t_max():
-    far = _scene([_sphere((0, 0, 10), color=BLUE)])
-    cut = _scene([_sphere((0, 0, 5), radius=1.5, color=RED)])
+    far = _scene([kit.sphere((0, 0, 10), color=BLUE)])
+    cut = _scene([kit.sphere((0, 0, 5), radius=1.5, color=RED)])
     return [
         Case((ORIGIN, AHEAD, 1.0, 6.0), far, where="a ray with t_max = 6 towards a sphere at z = 10, beyond it"),
         Case(
@@ -281,8 +270,8 @@ def t_max():
 
 @probe("trace_ray", "inside")
 def inside():
-    scene = _scene([_sphere((0, 0, 0), radius=2, color=GREY), _sphere((0, 0, 6), color=BLUE)])
-    plane = _scene([_sphere((0, 0, 1), radius=2, color=RED), _sphere((0, 0, 8), color=BLUE)])
+    scene = _scene([kit.sphere((0, 0, 0), radius=2, color=GREY), kit.sphere((0, 0, 6), color=BLUE)])
+    plane = _scene([kit.sphere((0, 0, 1), radius=2, color=RED), kit.sphere((0, 0, 8), color=BLUE)])
     return [
         Case(
             (ORIGIN, AHEAD, 0.001, INF),

@@ -26,35 +26,16 @@ listing 3-3 computes them (``P = O + t D``, ``N`` divided by its length,
 
 from __future__ import annotations
 
-import math
-
 from cgfs import basic_raytracing
 from cgfs.pixels import canvas_point
-from cgfs.scene import NO_SPECULAR, AmbientLight, DirectionalLight, PointLight, Scene, Sphere
-from cgfs.scenefile import load_scene
+from cgfs.scene import NO_SPECULAR, AmbientLight, DirectionalLight, PointLight, Scene
+from cgfs.teaching.material import probes as kit
+from cgfs.teaching.material.probes import INF, ORIGIN, Case, ProbeLibrary
 from cgfs.teaching.material.probes import PROBE_OPTIONS as OPTIONS
-from cgfs.teaching.material.probes import Case, ProbeError, ProbeLibrary
-from cgfs.vector import add, length, scale, subtract
+from cgfs.vector import scale
 
 library = ProbeLibrary()
 probe = library.probe
-
-INF = math.inf
-ORIGIN = (0.0, 0.0, 0.0)
-
-
-def _sphere(center, radius=1.0, color=(200.0, 100.0, 50.0), specular=-1.0) -> Sphere:
-    return Sphere(tuple(map(float, center)), float(radius), tuple(map(float, color)), float(specular))
-
-
-def _scene(spheres=(), lights=(), background=(10.0, 20.0, 30.0)) -> Scene:
-    return Scene(spheres=tuple(spheres), lights=tuple(lights), background=background)
-
-
-def _demo(name: str) -> Scene:
-    from cgfs.chapters import scenes_dir
-
-    return load_scene(scenes_dir("03-light") / f"{name}.toml")
 
 
 def _nearest(scene: Scene, O, D, t_min=1.0):
@@ -69,13 +50,7 @@ def _nearest(scene: Scene, O, D, t_min=1.0):
 
 def _surface(scene: Scene, D, O=ORIGIN):
     """``(P, N, V, sphere)`` where the camera ray ``O + t D`` first meets ``scene``, as trace_ray computes them."""
-    sphere, t = _nearest(scene, O, D)
-    if sphere is None:
-        raise ProbeError(f"probe ray {D} meets nothing in {scene.name}")
-    P = add(O, scale(t, D))
-    N = subtract(P, sphere.center)
-    N = scale(1.0 / length(N), N)
-    return P, N, scale(-1.0, D), sphere
+    return kit.surface(scene, O, D, _nearest(scene, O, D))
 
 
 def _pixels(scene: Scene, pixels):
@@ -85,10 +60,6 @@ def _pixels(scene: Scene, pixels):
         x, y = canvas_point(column, row, OPTIONS.width, OPTIONS.height)
         rays.append((basic_raytracing.canvas_to_viewport(x, y, scene, OPTIONS), f"pixel ({column}, {row})"))
     return rays
-
-
-def _v(v) -> str:
-    return "(" + ", ".join(f"{c:.4g}" for c in v) + ")"
 
 
 # ---- ComputeLighting, diffuse (listing 3-1; s = -1) ----
@@ -107,7 +78,9 @@ _SKY = DirectionalLight(0.3, (1.0, 4.0, 4.0))
 def ambient():
     return [
         Case(
-            (_TOP, _UP, _VIEW, NO_SPECULAR), _scene(lights=[AmbientLight(0.35)]), where="only an ambient light of 0.35"
+            (_TOP, _UP, _VIEW, NO_SPECULAR),
+            kit.scene(lights=[AmbientLight(0.35)]),
+            where="only an ambient light of 0.35",
         )
     ]
 
@@ -117,13 +90,14 @@ def point():
     return [
         Case(
             (_TOP, _UP, _VIEW, NO_SPECULAR),
-            _scene(lights=[AmbientLight(0.2), _ABOVE]),
-            where=f"a matte point {_v(_TOP)} facing up, a point light 0.6 at {_v(_ABOVE.position)} (6 units away)",
+            kit.scene(lights=[AmbientLight(0.2), _ABOVE]),
+            where=f"a matte point {kit.vec(_TOP)} facing up, a point light 0.6 at {kit.vec(_ABOVE.position)} "
+            "(6 units away)",
         ),
         Case(
             (_TOP, _UP, _VIEW, NO_SPECULAR),
-            _scene(lights=[AmbientLight(0.2), _BELOW]),
-            where=f"the same point with the point light below the surface, at {_v(_BELOW.position)}",
+            kit.scene(lights=[AmbientLight(0.2), _BELOW]),
+            where=f"the same point with the point light below the surface, at {kit.vec(_BELOW.position)}",
         ),
     ]
 
@@ -134,13 +108,13 @@ def directional():
     return [
         Case(
             (_TOP, _UP, _VIEW, NO_SPECULAR),
-            _scene(lights=[AmbientLight(0.2), _SKY]),
-            where=f"a matte point {_v(_TOP)} facing up, a directional light 0.3 along {_v(_SKY.direction)}",
+            kit.scene(lights=[AmbientLight(0.2), _SKY]),
+            where=f"a matte point {kit.vec(_TOP)} facing up, a directional light 0.3 along {kit.vec(_SKY.direction)}",
         ),
         Case(
             (_TOP, _UP, _VIEW, NO_SPECULAR),
-            _scene(lights=[AmbientLight(0.2), under]),
-            where=f"the same point with a directional light along {_v(under.direction)}, from below the surface",
+            kit.scene(lights=[AmbientLight(0.2), under]),
+            where=f"the same point with a directional light along {kit.vec(under.direction)}, from below the surface",
         ),
     ]
 
@@ -150,12 +124,12 @@ def lengths():
     return [
         Case(
             (_TOP, (0.0, 2.0, 0.0), _VIEW, NO_SPECULAR),
-            _scene(lights=[AmbientLight(0.1), _ABOVE]),
-            where=f"a normal N = (0, 2, 0) of length 2 and a point light 6 units away, at {_v(_ABOVE.position)}",
+            kit.scene(lights=[AmbientLight(0.1), _ABOVE]),
+            where=f"a normal N = (0, 2, 0) of length 2 and a point light 6 units away, at {kit.vec(_ABOVE.position)}",
         ),
         Case(
             (_TOP, (0.0, 0.0, -0.5), _VIEW, NO_SPECULAR),
-            _scene(lights=[DirectionalLight(0.4, (1.0, 2.0, -2.0))]),
+            kit.scene(lights=[DirectionalLight(0.4, (1.0, 2.0, -2.0))]),
             where="a normal N = (0, 0, -0.5) of length 0.5 and a directional light along (1, 2, -2) (length 3)",
         ),
     ]
@@ -167,19 +141,21 @@ def behind():
     return [
         Case(
             (_TOP, _UP, _VIEW, NO_SPECULAR),
-            _scene(lights=lights),
-            where=f"a point {_v(_TOP)} facing up with two lights below its surface and one above",
+            kit.scene(lights=lights),
+            where=f"a point {kit.vec(_TOP)} facing up with two lights below its surface and one above",
         )
     ]
 
 
 @probe("compute_lighting", "diffuse_demo")
 def diffuse_demo():
-    scene = _demo("official-diffuse-demo")
+    scene = kit.scene_beside(__file__, "official-diffuse-demo")
     cases = []
     for D, where in _pixels(scene, [(32, 40), (14, 29), (50, 33), (40, 60), (20, 55)]):
         P, N, V, _ = _surface(scene, D)
-        cases.append(Case((P, N, V, NO_SPECULAR), scene, where=f"the diffuse demo's surface point {_v(P)} ({where})"))
+        cases.append(
+            Case((P, N, V, NO_SPECULAR), scene, where=f"the diffuse demo's surface point {kit.vec(P)} ({where})")
+        )
     return cases
 
 
@@ -190,7 +166,7 @@ _SHINY_LIGHT = PointLight(0.6, (0.0, 5.0, 6.0))
 
 
 def _shiny_point():
-    scene = _scene([_sphere((0, 0, 5), specular=10)], [AmbientLight(0.1), _SHINY_LIGHT])
+    scene = kit.scene([kit.sphere((0, 0, 5), specular=10)], [AmbientLight(0.1), _SHINY_LIGHT])
     P, N, V, _ = _surface(scene, (0.0, 0.19, 1.0))
     return P, N, V
 
@@ -198,22 +174,26 @@ def _shiny_point():
 @probe("compute_lighting", "highlight")
 def highlight():
     P, N, V = _shiny_point()
-    scene = _scene(lights=[AmbientLight(0.1), _SHINY_LIGHT])
+    scene = kit.scene(lights=[AmbientLight(0.1), _SHINY_LIGHT])
     return [
-        Case((P, N, V, 10.0), scene, where=f"a shiny point {_v(P)} (s = 10) near the highlight of a point light"),
-        Case((P, N, V, 3.0), scene, where=f"the same point {_v(P)} with s = 3"),
+        Case(
+            (P, N, V, 10.0),
+            scene,
+            where=f"a shiny point {kit.vec(P)} (s = 10) near the highlight of a point light",
+        ),
+        Case((P, N, V, 3.0), scene, where=f"the same point {kit.vec(P)} with s = 3"),
     ]
 
 
 @probe("compute_lighting", "specular_directional")
 def specular_directional():
     P, N, V = _shiny_point()
-    scene = _scene(lights=[AmbientLight(0.1), DirectionalLight(0.5, (0.1, 1.0, 0.8))])
+    scene = kit.scene(lights=[AmbientLight(0.1), DirectionalLight(0.5, (0.1, 1.0, 0.8))])
     return [
         Case(
             (P, N, V, 20.0),
             scene,
-            where=f"a shiny point {_v(P)} (s = 20) under a directional light along (0.1, 1, 0.8)",
+            where=f"a shiny point {kit.vec(P)} (s = 20) under a directional light along (0.1, 1, 0.8)",
         )
     ]
 
@@ -223,34 +203,38 @@ def facing_away():
     P, N, V = _shiny_point()
     # A light in front, near the camera: <N, L> > 0, but the normal leans up, so the reflection of L leaves
     # upwards, away from the viewer (<R, V> < 0).
-    scene = _scene(lights=[AmbientLight(0.1), PointLight(0.6, (0.0, 0.9, 0.0))])
+    scene = kit.scene(lights=[AmbientLight(0.1), PointLight(0.6, (0.0, 0.9, 0.0))])
     return [
         Case(
             (P, N, V, 10.0),
             scene,
-            where=f"{_v(P)} (s = 10) lit from beside the camera: the normal leans up, so R points away from V",
+            where=f"{kit.vec(P)} (s = 10) lit from beside the camera: the normal leans up, so R points away from V",
         ),
-        Case((P, N, V, 3.0), scene, where=f"the same point {_v(P)} with s = 3"),
+        Case((P, N, V, 3.0), scene, where=f"the same point {kit.vec(P)} with s = 3"),
     ]
 
 
 @probe("compute_lighting", "matte")
 def matte():
     P, N, V = _shiny_point()
-    scene = _scene(lights=[AmbientLight(0.1), _SHINY_LIGHT])
+    scene = kit.scene(lights=[AmbientLight(0.1), _SHINY_LIGHT])
     return [
-        Case((P, N, V, NO_SPECULAR), scene, where=f"the point {_v(P)} near the highlight on a matte sphere (s = -1)"),
+        Case(
+            (P, N, V, NO_SPECULAR),
+            scene,
+            where=f"the point {kit.vec(P)} near the highlight on a matte sphere (s = -1)",
+        ),
         Case(
             (P, scale(2.0, N), V, NO_SPECULAR),
             scene,
-            where=f"the same matte point {_v(P)} with a normal of length 2 (only the diffuse term: its cosine)",
+            where=f"the same matte point {kit.vec(P)} with a normal of length 2 (only the diffuse term: its cosine)",
         ),
     ]
 
 
 @probe("compute_lighting", "specular_demo")
 def specular_demo():
-    scene = _demo("official-specular-demo")
+    scene = kit.scene_beside(__file__, "official-specular-demo")
     cases = []
     for D, where in _pixels(scene, [(35, 40), (14, 29), (50, 33), (40, 60), (27, 45)]):
         P, N, V, sphere = _surface(scene, D)
@@ -258,7 +242,7 @@ def specular_demo():
             Case(
                 (P, N, V, sphere.specular),
                 scene,
-                where=f"the specular demo's surface point {_v(P)} ({where}, s = {sphere.specular:g})",
+                where=f"the specular demo's surface point {kit.vec(P)} ({where}, s = {sphere.specular:g})",
             )
         )
     return cases
@@ -274,12 +258,12 @@ def background():
     return [
         Case(
             (ORIGIN, (0.0, 0.9, 1.0), 1.0, INF),
-            _scene([_sphere((0, 0, 5))], _LIT, background=(10.0, 20.0, 30.0)),
+            kit.scene([kit.sphere((0, 0, 5))], _LIT, background=(10.0, 20.0, 30.0)),
             where="a camera ray that passes above the only sphere (background (10, 20, 30))",
         ),
         Case(
             (ORIGIN, (0.3, 0.45, 1.0), 1.0, INF),
-            _demo("official-specular-demo"),
+            kit.scene_beside(__file__, "official-specular-demo"),
             where="a camera ray of the specular demo that meets nothing",
         ),
     ]
@@ -287,13 +271,13 @@ def background():
 
 @probe("trace_ray", "lit_colour")
 def lit_colour():
-    scene = _demo("official-specular-demo")
+    scene = kit.scene_beside(__file__, "official-specular-demo")
     return [
         Case((ORIGIN, (0.05, -0.2, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's red sphere"),
         Case((ORIGIN, (-0.45, 0.05, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's green sphere"),
         Case(
             (ORIGIN, (0.5, 0.1, 1.0), 1.0, INF),
-            _scene([_sphere((1, 0, 4), specular=-1)], _LIT),
+            kit.scene([kit.sphere((1, 0, 4), specular=-1)], _LIT),
             where="a camera ray onto a matte sphere of colour (200, 100, 50)",
         ),
     ]
@@ -301,8 +285,8 @@ def lit_colour():
 
 @probe("trace_ray", "bright")
 def bright():
-    scene = _scene(
-        [_sphere((0, 0, 4), color=(200, 100, 50), specular=50)],
+    scene = kit.scene(
+        [kit.sphere((0, 0, 4), color=(200, 100, 50), specular=50)],
         [AmbientLight(0.3), PointLight(0.9, (0.0, 0.0, 0.0))],
     )
     return [
@@ -316,18 +300,18 @@ def bright():
 
 @probe("trace_ray", "unit_normal")
 def unit_normal():
-    big = _sphere((0, -50, 8), radius=50, color=(200, 100, 50), specular=10)
-    small = _sphere((0.4, 0.0, 3.0), radius=0.25, color=(50, 150, 250), specular=20)
+    big = kit.sphere((0, -50, 8), radius=50, color=(200, 100, 50), specular=10)
+    small = kit.sphere((0.4, 0.0, 3.0), radius=0.25, color=(50, 150, 250), specular=20)
     lights = [AmbientLight(0.2), PointLight(0.6, (1.0, 3.0, 4.0))]
     return [
         Case(
             (ORIGIN, (0.1, -0.3, 1.0), 1.0, INF),
-            _scene([big], lights),
+            kit.scene([big], lights),
             where="a camera ray onto a highlight on a sphere of radius 50",
         ),
         Case(
             (ORIGIN, (0.15, 0.02, 1.0), 1.0, INF),
-            _scene([small], [AmbientLight(0.2), PointLight(0.6, (0.0, 2.0, 0.0))]),
+            kit.scene([small], [AmbientLight(0.2), PointLight(0.6, (0.0, 2.0, 0.0))]),
             where="a camera ray onto a shiny sphere of radius 0.25",
         ),
     ]
@@ -335,8 +319,8 @@ def unit_normal():
 
 @probe("trace_ray", "view")
 def view():
-    scene = _scene(
-        [_sphere((0, 0, 4), color=(0, 0, 255), specular=50)], [AmbientLight(0.1), PointLight(0.8, (0.0, 0.0, 0.0))]
+    scene = kit.scene(
+        [kit.sphere((0, 0, 4), color=(0, 0, 255), specular=50)], [AmbientLight(0.1), PointLight(0.8, (0.0, 0.0, 0.0))]
     )
     return [
         Case(
@@ -349,8 +333,8 @@ def view():
 
 @probe("trace_ray", "nearest_root")
 def nearest_root():
-    scene = _scene(
-        [_sphere((0, 0, 5), specular=10), _sphere((0.0, -0.3, 7.0), color=(0, 255, 0), specular=10)],
+    scene = kit.scene(
+        [kit.sphere((0, 0, 5), specular=10), kit.sphere((0.0, -0.3, 7.0), color=(0, 255, 0), specular=10)],
         [AmbientLight(0.2), PointLight(0.6, (0.0, 5.0, 0.0)), DirectionalLight(0.2, (0.0, -1.0, 1.0))],
     )
     return [
@@ -369,8 +353,8 @@ def nearest_root():
 
 @probe("trace_ray", "t_min")
 def camera_t_min():
-    scene = _scene(
-        [_sphere((0, 0, 0.5), radius=0.2, color=(255, 0, 0)), _sphere((0, 0, 5), color=(0, 255, 0))],
+    scene = kit.scene(
+        [kit.sphere((0, 0, 0.5), radius=0.2, color=(255, 0, 0)), kit.sphere((0, 0, 5), color=(0, 255, 0))],
         [AmbientLight(0.3), PointLight(0.6, (2.0, 2.0, 0.0))],
     )
     return [
@@ -384,5 +368,5 @@ def camera_t_min():
 
 @probe("trace_ray", "ground")
 def ground():
-    scene = _demo("official-specular-demo")
+    scene = kit.scene_beside(__file__, "official-specular-demo")
     return [Case((ORIGIN, (0.45, -0.4, 1.0), 1.0, INF), scene, where="a camera ray onto the radius-5000 ground")]

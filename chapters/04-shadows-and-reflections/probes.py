@@ -20,43 +20,20 @@ from dataclasses import replace
 
 from cgfs import listing
 from cgfs.pixels import canvas_point
-from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene, Sphere
-from cgfs.scenefile import load_scene
+from cgfs.scene import AmbientLight, DirectionalLight, PointLight, Scene
 from cgfs.teaching.checking.answers import SphereRef
+from cgfs.teaching.material import probes as kit
+from cgfs.teaching.material.probes import INF, ORIGIN, Case, ProbeError, ProbeLibrary
 from cgfs.teaching.material.probes import PROBE_OPTIONS as OPTIONS
-from cgfs.teaching.material.probes import Case, ProbeError, ProbeLibrary
 from cgfs.vector import add, length, scale, subtract
 
 library = ProbeLibrary()
 probe = library.probe
 
-INF = math.inf
-ORIGIN = (0.0, 0.0, 0.0)
-
-
-def _sphere(center, radius=1.0, color=(200.0, 100.0, 50.0), specular=-1.0, reflective=0.0) -> Sphere:
-    return Sphere(tuple(map(float, center)), float(radius), tuple(map(float, color)), float(specular), reflective)
-
-
-def _scene(spheres, lights=(), background=(10.0, 20.0, 30.0)) -> Scene:
-    return Scene(spheres=tuple(spheres), lights=tuple(lights), background=background)
-
-
-def _demo() -> Scene:
-    from cgfs.chapters import scenes_dir
-
-    return load_scene(scenes_dir() / "official-reflections-demo.toml")
-
 
 def _surface(scene: Scene, D, O=ORIGIN, t_min=1.0):
     """``(P, N, V, sphere)`` where the ray ``O + t D`` first meets ``scene``, as trace_ray computes them."""
-    sphere, t = listing.closest_intersection(O, D, t_min, INF, scene, OPTIONS)
-    if sphere is None:
-        raise ProbeError(f"probe ray {D} meets nothing in {scene.name}")
-    P = add(O, scale(t, D))
-    N = subtract(P, sphere.center)
-    N = scale(1.0 / length(N), N)
-    return P, N, scale(-1.0, D), sphere
+    return kit.surface(scene, O, D, listing.closest_intersection(O, D, t_min, INF, scene, OPTIONS))
 
 
 def _acne_points(scene: Scene, count: int):
@@ -72,29 +49,20 @@ def _acne_points(scene: Scene, count: int):
             P, N, V, sphere = _surface(scene, D)
             args = (P, N, V, sphere.specular)
             if listing.compute_lighting(*args, scene, zero) != listing.compute_lighting(*args, scene, OPTIONS):
-                found.append((args, f"the surface point {_v(P)} seen through pixel ({column}, {row})"))
+                found.append((args, f"the surface point {kit.vec(P)} seen through pixel ({column}, {row})"))
                 if len(found) == count:
                     return found
     raise ProbeError(f"no acne-prone surface point found in {scene.name}")
 
 
-def _ground(scene: Scene) -> SphereRef:
-    """The scene's ground: its largest sphere, whatever its place in the scene file."""
-    return SphereRef(max(range(len(scene.spheres)), key=lambda k: scene.spheres[k].radius))
-
-
-def _v(v) -> str:
-    return "(" + ", ".join(f"{c:.4g}" for c in v) + ")"
-
-
 # ---- IntersectRaySphere (chapter 2) ----
 
-_BALL = _sphere((0, 0, 5))
+_BALL = kit.sphere((0, 0, 5))
 
 
 @probe("intersect_ray_sphere", "roots")
 def roots():
-    scene = _scene([_BALL, _sphere((1, 2, 10), radius=2)])
+    scene = kit.scene([_BALL, kit.sphere((1, 2, 10), radius=2)])
     return [
         Case((ORIGIN, (0.0, 0.0, 1.0), SphereRef(0)), scene, where="a ray along +z through a sphere at z = 5"),
         Case(
@@ -108,13 +76,13 @@ def roots():
 
 @probe("intersect_ray_sphere", "miss")
 def miss():
-    scene = _scene([_BALL])
+    scene = kit.scene([_BALL])
     return [Case((ORIGIN, (0.0, 1.0, 1.0), SphereRef(0)), scene, where="a ray that passes above the sphere")]
 
 
 @probe("intersect_ray_sphere", "tangent")
 def tangent():
-    scene = _scene([_sphere((1, 0, 5))])
+    scene = kit.scene([kit.sphere((1, 0, 5))])
     return [
         Case(
             (ORIGIN, (0.0, 0.0, 1.0), SphereRef(0)),
@@ -126,7 +94,7 @@ def tangent():
 
 @probe("intersect_ray_sphere", "inside_and_behind")
 def inside_and_behind():
-    scene = _scene([_BALL, _sphere((0, 0, -6), radius=2)])
+    scene = kit.scene([_BALL, kit.sphere((0, 0, -6), radius=2)])
     return [
         Case(((0.0, 0.0, 5.0), (0.0, 0.0, 1.0), SphereRef(0)), scene, where="a ray starting at the sphere's centre"),
         Case((ORIGIN, (0.0, 0.0, 1.0), SphereRef(1)), scene, where="a sphere behind the ray's origin"),
@@ -135,15 +103,19 @@ def inside_and_behind():
 
 @probe("intersect_ray_sphere", "ground")
 def ground():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [
-        Case((ORIGIN, (0.1, -0.3, 1.0), _ground(scene)), scene, where="a camera ray down onto the radius-5000 ground")
+        Case(
+            (ORIGIN, (0.1, -0.3, 1.0), kit.largest_sphere(scene)),
+            scene,
+            where="a camera ray down onto the radius-5000 ground",
+        )
     ]
 
 
 # ---- ClosestIntersection (listing 4.1) ----
 
-_ROW = _scene([_sphere((0, 0, 9)), _sphere((0, 0, 5)), _sphere((0, 0, 13))])
+_ROW = kit.scene([kit.sphere((0, 0, 9)), kit.sphere((0, 0, 5)), kit.sphere((0, 0, 13))])
 
 
 @probe("closest_intersection", "nearest")
@@ -164,7 +136,7 @@ def closest_miss():
 
 @probe("closest_intersection", "t_min")
 def t_min():
-    near = _scene([_sphere((0, 0, 0.6), radius=0.3), _sphere((0, 0, 5)), _sphere((0, 0, -5))])
+    near = kit.scene([kit.sphere((0, 0, 0.6), radius=0.3), kit.sphere((0, 0, 5)), kit.sphere((0, 0, -5))])
     return [
         Case(
             (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF),
@@ -181,7 +153,7 @@ def t_min():
 
 @probe("closest_intersection", "inside")
 def inside():
-    scene = _scene([_sphere((0, 0, 0), radius=2), _sphere((0, 0, 6))])
+    scene = kit.scene([kit.sphere((0, 0, 0), radius=2), kit.sphere((0, 0, 6))])
     return [
         Case(
             (ORIGIN, (0.0, 0.0, 1.0), 0.001, INF),
@@ -193,7 +165,7 @@ def inside():
 
 @probe("closest_intersection", "t_max")
 def t_max():
-    scene = _scene([_sphere((0, 0, 8)), _sphere((0, 0, 2.5), radius=0.5)])
+    scene = kit.scene([kit.sphere((0, 0, 8)), kit.sphere((0, 0, 2.5), radius=0.5)])
     return [
         Case(
             ((0.0, 0.0, 0.0), (0.0, 0.0, 4.0), 0.001, 1.0),
@@ -221,7 +193,7 @@ def bounds():
 
 # ---- ComputeLighting with shadows (listing 4.3) ----
 
-_LIT = _sphere((0, 0, 5), specular=10)
+_LIT = kit.sphere((0, 0, 5), specular=10)
 _SHADE = [AmbientLight(0.2), PointLight(0.6, (0.0, 4.0, 3.0))]
 
 
@@ -231,101 +203,115 @@ def _top_of_lit(scene: Scene):
 
 @probe("compute_lighting", "ambient")
 def ambient():
-    scene = _scene([_LIT], [AmbientLight(0.35)])
+    scene = kit.scene([_LIT], [AmbientLight(0.35)])
     P, N, V = _top_of_lit(scene)
-    return [Case((P, N, V, 10.0), scene, where=f"only an ambient light of 0.35, at {_v(P)}")]
+    return [Case((P, N, V, 10.0), scene, where=f"only an ambient light of 0.35, at {kit.vec(P)}")]
 
 
 @probe("compute_lighting", "diffuse")
 def diffuse():
-    scene = _scene([_LIT], _SHADE)
+    scene = kit.scene([_LIT], _SHADE)
     P, N, V = _top_of_lit(scene)
-    behind = _scene([], [AmbientLight(0.2), PointLight(0.6, (0.0, -4.0, 3.0))])
+    behind = kit.scene([], [AmbientLight(0.2), PointLight(0.6, (0.0, -4.0, 3.0))])
     return [
-        Case((P, N, V, -1.0), scene, where=f"a matte point {_v(P)} lit by a point light above it"),
+        Case((P, N, V, -1.0), scene, where=f"a matte point {kit.vec(P)} lit by a point light above it"),
         Case(
             (P, N, V, -1.0),
             behind,
-            where=f"the point {_v(P)} with its normal facing away from the light (no sphere in the scene)",
+            where=f"the point {kit.vec(P)} with its normal facing away from the light (no sphere in the scene)",
         ),
     ]
 
 
 @probe("compute_lighting", "specular")
 def specular():
-    scene = _scene(
+    scene = kit.scene(
         [_LIT], [AmbientLight(0.1), PointLight(0.6, (0.0, 2.0, 0.0)), DirectionalLight(0.3, (0.0, 1.0, 0.2))]
     )
-    P, N, V = _top_of_lit(scene)
-    return [
-        Case((P, N, V, 10.0), scene, where=f"a shiny point {_v(P)} (s = 10) under a point and a directional light"),
-        Case((P, N, V, -1.0), scene, where=f"the same point {_v(P)} when the sphere is matte (s = -1)"),
-    ]
-
-
-@probe("compute_lighting", "directional")
-def directional():
-    scene = _scene([_LIT], [AmbientLight(0.2), DirectionalLight(0.5, (0.0, 1.0, 0.3))])
-    P, N, V = _top_of_lit(scene)
-    return [Case((P, N, V, -1.0), scene, where=f"a matte point {_v(P)} under an ambient and a directional light")]
-
-
-@probe("compute_lighting", "blocked")
-def blocked():
-    blocker = _sphere((0.0, 2.4, 4.0), radius=0.4)
-    scene = _scene([_LIT, blocker], _SHADE)
-    P, N, V = _top_of_lit(scene)
-    return [
-        Case((P, N, V, 10.0), scene, where=f"{_v(P)} with a sphere between it and the point light (2 units up of 3.5)")
-    ]
-
-
-@probe("compute_lighting", "beyond_light")
-def beyond_light():
-    beyond = _sphere((0.0, 6.5, 2.5), radius=1.0)
-    scene = _scene([_LIT, beyond], _SHADE)
-    P, N, V = _top_of_lit(scene)
-    return [Case((P, N, V, 10.0), scene, where=f"{_v(P)} with a sphere on the far side of the point light (t > 1)")]
-
-
-@probe("compute_lighting", "directional_far")
-def directional_far():
-    far = _sphere((0.0, 60.0, 5.0), radius=3.0)
-    scene = _scene([_LIT, far], [AmbientLight(0.2), DirectionalLight(0.5, (0.0, 1.0, 0.0))])
     P, N, V = _top_of_lit(scene)
     return [
         Case(
             (P, N, V, 10.0),
             scene,
-            where=f"{_v(P)} under a directional light blocked by a sphere 55 units away (t_max = inf)",
+            where=f"a shiny point {kit.vec(P)} (s = 10) under a point and a directional light",
+        ),
+        Case((P, N, V, -1.0), scene, where=f"the same point {kit.vec(P)} when the sphere is matte (s = -1)"),
+    ]
+
+
+@probe("compute_lighting", "directional")
+def directional():
+    scene = kit.scene([_LIT], [AmbientLight(0.2), DirectionalLight(0.5, (0.0, 1.0, 0.3))])
+    P, N, V = _top_of_lit(scene)
+    return [Case((P, N, V, -1.0), scene, where=f"a matte point {kit.vec(P)} under an ambient and a directional light")]
+
+
+@probe("compute_lighting", "blocked")
+def blocked():
+    blocker = kit.sphere((0.0, 2.4, 4.0), radius=0.4)
+    scene = kit.scene([_LIT, blocker], _SHADE)
+    P, N, V = _top_of_lit(scene)
+    return [
+        Case(
+            (P, N, V, 10.0),
+            scene,
+            where=f"{kit.vec(P)} with a sphere between it and the point light (2 units up of 3.5)",
+        )
+    ]
+
+
+@probe("compute_lighting", "beyond_light")
+def beyond_light():
+    beyond = kit.sphere((0.0, 6.5, 2.5), radius=1.0)
+    scene = kit.scene([_LIT, beyond], _SHADE)
+    P, N, V = _top_of_lit(scene)
+    return [
+        Case(
+            (P, N, V, 10.0),
+            scene,
+            where=f"{kit.vec(P)} with a sphere on the far side of the point light (t > 1)",
+        )
+    ]
+
+
+@probe("compute_lighting", "directional_far")
+def directional_far():
+    far = kit.sphere((0.0, 60.0, 5.0), radius=3.0)
+    scene = kit.scene([_LIT, far], [AmbientLight(0.2), DirectionalLight(0.5, (0.0, 1.0, 0.0))])
+    P, N, V = _top_of_lit(scene)
+    return [
+        Case(
+            (P, N, V, 10.0),
+            scene,
+            where=f"{kit.vec(P)} under a directional light blocked by a sphere 55 units away (t_max = inf)",
         )
     ]
 
 
 @probe("compute_lighting", "two_lights")
 def two_lights():
-    blocker = _sphere((0.0, 2.4, 4.0), radius=0.4)
+    blocker = kit.sphere((0.0, 2.4, 4.0), radius=0.4)
     lights = [PointLight(0.6, (0.0, 4.0, 3.0)), AmbientLight(0.2), DirectionalLight(0.3, (0.0, 1.0, -0.5))]
-    scene = _scene([_LIT, blocker], lights)
+    scene = kit.scene([_LIT, blocker], lights)
     P, N, V = _top_of_lit(scene)
     return [
         Case(
             (P, N, V, 10.0),
             scene,
-            where=f"{_v(P)}: the point light is blocked, the ambient and directional lights after it are not",
+            where=f"{kit.vec(P)}: the point light is blocked, the ambient and directional lights after it are not",
         )
     ]
 
 
 @probe("compute_lighting", "acne")
 def acne():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [Case(args, scene, where=f"{where}, shadow_epsilon = 0.001") for args, where in _acne_points(scene, 3)]
 
 
 @probe("compute_lighting", "epsilon_option")
 def epsilon_option():
-    P, N, V = _top_of_lit(_scene([_LIT], _SHADE))
+    P, N, V = _top_of_lit(kit.scene([_LIT], _SHADE))
     L = subtract(_SHADE[1].position, P)
     wide = replace(OPTIONS, shadow_epsilon=0.25)
     cases = []
@@ -333,13 +319,13 @@ def epsilon_option():
     # one a tenth of a unit from P (within a constant 0.001) and one more than 0.25 units away (within |L| t).
     for distance, radius in ((0.15, 0.05), (0.6, 0.1)):
         t = distance / length(L)
-        blocker = _sphere(add(P, scale(t, L)), radius=radius)
+        blocker = kit.sphere(add(P, scale(t, L)), radius=radius)
         cases.append(
             Case(
                 (P, N, V, 10.0),
-                _scene([_LIT, blocker], _SHADE),
+                kit.scene([_LIT, blocker], _SHADE),
                 wide,
-                where=f"{_v(P)} with options.shadow_epsilon = 0.25 and a small sphere on the shadow ray at t = "
+                where=f"{kit.vec(P)} with options.shadow_epsilon = 0.25 and a small sphere on the shadow ray at t = "
                 f"{t:.2g} ({distance:g} units from P)",
             )
         )
@@ -351,7 +337,7 @@ def epsilon_option():
 
 @probe("reflect_ray", "formula")
 def reflect_formula():
-    scene = _scene([])
+    scene = kit.scene([])
     s = 1 / math.sqrt(3)
     return [
         Case(((1.0, 2.0, 3.0), (0.0, 1.0, 0.0)), scene, where="R = (1, 2, 3) about N = (0, 1, 0)"),
@@ -362,10 +348,10 @@ def reflect_formula():
 
 # ---- TraceRay (listings 4.2 and 4.4) ----
 
-_MIRRORS = _scene(
+_MIRRORS = kit.scene(
     [
-        _sphere((0, 0, 0), radius=1, color=(255, 0, 0), specular=50, reflective=0.9),
-        _sphere((0, 0, 4), radius=1, color=(0, 0, 255), specular=50, reflective=0.9),
+        kit.sphere((0, 0, 0), radius=1, color=(255, 0, 0), specular=50, reflective=0.9),
+        kit.sphere((0, 0, 4), radius=1, color=(0, 0, 255), specular=50, reflective=0.9),
     ],
     [AmbientLight(0.2), PointLight(0.6, (0.0, 3.0, 2.0))],
 )
@@ -373,13 +359,13 @@ _MIRRORS = _scene(
 
 @probe("trace_ray", "background")
 def background():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [Case((ORIGIN, (0.0, 0.9, 1.0), 1.0, INF, 0), scene, where="a camera ray that meets nothing")]
 
 
 @probe("trace_ray", "local")
 def local():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [
         Case((ORIGIN, (0.05, -0.2, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the red sphere, depth 0"),
         Case((ORIGIN, (-0.45, 0.05, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the green sphere, depth 0"),
@@ -388,8 +374,8 @@ def local():
 
 @probe("trace_ray", "t_min")
 def camera_t_min():
-    scene = _scene(
-        [_sphere((0, 0, 0.5), radius=0.2, color=(255, 0, 0)), _sphere((0, 0, 5), color=(0, 255, 0))],
+    scene = kit.scene(
+        [kit.sphere((0, 0, 0.5), radius=0.2, color=(255, 0, 0)), kit.sphere((0, 0, 5), color=(0, 255, 0))],
         [AmbientLight(0.3), PointLight(0.6, (2.0, 2.0, 0.0))],
     )
     return [
@@ -403,14 +389,14 @@ def camera_t_min():
 
 @probe("trace_ray", "ground")
 def trace_ground():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [Case((ORIGIN, (0.45, -0.4, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the radius-5000 ground")]
 
 
 @probe("trace_ray", "unit_normal")
 def unit_normal():
-    big = _sphere((0, -50, 8), radius=50, color=(200, 100, 50), specular=10)
-    scene = _scene([big], [AmbientLight(0.2), PointLight(0.6, (1.0, 3.0, 4.0))])
+    big = kit.sphere((0, -50, 8), radius=50, color=(200, 100, 50), specular=10)
+    scene = kit.scene([big], [AmbientLight(0.2), PointLight(0.6, (1.0, 3.0, 4.0))])
     return [
         Case(
             (ORIGIN, (0.1, -0.3, 1.0), 1.0, INF, 0),
@@ -422,8 +408,8 @@ def unit_normal():
 
 @probe("trace_ray", "highlight")
 def highlight():
-    scene = _scene(
-        [_sphere((0, 0, 4), color=(0, 0, 255), specular=50)], [AmbientLight(0.1), PointLight(0.8, (0.0, 0.0, 0.0))]
+    scene = kit.scene(
+        [kit.sphere((0, 0, 4), color=(0, 0, 255), specular=50)], [AmbientLight(0.1), PointLight(0.8, (0.0, 0.0, 0.0))]
     )
     return [
         Case(
@@ -436,7 +422,7 @@ def highlight():
 
 @probe("trace_ray", "depth_zero")
 def depth_zero():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [
         Case(
             (ORIGIN, (-0.6, -0.5, 1.0), 1.0, INF, 0),
@@ -448,7 +434,7 @@ def depth_zero():
 
 @probe("trace_ray", "depth_argument")
 def depth_argument():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [
         Case(
             (ORIGIN, (0.45, 0.02, 1.0), 1.0, INF, 1),
@@ -468,10 +454,10 @@ def depth_argument():
 @probe("trace_ray", "not_reflective")
 def not_reflective():
     def scene(r):
-        return _scene(
+        return kit.scene(
             [
-                _sphere((-1.2, 0, 5), color=(255, 0, 0), specular=10, reflective=r),
-                _sphere((1.2, 0, 5), color=(0, 0, 255), specular=10),
+                kit.sphere((-1.2, 0, 5), color=(255, 0, 0), specular=10, reflective=r),
+                kit.sphere((1.2, 0, 5), color=(0, 0, 255), specular=10),
             ],
             [AmbientLight(0.2), PointLight(0.6, (0.0, 3.0, 0.0))],
         )
@@ -492,8 +478,8 @@ def not_reflective():
 
 @probe("trace_ray", "bright")
 def bright():
-    mirror = _sphere((0, 0, 4), color=(255, 255, 255), reflective=0.5)
-    scene = _scene([mirror], [AmbientLight(0.8), PointLight(0.9, (0.0, 0.0, 0.0))], background=(0.0, 0.0, 0.0))
+    mirror = kit.sphere((0, 0, 4), color=(255, 255, 255), reflective=0.5)
+    scene = kit.scene([mirror], [AmbientLight(0.8), PointLight(0.9, (0.0, 0.0, 0.0))], background=(0.0, 0.0, 0.0))
     return [
         Case(
             (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF, 1),
@@ -505,7 +491,7 @@ def bright():
 
 @probe("trace_ray", "one_bounce")
 def one_bounce():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [
         Case((ORIGIN, (0.45, 0.02, 1.0), 1.0, INF, 1), scene, where="a camera ray onto the blue sphere, depth 1"),
         Case((ORIGIN, (0.0, -0.3, 1.0), 1.0, INF, 1), scene, where="a camera ray onto the red sphere, depth 1"),
@@ -514,7 +500,7 @@ def one_bounce():
 
 @probe("trace_ray", "deep")
 def deep():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     return [
         Case(
             (ORIGIN, (-0.1, -0.6, 1.0), 1.0, INF, 3),
@@ -542,7 +528,7 @@ def facing_mirrors():
 
 @probe("trace_ray", "reflection_start")
 def reflection_start():
-    scene = _demo()
+    scene = kit.scene_beside(__file__, "official-reflections-demo")
     cases = []
     zero = replace(OPTIONS, reflection_epsilon=0.0, interval="open")
     row = 51

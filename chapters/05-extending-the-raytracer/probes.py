@@ -17,22 +17,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from pathlib import Path
 
 from cgfs.options import RenderOptions
 from cgfs.scene import AmbientLight, PointLight, Scene, Sphere
-from cgfs.scenefile import load_scene
+from cgfs.teaching.material import probes as kit
 from cgfs.teaching.material.probes import Case, ProbeLibrary
 
 library = ProbeLibrary()
 probe = library.probe
 
-SCENES = Path(__file__).resolve().parent / "scenes"
-
 
 def _demo() -> Scene:
     """The official camera demo: chapter 4's scene from (3, 0, 1), turned 45 degrees (0.7071 as written)."""
-    return load_scene(SCENES / "official-camera-demo.toml")
+    return kit.scene_beside(__file__, "official-camera-demo")
 
 
 def _empty() -> Scene:
