@@ -168,6 +168,70 @@ def test_the_import_graph_has_no_cycle_but_the_known_ones():
     assert not gone, f"these cycles are gone: strike them from KNOWN_CYCLES: {gone}"
 
 
+#: The harness's rooms (cgfs/teaching/*/), and the other rooms each may import: the layering a reader
+#: sees in the folder names.  Grading uses checking, never the reverse; isolation knows no chapter,
+#: check or grade; material is read by everyone and reads no one.
+ROOM_RULES = {
+    "isolation": set(),
+    "material": set(),
+    "checking": {"material", "isolation"},
+    "stepthrough": {"material", "checking"},
+    "grading": {"material", "isolation", "checking"},
+    "gradescope": {"material", "checking", "grading"},
+}
+
+
+def room_of(module: str) -> str | None:
+    """The harness room a module lives in (``cgfs.teaching.checking.plan`` -> ``checking``), or None."""
+    parts = module.split(".")
+    return parts[2] if parts[:2] == ["cgfs", "teaching"] and len(parts) > 3 else None
+
+
+def reach(graph: dict[str, set[str]], start: str) -> set[str]:
+    """Every module that importing ``start`` may load (function-level imports included)."""
+    seen, todo = set(), [start]
+    while todo:
+        for nxt in graph.get(todo.pop(), ()):
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen
+
+
+def test_each_room_of_the_harness_imports_only_the_rooms_below_it():
+    graph = import_graph()
+    rooms = {room_of(m) for m in graph} - {None}
+    assert rooms == set(ROOM_RULES), f"a room without a rule (or a rule without a room): {rooms ^ set(ROOM_RULES)}"
+    crossing = sorted(
+        f"{module} -> {target}"
+        for module, targets in graph.items()
+        if (room := room_of(module))
+        for target in targets
+        if (other := room_of(target)) and other != room and other not in ROOM_RULES[room]
+    )
+    assert not crossing, f"imports across rooms that the layering forbids: {crossing}"
+
+
+def test_isolation_reaches_no_chapter_and_nothing_else_of_the_harness():
+    """Whatever a sandbox module loads, directly or not, is the core's or the sandbox's own."""
+    graph = import_graph()
+    for module in (m for m in graph if room_of(m) == "isolation"):
+        loaded = reach(graph, module)
+        foreign = sorted(m for m in loaded if m.startswith(("cgfs.chapters", "cgfs.child", "cgfs.reference"))
+                         or (m.startswith("cgfs.teaching") and room_of(m) != "isolation"))  # fmt: skip
+        assert not foreign, f"{module} loads {foreign}"
+
+
+def test_checking_never_loads_grading_and_the_core_never_loads_the_harness():
+    graph = import_graph()
+    for module in (m for m in graph if room_of(m) == "checking"):
+        assert not {room_of(m) for m in reach(graph, module)} & {"grading", "gradescope"}, module
+    core = [m for m in graph if m.startswith("cgfs.") and m.count(".") == 1 and m not in ("cgfs.cli", "cgfs.teaching")]
+    for module in core + ["cgfs"]:
+        harness = sorted(m for m in graph[module] if m.startswith(("cgfs.teaching", "cgfs.reference")))
+        assert not harness, f"{module} imports {harness}: only the command line loads the harness and the cross-check"
+
+
 def test_the_graph_sees_every_kind_of_import():
     """The walk finds what it must: package folders, relative and function-level imports, lazy names."""
     files = module_files()
