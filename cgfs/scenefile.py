@@ -14,7 +14,6 @@ import math
 import numbers
 import os
 import stat
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -33,7 +32,7 @@ from .scene import (
     Scene,
     Sphere,
 )
-from .tomltable import TomlTable
+from .tomltable import TomlTable, parse_toml
 
 #: Largest Phong exponent accepted: far beyond any visible difference, and
 #: small enough that pow() of a cosine rounded just above 1 cannot overflow.
@@ -53,7 +52,6 @@ MIN_RADIUS_SHARE = 1e-9
 #: demo writes 1/sqrt(2) as 0.7071 (rows of length 0.99998); its matrix is used as written.
 ROTATION_TOLERANCE = 1e-3
 
-_UTF8_BOM = b"\xef\xbb\xbf"
 _TOP_KEYS = ("background", "canvas", "viewport", "camera", "render", "sphere", "light")
 _SPHERE_KEYS = ("center", "radius", "color", "specular", "reflective")
 _LIGHT_KEYS = {
@@ -108,19 +106,8 @@ def _read_scene_bytes(path: Path) -> bytes:
 
 
 def _parse_toml(raw: bytes, source: str) -> dict:
-    """TOML bytes (UTF-8, with or without a byte order mark) as a dict, or a one-line error."""
-    if raw.startswith(_UTF8_BOM):
-        raw = raw[len(_UTF8_BOM):]
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise SceneError(f"{source}: not a TOML scene file (not UTF-8 text)") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{source}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise SceneError(f"{source}: not a scene: arrays or tables nested too deeply") from None
+    """A scene file's bytes as a dict, or a one-line :class:`SceneError` (:func:`cgfs.tomltable.parse_toml`)."""
+    return parse_toml(raw, source, SceneError, "scene file")
 
 
 def _file_kind(mode: int) -> str:

@@ -186,3 +186,43 @@ def test_each_shipped_chapter_s_reference_is_the_book_s_listings_up_to_it():
     for folder in teaching_folders():
         chapter = load_contract(ROOT / "chapters" / folder)
         assert chapter.listings == tuple(m for c, m in CHAPTER_MODULES.items() if c <= chapter.number), folder
+
+
+@pytest.mark.parametrize(
+    ("edit", "expected"),
+    [
+        (lambda text: "function = 3\n" + text, "not valid TOML: "),  # TOML itself refuses the key redefined
+        (lambda text: "function = 3\n" + text.split("[[function]]")[0], "key 'function': must be an array of tables"),
+        (lambda text: text + "\n[chapters]\n", "unknown key 'chapters' (did you mean 'chapter'?)"),
+        (lambda text: text.replace("[chapter]", "[chapter]\nnumbr = 7", 1), "[chapter]: unknown key 'numbr'"),
+        (lambda text: text.replace("[[function]]", "[[function]]\nhide = []", 1), "[[function]] 1: unknown key 'hide'"),
+    ],
+)
+def test_chapter_toml_is_read_as_every_toml_file_is_read(fake, tmp_path, edit, expected):
+    """chapter.toml goes through the one TOML reader (cgfs.tomltable): one line naming the file, table and key."""
+    from cgfs.teaching.material.contract import ContractError
+
+    broken = tmp_path / "07-fog"
+    shutil.copytree(fake, broken)
+    toml = broken / "chapter.toml"
+    toml.write_text(edit(toml.read_text()))
+    with pytest.raises(ContractError) as refused:
+        load_contract(broken)
+    assert str(refused.value).startswith(f"{toml}: ") and expected in str(refused.value)
+    assert "\n" not in str(refused.value)
+
+
+def test_a_manifest_saved_with_a_byte_order_mark_loads_and_one_not_in_utf8_is_one_line(fake, tmp_path):
+    from cgfs.teaching.material.chapter import MaterialError, load_chapter
+
+    for name, encode, expected in [("bom", lambda t: b"\xef\xbb\xbf" + t.encode(), None),
+                                   ("latin", lambda t: ("# café\n" + t).encode("latin-1"), "not UTF-8")]:  # fmt: skip
+        copy = tmp_path / name / "07-fog"
+        shutil.copytree(fake, copy)
+        manifest = next(copy.glob("exercises/*/manifest.toml"))
+        manifest.write_bytes(encode(manifest.read_text()))
+        if expected is None:
+            assert load_chapter(copy).exercises  # a Windows editor's file is read as any other
+        else:
+            with pytest.raises(MaterialError, match=rf"^{manifest}: not a TOML manifest \(not UTF-8 text\)$"):
+                load_chapter(copy)

@@ -10,7 +10,8 @@ answers are matched to checks by id alone.
 from __future__ import annotations
 
 from ...options import resolve_options
-from ..material.chapter import Chapter, CheckSpec, Exercise, ImageSetup
+from ..material.chapter import Chapter, CheckSpec, Exercise
+from ..material.contract import ImageSetup
 from ..material.probes import PROBE_OPTIONS
 from ..material.student_file import contract_parameters
 from .answers import Task
@@ -59,9 +60,7 @@ class Plan:
 
     def integrated_task(self) -> Task:
         """The whole-pipeline image the report shows beside the checks (it scores nothing)."""
-        image = self.contract.integrated
-        scene = self.trusted.scene(image.scene)
-        options = resolve_options(scene, width=image.size, height=image.size, recursion_depth=image.recursion_depth)
+        scene, options = self.image_setup(self.contract.integrated)
         return Task("integrated", "render", scene, options, target=None)
 
     def image_setup(self, image: ImageSetup):

@@ -24,7 +24,6 @@ import importlib
 import itertools
 import re
 import sys
-import tomllib
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -32,8 +31,8 @@ from pathlib import Path
 
 from ...chapters import find_chapter
 from ...errors import CgfsError
-from ...tomltable import TomlTable
-from .contract import ChapterContract, load_contract, preamble
+from ...tomltable import TomlTable, read_toml
+from .contract import ChapterContract, ImageSetup, load_contract, preamble
 from .mistakes import MistakeError, made, made_source, reference_module
 from .student_file import Listings
 
@@ -43,18 +42,6 @@ VISIBILITIES = ("visible", "hidden", "after_due_date", "after_published")
 
 class MaterialError(CgfsError):
     """A chapter's manifests or catalogue are malformed."""
-
-
-@dataclass(frozen=True)
-class ImageSetup:
-    """A small render a check compares with the reference's (the defaults are the manifest's)."""
-
-    scene: str
-    size: int = 64
-    recursion_depth: int = 0
-    shadow_epsilon: float | None = None  #: None: the scene file's, else :class:`~cgfs.options.RenderOptions`'
-    reflection_epsilon: float | None = None  #: None: the scene file's, else :class:`~cgfs.options.RenderOptions`'
-    max_differing: float = 0.005  #: share of pixels allowed to differ by more than one level
 
 
 @dataclass(frozen=True)
@@ -295,15 +282,6 @@ def _load_module(package: str, kind: str):
     return importlib.import_module(f"{package}.{kind}")
 
 
-def _read_toml(path: Path) -> dict:
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise MaterialError(f"{path}: missing") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise MaterialError(f"{path}: not valid TOML: {exc}") from None
-
-
 class _Fields(TomlTable):
     """One manifest or catalogue table, with errors that name the file, table and key (:mod:`cgfs.tomltable`)."""
 
@@ -315,21 +293,11 @@ class _Fields(TomlTable):
             self.fail(None, "must be a table")
         self.check_keys(allowed)
 
-    def get(self, key, kind, default=...):
-        if key not in self.data:
-            if default is ...:
-                self.fail(key, "missing")
-            return default
-        value = self.data[key]
-        if kind is float and type(value) is int:
-            value = float(value)
-        if type(value) is not kind:
-            self.fail(key, f"must be a {kind.__name__}, got {value!r}")
-        return value
+    get = TomlTable.value
 
 
 def _load_exercise(path: Path, probes, contract: ChapterContract) -> Exercise:
-    data = _read_toml(path)
+    data = read_toml(path, MaterialError, "manifest")
     top = _Fields(data, path, "manifest", ("id", "title", "listing", "order", "functions", "check"))
     functions = top.get("functions", list)
     for f in functions:
@@ -415,7 +383,7 @@ def _image(raw: dict, path: Path, k: int) -> ImageSetup:
 
 
 def _load_mistakes(path: Path, rewrites: dict[str, Callable], contract: ChapterContract) -> list[Mistake]:
-    data = _read_toml(path)
+    data = read_toml(path, MaterialError, "mistake catalogue")
     top = _Fields(data, path, "catalogue", ("mistake",))
     mistakes = []
     for k, raw in enumerate(top.get("mistake", list), start=1):

@@ -17,7 +17,6 @@ from __future__ import annotations
 import ast
 import importlib
 import inspect
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
@@ -29,6 +28,7 @@ from ...child.contract import PIXEL, RENDER, RESULT_KINDS, Contract, Function
 from ...child.syntax import parse
 from ...errors import CgfsError
 from ...model import namespace
+from ...tomltable import TomlTable, read_toml
 
 
 class ContractError(CgfsError):
@@ -36,12 +36,16 @@ class ContractError(CgfsError):
 
 
 @dataclass(frozen=True)
-class Integrated:
-    """The whole-pipeline image every check of the chapter adds: a shipped scene, its size and recursion limit."""
+class ImageSetup:
+    """A small render of one of the chapter's scenes: an image check's (its manifest's ``image`` table), or the
+    whole-pipeline image every check adds (``chapter.toml``'s ``integrated``)."""
 
     scene: str
     size: int = 64
     recursion_depth: int = 0
+    shadow_epsilon: float | None = None  #: None: the scene file's, else :class:`~cgfs.options.RenderOptions`'
+    reflection_epsilon: float | None = None  #: None: the scene file's, else :class:`~cgfs.options.RenderOptions`'
+    max_differing: float = 0.005  #: share of pixels allowed to differ by more than one level (image checks)
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,7 +59,7 @@ class ChapterContract:
     path: Path
     number: int = 0  #: the book's chapter number
     title: str = ""
-    integrated: Integrated | None = None  #: None: no whole-pipeline image
+    integrated: ImageSetup | None = None  #: the whole-pipeline image; None: none
     helpers: str = ""  #: a module that knows the chapter's functions (cgfs.teaching.material.chapter_helpers), or none
 
     @property
@@ -78,24 +82,27 @@ class ChapterContract:
 _CHAPTER_KEYS = ("number", "title", "listings", "starter", "recorded", "integrated", "helpers")
 
 
+class _Table(TomlTable):
+    """A table of ``chapter.toml`` (:mod:`cgfs.tomltable`): its errors are :class:`ContractError` lines."""
+
+    error = ContractError
+
+    def __init__(self, data, path: Path, where: str | None):
+        super().__init__(data, str(path), where)
+        if not isinstance(data, dict):
+            self.fail(None, "must be a table")
+
+
 @cache
 def load_contract(folder: Path | None = None) -> ChapterContract:
     """The contract of the chapter in ``folder`` (default: the default chapter of the installed package)."""
     folder = Path(folder) if folder is not None else find_chapter(None)
     path = folder / "chapter.toml"
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ContractError(f"{path}: missing (a chapter declares its contract there)") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ContractError(f"{path}: not valid TOML: {exc}") from None
-    unknown = sorted(set(data) - {"chapter", "function"})
-    if unknown:
-        raise ContractError(f"{path}: unknown table {unknown[0]!r}; a chapter.toml has [chapter] and [[function]]")
-    chapter = data.get("chapter", {})
-    unknown = sorted(set(chapter) - set(_CHAPTER_KEYS))
-    if unknown:
-        raise ContractError(f"{path}: [chapter]: unknown key {unknown[0]!r}; known: {', '.join(_CHAPTER_KEYS)}")
+    data = read_toml(path, ContractError, "chapter.toml", "missing (a chapter declares its contract there)")
+    _Table(data, path, None).check_keys(("chapter", "function"))
+    chapter = _Table(data.get("chapter", {}), path, "[chapter]")
+    chapter.check_keys(_CHAPTER_KEYS)
+    chapter = chapter.data
     listings = tuple(chapter.get("listings", ()))
     if not listings or not all(isinstance(m, str) for m in listings):
         raise ContractError(f"{path}: [chapter] listings must name the reference's modules")
@@ -110,10 +117,12 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
                 f"{RENDER} and {PIXEL}: docs/teaching.md)"
             )
     functions, hides = [], {}
-    for k, row in enumerate(data.get("function", ())):
+    rows = data.get("function", [])
+    if not isinstance(rows, list):
+        _Table(data, path, None).fail("function", "must be an array of tables, [[function]]")
+    for k, row in enumerate(rows):
         where = f"{path}: [[function]] {k + 1}"
-        if not isinstance(row, dict):
-            raise ContractError(f"{where}: must be a table")
+        _Table(row, path, f"[[function]] {k + 1}").check_keys(("name", "parameters", "result", "hides"))
         name, parameters, result = row.get("name"), row.get("parameters"), row.get("result")
         if not isinstance(name, str) or not callable(functions_of.get(name)):
             raise ContractError(f"{where}: name {name!r} is not a function of {', '.join(listings)}")
@@ -126,9 +135,6 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         missing = [h for h in hidden if not callable(functions_of.get(h))]
         if missing:
             raise ContractError(f"{where}: hides {missing[0]!r}, which is not a listing function")
-        unknown = sorted(set(row) - {"name", "parameters", "result", "hides"})
-        if unknown:
-            raise ContractError(f"{where}: unknown key {unknown[0]!r}")
         if name in hides:
             raise ContractError(f"{where}: {name} is declared twice")
         functions.append(Function(name, tuple(parameters), result))
@@ -174,16 +180,14 @@ def contract_of(chapter=None) -> ChapterContract:
     return load_contract(find_chapter(chapter))
 
 
-def _integrated(raw, path: Path) -> Integrated | None:
+def _integrated(raw, path: Path) -> ImageSetup | None:
     if raw is None:
         return None
     where = f"{path}: [chapter] integrated"
     if not isinstance(raw, dict) or type(raw.get("scene")) is not str:
         raise ContractError(f'{where} must be a table naming a shipped scene: {{ scene = "NAME" }}')
-    unknown = sorted(set(raw) - {"scene", "size", "recursion_depth"})
-    if unknown:
-        raise ContractError(f"{where}: unknown key {unknown[0]!r}; known: scene, size, recursion_depth")
-    integrated = Integrated(raw["scene"], raw.get("size", 64), raw.get("recursion_depth", 0))
+    _Table(raw, path, "[chapter] integrated").check_keys(("scene", "size", "recursion_depth"))
+    integrated = ImageSetup(raw["scene"], raw.get("size", 64), raw.get("recursion_depth", 0))
     if type(integrated.size) is not int or not 8 <= integrated.size <= 256:
         raise ContractError(f"{where}: size must be from 8 to 256 pixels, got {integrated.size!r}")
     if type(integrated.recursion_depth) is not int or not 0 <= integrated.recursion_depth <= 10:
