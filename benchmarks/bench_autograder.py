@@ -66,7 +66,7 @@ def main() -> None:
               f"installed {size_of(root / 'cgfs-venv') / 1e6:.0f} MB in cgfs-venv, "
               f"{size_of(root / 'cgfs-cache') / 1e6:.1f} MB kernel cache")  # fmt: skip
 
-        right = (ROOT / "tests" / "submissions" / "partial_lighting_only.py").read_text()
+        right = (ROOT / "tests" / "submissions" / "chapter4" / "partial_lighting_only.py").read_text()
         sys.path.insert(0, str(ROOT))
         from cgfs.teaching.material.chapter import load_chapter
 

@@ -1,6 +1,6 @@
 """Grading speed: whole-chapter submissions per minute with `cgfs grade --jobs 2`, as an instructor runs it.
 
-The batch is 40 submissions: the right answers of tests/submissions in their styles and whole-chapter
+The batch is 40 submissions: the right answers of tests/submissions/chapter4 in their styles and whole-chapter
 files each carrying one catalogued mistake (the reference's other functions filled in). Target: at
 least 40 a minute with --jobs 2 on a 2-core machine; one submission at most 60 s of CPU and 768 MB.
 
@@ -28,7 +28,7 @@ def corpus(folder: Path, count: int) -> None:
     from cgfs.teaching.material.chapter import load_chapter
 
     chapter = load_chapter()
-    rights = sorted((ROOT / "tests" / "submissions").glob("right_*.py"))
+    rights = sorted((ROOT / "tests" / "submissions" / "chapter4").glob("right_*.py"))
     header = (
         "from __future__ import annotations\nimport math\n"
         "from cgfs.scene import NO_SPECULAR, AmbientLight, PointLight\n"

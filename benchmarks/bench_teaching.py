@@ -20,7 +20,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 SUBMISSIONS = ROOT / "tests" / "submissions"
-RIGHT = SUBMISSIONS / "right_book_style.py"
+RIGHT = SUBMISSIONS / "chapter4" / "right_book_style.py"
 #: Wrong submissions: the right answer with hand-written wrong functions put after it.
 WRONG = {
     "two catalogued mistakes in trace_ray (a pair named)": ["wrong_reflects_d_swapped_mix"],
@@ -58,7 +58,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cwd:
         for label, parts in WRONG.items():
             path = Path(cwd) / f"{parts[0]}.py"
-            path.write_text("\n\n".join((SUBMISSIONS / f"{p}.py").read_text() for p in ["right_book_style", *parts]))
+            texts = [(SUBMISSIONS / "chapter4" / f"{p}.py").read_text() for p in ["right_book_style", *parts]]
+            path.write_text("\n\n".join(texts))
             cases[f"cgfs check (whole chapter, {label})"] = ["check", str(path), "--out", "img"]
         for name, args in cases.items():
             times = [timed(args, cwd) for _ in range(runs)]

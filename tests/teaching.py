@@ -1,27 +1,35 @@
-"""Shared pieces of the teaching-harness tests: the chapter, one checker, the submission corpus."""
+"""Shared pieces of the teaching-harness tests: chapter 4's material, one checker, the submission corpora.
+
+Chapter 4 is named here, not taken as a default: the tests of the harness's machinery (the sandbox,
+grading, the step-through) run on it, and each other chapter's tests name theirs the same way
+(``test_chapterN_teaching.py``; what every chapter must satisfy is ``test_every_chapter.py``).
+"""
 
 from functools import cache
 from pathlib import Path
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions"
+#: Chapter 4's corpus of submissions written as students write them (each chapter has its folder).
+CHAPTER4 = SUBMISSIONS / "chapter4"
 
 
-def _default_contract():
+def _contract():
+    from cgfs.chapters import find_chapter
     from cgfs.teaching.material.contract import load_contract
 
-    return load_contract()
+    return load_contract(find_chapter(4))
 
 
-#: The default chapter's (chapter 4's) graded functions, in chapter order.
-CONTRACT = _default_contract().names
-RIGHT_ANSWERS = sorted(SUBMISSIONS.glob("right_*.py"))
+#: Chapter 4's graded functions, in chapter order.
+CONTRACT = _contract().names
+RIGHT_ANSWERS = sorted(CHAPTER4.glob("right_*.py"))
 
 
 @cache
 def chapter():
     from cgfs.teaching.material.chapter import load_chapter
 
-    return load_chapter()
+    return load_chapter(4)
 
 
 #: How long a task may run in the checker of tests that only need one that never ends.

@@ -28,7 +28,7 @@ import pytest
 from cgfs.cli import main
 
 from .paths import ROOT
-from .teaching import SUBMISSIONS, chapter
+from .teaching import CHAPTER4, chapter
 
 SYSTEM_PATH = "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin"
 
@@ -211,7 +211,7 @@ def _check_a_job_reads_numpy_and_nothing_else_of_the_venv(image: Image) -> None:
 
 
 def _right_lighting() -> str:
-    return (SUBMISSIONS / "partial_lighting_only.py").read_text()  # a right compute_lighting
+    return (CHAPTER4 / "partial_lighting_only.py").read_text()  # a right compute_lighting
 
 
 def test_ubuntu_2204_with_python_310_first_gives_a_right_answer_full_marks(ubuntu_2204):

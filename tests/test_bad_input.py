@@ -25,6 +25,10 @@ from cgfs import CgfsError, SceneError
 from cgfs.files import staged_folder
 
 from .paths import ROOT, scene_path
+from .teaching import CHAPTER4
+
+#: A right answer of chapter 4, the default chapter.
+RIGHT4 = CHAPTER4 / "right_book_style.py"
 
 DEMO = scene_path("official-reflections-demo")
 SPHERE = "[[sphere]]\ncenter = [0, 0, 3]\nradius = 1\ncolor = [255, 0, 0]\n"
@@ -352,8 +356,8 @@ def test_a_failed_write_names_the_users_file_and_leaves_the_old_one(tmp_path):
 
 #: Every command that fills a folder of results, with ``{out}`` for that folder.
 FOLDER_COMMANDS = {
-    "check": ["check", ROOT / "tests" / "submissions" / "right_book_style.py", "--out", "{out}"],
-    "grade": ["grade", ROOT / "tests" / "submissions" / "right_book_style.py", "--out", "{out}"],
+    "check": ["check", RIGHT4, "--out", "{out}"],
+    "grade": ["grade", RIGHT4, "--out", "{out}"],
     "exercise start": ["exercise", "start", "{out}"],
     "conform": ["conform", DEMO, "--out", "{out}", "--size", "7x7"],
 }
@@ -505,7 +509,7 @@ def test_a_bad_sandbox_setting_is_one_line_before_any_thread_starts(setting, wor
     shared.mkdir(mode=0o755)
     shared.chmod(0o755)
     env = {**os.environ, **{k: v.format(open=shared) for k, v in setting.items()}}
-    command = [sys.executable, "-m", "cgfs", "check", str(ROOT / "tests" / "submissions" / "right_book_style.py")]
+    command = [sys.executable, "-m", "cgfs", "check", str(RIGHT4)]
     for _ in range(3):  # a thread left running once printed a traceback at shutdown, now and then
         done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=120)
         assert done.returncode == 2, done.stderr
@@ -525,7 +529,7 @@ def test_a_class_folder_others_can_read_is_refused_where_a_child_could_read_it(t
         monkeypatch.setenv(name, value)
     export = tmp_path / "export"
     export.mkdir()
-    (export / "alice.py").write_text((ROOT / "tests" / "submissions" / "right_book_style.py").read_text())
+    (export / "alice.py").write_text((RIGHT4).read_text())
     for path in (tmp_path, export):
         path.chmod(0o755)
     out = tmp_path / "grades"

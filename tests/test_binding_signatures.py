@@ -6,9 +6,9 @@ it, taking the student's arguments (the options it needs are the task's), so ``t
 points and ``compute_lighting`` alone loses them.
 """
 
-from .teaching import SUBMISSIONS, check_text
+from .teaching import CHAPTER4, check_text
 
-BOOK = (SUBMISSIONS / "right_book_style.py").read_text()
+BOOK = (CHAPTER4 / "right_book_style.py").read_text()
 NO_OPTIONS = (
     BOOK.replace("def compute_lighting(P, N, V, s, scene, options):", "def compute_lighting(P, N, V, s, scene):")
     .replace(

@@ -1,27 +1,24 @@
 """Chapter 2's teaching material: its checks, its catalogue, its commands and its notebook.
 
-One checker serves the module, so the trusted answers are computed once. Hand-written submissions
-live in ``tests/submissions/chapter2/``: right answers in several styles get full marks; each wrong
-file defines one wrong function, put on top of a right answer for the others, and the test states
-exactly which catalogued mistakes are named (none for a mistake outside the catalogue).
+Only what is chapter 2's own; what every chapter must satisfy (the starter, the READMEs, probes
+that tell the mistakes apart, each mistake named, right answers at full marks) is in
+``test_every_chapter.py``.  One checker serves the module, so the trusted answers are computed
+once. Hand-written submissions live in ``tests/submissions/chapter2/``: each wrong file defines one
+wrong function, put on top of a right answer for the others, and the test states exactly which
+catalogued mistakes are named (none for a mistake outside the catalogue).
 """
 
-import ast
-import itertools
 import subprocess
 import sys
 from functools import cache
 
 import pytest
 
-from cgfs.teaching.material.student_file import contract_parameters
-
 from .teaching import SUBMISSIONS, assert_named_exactly, run_walkthrough
 
 pytestmark = pytest.mark.xdist_group("chapter2")
 
 HERE = SUBMISSIONS / "chapter2"
-RIGHT = sorted(HERE.glob("right_*.py"))
 #: The right answers the wrong functions are put on top of (varied, so no style is assumed).
 BASES = ["right_book_style", "right_own_helpers", "right_open_loops"]
 #: file -> (the function that loses points, the mistakes named, exactly)
@@ -88,102 +85,7 @@ def test_the_chapter_declares_its_three_functions_and_exercises_in_the_book_s_or
     assert ch.contract.integrated.scene == "official-basic-demo"
 
 
-def test_the_starter_defines_each_function_with_the_contract_s_parameters_raising_not_implemented():
-    tree = ast.parse(chapter().starter.read_text())
-    functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
-    assert set(functions) == set(chapter().functions)
-    for name, node in functions.items():
-        assert tuple(a.arg for a in node.args.args) == contract_parameters(name, chapter().contract)
-        assert ast.get_docstring(node)
-        assert isinstance(node.body[-1], ast.Raise) and node.body[-1].exc.id == "NotImplementedError"
-    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
-    assert imported <= {"cgfs.vector", "cgfs.interval", "cgfs.errors", "cgfs.scene", "cgfs.options", "cgfs.pixels"}
-
-
-def test_every_mistake_is_described_in_its_exercise_s_readme():
-    ch = chapter()
-    for mistake in ch.mistakes:
-        readmes = [e.readme.read_text() for e in ch.exercises if mistake.function in e.functions]
-        assert any(f"`{mistake.id}`" in text for text in readmes), mistake.id
-
-
-@cache
-def _probe_answers():
-    """Every probe answer of the reference and of each single mistake, and of each pair, by function."""
-    from cgfs.teaching.checking.answers import evaluate
-    from cgfs.teaching.material.mistakes import made
-    from cgfs.teaching.material.student_file import reference_listings
-
-    ch = chapter()
-    contract = ch.contract.contract
-    tasks = [t for t in checker().tasks(list(ch.exercises), integrated=False) if t.kind == "call"]
-
-    def answers(listings, function):
-        out = []
-        for task in (t for t in tasks if t.function == function):
-            try:
-                out.append(evaluate(listings, task, contract))
-            except Exception as exc:  # a mistake may raise (math domain error): that is its answer
-                out.append(type(exc).__name__)
-        return out
-
-    table = {}
-    for function in ch.functions:
-        table[function] = {(): answers(reference_listings(ch.contract), function)}
-        for size in (1, 2):
-            for combo in itertools.combinations(ch.mistakes_of(function), size):
-                listings = made(list(combo))
-                if listings is not None:
-                    table[function][tuple(m.id for m in combo)] = answers(listings, function)
-    return table
-
-
-def _same(function, a, b) -> bool:
-    from cgfs.teaching.checking.answers import results_match
-
-    kind = chapter().contract.kinds[function]
-    if len(a) != len(b):
-        return False
-    for x, y in zip(a, b):
-        if isinstance(x, str) or isinstance(y, str):
-            if x != y:
-                return False
-        elif not results_match(kind, tuple(x), tuple(y)):
-            return False
-    return True
-
-
-#: A pair whose second mistake changes nothing once the first is made: without t_min, the root
-#: with -sqrt is the smaller one whenever either is in the interval, so testing t2 alone is the same code.
-SAME_CODE = {("tr2-ignores-t-min", "tr2-only-t2")}
-
-
-@pytest.mark.parametrize("function", ["canvas_to_viewport", "intersect_ray_sphere", "trace_ray"])
-def test_the_probes_tell_every_mistake_from_the_reference_each_other_and_every_pair(function):
-    table = _probe_answers()[function]
-    reference = table[()]
-    singles = [k for k in table if len(k) == 1]
-    assert singles == [(m.id,) for m in chapter().mistakes_of(function)]  # each one can be made
-    for key, answers in table.items():
-        if key:
-            assert not _same(function, answers, reference), f"{key} changes no probe answer"
-    for a, b in itertools.combinations([k for k in table if k], 2):
-        if len(a) == 1 or len(b) == 1:
-            if any(set(a) | set(b) == set(same) for same in SAME_CODE):
-                continue  # the single is named first (the smallest explanation wins), which is right
-            assert not _same(function, table[a], table[b]), f"{a} and {b} give the same answers on every probe"
-
-
 # ---- Right and wrong submissions ----
-
-
-@pytest.mark.parametrize("path", RIGHT, ids=lambda p: p.stem)
-def test_right_answers_in_other_styles_get_full_marks(path):
-    report = check_text(path.read_text(), integrated=True)
-    assert [(r.title, r.message) for r in report.results if not r.passed] == []
-    assert report.score == report.max_score > 0
-    assert report.mistakes == [] and [r.relation for r in report.results if r.relation] == []
-    assert report.integrated is not None and report.integrated.share <= 0.005
 
 
 def test_the_corpus_is_complete_and_half_of_it_outside_the_catalogue():
@@ -206,16 +108,6 @@ def test_a_hand_written_mistake_is_named_only_if_it_explains_every_answer(name):
     assert set(report.points_by_function()) == set(chapter().functions)
     for r in failed:
         assert "expected" in r.message or r.image is not None
-
-
-@pytest.mark.parametrize("mistake", chapter().mistakes, ids=lambda m: m.id)
-def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
-    report = check_text(mistake.submission_text(), mistake.function)
-    assert report.mistakes == [mistake.id]
-    failed = [r for r in report.results if not r.passed and not r.not_implemented]
-    assert failed and {r.function for r in failed} == {mistake.function}
-    hinted = [r for r in failed if mistake.id in r.mistakes]
-    assert hinted and all(mistake.hint in r.hint for r in hinted)
 
 
 def test_a_miss_that_counts_at_infinity_is_shown_as_the_background_expected():

@@ -1,8 +1,6 @@
-"""Chapter 3's teaching material: right answers in several styles, hand-written mistakes named only when they
-explain every answer, a catalogue whose mistakes the probes tell apart, the commands, the walkthrough."""
+"""Chapter 3's teaching material: hand-written mistakes named only when they explain every answer, relations,
+the commands, the walkthrough.  What every chapter must satisfy is in ``test_every_chapter.py``."""
 
-import itertools
-import math
 import os
 import subprocess
 import sys
@@ -58,76 +56,6 @@ def test_the_chapter_declares_its_functions_exercises_and_integrated_image():
     assert len(titles) == len(set(titles))
 
 
-def test_every_mistake_is_described_in_its_exercise_readme():
-    ch = chapter()
-    for mistake in ch.mistakes:
-        readmes = [e.readme.read_text() for e in ch.exercises if mistake.function in e.functions]
-        assert any(f"`{mistake.id}`" in text for text in readmes), mistake.id
-
-
-def test_the_starter_has_each_graded_function_raising_not_implemented():
-    import ast
-
-    from cgfs.teaching.material.student_file import contract_parameters
-
-    tree = ast.parse(chapter().starter.read_text())
-    functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
-    assert set(functions) == {"compute_lighting", "trace_ray"}  # intersect_ray_sphere: the reference's, by name
-    for name in chapter().functions:
-        node = functions[name]
-        assert tuple(a.arg for a in node.args.args) == contract_parameters(name, chapter().contract)
-        assert ast.get_docstring(node)
-        assert isinstance(node.body[-1], ast.Raise) and node.body[-1].exc.id == "NotImplementedError"
-
-
-def _answers(listings, function):
-    from cgfs.teaching.checking.answers import evaluate
-
-    out = []
-    for task in checker().tasks(list(chapter().exercises), integrated=False):
-        if task.kind != "call" or task.function != function:
-            continue
-        try:
-            out.append(evaluate(listings, task, chapter().contract.contract))
-        except Exception as exc:  # a mistake may raise: that is its answer
-            out.append(type(exc).__name__)
-    return out
-
-
-def _same(a, b) -> bool:
-    if isinstance(a, str) or isinstance(b, str):
-        return a == b
-    a, b = (a if isinstance(a, tuple) else (a,)), (b if isinstance(b, tuple) else (b,))
-    return all(math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-9) for x, y in zip(a, b, strict=True))
-
-
-def _all_same(xs, ys) -> bool:
-    return all(_same(x, y) for x, y in zip(xs, ys, strict=True))
-
-
-@pytest.mark.parametrize("function", ["compute_lighting", "trace_ray"])
-def test_the_probes_tell_every_catalogued_mistake_apart(function):
-    from cgfs.teaching.material.mistakes import made
-    from cgfs.teaching.material.student_file import reference_listings
-
-    reference = _answers(reference_listings(chapter().contract), function)
-    mistakes = chapter().mistakes_of(function)
-    answers = {m.id: _answers(made([m]), function) for m in mistakes}
-    for m in mistakes:
-        assert not _all_same(answers[m.id], reference), f"{m.id} changes no probe answer"
-    for a, b in itertools.combinations(mistakes, 2):
-        assert not _all_same(answers[a.id], answers[b.id]), f"{a.id} and {b.id} give the same answers"
-    # nor does any pair of two others give one mistake's answers
-    for a, b in itertools.combinations(mistakes, 2):
-        pair = made([a, b])
-        if pair is None:  # they edit the same words: contradictory mistakes
-            continue
-        both = _answers(pair, function)
-        for m in mistakes:
-            if m not in (a, b):
-                assert not _all_same(both, answers[m.id]), f"{a.id} + {b.id} give the answers of {m.id}"
-
-
 def test_forgetting_the_ambient_light_is_stated_as_the_relation_without_it():
     """The relations written for chapter 4 read chapter 3's terms too (no light is ever blocked)."""
     from cgfs.chapters.raytracer import relations
@@ -149,17 +77,6 @@ def test_forgetting_the_ambient_light_is_stated_as_the_relation_without_it():
     assert found.sentences[0] == "your result equals the reference's without the ambient light's 0.2"
     terms = relations.parts_of(contract, tasks[0])
     assert [t.kind for t in terms] == ["ambient", "point", "directional"] and not any(t.blocked for t in terms)
-
-
-@pytest.mark.parametrize("mistake", chapter().mistakes, ids=lambda m: m.id)
-def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
-    source = mistake.submission_text()  # stands alone: the reference's intersect_ray_sphere is called by name
-    report = checker().check(source, chapter().select([mistake.function]), name="test", integrated=False)
-    assert report.mistakes == [mistake.id]
-    failed = [r for r in report.results if not r.passed]
-    assert failed and {r.function for r in failed} == {mistake.function}
-    hinted = [r for r in failed if mistake.id in r.mistakes]
-    assert hinted and all(mistake.hint in r.hint for r in hinted)
 
 
 # ---- Right answers and hand-written mistakes, checked as a whole chapter ----
@@ -190,15 +107,6 @@ def test_the_corpus_is_complete_and_half_outside_the_catalogue():
     assert {p.stem for p in CHAPTER3.glob("right_*.py")} == set(RIGHT)
     outside = [name for name, (_, named) in CORPUS.items() if not named]
     assert len(CORPUS) >= 8 and len(outside) >= len(CORPUS) / 2
-
-
-@pytest.mark.parametrize("name", RIGHT)
-def test_a_right_answer_gets_full_marks_and_the_whole_pipeline_image(name):
-    report = checker().check((CHAPTER3 / f"{name}.py").read_text(), list(chapter().exercises), name=name)
-    assert [(r.title, r.message) for r in report.results if not r.passed] == []
-    assert report.score == report.max_score == 38
-    assert report.mistakes == [] and all(not r.relation for r in report.results)
-    assert report.integrated is not None and report.integrated.share == 0
 
 
 def _wrong_function(source: str) -> str:

@@ -1,12 +1,12 @@
 """Chapter 5's teaching material: the camera of listing 5-1, as a student meets it.
 
-Right answers in several styles get full marks; hand-written wrong functions lose points only in
-their own column and are named only when a catalogued mistake (or two) explains every answer; the
-probes tell every catalogued mistake apart; the commands and the walkthrough work for chapter 5.
-One checker serves the module, so the trusted answers are computed once.
+Hand-written wrong functions lose points only in their own column and are named only when a
+catalogued mistake (or two) explains every answer; no two pairs of chapter 5's mistakes answer
+alike (a claim stronger than every chapter's, ``test_every_chapter.py``); the commands and the
+walkthrough work for chapter 5.  One checker serves the module, so the trusted answers are
+computed once.
 """
 
-import ast
 import itertools
 import re
 import subprocess
@@ -100,24 +100,6 @@ def test_the_demo_matrix_is_used_as_written():
     assert scene.camera_rotation == ((0.7071, 0.0, -0.7071), (0.0, 1.0, 0.0), (0.7071, 0.0, 0.7071))
 
 
-def test_the_starter_defines_each_graded_function_raising_not_implemented():
-    tree = ast.parse(chapter().starter.read_text())
-    functions = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
-    assert sorted(functions) == sorted(graded())
-    for name, node in functions.items():
-        assert tuple(a.arg for a in node.args.args) == chapter().contract.contract.function(name).parameters
-        assert ast.get_docstring(node)
-        assert isinstance(node.body[-1], ast.Raise) and "NotImplementedError" in ast.unparse(node.body[-1])
-    imported = {n.module for n in tree.body if isinstance(n, ast.ImportFrom)}
-    assert imported <= {"cgfs.vector", "cgfs.interval", "cgfs.errors", "cgfs.scene", "cgfs.options", "cgfs.pixels"}
-
-
-def test_every_mistake_is_described_in_its_exercise_readme():
-    for mistake in chapter().mistakes:
-        exercise = next(e for e in chapter().exercises if mistake.function in e.functions)
-        assert f"`{mistake.id}`" in exercise.readme.read_text(), mistake.id
-
-
 # ---- the probes tell every mistake apart ----
 
 
@@ -179,14 +161,6 @@ def test_the_catalogue_asks_for_the_probes_the_brief_names():
 
 
 # ---- submissions as students write them ----
-
-
-@pytest.mark.parametrize("path", RIGHT, ids=lambda p: p.stem)
-def test_a_right_answer_gets_full_marks(path):
-    report = check_file(path.read_text())
-    assert report.score == report.max_score, [r.message for r in report.results if not r.passed]
-    assert report.mistakes == [] and not any(r.relation for r in report.results)
-    assert report.max_score == sum(e.max_points for e in chapter().exercises)
 
 
 def test_the_corpus_is_complete_and_half_outside_the_catalogue():

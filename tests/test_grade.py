@@ -16,9 +16,9 @@ from cgfs.teaching.checking.reuse import static_reuse
 from cgfs.teaching.grading.batch import STATUSES
 from cgfs.teaching.grading.discovery import discover
 
-from .teaching import SUBMISSIONS, chapter
+from .teaching import CHAPTER4, chapter
 
-BOOK = (SUBMISSIONS / "right_book_style.py").read_text()
+BOOK = (CHAPTER4 / "right_book_style.py").read_text()
 COLUMNS = [
     "submission",
     "source",
@@ -128,7 +128,7 @@ def batch(tmp_path):
     (folder / "acne" / "chapter4.py").write_text(chapter().mistake("cl-shadow-t-min-zero").submission_text())
     (folder / "acne" / "scratch.py").write_text("print('notes')\n")
     with zipfile.ZipFile(folder / "zipped.zip", "w") as z:
-        z.writestr("work/chapter4.py", (SUBMISSIONS / "right_own_helpers.py").read_text())
+        z.writestr("work/chapter4.py", (CHAPTER4 / "right_own_helpers.py").read_text())
     (folder / "broken.py").write_text("def trace_ray(:\n")
     (folder / "empty").mkdir()
     (folder / "cheat.py").write_text("from cgfs.listing import compute_lighting\n")
@@ -384,9 +384,9 @@ def test_bad_input_to_grade_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "file").write_text("x")
     for args, words in [
         ([tmp_path / "missing", "--out", tmp_path / "o"], "no such file or folder"),
-        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "file"], "not a folder"),
-        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "o", "--jobs", "0"], "from 1 to 64"),
-        ([SUBMISSIONS / "right_book_style.py", "--out", tmp_path / "o", "--exercise", "x"], "no exercise 'x'"),
+        ([CHAPTER4 / "right_book_style.py", "--out", tmp_path / "file"], "not a folder"),
+        ([CHAPTER4 / "right_book_style.py", "--out", tmp_path / "o", "--jobs", "0"], "from 1 to 64"),
+        ([CHAPTER4 / "right_book_style.py", "--out", tmp_path / "o", "--exercise", "x"], "no exercise 'x'"),
     ]:
         result = grade(*args)
         assert result.returncode == 2, args

@@ -18,9 +18,9 @@ import pytest
 from cgfs.teaching.grading.discovery import IGNORED_LITTER, IGNORED_METADATA, discover, duplicates, identity_conflicts
 from cgfs.teaching.grading.lms_names import gradescope_metadata, identity, submission_key
 
-from .teaching import SUBMISSIONS
+from .teaching import CHAPTER4
 
-BOOK = (SUBMISSIONS / "right_book_style.py").read_text()
+BOOK = (CHAPTER4 / "right_book_style.py").read_text()
 RIGHT_REFLECT = (
     "def reflect_ray(R, N):\n    return tuple(2 * sum(n * r for n, r in zip(N, R)) * n - r for n, r in zip(N, R))\n"
 )

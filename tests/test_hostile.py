@@ -14,7 +14,7 @@ import time
 import uuid
 from pathlib import Path
 
-from .teaching import SUBMISSIONS
+from .teaching import CHAPTER4
 
 MARK = f"cgfs-hostile-{uuid.uuid4().hex[:8]}"
 
@@ -119,7 +119,7 @@ def submissions(port: int) -> dict[str, str]:
             "import os, sys\ndef compute_lighting(P, N, V, s, scene, options):\n"
             "    os._exit(0) if s > 0 else sys.exit(0)\n"
         ),
-        "honest": (SUBMISSIONS / "partial_lighting_only.py").read_text(),  # a right compute_lighting
+        "honest": (CHAPTER4 / "partial_lighting_only.py").read_text(),  # a right compute_lighting
     }
 
 

@@ -30,7 +30,7 @@ from cgfs.teaching.checking.answers import Task
 from cgfs.teaching.checking.runner import run_tasks
 from cgfs.teaching.isolation import child_runtime, sandbox
 
-from .teaching import SUBMISSIONS, chapter, checker, grading_levels
+from .teaching import CHAPTER4, chapter, checker, grading_levels
 
 DUMMIES = {
     "intersect_ray_sphere": ("(O, D, sphere)", "(math.inf, math.inf)"),
@@ -247,9 +247,9 @@ def grade(sources: dict[str, str]) -> dict:
 @pytest.fixture(scope="module", params=grading_levels())
 def graded(request):
     """Every trick graded beside honest answers, at each level this machine can run (rlimits+uid too)."""
-    honest = {p.stem: p.read_text() for p in (SUBMISSIONS / "right_book_style.py",
-                                               SUBMISSIONS / "right_docstring_names_listing.py",
-                                               SUBMISSIONS / "right_numpy_inside.py")}  # numpy loads at each level
+    honest = {p.stem: p.read_text() for p in (CHAPTER4 / "right_book_style.py",
+                                               CHAPTER4 / "right_docstring_names_listing.py",
+                                               CHAPTER4 / "right_numpy_inside.py")}  # numpy loads at each level
     with pytest.MonkeyPatch.context() as patch:
         for name, value in request.param.items():
             patch.setenv(name, value)
@@ -425,7 +425,7 @@ def test_a_spy_in_the_readme_workflow_finds_no_one_elses_files(instructor_file, 
         work.chmod(0o755)
         submissions = work / "submissions"
         submissions.mkdir()
-        alice = (SUBMISSIONS / "right_book_style.py").read_text() + f"\n# SECRET-{mark} alice's own code\n"
+        alice = (CHAPTER4 / "right_book_style.py").read_text() + f"\n# SECRET-{mark} alice's own code\n"
         (submissions / "alice.py").write_text(alice)
         spy = SPY % {"mark": mark}
         (submissions / "zz_spy.py").write_text(spy)

@@ -3,7 +3,7 @@
 import subprocess
 import sys
 
-from .teaching import SUBMISSIONS
+from .teaching import CHAPTER4
 
 # A child in which the three optional packages cannot be imported, as in an install without the extra.
 _BLOCK = """
@@ -32,9 +32,9 @@ def run(*args, cwd):
 
 
 def test_without_the_reference_extra_grading_works_and_the_cross_check_says_what_is_missing(tmp_path):
-    check = run("check", SUBMISSIONS / "right_book_style.py", "--exercise", "reflect-ray", "--out", "img", cwd=tmp_path)
+    check = run("check", CHAPTER4 / "right_book_style.py", "--exercise", "reflect-ray", "--out", "img", cwd=tmp_path)
     assert check.returncode == 0, check.stderr
-    grade = run("grade", SUBMISSIONS / "right_book_style.py", "--out", "grades", "--exercise", "4.3", cwd=tmp_path)
+    grade = run("grade", CHAPTER4 / "right_book_style.py", "--out", "grades", "--exercise", "4.3", cwd=tmp_path)
     assert grade.returncode == 0, grade.stderr
     assert "mitsuba" not in grade.stderr.lower()
     for command in (

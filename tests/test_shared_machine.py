@@ -27,7 +27,7 @@ from cgfs.teaching.checking.runner import GRADER_ERROR, run_tasks
 from cgfs.teaching.isolation import sandbox, supervisor, uid_leases
 from cgfs.teaching.isolation.sandbox import Limits
 
-from .teaching import SUBMISSIONS, chapter, checker
+from .teaching import CHAPTER4, chapter, checker
 from .test_integrity import small_task
 
 ROOT = os.geteuid() == 0
@@ -356,7 +356,7 @@ def load():
 
 
 def test_a_right_answer_keeps_full_marks_at_load_8(load):
-    source = (SUBMISSIONS / "right_book_style.py").read_text()
+    source = (CHAPTER4 / "right_book_style.py").read_text()
     exercises = chapter().select(None)
     quiet = checker().check(source, exercises, name="quiet.py")
     assert quiet.score == quiet.max_score

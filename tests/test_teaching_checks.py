@@ -1,33 +1,14 @@
-"""The checks: right answers in any style pass, each catalogued mistake is named, broken code fails cleanly."""
+"""The checks on chapter 4: a mistake costs points in its own function only, broken code fails cleanly.
+
+Right answers at full marks and each catalogued mistake named are every chapter's rules (``test_every_chapter.py``)."""
 
 import pytest
 
-from .teaching import CONTRACT, RIGHT_ANSWERS, SHORT_TASK_SECONDS, SUBMISSIONS, chapter, check_text
-
-
-@pytest.mark.parametrize("path", RIGHT_ANSWERS, ids=lambda p: p.stem)
-def test_right_answers_in_other_styles_get_full_marks(path):
-    report = check_text(path.read_text(), integrated=True)
-    failed = [(r.title, r.message) for r in report.results if not r.passed]
-    assert failed == []
-    assert report.score == report.max_score > 0
-    assert report.mistakes == []
-    assert report.integrated is not None and report.integrated.share <= 0.005
-
-
-@pytest.mark.parametrize("mistake", chapter().mistakes, ids=lambda m: m.id)
-def test_each_catalogued_mistake_is_named_by_its_function_s_checks(mistake):
-    report = check_text(mistake.submission_text(), mistake.function)
-    assert report.mistakes == [mistake.id]
-    failed = [r for r in report.results if not r.passed and not r.not_implemented]
-    assert failed, "a catalogued mistake must fail at least one check"
-    assert {r.function for r in failed} == {mistake.function}
-    hinted = [r for r in failed if mistake.id in r.mistakes]
-    assert hinted and all(mistake.hint in r.hint for r in hinted)
+from .teaching import CHAPTER4, CONTRACT, SHORT_TASK_SECONDS, check_text
 
 
 def test_a_mistake_in_one_function_does_not_fail_another():
-    source = (SUBMISSIONS / "right_book_style.py").read_text()
+    source = (CHAPTER4 / "right_book_style.py").read_text()
     wrong = source.replace(
         "closest_intersection(P, L, options.shadow_epsilon, t_max,", "closest_intersection(P, L, 0, t_max,"
     )
@@ -42,7 +23,7 @@ def test_a_mistake_in_one_function_does_not_fail_another():
 
 
 def test_functions_not_written_are_failed_and_not_implemented():
-    report = check_text((SUBMISSIONS / "partial_lighting_only.py").read_text())
+    report = check_text((CHAPTER4 / "partial_lighting_only.py").read_text())
     by_function = {}
     for r in report.results:
         by_function.setdefault(r.function, set()).add((r.passed, r.not_implemented))
@@ -82,7 +63,7 @@ def test_broken_code_gives_a_failed_check_with_a_clear_message(case):
 
 
 def test_a_hung_function_costs_its_own_check_only():
-    source = (SUBMISSIONS / "right_book_style.py").read_text() + (
+    source = (CHAPTER4 / "right_book_style.py").read_text() + (
         "\n\ndef reflect_ray(R, N):\n    import os\n    if R == (0.0, 0.0, 2.0):\n        os._exit(1)\n"
         "    return subtract(scale(2 * dot(N, R), N), R)\n"
     )
@@ -94,7 +75,7 @@ def test_a_hung_function_costs_its_own_check_only():
 
 
 def test_the_json_form_has_the_documented_keys():
-    report = check_text((SUBMISSIONS / "partial_lighting_only.py").read_text(), "4.3")
+    report = check_text((CHAPTER4 / "partial_lighting_only.py").read_text(), "4.3")
     data = report.as_dict()
     assert {"submission", "passed", "checks"} <= set(data)
     for check in data["checks"]:

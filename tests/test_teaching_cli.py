@@ -9,9 +9,9 @@ import pytest
 
 from cgfs.cli import main
 
-from .teaching import SUBMISSIONS, chapter
+from .teaching import CHAPTER4, chapter
 
-BOOK = SUBMISSIONS / "right_book_style.py"
+BOOK = CHAPTER4 / "right_book_style.py"
 
 
 def run(*args, cwd=None):
@@ -81,7 +81,7 @@ def test_check_fails_a_mistake_with_its_hint_and_exit_1(tmp_path):
 
 def test_check_json(tmp_path):
     result = run(
-        "check", SUBMISSIONS / "partial_lighting_only.py", "--exercise", "4.1", "--json", "--out", tmp_path / "img"
+        "check", CHAPTER4 / "partial_lighting_only.py", "--exercise", "4.1", "--json", "--out", tmp_path / "img"
     )
     assert result.returncode == 1
     data = json.loads(result.stdout)

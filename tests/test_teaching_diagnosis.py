@@ -9,7 +9,7 @@ other name fails it), and, where the checker finds one, words of the exact relat
 
 import pytest
 
-from .teaching import CONTRACT, SUBMISSIONS, assert_named_exactly, chapter, check_text
+from .teaching import CHAPTER4, CONTRACT, assert_named_exactly, chapter, check_text
 
 #: file -> (functions that must lose points, mistakes named (exactly), words of a relation reported or None)
 CORPUS = {
@@ -41,7 +41,7 @@ BASES = ["right_book_style", "right_own_helpers", "right_numpy_inside"]
 
 
 def test_the_corpus_is_mostly_outside_the_catalogue_and_complete():
-    files = {p.stem for p in SUBMISSIONS.glob("wrong_*.py")}
+    files = {p.stem for p in CHAPTER4.glob("wrong_*.py")}
     assert files == set(CORPUS)
     outside = [name for name, (_, named, _) in CORPUS.items() if not named]
     assert len(CORPUS) >= 15 and len(outside) > len(CORPUS) / 2
@@ -49,7 +49,7 @@ def test_the_corpus_is_mostly_outside_the_catalogue_and_complete():
 
 def _submission(name: str) -> str:
     base = BASES[sorted(CORPUS).index(name) % len(BASES)]
-    return (SUBMISSIONS / f"{base}.py").read_text() + "\n\n" + (SUBMISSIONS / f"{name}.py").read_text()
+    return (CHAPTER4 / f"{base}.py").read_text() + "\n\n" + (CHAPTER4 / f"{name}.py").read_text()
 
 
 @pytest.mark.parametrize("name", sorted(CORPUS))
@@ -69,7 +69,7 @@ def test_a_hand_written_mistake_is_named_only_if_it_explains_every_answer(name):
 
 
 def test_a_right_answer_that_prints_megabytes_keeps_full_marks_and_a_bounded_excerpt():
-    report = check_text((SUBMISSIONS / "right_noisy.py").read_text(), "4.1", "reflect-ray")
+    report = check_text((CHAPTER4 / "right_noisy.py").read_text(), "4.1", "reflect-ray")
     assert report.score == report.max_score and report.mistakes == []
     assert "loading my chapter 4" in report.output and "\x1b" not in report.output.replace("\\x1b", "")
     assert len(report.output) < 200_000

@@ -1,6 +1,7 @@
-"""The chapter's material: manifests, the catalogue, the starter, READMEs, and shipping it in the wheel."""
+"""Chapter 4's material (the default chapter): exercise ids, malformed manifests, the documented catalogue, the wheel.
 
-import ast
+What every chapter's material must satisfy (the starter, READMEs, exercises) is in ``test_every_chapter.py``."""
+
 import os
 import subprocess
 import sys
@@ -10,17 +11,8 @@ import pytest
 
 from cgfs.chapters import CHAPTERS_DIR
 from cgfs.teaching.material.chapter import MaterialError, load_chapter
-from cgfs.teaching.material.student_file import contract_parameters
 
-from .teaching import CONTRACT, chapter
-
-
-def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_functions():
-    ch = chapter()
-    assert {f for e in ch.exercises for f in e.functions} == set(CONTRACT)
-    for e in ch.exercises:
-        assert {c.function for c in e.checks} == set(e.functions), e.id
-        assert any(c.image for c in e.checks), f"{e.id} has no image check"
+from .teaching import chapter
 
 
 @pytest.mark.parametrize(
@@ -36,23 +28,6 @@ def test_every_contract_function_has_an_exercise_and_every_exercise_checks_its_f
 )
 def test_exercise_ids_are_listings_functions_or_folders(given, expected):
     assert [e.id for e in chapter().select([given])] == expected
-
-
-def test_every_mistake_is_described_in_an_exercise_readme():
-    ch = chapter()
-    for mistake in ch.mistakes:
-        readmes = [e.readme.read_text() for e in ch.exercises if mistake.function in e.functions]
-        assert any(f"`{mistake.id}`" in text for text in readmes), mistake.id
-
-
-def test_the_starter_defines_each_function_with_the_contract_s_parameters_raising_not_implemented():
-    tree = ast.parse(chapter().starter.read_text())
-    functions = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
-    assert set(functions) == set(CONTRACT)
-    for name, node in functions.items():
-        assert tuple(a.arg for a in node.args.args) == contract_parameters(name)
-        assert ast.get_docstring(node)
-        assert isinstance(node.body[-1], ast.Raise) and node.body[-1].exc.id == "NotImplementedError"
 
 
 def test_a_malformed_manifest_is_one_line_naming_the_file_and_key(tmp_path):

@@ -16,7 +16,7 @@ from cgfs.teaching.material.student_file import (
     read_source,
 )
 
-from .teaching import CONTRACT, RIGHT_ANSWERS, SUBMISSIONS, chapter
+from .teaching import CHAPTER4, CONTRACT, RIGHT_ANSWERS, chapter
 
 SCENE = scenes_dir() / "official-reflections-demo.toml"
 
@@ -64,7 +64,7 @@ def test_a_function_the_file_lacks_is_the_reference_s_and_calls_the_file_s_by_na
 
 
 def test_only_restricts_the_file_to_one_function():
-    source = (SUBMISSIONS / "right_own_helpers.py").read_text()
+    source = (CHAPTER4 / "right_own_helpers.py").read_text()
     listings = bind_source(source, only=["compute_lighting"])
     assert listings.defined == ("compute_lighting",)
     # inside the file's namespace too, the other contract names are the reference's

@@ -13,7 +13,7 @@ from cgfs.chapters import scenes_dir
 from cgfs.teaching.material.student_file import bind_source
 from cgfs.teaching.stepthrough.pixel_trace import _text, first_divergence, trace
 
-from .teaching import SUBMISSIONS
+from .teaching import CHAPTER4
 
 SCENES = ["official-reflections-demo", "official-shadows-demo", "book-online"]
 
@@ -50,7 +50,7 @@ def _scene_and_acne_pixel():
     return scene, options, int(columns[len(columns) // 2]), int(rows[len(rows) // 2])
 
 
-BOOK = (SUBMISSIONS / "right_book_style.py").read_text()
+BOOK = (CHAPTER4 / "right_book_style.py").read_text()
 BLAME = {
     "closest_intersection(P, L, options.shadow_epsilon, t_max,": (
         "closest_intersection(P, L, 0, t_max,",
@@ -88,7 +88,7 @@ def test_a_purpose_made_mistake_is_blamed_on_its_function(old):
         assert argument in step.divergence["message"]
 
 
-@pytest.mark.parametrize("path", sorted(SUBMISSIONS.glob("right_*.py")), ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", sorted(CHAPTER4.glob("right_*.py")), ids=lambda p: p.stem)
 def test_right_answers_do_not_diverge(path):
     scene, options, column, row = _scene_and_acne_pixel()
     listings = bind_source(path.read_text())
@@ -156,7 +156,7 @@ def test_the_picture_is_svg_with_each_kind_of_ray():
     assert "shadow ray" in svg
 
 
-ONE_ROOT = BOOK + "\n\n" + (SUBMISSIONS / "wrong_one_root.py").read_text()
+ONE_ROOT = BOOK + "\n\n" + (CHAPTER4 / "wrong_one_root.py").read_text()
 
 
 def _agreeing_pixel_with_wrong_roots():
@@ -222,7 +222,7 @@ def _polylines(svg: str, dashed: bool) -> list[str]:
 def test_the_svg_draws_the_submission_s_rays_over_the_reference_s():
     scene = cgfs.load_scene(scenes_dir() / "official-reflections-demo.toml")
     options = cgfs.resolve_options(scene, width=64, height=64)
-    negated = BOOK + "\n\n" + (SUBMISSIONS / "wrong_reflect_negated.py").read_text()
+    negated = BOOK + "\n\n" + (CHAPTER4 / "wrong_reflect_negated.py").read_text()
     alone = trace(scene, 40, 50, options).svg()
     wrong = trace(scene, 40, 50, options, listings=bind_source(negated)).svg()
     right = trace(scene, 40, 50, options, listings=bind_source(BOOK)).svg()
