@@ -48,7 +48,13 @@ LIBRARY_DIRS = (
     "/usr/local/opt/llvm/lib",
 )
 #: Modules that define and register Mitsuba plugins when imported.
-PLUGIN_MODULES = ("cgfs.reference.pixels", "cgfs.reference.matched")
+PLUGIN_MODULES = (
+    "cgfs.reference.pixels",
+    "cgfs.reference.matched.facts",
+    "cgfs.reference.matched.integrator",
+    "cgfs.reference.matched.render",
+    "cgfs.reference.matched",
+)
 #: Seconds a probe may take (the first LLVM kernel compiles in well under one).
 PROBE_TIMEOUT_S = 60
 

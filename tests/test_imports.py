@@ -237,8 +237,8 @@ def test_the_graph_sees_every_kind_of_import():
     files = module_files()
     assert {"cgfs.reference.report", "cgfs.chapters", "cgfs.teaching.isolation.sandbox", "cgfs.parallel"} <= set(files)
     graph = import_graph()
-    assert "cgfs.reference.report" in graph["cgfs.reference.conformance"]  # inside run_conformance
-    assert "cgfs.rendering" in graph["cgfs.reference.conformance"]  # from cgfs.rendering import ...
+    assert "cgfs.reference.report" in graph["cgfs.reference.conformance.run"]  # inside run_conformance
+    assert "cgfs.rendering" in graph["cgfs.reference.conformance.framework"]  # from cgfs.rendering import ...
     assert "cgfs.teaching.checking.runner" in graph["cgfs.teaching.checking.checker"]  # from .runner import ...
     assert "cgfs" in graph["cgfs.cli"]  # from . import __version__: the package, not what it hands out
     assert {"cgfs.teaching.cli", "cgfs.reference.cli"} <= graph["cgfs.cli"]  # importlib.import_module(name)

@@ -386,6 +386,8 @@ def test_the_lighting_terms_tell_a_wrong_exponent_apart(conformance):
     """The check can fail: Mitsuba's highlights for s = 500 are not cgfs's for s = 250."""
     from dataclasses import replace
 
+    from cgfs.reference.conformance import measures
+
     scene, options = _setup(SPECULAR)
     renders = conformance.Renders(scene, options)
     halved = replace(scene, spheres=tuple(replace(s, specular=s.specular / 2) for s in scene.spheres))
@@ -393,7 +395,7 @@ def test_the_lighting_terms_tell_a_wrong_exponent_apart(conformance):
     ours = renders.cgfs_canvas(renders.at(0)).max(axis=2)
     diffuse = renders.cgfs_canvas(renders.at(0, lighting="diffuse")).max(axis=2)
     highlight = (ours - diffuse) >= 1.0
-    term = conformance._term_difference(ours - diffuse, theirs - diffuse, highlight, 1.0)
+    term = measures._term_difference(ours - diffuse, theirs - diffuse, highlight, 1.0)
     assert term["median"] > 0.1
 
 
@@ -475,3 +477,16 @@ def test_reference_takes_the_chapters_models_in_matched_mode_only(tmp_path, caps
     camera_demo = cgfs.load_scene(CAMERA)
     ours = cgfs.render(camera_demo, width=40, height=40).pixels
     assert (cgfs.read_png(out) != ours).any(axis=2).mean() < 0.01
+
+
+def test_each_difference_study_is_one_registered_function_run_in_the_documented_order(conformance):
+    names = ["falloff", "one_over_pi", "phong_lobe", "ambient_occlusion", "indirect_light"]
+    assert list(conformance.STUDIES) == names  # docs/conformance.md and the report list them in this order
+    for name in names:
+        assert f"``{name}``" in conformance.studies.__doc__
+    with pytest.raises(ValueError, match="registered twice"):
+        conformance.study("falloff")(lambda scene: None)
+    scene, options = _setup(BASIC)  # no lights: only the indirect-light study has something to show
+    assert [s.name for s in conformance.difference_studies(conformance.Renders(scene, options), spp=1)] == [
+        "indirect_light"
+    ]

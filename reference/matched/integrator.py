@@ -1,341 +1,27 @@
-"""Mode ``matched``: the chapters' light models as a Mitsuba 3 integrator.
+"""The matched integrator: the chapters' light transport, written once with masks, as a Mitsuba plugin.
 
-:class:`ChapterIntegrator` (plugin name ``cgfs_matched``) evaluates the
-model a scene's options ask for (:mod:`cgfs.model`): chapter 2's flat
-colours, chapter 3's ComputeLighting without shadows, chapter 4's with the
-shadow check and reflections, chapter 5's turned camera.  It asks Mitsuba
-for everything Mitsuba knows:
-
-* which sphere a ray meets first: ``Scene.ray_intersect``;
-* whether a shadow ray is blocked: ``Scene.ray_test``;
-* where a light is and which way it shines: ``Emitter.sample_direction``
-  of the scene's ``point`` and ``directional`` emitters, and how strong:
-  their parameters (the ``pi`` of the translation divided out again);
-* the ambient term: the ``constant`` environment's radiance;
-* the reflected direction: Mitsuba's ``reflect`` in the hit's shading frame,
-  which is what its smooth ``conductor`` samples (no BSDF call, so scenes with
-  different materials share one compiled kernel);
-* the surface normal: the intersection record's ``n``;
-* the camera: the ``perspective`` sensor, whose transform carries the
-  scene's rotation matrix as written (:mod:`cgfs.reference.translate`); its
-  rays say which canvas point each pixel is.
-
-What it adds is the chapter's arithmetic: no distance falloff, no ``1/pi``,
-the Phong lobe tinted by the sphere colour, ambient everywhere, the
-background colour for escaping rays, ``local (1 - r) + reflected r`` and the
-recursion limit.  Its film holds cgfs units (0..255 colour x intensity),
-computed in float64 and stored as float32: a value such as ``0.3 x 255 =
-76.5`` then survives exactly, so ties round the same way as in cgfs.  It is
-deterministic: one ray per pixel (through the pixel corner, see
-:mod:`cgfs.reference.translate`; stretched for non-square pixels, see
-:mod:`cgfs.reference.pixels`), no random numbers.
-
-The scene goes to the integrator as data (:class:`ChapterFacts`: the
-float64 sphere table, light lengths, background, camera), with the occluder
-scenes, when :func:`load_matched_scene` builds it.  The light transport is
-written once, with masks, as Mitsuba's own integrators are
-(:meth:`ChapterIntegrator.trace`): on the JIT variants it traces all rays
-at once, one masked level per recursion step; on the scalar variants the
-same code traces one ray, its masks plain booleans, and stops as soon as
-the ray escapes.  Importing this module registers the plugin for the active
-variant, as Mitsuba's own Python integrators do
-(:func:`cgfs.reference.variants.activate` re-imports it when the variant
-changes).
-
-Single precision
-----------------
-On the JIT variants Mitsuba intersects spheres in float32, and the ground is
-a sphere of radius 5000.  Near its surface float32 resolves a point only to
-about ``ulp(5000) = 4.9e-4`` along the normal: of the order of the chapter's
-``epsilon`` offsets.  ``docs/mitsuba-mapping.md`` has the measurements.  Two
-measures, both on by default and both switchable for that study:
-
-``hit_refinement = "float64"``
-    Mitsuba decides *which* sphere is hit; the hit parameter ``t`` is then
-    re-solved on that sphere in float64 (the chapter's quadratic, the root
-    nearest Mitsuba's), and the hit point is ``O + t D`` in float64.
-``exclude_origin = True``
-    A ray that leaves a sphere's surface outwards cannot meet that sphere
-    again (spheres are convex).  Such rays are traced against a Mitsuba scene
-    without their own sphere, so float32 cannot invent a self-intersection.
-    Rays that go into their sphere are traced against the full scene.
-
-``continuation = "mitsuba"`` replaces the chapter's ``epsilon`` by
-Mitsuba's own ``spawn_ray`` / ``spawn_ray_to`` offsets, for comparison.
+:class:`ChapterIntegrator` (plugin ``cgfs_matched``) traces all rays at once
+on the JIT variants, one masked level per recursion step, and one ray on the
+scalar variants with the same code.  Importing this module registers the
+plugin for the active variant, as Mitsuba's own Python integrators do.
 """
 
 from __future__ import annotations
 
 import math
-import time
-from dataclasses import dataclass, field
 
 import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from cgfs.model import modelled_scene
-from cgfs.options import Lighting, RenderOptions
-from cgfs.rendering import Rendering
-from cgfs.scene import IDENTITY, AmbientLight, DirectionalLight, Scene
+from cgfs.options import RenderOptions
 
-from . import translate
-from .pixels import camera_turn, canvas_direction, ray_through
+from .. import translate
+from ..pixels import camera_turn, canvas_direction, ray_through
+from .facts import FACT_FIELDS, PLUGIN_NAME, VECTOR_FACTS, ChapterFacts, gather_tables
 
 if mi.variant() is None:
     raise ImportError("cgfs.reference.matched defines a Mitsuba plugin: set a variant first (cgfs.reference.variants)")
-
-#: Mitsuba plugin name of :class:`ChapterIntegrator`.
-PLUGIN_NAME = "cgfs_matched"
-
-
-@dataclass(frozen=True)
-class PrecisionMeasures:
-    """The float32 counter-measures of the matched mode (see the module docstring).
-
-    The defaults are the fix; the float32 study switches them off one by one.
-    """
-
-    hit_refinement: str = "float64"  #: ``"float64"`` or ``"none"`` (Mitsuba's hit point)
-    exclude_origin: bool = True  #: trace outgoing rays without their own sphere
-    continuation: str = "chapter"  #: ``"chapter"`` epsilon or ``"mitsuba"`` spawn offsets
-
-
-@dataclass(frozen=True)
-class ChapterFacts:
-    """The scene facts the integrator needs beyond Mitsuba's own.
-
-    Per sphere (scene order, float64): centre and radius for the hit
-    refinement, colour, Phong exponent, ``reflective``.  ``lights`` maps each
-    point or directional light's index to ``|L|`` for a directional light
-    (the shadow ray's ``t_min = epsilon`` is measured in units of the
-    unnormalized ``L``) and ``None`` for a point light.  Also the background
-    colour, the camera's position and rotation (rows, as the scene gives
-    them), the projection distance, viewport and canvas size.
-    """
-
-    centers: tuple
-    radii: tuple
-    colors: tuple
-    speculars: tuple
-    reflectives: tuple
-    lights: dict = field(default_factory=dict)
-    background: tuple = (0.0, 0.0, 0.0)
-    camera: tuple = (0.0, 0.0, 0.0)
-    rotation: tuple = IDENTITY
-    projection_distance: float = 1.0
-    viewport: tuple = (1.0, 1.0)  #: ``(Vw, Vh)``
-    canvas: tuple = (600, 600)  #: ``(Cw, Ch)``
-
-    @classmethod
-    def of(cls, scene: Scene, options: RenderOptions) -> ChapterFacts:
-        lights = {}
-        for j, light in enumerate(scene.lights):
-            if isinstance(light, DirectionalLight):
-                lights[j] = math.sqrt(sum(c * c for c in light.direction))
-            elif not isinstance(light, AmbientLight):
-                lights[j] = None
-        spheres = scene.spheres
-        return cls(
-            centers=tuple(s.center for s in spheres),
-            radii=tuple(s.radius for s in spheres),
-            colors=tuple(s.color for s in spheres),
-            speculars=tuple(s.specular for s in spheres),
-            reflectives=tuple(s.reflective for s in spheres),
-            lights=lights,
-            background=tuple(scene.background),
-            camera=tuple(scene.camera_position),
-            rotation=tuple(scene.camera_rotation),
-            projection_distance=scene.projection_distance,
-            viewport=(scene.viewport_width, scene.viewport_height),
-            canvas=(options.width, options.height),
-        )
-
-    def properties(self) -> dict:
-        """The facts as plain plugin properties (numbers only), so an exported XML scene carries them."""
-        values = {"sphere_count": len(self.radii)}
-        for k in range(len(self.radii)):
-            for axis, c, rgb in zip("xyz", self.centers[k], self.colors[k]):
-                values[f"sphere_{k}_center_{axis}"] = float(c)
-                values[f"sphere_{k}_color_{axis}"] = float(rgb)
-            values[f"sphere_{k}_radius"] = float(self.radii[k])
-            values[f"sphere_{k}_specular"] = float(self.speculars[k])
-            values[f"sphere_{k}_reflective"] = float(self.reflectives[k])
-        for j, length in self.lights.items():
-            values[f"light_{j}_direction_length"] = -1.0 if length is None else float(length)
-        for name, triple in (("background", self.background), ("camera", self.camera)):
-            values.update({f"{name}_{axis}": float(c) for axis, c in zip("xyz", triple)})
-        values.update({f"camera_rotation_{i}{j}": float(self.rotation[i][j]) for i in range(3) for j in range(3)})
-        values.update(
-            projection_distance=float(self.projection_distance),
-            viewport_width=float(self.viewport[0]),
-            viewport_height=float(self.viewport[1]),
-            width=int(self.canvas[0]),
-            height=int(self.canvas[1]),
-        )
-        return values
-
-    @classmethod
-    def from_properties(cls, props) -> ChapterFacts:
-        """The inverse of :meth:`properties`, from a plugin's ``Properties`` (a scene loaded from XML)."""
-        count = props.get("sphere_count")
-
-        def triple(name):
-            return tuple(props.get(f"{name}_{axis}") for axis in "xyz")
-
-        lights = {}
-        for key in props.keys():
-            if key.startswith("light_") and key.endswith("_direction_length"):
-                length = props.get(key)
-                lights[int(key.split("_")[1])] = None if length < 0 else length
-        return cls(
-            centers=tuple(triple(f"sphere_{k}_center") for k in range(count)),
-            radii=tuple(props.get(f"sphere_{k}_radius") for k in range(count)),
-            colors=tuple(triple(f"sphere_{k}_color") for k in range(count)),
-            speculars=tuple(props.get(f"sphere_{k}_specular") for k in range(count)),
-            reflectives=tuple(props.get(f"sphere_{k}_reflective") for k in range(count)),
-            lights=lights,
-            background=triple("background"),
-            camera=triple("camera"),
-            rotation=tuple(tuple(props.get(f"camera_rotation_{i}{j}", IDENTITY[i][j]) for j in range(3))
-                           for i in range(3)),
-            projection_distance=props.get("projection_distance"),
-            viewport=(props.get("viewport_width"), props.get("viewport_height")),
-            canvas=(props.get("width"), props.get("height")),
-        )
-
-
-def integrator_properties(options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()) -> dict:
-    """The integrator's plain properties: the model, recursion limit, epsilons, precision measures."""
-    return {
-        "lit": options.lighting is not Lighting.NONE,
-        "shadows": bool(options.shadows),
-        "recursion_depth": int(options.recursion_depth),
-        "shadow_epsilon": float(options.shadow_epsilon),
-        "reflection_epsilon": float(options.reflection_epsilon),
-        "hit_refinement": measures.hit_refinement,
-        "exclude_origin": bool(measures.exclude_origin),
-        "continuation": measures.continuation,
-    }
-
-
-def integrator_dict(scene: Scene, options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()) -> dict:
-    """The ``integrator`` entry as plain properties, for the XML export.
-
-    The scene facts travel as numbered number properties
-    (:meth:`ChapterFacts.properties`); in this process
-    :func:`load_matched_scene` hands them over as the object itself.
-    """
-    return {
-        "type": PLUGIN_NAME,
-        **integrator_properties(options, measures),
-        **ChapterFacts.of(modelled_scene(scene, options), options).properties(),
-    }
-
-
-def aov_names_for(scene: Scene) -> list[str]:
-    """The extra film channels: primary sphere index, primary ``t``, one ``sees`` per light."""
-    names = ["sphere", "depth"]
-    names += [
-        f"sees_{translate.light_key(j)}" for j, light in enumerate(scene.lights) if not isinstance(light, AmbientLight)
-    ]
-    return names
-
-
-@dataclass(frozen=True)
-class MatchedRender(Rendering):
-    """A matched-mode :class:`~cgfs.rendering.Rendering`, with Mitsuba's answers per pixel.
-
-    ``canvas`` is ``(H, W, 3)`` float64 in cgfs units (0..255 colour x
-    intensity); ``seconds`` the wall time of ``mi.render`` (and the
-    evaluation of its result).
-
-    Attributes
-    ----------
-    sphere_index : ndarray
-        ``(H, W)`` int, the sphere the primary ray hit, -1 for none.
-    depth : ndarray
-        ``(H, W)`` float64, Mitsuba's primary hit ``t`` (float32 on JIT
-        variants, before any refinement) in CanvasToViewport units
-        (``t >= 1``), ``inf`` for none.
-    sees_light : dict
-        Light index -> ``(H, W)`` bool: the primary hit sees that light
-        (Mitsuba's visibility query); False where nothing is hit.
-    variant : str
-        The Mitsuba variant used.
-    sensor_to_world : ndarray
-        ``(4, 4)``: the camera-to-world transform of the sensor Mitsuba built.
-    """
-
-    sphere_index: np.ndarray = field(repr=False, default=None)
-    depth: np.ndarray = field(repr=False, default=None)
-    sees_light: dict = field(repr=False, default_factory=dict)
-    variant: str = ""
-    sensor_to_world: np.ndarray = field(repr=False, default=None)
-
-
-def load_matched_scene(scene: Scene, options: RenderOptions, measures: PrecisionMeasures = PrecisionMeasures()):
-    """The Mitsuba scene of the matched mode: its integrator built with the scene's facts and occluders.
-
-    The scene is taken as the options' model sees it (:func:`cgfs.model.modelled_scene`: no
-    highlights with diffuse lighting).
-    """
-    scene = modelled_scene(scene, options)
-    occluders = []
-    if measures.exclude_origin:
-        occluders = [mi.load_dict(translate.occluder_dict(scene, skip=k)) for k in range(len(scene.spheres))]
-    props = mi.Properties()
-    for key, value in integrator_properties(options, measures).items():
-        props[key] = value
-    integrator = ChapterIntegrator(props, ChapterFacts.of(scene, options), occluders)
-    return mi.load_dict(translate.scene_dict(scene, options, integrator))
-
-
-def render_matched(
-    scene: Scene,
-    options: RenderOptions,
-    measures: PrecisionMeasures = PrecisionMeasures(),
-    mitsuba_scene=None,
-) -> MatchedRender:
-    """Render ``scene`` in the matched mode on the active Mitsuba variant.
-
-    ``mitsuba_scene`` may pass a scene already loaded by
-    :func:`load_matched_scene` with the same arguments (the benchmark does,
-    to time the render alone).
-    """
-    if mitsuba_scene is None:
-        mitsuba_scene = load_matched_scene(scene, options, measures)
-    start = time.perf_counter()
-    channels = np.array(mi.render(mitsuba_scene, spp=1, seed=0), dtype=np.float64)
-    seconds = time.perf_counter() - start
-    aov = {name: channels[:, :, 3 + i] for i, name in enumerate(aov_names_for(scene))}
-    sphere_index = np.rint(aov["sphere"]).astype(int)
-    sees = {
-        j: aov[f"sees_{translate.light_key(j)}"] > 0.5
-        for j, light in enumerate(scene.lights)
-        if not isinstance(light, AmbientLight)
-    }
-    return MatchedRender(
-        scene=scene,
-        options=options,
-        backend="mitsuba-matched",
-        canvas=channels[:, :, :3],
-        seconds=seconds,
-        sphere_index=sphere_index,
-        depth=np.where(sphere_index >= 0, aov["depth"], np.inf),
-        sees_light=sees,
-        variant=mi.variant(),
-        sensor_to_world=_sensor_to_world(mitsuba_scene),
-    )
-
-
-def _sensor_to_world(mitsuba_scene) -> np.ndarray:
-    """The ``(4, 4)`` camera-to-world matrix of the scene's sensor, as Mitsuba holds it."""
-    matrix = mitsuba_scene.sensors()[0].world_transform().matrix
-    return np.array(matrix, dtype=np.float64).reshape(-1, 4, 4)[0]
-
-
-# ---- Arithmetic shared by both kinds of variant ----
 
 
 def safe_divide(a, b):
@@ -418,7 +104,7 @@ class ChapterIntegrator(mi.SamplingIntegrator):
         self.direction_lengths = {j: number(n) for j, n in facts.lights.items() if n is not None}
         self._aov_names = ["sphere", "depth"] + [f"sees_{translate.light_key(j)}" for j in sorted(facts.lights)]
         if self.jit:
-            self._tables = _gather_tables(facts)
+            self._tables = gather_tables(facts)
             self._shape_lookup = None
 
     def _opaque(self, value: float):
@@ -577,9 +263,9 @@ class ChapterIntegrator(mi.SamplingIntegrator):
     def _gather(self, name, index, active):
         """The per-sphere value ``name`` of each lane's sphere (a list of three for vectors)."""
         if not self.jit:  # one ray: plain indexing (sphere 0's value where nothing is hit, masked off)
-            values = getattr(self.facts, _FACT_FIELDS[name])
-            value = values[max(index, 0)] if values else (0.0, 0.0, 0.0) if name in _VECTOR_FACTS else 0.0
-            return list(value) if name in _VECTOR_FACTS else value
+            values = getattr(self.facts, FACT_FIELDS[name])
+            value = values[max(index, 0)] if values else (0.0, 0.0, 0.0) if name in VECTOR_FACTS else 0.0
+            return list(value) if name in VECTOR_FACTS else value
         table = self._tables[name]
         at = mi.UInt32(dr.maximum(index, 0))
         if isinstance(table, list):
@@ -636,30 +322,6 @@ class ChapterIntegrator(mi.SamplingIntegrator):
 def negate(mask):
     """``~mask`` for a Dr.Jit mask, ``not mask`` for the scalar variants' plain booleans (where ``~True`` is -2)."""
     return not mask if isinstance(mask, bool) else ~mask
-
-
-#: Which :class:`ChapterFacts` field each per-sphere table comes from; the vectors among them.
-_FACT_FIELDS = {
-    "center": "centers",
-    "radius": "radii",
-    "color": "colors",
-    "specular": "speculars",
-    "reflective": "reflectives",
-}
-_VECTOR_FACTS = ("center", "color")
-
-
-def _gather_tables(facts: ChapterFacts) -> dict:
-    """The per-sphere values as Dr.Jit arrays, to gather by each lane's sphere index."""
-
-    def array(values):
-        return mi.Float64(list(values) or [0.0])  # a scene without spheres still gathers (masked off)
-
-    tables = {}
-    for name, field_name in _FACT_FIELDS.items():
-        values = getattr(facts, field_name)
-        tables[name] = [array(v[i] for v in values) for i in range(3)] if name in _VECTOR_FACTS else array(values)
-    return tables
 
 
 mi.register_integrator(PLUGIN_NAME, lambda props: ChapterIntegrator(props))
