@@ -34,7 +34,9 @@ chapters' scenes with a raytracer that follows the book's listings, and
 cross-check it against Mitsuba 3."""
 
 #: Modules whose ``register(commands)`` adds a group of subcommands, in help order.
-COMMAND_GROUPS = ("cgfs.cli", "cgfs.teaching.cli", "cgfs.reference.cli")
+COMMAND_GROUPS = (
+    "cgfs.cli", "cgfs.teaching.cli", "cgfs.teaching.grading.cli", "cgfs.teaching.gradescope.cli", "cgfs.reference.cli"
+)
 
 _DEFAULTS = RenderOptions()
 RENDER_EPILOG = f"""\

@@ -26,6 +26,11 @@ Example
 >>> "<table" in page
 True
 
+Why one file of 650-odd lines: the escaping rule holds because :class:`Markup`
+is made here alone; split across modules, every module that makes it would
+have to keep the rule.  Its sections (text, tables, figures, charts, pages)
+are marked ``# ----``.
+
 Importing this module loads neither Mitsuba nor matplotlib.  :func:`bar_chart`
 and :func:`histogram` draw inline SVG themselves; :func:`plot` imports
 matplotlib (its Agg renderer only) when called, for the figures that need it.

@@ -11,6 +11,11 @@ writes ``DIR/report.html``; ``cgfs report DIR/conformance.json`` rebuilds it.
 Figures are linked by relative path when the page lies in the report
 folder (or above them); a page written elsewhere embeds them.  Plots are
 written beside the page, in ``plots/``.  Nothing reads Mitsuba here.
+
+Why one file of 570-odd lines: it is one page, and the builder's methods are
+its parts in reading order (the summary, then each chapter, scene and
+feature); each feature's words are one entry of :data:`SECTIONS`, as each
+feature is one entry of :data:`~cgfs.reference.conformance.FEATURES`.
 """
 
 from __future__ import annotations

@@ -11,6 +11,11 @@ the rule it tests makes a difference.
 Inputs that must lie on a surface (a shadow ray's start, a reflection's) are
 found by tracing a real primary ray with the reference, so they carry the
 rounding that makes shadow acne happen.
+
+Why one file of 500-odd lines: it is data, 36 probes for the chapter's five
+functions in the order of its exercises, each a dozen lines a reader takes
+in beside its manifest; the helpers they share are the probe kit's
+(:mod:`cgfs.teaching.material.probes`), so nothing here is repeated.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ needs); behind it, one concern per module:
 - :mod:`.levels` and :mod:`.probing`: the isolation levels, and which works here.
 - :mod:`.helper`: the first program in every child, which confines it.
 - :mod:`.mounts`: what a child sees of the file system.
-- :mod:`.supervisor`: one child started, pumped, stopped at its limits, its end judged.
+- :mod:`.supervisor`: one child started, stopped at its limits, its end judged; :mod:`.streams` pumps its pipes.
 - :mod:`.cleanup`: what a job's uid left, removed.
 - :mod:`.child_runtime`: the folder a child imports from, and its interpreter.
 - the kernel's mechanisms: :mod:`.uid_leases`, :mod:`.cgroups`, :mod:`.landlock`, :mod:`.seccomp`,

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import pwd
-import selectors
 import shutil
 import signal
 import subprocess
@@ -26,15 +25,11 @@ from . import cgroups, landlock, uid_leases
 from .cleanup import clear_uid, kill_uid, purge_kernel_objects, remove_files_of
 from .helper import environment, helper_argv, interpreter, netns_works, nproc, rlimits, signal_filter
 from .levels import confinement
-from .limits import CAUSES, REPLY_BYTES, Interrupted, Limits, SandboxError, SandboxResult
+from .limits import CAUSES, Interrupted, Limits, SandboxError, SandboxResult
 from .mounts import View, bwrap_path, bwrap_view, mount_tmpfs, readable, unmount
+from .streams import Streams
 
 _DRAIN_GRACE_S = 0.2  # how long pipes still held open are read once the child has gone
-
-
-
-_CPU_POLL_S = 0.25  # how often a job's cgroup CPU time is read against its limit
-
 
 
 #: A child past its wall-clock deadline that spent at least this share of it waiting for a core (and more
@@ -43,17 +38,13 @@ _CPU_POLL_S = 0.25  # how often a job's cgroup CPU time is read against its limi
 _STARVED_SHARE = 0.25
 
 
-
 _live: dict[int, subprocess.Popen] = {}  # pid -> children running now (each leads its own session)
-
 
 
 _live_lock = threading.RLock()  # re-entrant: interrupt() may run in a signal handler of a thread holding it
 
 
-
 _interrupted = threading.Event()
-
 
 
 def interrupt() -> None:
@@ -73,17 +64,14 @@ def interrupt() -> None:
             pass
 
 
-
 def interrupted() -> bool:
     """Whether :func:`interrupt` was called (and not :func:`resume` since): work that can wait should stop."""
     return _interrupted.is_set()
 
 
-
 def resume() -> None:
     """Allow runs again after :func:`interrupt`."""
     _interrupted.clear()
-
 
 
 def run_level(level: str, argv: list[str], request: bytes, limits: Limits, *, view: View) -> SandboxResult:
@@ -115,7 +103,6 @@ def run_level(level: str, argv: list[str], request: bytes, limits: Limits, *, vi
             lease.release()
 
 
-
 @dataclass
 class _Plan:
     command: list[str]
@@ -124,7 +111,6 @@ class _Plan:
     label: str
     group: cgroups.JobGroup | None = None  # the job's cgroup, where the machine gives one
     confinement: str = ""
-
 
 
 def _plan(level: str, argv: list[str], workdir: str, fds: tuple[int, int], limits: Limits, uid: int | None,
@@ -167,7 +153,6 @@ def _plan(level: str, argv: list[str], workdir: str, fds: tuple[int, int], limit
     return _Plan([*bwrap, "--", *helper], uid, workdir, level)
 
 
-
 def _check_unused(uid: int) -> None:
     """A job's uid must belong to no account: all its processes are killed after each job."""
     try:
@@ -176,7 +161,6 @@ def _check_unused(uid: int) -> None:
         return
     raise SandboxError(f"uid {uid} of the sandbox's pool belongs to the account '{owner}'; "
                        f"set CGFS_SANDBOX_UID_BASE to the first of {uid_leases.POOL_SIZE} free uids")
-
 
 
 def _run_in_workdir(level, argv, request, limits, uid, view) -> SandboxResult:
@@ -210,7 +194,6 @@ def _run_in_workdir(level, argv, request, limits, uid, view) -> SandboxResult:
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-
 def _supervise(plan: _Plan, request: bytes, limits: Limits, reply, setup) -> SandboxResult:
     reply_r, reply_w = reply
     setup_r, setup_w = setup
@@ -232,7 +215,7 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply, setup) -> San
         _live[proc.pid] = proc
     if _interrupted.is_set():
         interrupt()
-    streams = _Streams(proc, request, reply_r.fileno(), setup_r.fileno(), limits, plan.group)
+    streams = Streams(proc, request, reply_r.fileno(), setup_r.fileno(), limits, plan.group)
     deadline = start + limits.timeout_s
     stopped = None  # why this process killed the child: "wall" or "cpu"
     exited = None
@@ -294,13 +277,11 @@ def _supervise(plan: _Plan, request: bytes, limits: Limits, reply, setup) -> San
     )
 
 
-
 def _usage(plan: _Plan) -> tuple[float | None, float | None]:
     """The job's CPU seconds and its seconds waiting for a core, from its cgroup (None, None without one)."""
     if plan.group is None:
         return None, None
     return plan.group.cpu_seconds(), plan.group.waited_seconds()
-
 
 
 #: Signals the kernel raises on a process's own account: a fault in native code, an abort, a bad
@@ -309,7 +290,6 @@ def _usage(plan: _Plan) -> tuple[float | None, float | None]:
 _OWN_SIGNALS = {signal.SIGSEGV, signal.SIGABRT, signal.SIGFPE, signal.SIGBUS, signal.SIGILL, signal.SIGSYS,
                 signal.SIGTRAP, signal.SIGPIPE, signal.SIGXFSZ, signal.SIGALRM, signal.SIGPROF,
                 signal.SIGVTALRM}  # fmt: skip
-
 
 
 @dataclass(frozen=True)
@@ -361,120 +341,10 @@ class _Ending:
         return "outside", _killed_from_outside(code)
 
 
-
 def _killed_from_outside(code: int) -> str:
     name = signal.Signals(-code).name if -code in signal.Signals._value2member_map_ else f"signal {-code}"
     return (f"the job was killed by {name}, which the grader did not send (another user, an operator or the "
             "machine's OOM killer), before it reached a limit")
-
-
-
-class _Streams:
-    """The child's stdin, stdout, stderr, reply and set-up pipes, pumped with one selector."""
-
-    def __init__(self, proc: subprocess.Popen, request: bytes, reply_r: int, setup_r: int, limits: Limits,
-                 group: cgroups.JobGroup | None = None):  # fmt: skip
-        self.proc = proc
-        self.request = memoryview(request)
-        self.limits = limits
-        self.group = group
-        self.stopped = None  # "cpu" once the job's cgroup passed its CPU limit
-        self.stdout = bytearray()
-        self.stderr = bytearray()
-        self.reply = bytearray()
-        self.setup = bytearray()
-        self.stdout_total = self.stderr_total = 0
-        self.reply_times: list[tuple[int, float, float | None]] = []
-        self.selector = selectors.DefaultSelector()
-        self.pidfd = None
-        try:
-            self.pidfd = os.pidfd_open(proc.pid)
-            self.selector.register(self.pidfd, selectors.EVENT_READ, "exit")
-        except (AttributeError, OSError):
-            pass  # old kernel: poll instead
-        self.selector.register(proc.stdout.fileno(), selectors.EVENT_READ, "stdout")
-        self.selector.register(proc.stderr.fileno(), selectors.EVENT_READ, "stderr")
-        self.selector.register(reply_r, selectors.EVENT_READ, "reply")
-        self.selector.register(setup_r, selectors.EVENT_READ, "setup")
-        self.readers = 4
-        os.set_blocking(proc.stdin.fileno(), False)
-        if request:
-            self.selector.register(proc.stdin.fileno(), selectors.EVENT_WRITE, "stdin")
-        else:
-            proc.stdin.close()
-        self.exited = None
-
-    def pump(self, deadline: float, until_closed: bool = False):
-        """Move data until the child exits (returns its wait4 status), or a limit or ``deadline`` (None)."""
-        while True:
-            if until_closed and self.readers == 0:
-                return self.exited
-            if not until_closed and self.exited is not None:
-                return self.exited
-            left = deadline - time.monotonic()
-            if left <= 0:
-                return self.exited if until_closed else None
-            wait = left if self.pidfd is not None else min(left, 0.01)
-            if self.group is not None and not until_closed:
-                wait = min(wait, _CPU_POLL_S)
-            for key, _ in self.selector.select(wait):
-                self._event(key)
-            if self.pidfd is None and self.exited is None:
-                self._reap(os.WNOHANG)
-            if self.group is not None and self.exited is None and not until_closed:
-                if self.group.cpu_seconds() >= self.limits.cpu_s:  # the whole job's CPU, all its processes
-                    self.stopped = "cpu"
-                    return None
-
-    def _event(self, key):
-        what = key.data
-        if what == "exit":
-            self.selector.unregister(key.fd)
-            self._reap(0)
-        elif what == "stdin":
-            try:
-                sent = os.write(key.fd, self.request[:65536])
-                self.request = self.request[sent:]
-            except (BrokenPipeError, OSError):
-                self.request = self.request[:0]
-            if not self.request:
-                self.selector.unregister(key.fd)
-                self.proc.stdin.close()
-        else:
-            chunk = os.read(key.fd, 1 << 16)
-            if not chunk:
-                self.selector.unregister(key.fd)
-                self.readers -= 1
-                return
-            if what == "reply":
-                self.reply += chunk[: max(0, REPLY_BYTES - len(self.reply))]
-                cpu = self.group.cpu_seconds() if self.group is not None else None
-                self.reply_times.append((len(self.reply), time.monotonic(), cpu))
-            elif what == "setup":
-                self.setup += chunk[: max(0, 4096 - len(self.setup))]
-            elif what == "stdout":
-                self.stdout_total += len(chunk)
-                self.stdout += chunk[: max(0, self.limits.output_bytes - len(self.stdout))]
-            else:
-                self.stderr_total += len(chunk)
-                self.stderr += chunk[: max(0, self.limits.output_bytes - len(self.stderr))]
-
-    def _reap(self, flags: int):
-        pid, status_word, rusage = os.wait4(self.proc.pid, flags)
-        if pid:
-            self.proc.returncode = os.waitstatus_to_exitcode(status_word)  # Popen must not wait again
-            self.exited = (status_word, rusage)
-
-    def close(self):
-        if self.pidfd is not None:
-            os.close(self.pidfd)
-        self.selector.close()
-        for stream in (self.proc.stdin, self.proc.stdout, self.proc.stderr):
-            try:
-                stream.close()
-            except OSError:
-                pass
-
 
 
 def _end_tree(proc: subprocess.Popen, plan: _Plan) -> None:
@@ -490,12 +360,10 @@ def _end_tree(proc: subprocess.Popen, plan: _Plan) -> None:
         kill_uid(plan.uid)  # under bubblewrap the pid namespace took them all
 
 
-
 def _wait(proc: subprocess.Popen):
     _, status_word, rusage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status_word)
     return status_word, rusage
-
 
 
 def _returncode(status_word: int, label: str) -> int:
@@ -504,7 +372,6 @@ def _returncode(status_word: int, label: str) -> int:
     if label.startswith("bubblewrap") and 128 < code < 128 + signal.NSIG:
         return -(code - 128)
     return code
-
 
 
 def _text(data: bytearray, total: int, cap: int) -> str:
