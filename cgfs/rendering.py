@@ -39,7 +39,7 @@ def render_canvas(
 ) -> np.ndarray:
     """Render ``scene`` with ``backend`` and return the float canvas ``(H, W, 3)``.
 
-    ``listings`` (from :func:`cgfs.teaching.load_submission`) renders with a
+    ``listings`` (from :func:`cgfs.load_submission`) renders with a
     submission's functions in place; it needs the listing backend.  The scene
     is checked by the scene file's rules and the memory the render needs
     against the budget (:mod:`cgfs.memory`) before anything is allocated.
@@ -143,7 +143,7 @@ def render(
         ``progress(done, total)``; the listing backend reports per column.
     listings : Listings, optional
         A submission's functions in place of the reference's
-        (:func:`cgfs.teaching.load_submission`); implies the listing backend.
+        (:func:`cgfs.load_submission`); implies the listing backend.
 
     Returns
     -------

@@ -43,7 +43,7 @@ class ChapterQueries:
     options : RenderOptions
         Size and interval convention; epsilons are given per query.
     listings : Listings, optional
-        A submission's functions (:func:`cgfs.teaching.load_submission`):
+        A submission's functions (:func:`cgfs.load_submission`):
         the answers are then its CanvasToViewport and ClosestIntersection's,
         called pixel by pixel (slow, and exactly what the student wrote).
     """

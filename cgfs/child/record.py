@@ -7,7 +7,7 @@ the one ``cgfs render`` writes there.  Each node holds the function, its
 arguments by the contract's names (``scene`` and ``options`` left out: they
 never change), its result and the calls it made.  Nodes are plain JSON
 values, so a child process can record a submission's tree and the trusted
-side can read it back (:func:`cgfs.teaching.stepthrough.pixel_trace.validate_tree`).
+side can read it back (:func:`cgfs.teaching.checking.answers.validate_tree`).
 """
 
 from __future__ import annotations
