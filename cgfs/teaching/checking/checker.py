@@ -35,6 +35,7 @@ from __future__ import annotations
 import threading
 
 from ...canvas import quantize
+from ...child.binding import defined_functions
 from ...safetext import visible
 from ..isolation import sandbox
 from ..isolation.sandbox import Limits
@@ -101,9 +102,12 @@ class Checker:
         """
         tasks = self.tasks(exercises, integrated)
         sandbox.preflight()  # bad environment input is one line, before any thread starts
-        # The trusted answers need no submission: computed while the child runs, by a thread joined on every path.
+        # The trusted answers need no submission: computed while the child runs, by a thread joined on every path,
+        # for the functions the file writes out (a stub's are never judged; judging computes whatever is missing).
         stop = threading.Event()
-        ready = threading.Thread(target=self.prepare, args=(tasks, stop), daemon=True)
+        written = defined_functions(source, self.contract.contract)
+        ahead = [t for t in tasks if t.target is None or t.target in written]
+        ready = threading.Thread(target=self.prepare, args=(ahead, stop), daemon=True)
         ready.start()
         graded = (file or name).replace("\\", "/").rsplit("/", 1)[-1]
         try:
