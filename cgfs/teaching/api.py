@@ -19,10 +19,10 @@ def check(submission: str | Path, exercises: list[str] | str | None = None, chap
     hold the details.
     """
     from .checking.checker import Checker
-    from .material.chapter import choose_chapter
     from .material.student_file import read_source
+    from .material.which_chapter import choose
 
     source = read_source(submission)
     ids = [exercises] if isinstance(exercises, str) else list(exercises or [])
-    material = choose_chapter(chapter, ids, Path(submission).name)
+    material = choose(chapter, ids, [(Path(submission).name, source)]).chapter
     return Checker(material).check(source, material.select(ids), name=str(submission))

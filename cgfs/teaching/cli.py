@@ -25,7 +25,9 @@ limits), each function with the reference's others, and names the likely
 mistake. Exit status 0: every check passed; 1: some failed; 2: bad input.
 
 The chapter is the one --chapter names, else the one an exercise id names (2.1 is
-chapter 2's), else the one whose starter the file is named after (chapter3.py), else 4.
+chapter 2's), else the one whose graded functions the file defines most of (a tie goes
+to the chapter it defines completely, then to the one it is named after, chapter3.py),
+else 4; the first line says which and why.
 
 examples:
   cgfs check chapter4.py
@@ -132,15 +134,17 @@ def register(commands) -> None:
     p.set_defaults(func=run_trace)
 
 
-def chapter_flag(parser, words: str = "the chapter (default: the one an exercise id names, else 4)") -> None:
+def chapter_flag(parser, words: str = "the chapter (default: the one an exercise id names, else the one the files "
+                 "are written for)") -> None:
     parser.add_argument("--chapter", metavar="N", default=None, help=f"{words}; a number, or a chapter folder")
 
 
-def chosen_chapter(args, file_name: str | None = None):
-    """The chapter a command's ``--chapter``, exercise ids and file name choose (:func:`choose_chapter`)."""
-    from .material.chapter import choose_chapter
+def chosen_chapter(args, files=()):
+    """The chapter a command's ``--chapter``, exercise ids and files choose, and why
+    (:func:`cgfs.teaching.material.which_chapter.choose`)."""
+    from .material.which_chapter import choose
 
-    return choose_chapter(args.chapter, getattr(args, "exercise", []), file_name)
+    return choose(args.chapter, getattr(args, "exercise", []), files)
 
 
 def missing_action(parser) -> int:
@@ -194,7 +198,8 @@ def run_check(args) -> int:
     from .material.student_file import read_source
 
     source = read_source(args.submission)
-    chapter = chosen_chapter(args, args.submission.name)
+    choice = chosen_chapter(args, [(args.submission.name, source)])
+    chapter = choice.chapter
     exercises = chapter.select(args.exercise)
     if args.out is None:
         out = images_folder(args.submission)
@@ -207,10 +212,11 @@ def run_check(args) -> int:
     out.mkdir(exist_ok=True)
     images = write_images(report, out)
     if args.json:
-        data = report.as_dict()
+        data = {"chapter": choice.as_dict(), **report.as_dict()}
         data["images"] = [str(p) for p in images]
         print(dumps(data))
     else:
+        print(visible(choice.line()))
         print("\n".join(report_lines(report)))
         if images:
             print(f"images (yours | reference | difference) in {out}/")

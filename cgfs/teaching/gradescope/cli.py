@@ -31,7 +31,7 @@ def register(commands) -> None:
 def run_autograder_build(args) -> int:
     from .autograder import build_autograder
 
-    chapter = chosen_chapter(args)
+    chapter = chosen_chapter(args).chapter
     exercises = chapter.select(args.exercise)
     path = build_autograder(args.output, [e.id for e in exercises] if args.exercise else [], chapter.name)
     print(f"wrote {path}: upload it as the autograder of a Gradescope programming assignment")

@@ -18,6 +18,8 @@ from ..cli import chapter_flag, chosen_chapter
 
 GRADE_EPILOG = """\
 Every entry of an export folder gets a row: graded, or rejected with the reason.
+Without --chapter (or an exercise id such as 2.1), the chapter is the one the hand-ins,
+taken together, define most of the graded functions of; the first line says which.
 --out must be a new or empty folder, or one that cgfs grade wrote; it may not be or
 hold an input. Exit status 0: every submission got a row (whatever its score); 1: the
 batch could not finish; 2: bad input; 3: some rows are grader-error (the grading
@@ -89,8 +91,15 @@ def run_grade(args) -> int:
     from .discovery import discover
 
     out = check_out_folder(args.out, args.submissions)
-    chapter = chosen_chapter(args)
-    found = discover(args.submissions, exclude=[out], chapter=chapter.contract)
+    found_for = {}
+
+    def hand_ins(contract):  # which file of a hand-in is graded depends on the chapter's starter name
+        found_for[contract] = discover(args.submissions, exclude=[out], chapter=contract)
+        return [(s.file or s.source, s.code) for s in found_for[contract].submissions]
+
+    choice = chosen_chapter(args, hand_ins)
+    chapter = choice.chapter
+    found = found_for.get(chapter.contract) or discover(args.submissions, exclude=[out], chapter=chapter.contract)
     submissions = found.submissions
     if not submissions:
         raise CgfsError("no submissions found (.py files, folders or .zip files)")
@@ -99,6 +108,7 @@ def run_grade(args) -> int:
     limits = Limits.for_cpu(args.timeout, memory_mb=args.memory)
     checker = Checker(chapter, limits)
     if not args.quiet:
+        print(visible(choice.line()))
         for kind, n in sorted(found.ignored.items()):
             print(f"ignored {n} {'entry' if n == 1 else 'entries'}: {kind}")
     bar = None if args.quiet else ProgressBar(f"grading {len(submissions)} submissions")

@@ -198,45 +198,6 @@ def load_chapter(chapter: str | int | Path | None = None, folder: Path | None = 
     return Chapter(folder.name, folder, tuple(exercises), tuple(mistakes), probes, contract)
 
 
-def choose_chapter(
-    chapter: str | int | Path | None = None, exercise_ids: list[str] = (), file_name: str | None = None
-) -> Chapter:
-    """The chapter a command means: the one named, else the one an exercise id names (``2.1``), else the one
-    whose starter the submission file is named after (``chapter3.py``), else the default.
-
-    An id ``N.k`` names chapter ``N``; ids of two chapters at once, or a
-    ``--chapter`` that disagrees with them, are bad input.
-    """
-    numbers = {int(e.split(".", 1)[0]) for e in exercise_ids if re.fullmatch(r"\d+\.\w+", e)}
-    if chapter is None and not numbers and file_name:
-        chapter = _named_after(file_name)
-    if chapter is None and len(numbers) > 1:
-        raise CgfsError(f"--exercise: ids of chapters {', '.join(map(str, sorted(numbers)))} at once; "
-                        "check one chapter at a time")
-    if chapter is None and numbers:
-        from ...chapters import teaching_folders
-
-        shipped = {int(name[:2]) for name in teaching_folders()}
-        if not numbers <= shipped:
-            given = next(e for e in exercise_ids if re.fullmatch(r"\d+\.\w+", e))
-            known = ", ".join(map(str, sorted(shipped)))
-            raise CgfsError(f"no exercise {given!r}: there is no chapter {given.split('.')[0]} (chapters: {known})")
-    loaded = load_chapter(chapter if chapter is not None else (next(iter(numbers)) if numbers else None))
-    other = numbers - {loaded.number}
-    if other:
-        raise CgfsError(f"--exercise {min(other)}.*: not an exercise of chapter {loaded.number} ({loaded.title})")
-    return loaded
-
-
-def _named_after(file_name: str) -> str | None:
-    """The shipped chapter whose starter is called ``file_name`` (any case), if one is."""
-    from ...chapters import chapter_dir, teaching_folders
-
-    name = Path(file_name).name.lower()
-    found = [f for f in teaching_folders() if load_contract(chapter_dir(f)).starter.lower() == name]
-    return found[0] if len(found) == 1 else None
-
-
 def load_chapters() -> list[Chapter]:
     """Every shipped chapter that has teaching material, in the book's order."""
     from ...chapters import teaching_folders
