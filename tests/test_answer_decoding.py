@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import textwrap
 from dataclasses import replace
 
@@ -126,3 +127,36 @@ def test_a_call_tree_is_read_to_the_recorders_depth_and_refused_below_it():
     for depth in (MAX_DEPTH + 1, 300, 5000):
         with pytest.raises(AnswerError, match=f"nested more than {MAX_DEPTH} deep"):
             validate_tree(chain(depth), CONTRACT)
+
+
+def test_numbers_and_vectors_follow_one_rule_numpy_s_included():
+    """A number is any real number and a vector any tuple, list or 1-d numpy array of its length (values.py)."""
+    from decimal import Decimal
+    from fractions import Fraction
+
+    import numpy as np
+
+    from cgfs.child.answers import AnswerError, encode_result
+    from cgfs.child.record import plain
+    from cgfs.scene import Scene
+
+    scene = Scene(spheres=(), lights=())
+    taken = [np.array([1.0, 2.0, 3.0]), [1, 2, 3], (np.float32(1), np.int64(2), Fraction(3)), np.arange(1.0, 4.0)]
+    for vector in taken:
+        assert encode_result("vector", vector, scene) == [1.0, 2.0, 3.0], vector
+    assert encode_result("number", np.float64(0.5), scene) == 0.5 == encode_result("number", np.float32(0.5), scene)
+    assert encode_result("roots", np.array([2.0, 1.0]), scene) == [2.0, 1.0]
+    refused = [
+        (np.array([[1.0], [2.0], [3.0]]), "numpy.ndarray"),
+        (np.array([1.0, 2.0]), "length 2"),
+        ((Decimal(1), 2.0, 3.0), "decimal.Decimal"),
+        ((np.bool_(True), 2.0, 3.0), "numpy.bool"),
+        ((True, 2.0, 3.0), "a bool"),
+        ((complex(1, 0), 2.0, 3.0), "a complex"),
+        ((float("nan"), 2.0, 3.0), "NaN"),
+    ]
+    for vector, words in refused:
+        with pytest.raises(AnswerError, match=re.escape(words)):
+            encode_result("vector", vector, scene)
+    assert plain(np.array([0.0, 51.0, 0.0]), scene) == [0.0, 51.0, 0.0]  # the step-through records it as a vector
+    assert plain(np.float32(0.25), scene) == 0.25 and plain(True, scene) is True

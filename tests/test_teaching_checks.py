@@ -41,9 +41,9 @@ BROKEN = {
     "NaN": ("def reflect_ray(R, N):\n    return (float('nan'), 0.0, 0.0)\n", "NaN"),
     "None": ("def reflect_ray(R, N):\n    return None\n", "returned None"),
     "a wrong length": ("def reflect_ray(R, N):\n    return (1.0, 2.0)\n", "length 2"),
-    "a float32": (
-        "import numpy\ndef reflect_ray(R, N):\n    return tuple(numpy.float32(c) for c in R)\n",
-        "numpy.float32",
+    "a Decimal": (
+        "from decimal import Decimal\ndef reflect_ray(R, N):\n    return tuple(Decimal(c) for c in R)\n",
+        "decimal.Decimal",
     ),
     "a string": ("def reflect_ray(R, N):\n    return 'up'\n", "a str"),
     "exit at load": ("import sys\nsys.exit(0)\n", "does not load"),

@@ -85,7 +85,8 @@ def test_cgfs_check_says_its_chapter_on_the_first_line_and_in_the_json(cli, tmp_
 def test_cgfs_grade_takes_a_class_s_chapter_from_its_hand_ins_taken_together(cli, tmp_path):
     """Chapter 2's class, every file named chapter2.py, graded without --chapter: chapter 2's full marks."""
     export = tmp_path / "export"
-    for k, path in enumerate(sorted(CORPORA[2].glob("right_*.py"))):
+    rights = sorted(CORPORA[2].glob("right_*.py"))
+    for k, path in enumerate(rights):
         (export / f"student{k}").mkdir(parents=True)
         shutil.copy(path, export / f"student{k}" / "chapter2.py")
     (export / "student9").mkdir()
@@ -93,7 +94,7 @@ def test_cgfs_grade_takes_a_class_s_chapter_from_its_hand_ins_taken_together(cli
     code, out, err = cli(["grade", export, "--out", tmp_path / "grades"])
     assert code == 0, err
     assert out.splitlines()[0] == (
-        "chapter 2 (Basic Raytracing): 3 of the 4 hand-ins define its functions "
+        f"chapter 2 (Basic Raytracing): {len(rights)} of the {len(rights) + 1} hand-ins define its functions "
         "(canvas_to_viewport, intersect_ray_sphere, trace_ray)"
     )
     rows = (tmp_path / "grades" / "grades.csv").read_text().splitlines()
@@ -101,4 +102,4 @@ def test_cgfs_grade_takes_a_class_s_chapter_from_its_hand_ins_taken_together(cli
     scores = {row.split(",")[0]: row.split(",") for row in rows[1:]}
     score, max_score = header.index("score"), header.index("max_score")
     full = [r for r in scores.values() if r[score] == r[max_score]]
-    assert len(full) == 3 and all(float(r[max_score]) == 29 for r in scores.values()), rows
+    assert len(full) == len(rights) and all(float(r[max_score]) == 29 for r in scores.values()), rows

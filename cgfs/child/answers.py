@@ -6,12 +6,13 @@ asks for.  The child runs both on the student's functions; the trusted side
 runs the same two on the reference and on the catalogue's mistakes, so every
 answer has one form.
 
-The rule for numbers, the same for a direct call and for an image: a result
-is an ``int`` or a ``float``, subclasses such as ``numpy.float64`` included
-(converted with ``float``); anything else (``numpy.float32``, ``Decimal``,
-``None``, a bool) is an :class:`AnswerError` that names its type.  In a render,
-every value the graded function returns on the way is held to the same rule
-(:func:`checked`), so an image check cannot accept what a direct check refuses.
+The rule for numbers and vectors is :mod:`cgfs.child.values`, the same for a
+direct call and for an image: any real number (numpy's included) converted
+with ``float``, any tuple, list or one-dimensional numpy array of the right
+length; anything else (``None``, a bool, a ``Decimal``, NaN) is an
+:class:`AnswerError` that names its type.  In a render, every value the
+graded function returns on the way is held to the same rule (:func:`checked`),
+so an image check cannot accept what a direct check refuses.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import functools
 from array import array
 
 from .contract import RENDER, Contract
+from .values import is_number, is_sequence, items
 from .wire import SphereRef, Task
 
 
@@ -142,8 +144,8 @@ class FlatCanvas:
 
 
 def _number(x, what: str) -> float:
-    if type(x) is bool or not isinstance(x, (int, float)):
-        raise AnswerError(f"{what} is {describe(x)}; expected a Python float (or int)")
+    if not is_number(x):
+        raise AnswerError(f"{what} is {describe(x)}; expected a number (a float or an int, numpy's too)")
     x = float(x)
     if x != x:
         raise AnswerError(f"{what} is NaN")
@@ -151,15 +153,16 @@ def _number(x, what: str) -> float:
 
 
 def _sequence(x, n: int, what: str) -> list:
-    if not isinstance(x, (tuple, list)) or len(x) != n:
-        raise AnswerError(f"returned {describe(x)}; expected {what} as a tuple")
-    return [_number(c, f"component {k}") for k, c in enumerate(x)]
+    found = items(x, n)
+    if found is None:
+        raise AnswerError(f"returned {describe(x)}; expected {what} (a tuple, a list or a numpy array)")
+    return [_number(c, f"component {k}") for k, c in enumerate(found)]
 
 
 def describe(x) -> str:
     """``a numpy.float32``, ``a tuple of length 2``, ``None``: a value's type, for messages."""
     kind = type(x)
     name = kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__qualname__}"
-    if isinstance(x, (tuple, list)):
+    if is_sequence(x):
         return f"a {name} of length {len(x)}"
     return "None" if x is None else f"a {name}"

@@ -15,6 +15,7 @@ from __future__ import annotations
 from ..pixels import canvas_point
 from ..scene import Sphere
 from .contract import CONTEXT, PIXEL, Contract
+from .values import is_number, is_sequence, items
 
 #: Most nodes kept in one tree; a runaway recursion is cut there.
 MAX_NODES = 20_000
@@ -92,12 +93,12 @@ def plain(value, scene, depth: int = 0):
     """``value`` as JSON data: numbers, lists, ``{"sphere": index}``; anything else as a short text."""
     if value is None or type(value) is bool:
         return value
-    if isinstance(value, (int, float)):
+    if is_number(value):
         value = float(value)
         return value if value == value else "nan"
     if isinstance(value, Sphere):
         index = next((k for k, s in enumerate(scene.spheres) if s is value), -1)
         return {"sphere": index}
-    if isinstance(value, (tuple, list)) and depth < 3 and len(value) <= 16:
-        return [plain(v, scene, depth + 1) for v in value]
+    if is_sequence(value) and depth < 3 and len(value) <= 16:
+        return [plain(v, scene, depth + 1) for v in items(value, len(value))]
     return f"<{type(value).__name__}>"[:80]
