@@ -202,7 +202,7 @@ def hit():
     return [
         Case((ORIGIN, (0.05, -0.2, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's red sphere"),
         Case((ORIGIN, (-0.45, 0.05, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's green sphere"),
-        Case((ORIGIN, (0.3, -0.4, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's yellow ground"),
+        Case((ORIGIN, (0.45, -0.4, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's yellow ground"),
     ]
 
 

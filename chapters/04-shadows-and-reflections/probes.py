@@ -296,7 +296,7 @@ def directional_far():
 @probe("compute_lighting", "two_lights")
 def two_lights():
     blocker = kit.sphere((0.0, 2.4, 4.0), radius=0.4)
-    lights = [PointLight(0.6, (0.0, 4.0, 3.0)), AmbientLight(0.2), DirectionalLight(0.3, (0.0, 1.0, -0.5))]
+    lights = [PointLight(0.6, (0.0, 4.0, 3.0)), AmbientLight(0.2), DirectionalLight(0.3, (0.0, 1.0, 0.5))]
     scene = kit.scene([_LIT, blocker], lights)
     P, N, V = _top_of_lit(scene)
     return [
