@@ -8,6 +8,7 @@ wrong function, put on top of a right answer for the others, and the test states
 catalogued mistakes are named (none for a mistake outside the catalogue).
 """
 
+import re
 import subprocess
 import sys
 from functools import cache
@@ -141,7 +142,14 @@ def test_exercise_start_writes_chapter2_and_checking_the_starter_fails_every_che
     checks = [line for line in check.stdout.splitlines() if line.startswith(("\u2713", "\u2717"))]
     assert len(checks) == sum(len(e.checks) for e in chapter().exercises)
     assert all(line.startswith("\u2717") for line in checks)
-    assert check.stdout.count("not implemented") >= len(checks)
+    assert all(line.endswith("(not written yet)") for line in checks)  # each check one line: said once above
+    assert [line for line in check.stdout.splitlines() if "is not written yet" in line] == [
+        f"{f} is not written yet (it is missing, or still raises NotImplementedError): write "
+        f"{f}{signature}; see the exercise's README."
+        for f, signature in [("canvas_to_viewport", "(x, y, scene, options)"),
+                             ("intersect_ray_sphere", "(O, D, sphere)"),
+                             ("trace_ray", "(O, D, t_min, t_max, scene, options)")]
+    ]  # fmt: skip
 
 
 def test_check_names_a_mistake_with_its_hint_and_trace_steps_through_the_pixel(tmp_path):
@@ -150,6 +158,8 @@ def test_check_names_a_mistake_with_its_hint_and_trace_steps_through_the_pixel(t
     result = run("check", wrong, "--exercise", "2.1", "--out", tmp_path / "img")
     assert result.returncode == 1
     assert "mistakes: ctv-y-down" in result.stdout and "Canvas y already points up" in result.stdout
+    commands = re.findall(r"cgfs trace [^\n]*?--submission \S+", result.stdout)
+    assert commands and not [c for c in commands if "--recursion-depth" in c or "epsilon" in c]  # chapter 2's flags
     trace = run("trace", "official-basic-demo", "--pixel", "32,50", "--size", "64x64", "--submission", wrong)
     assert trace.returncode == 0, trace.stderr
     assert "CanvasToViewport -> D = (0, -0.296875, 1)" in trace.stdout

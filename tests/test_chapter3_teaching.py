@@ -154,7 +154,8 @@ def test_exercise_list_start_check_and_trace(tmp_path):
     assert check.returncode == 1, check.stdout + check.stderr
     failures = [line for line in check.stdout.splitlines() if line.startswith("✗")]
     assert len(failures) == sum(len(e.checks) for e in chapter().exercises)
-    assert check.stdout.count("not implemented:") == len(failures)
+    assert all(line.endswith("(not written yet)") for line in failures)
+    assert check.stdout.count("is not written yet") == 2  # compute_lighting and trace_ray, each said once
     trace = _cgfs(
         "trace", str(chapter().scenes_dir / "official-specular-demo.toml"), "--pixel", "300,400", cwd=tmp_path
     )

@@ -207,7 +207,8 @@ def test_exercise_list_and_start_know_chapter_5(tmp_path):
     assert checked.returncode == 1
     lines = [line for line in checked.stdout.splitlines() if line.startswith(("✓", "✗"))]
     assert len(lines) == 12 and all(line.startswith("✗") for line in lines)
-    assert checked.stdout.count("not implemented: the submission does not define") == 12
+    assert all(line.endswith("(not written yet)") for line in lines)
+    assert checked.stdout.count("is not written yet (it is missing, or still raises NotImplementedError)") == 2
     assert "score 0/23" in checked.stdout
 
 

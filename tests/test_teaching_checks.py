@@ -2,9 +2,11 @@
 
 Right answers at full marks and each catalogued mistake named are every chapter's rules (``test_every_chapter.py``)."""
 
+import re
+
 import pytest
 
-from .teaching import CHAPTER4, CONTRACT, SHORT_TASK_SECONDS, check_text
+from .teaching import CHAPTER4, CONTRACT, SHORT_TASK_SECONDS, chapter, check_text
 
 
 def test_a_mistake_in_one_function_does_not_fail_another():
@@ -81,3 +83,39 @@ def test_the_json_form_has_the_documented_keys():
     for check in data["checks"]:
         assert {"name", "function", "listing", "passed", "message", "hint", "points", "max_points"} <= set(check)
         assert check["listing"] == "4.3"
+
+
+def test_after_an_endless_loop_no_message_points_at_a_check_that_did_not_run():
+    """Two tasks that never end stop the function's child for good; its other checks are not run, so no
+    "start there" may send the student to one of them."""
+    source = "def intersect_ray_sphere(O, D, sphere):\n    while True:\n        pass\n"
+    report = check_text(source, "4.1", task_seconds=SHORT_TASK_SECONDS)
+    own = [r for r in report.results if r.function == "intersect_ray_sphere"]
+    not_run = {r.title for r in own if "not run" in r.message}
+    assert not_run and len(not_run) < len(own)  # some checks ran (and did not finish), the rest did not run
+    for r in own:
+        named = re.search(r"in the check '([^']+)': start there", r.hint)
+        assert named is None or named.group(1) not in not_run, (r.title, r.hint)
+
+
+def test_a_crash_in_a_call_at_the_top_level_names_the_function_s_line_and_the_call_s():
+    source = "def reflect_ray(R, N):\n    return R[5]\n\n\nprint(reflect_ray((1.0, 2.0, 3.0), (0.0, 1.0, 0.0)))\n"
+    report = check_text(source, "reflect-ray", file="mine.py")
+    assert not report.loaded
+    assert "mine.py, line 2 (in reflect_ray, called at line 5): raises IndexError while it is loaded" in (
+        report.load_error
+    )
+    assert {r.message for r in report.results} == {"not run: the file does not load"}  # said once, not per check
+    assert all(r.hint == "" for r in report.results)
+
+
+def test_hint_introduces_only_a_hint_and_what_a_check_looks_at_is_said_as_such():
+    from cgfs.teaching.checking.report_views import report_lines
+
+    odd = "def reflect_ray(R, N):\n    return (R[1], R[0], R[2])\n"  # outside the catalogue: nothing to hint
+    lines = report_lines(check_text(odd, "reflect-ray"))
+    assert any(line.startswith("    What this checks: ") for line in lines)
+    assert not any(line.startswith("    hint: What this checks") for line in lines)
+    mistake = chapter().mistakes_of("reflect_ray")[0]
+    named = report_lines(check_text(mistake.submission_text(), "reflect-ray"))
+    assert any(line == f"    hint: {mistake.hint}" for line in named), named

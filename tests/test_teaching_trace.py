@@ -111,6 +111,22 @@ def test_the_child_process_trace_gives_the_same_blame(tmp_path):
     assert {"scene", "pixel", "options", "color", "rgb", "tree", "submission_tree", "first_divergence"} <= set(data)
 
 
+def test_a_trace_of_the_untouched_starter_says_nothing_is_written_yet_and_a_partial_file_names_its_own(tmp_path):
+    from cgfs.teaching.material.chapter import load_chapter
+
+    scene, options, column, row = _scene_and_acne_pixel()
+    starter = tmp_path / "chapter4.py"
+    starter.write_text(load_chapter(4).starter.read_text())
+    untouched = trace(scene, column, row, options, submission=str(starter))
+    assert untouched.divergence is None and untouched.written == ()
+    assert untouched.agreement().startswith("none of the chapter's functions is written yet")
+    partial = tmp_path / "partial.py"
+    partial.write_text((CHAPTER4 / "partial_lighting_only.py").read_text())
+    mine = trace(scene, column, row, options, submission=str(partial))
+    assert mine.written == ("compute_lighting",)
+    assert mine.agreement() == "your functions follow the reference at this pixel (yours: compute_lighting)"
+
+
 def test_divergence_ignores_rounding_and_call_order():
     tree = {
         "function": "pixel",

@@ -291,10 +291,19 @@ def _stand_in(broken, reference: Callable, contract: Contract, context: dict) ->
 
 
 def submission_line(tb, source_name: str) -> str:
-    """``", line N"`` of the deepest traceback frame in the submission, or ``""``."""
-    line = ""
+    """``", line N"`` of the deepest traceback frame in the submission, or ``""``.
+
+    Where a call at the file's top level led there, that line is named too:
+    ``", line 2 (in canvas_to_viewport, called at line 5)"``.
+    """
+    frames = []
     while tb is not None:
         if tb.tb_frame.f_code.co_filename == source_name:
-            line = f", line {tb.tb_lineno}"
+            frames.append((tb.tb_frame.f_code.co_name, tb.tb_lineno))
         tb = tb.tb_next
-    return line
+    if not frames:
+        return ""
+    name, line = frames[-1]
+    if len(frames) > 1 and frames[0][0] == "<module>":
+        return f", line {line} (in {name}, called at line {frames[0][1]})"
+    return f", line {line}"

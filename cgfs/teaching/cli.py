@@ -322,7 +322,7 @@ def run_trace(args) -> int:
         if result.submission_error:
             print(f"your functions could not be traced: {visible(result.submission_error)}")
         elif result.divergence is None:
-            print("your functions follow the reference at this pixel")
+            print(result.agreement())
         else:
             d = result.divergence
             print(f"first divergence in {d['path']}: {d['message']}")

@@ -51,6 +51,7 @@ class Answer:
     status: str = "ok"  #: ok, error, timeout, memory, crash, not-implemented
     seconds: float = 0.0
     output: str = ""  #: what the submission printed during this task (bounded, made visible); shown, never read
+    ran: bool = True  #: False: the task never ran (the child ended before it, or the machine stopped it)
 
 
 def evaluate(listings, task: Task, contract):

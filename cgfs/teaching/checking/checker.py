@@ -182,6 +182,8 @@ def _usable(function: str, run: RunResult) -> bool:
     A note of reuse does not count here: the child held no implementation of the
     function but the student's, so its answers are the student's whatever the text says.
     """
+    if not run.defined and run.load_error:  # the file did not load: nothing of it to judge
+        return False
     return not run.problems.get(function) and function in run.defined.get(function, (function,))
 
 

@@ -39,6 +39,7 @@ class Evidence:
     case: int = 0  #: the probe case's number within its check
     size: int = 0  #: spheres and lights of the case's scene: "smallest" means fewest
     cost: int = 0  #: a guess at the work one call takes (size times the recursion it may go through)
+    ran: bool = True  #: False: the task never ran, so it says nothing of the function
 
 
 @dataclass
@@ -60,8 +61,8 @@ class Diagnosis:
 
     @property
     def simplest(self) -> Evidence | None:
-        """The smallest failing probe case: fewest spheres and lights, then the first."""
-        probes = [e for e in self.failing if e.task.kind == "call"]
+        """The smallest failing probe case that ran: fewest spheres and lights, then the first."""
+        probes = [e for e in self.failing if e.task.kind == "call" and e.ran]
         return min(probes, key=lambda e: e.size) if probes else None
 
 
@@ -82,12 +83,13 @@ class Diagnostician:
                 continue
             cases = self.chapter.probes.cases(spec.function, spec.probe)
             for k, task in enumerate(probe_tasks(spec, by_id)):
-                outcome = as_outcome(run.answers[task.id])
+                answer = run.answers[task.id]
+                outcome = as_outcome(answer)
                 passed = any(
                     same(task, outcome, right, self.contract.kinds) for right in self.trusted.reference_outcomes(task)
                 )
                 weight = size(cases[k].scene), cost(task, self.contract)
-                evidence.append(Evidence(spec, task, outcome, passed, k, *weight))
+                evidence.append(Evidence(spec, task, outcome, passed, k, *weight, ran=answer.ran))
         diagnosis = Diagnosis(function, evidence, file=file)
         if not diagnosis.failing:
             return diagnosis
@@ -131,11 +133,13 @@ class Diagnostician:
         # the flags that change what the scene file gives cgfs trace, and no others
         given = resolve_options(item.task.scene, width=options.width, height=options.height)
         flags = [f"--size {options.width}x{options.height}"]
-        if options.recursion_depth != given.recursion_depth:
+        # a chapter's own flags only: one whose listings have no recursion (chapters 2 and 3) takes no depth
+        reflects = any("recursion_depth" in f.parameters for f in self.contract.contract.functions)
+        if reflects and options.recursion_depth != given.recursion_depth:
             flags.append(f"--recursion-depth {options.recursion_depth}")
-        if options.shadow_epsilon != given.shadow_epsilon:
+        if options.shadows and options.shadow_epsilon != given.shadow_epsilon:
             flags.append(f"--shadow-epsilon {options.shadow_epsilon:g}")
-        if options.reflection_epsilon != given.reflection_epsilon:
+        if reflects and options.reflection_epsilon != given.reflection_epsilon:
             flags.append(f"--reflection-epsilon {options.reflection_epsilon:g}")
         if options.interval is not given.interval:
             flags.append(f"--interval {options.interval.value}")

@@ -28,6 +28,8 @@ from .trusted import Outcome, TrustedAnswers
 
 #: Most characters of what a submission printed shown under one check.
 OUTPUT_LIMIT = 4000
+#: A check's message when the file does not load (the load error itself is the report's, said once).
+NOT_LOADED = "not run: the file does not load"
 
 
 class Judge:
@@ -60,6 +62,8 @@ class Judge:
         lost = next((a for a in own if a.status == "grader-error"), None)
         if lost is not None:  # the grader's failure: no verdict on the student's code, and no points counted
             return CheckResult(passed=False, message=lost.error, hint="", points=0.0, **base)
+        if not run.defined and run.load_error:  # nothing of the file ran: said once, above the checks
+            return CheckResult(passed=False, message=NOT_LOADED, hint="", hint_kind="", points=0.0, **base)
         problem = run.problems.get(spec.function)
         if problem:
             return CheckResult(
@@ -131,6 +135,7 @@ class Judge:
             passed=False,
             message=message,
             hint=hint,
+            hint_kind="hint" if named else "pointer",
             points=0.0,
             mistakes=named,
             relation=relation,
@@ -145,6 +150,7 @@ class Judge:
                 passed=False,
                 points=0.0,
                 hint=self.hint(diagnosis.named) if diagnosis.named else self.pointer(spec, diagnosis, item),
+                hint_kind="hint" if diagnosis.named else "pointer",
                 mistakes=diagnosis.named,
                 message=f"rendering {spec.image.scene} with it: {error_words(answer)}",
                 **base,
@@ -176,6 +182,7 @@ class Judge:
             passed=False,
             points=0.0,
             hint=hint,
+            hint_kind="hint" if diagnosis.named else "pointer",
             image=comparison,
             mistakes=diagnosis.named,
             where=where,

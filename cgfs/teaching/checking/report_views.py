@@ -18,15 +18,27 @@ OUTPUT_LINES = 12
 
 
 def report_lines(report) -> list[str]:
-    """One line per check (with the message and hint under a failure, and what it printed), then the summary."""
+    """One line per check (with the message and hint under a failure, and what it printed), then the summary.
+
+    What every check of a function shares is said once, above them: that the file does not load (and
+    why), or that a function is not written yet (and how to start it); each such check is then one line.
+    Only a check's line starts with a mark (a tick or a cross).
+    """
     lines = []
+    if not report.loaded:
+        lines.append(f"The file does not load, so no check could run: {report.load_error}")
+    unwritten = {r.function: r.hint for r in report.results if r.not_implemented}
+    for function, how in unwritten.items():
+        lines.append(f"{function} is not written yet (it is missing, or still raises NotImplementedError): "
+                     f"{how[:1].lower()}{how[1:]}")  # fmt: skip
     for r in report.results:
         mark = PASS if r.passed else FAIL
-        lines.append(f"{mark} {r.title}  ({_points(r.points)}/{_points(r.max_points)})")
-        if not r.passed:
+        said = "  (not written yet)" if r.not_implemented else ""
+        lines.append(f"{mark} {r.title}  ({_points(r.points)}/{_points(r.max_points)}){said}")
+        if not r.passed and not r.not_implemented and report.loaded:
             lines.append(f"    {r.message}")
             if r.hint:
-                lines.append(f"    hint: {r.hint}")
+                lines.append(f"    {r.hint_label}{r.hint}")
         if r.output:
             lines.append("    your code printed:")
             lines.append(indented(r.output, "      ", OUTPUT_LINES))
@@ -104,7 +116,7 @@ def report_html(report) -> str:
     for r in report.results:
         words = paragraph(r.title)
         if not r.passed:
-            words += note(r.message) + (note("hint: ", r.hint) if r.hint else "")
+            words += note(r.message) + (note(r.hint_label, r.hint) if r.hint else "")
         if r.output:
             words += note("your code printed:") + preformatted(r.output)
         rows.append(

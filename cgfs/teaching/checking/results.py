@@ -51,6 +51,12 @@ class CheckResult:
     image: ImageComparison | None = None
     output: str = ""  #: what the submission printed during this check's tasks (bounded, made visible)
     relation: str = ""  #: the exact relation between its answers and the expected ones stated in the message
+    hint_kind: str = "hint"  #: "hint" (a mistake's hint, what to write) or "pointer" (what the check looks at)
+
+    @property
+    def hint_label(self) -> str:
+        """How a page introduces ``hint``: "hint: " for a hint, nothing for words on what the check looks at."""
+        return "hint: " if self.hint_kind == "hint" else ""
 
     def as_dict(self) -> dict:
         return {
@@ -64,6 +70,7 @@ class CheckResult:
             "reuse": self.reuse,
             "message": self.message,
             "hint": self.hint,
+            "hint_kind": self.hint_kind,
             "where": self.where,
             "mistakes": list(self.mistakes),
             "points": self.points,

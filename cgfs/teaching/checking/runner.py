@@ -166,7 +166,8 @@ def run_tasks(
                 result.faults.append(outcome.why)
                 if faults > GRADER_RETRIES:
                     for task_id in pending:
-                        result.answers[task_id] = Answer(False, error=f"not run: {GRADER_ERROR}", status="grader-error")
+                        result.answers[task_id] = Answer(False, error=f"not run: {GRADER_ERROR}", status="grader-error",
+                                                         ran=False)
                     result.status = _worse(result.status, "grader-error")
                     pending = []
                     break
@@ -194,6 +195,7 @@ def run_tasks(
                         error=f"not run: the process ended {deaths} times in this function's checks "
                         f"(last: it {message})",
                         status=status,
+                        ran=False,
                     )
                 pending = []
         for task_id in pending:
@@ -205,7 +207,7 @@ def run_tasks(
                 status = "timeout"
             else:
                 why, status = "the submission's process ended too many times", "crash"
-            result.answers[task_id] = Answer(False, error=f"not run: {why}", status=status)
+            result.answers[task_id] = Answer(False, error=f"not run: {why}", status=status, ran=False)
             result.status = _worse(result.status, status)
     return result
 
@@ -299,7 +301,9 @@ def _answer(task: Task, obj: dict, spent: tuple, task_seconds: float, contract) 
     text = visible(obj.get("message") if isinstance(obj.get("message"), str) else "failed", 500)
     timed_out, text = _judged_timeout(reason, text, spent, task_seconds)
     status = "timeout" if timed_out else "not-implemented" if reason == "not-implemented" else "error"
-    return Answer(False, error=text, status=status, seconds=seconds, output=output)
+    # a task the child skipped after earlier ones ran out of time says nothing of the function (a child that
+    # says so of a task it did run only loses the "start there" pointer to it)
+    return Answer(False, error=text, status=status, seconds=seconds, output=output, ran=reason != "skipped")
 
 
 def _process_output(outcome: sandbox.SandboxResult) -> str:

@@ -371,7 +371,8 @@ def gradescope_results(record: Record, report: CheckReport | None) -> dict:
         if not loaded:
             output = "Not run: your file did not load (see the message at the top)."
         else:
-            output = r.message if r.passed else f"{r.message}\nHint: {r.hint}" if r.hint else r.message
+            hinted = f"{r.message}\n{r.hint_label.capitalize()}{r.hint}"
+            output = hinted if r.hint and not r.passed else r.message
         tests.append(
             {
                 "name": visible(r.title),

@@ -88,7 +88,7 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
     for r in check_report.results:
         words = html.paragraph(_text(r.message))
         if r.hint and not r.passed:
-            words = words + html.note("Hint: ", _text(r.hint))
+            words = words + html.note(r.hint_label.capitalize(), _text(r.hint))
         if r.output:
             words = words + html.note("What your code printed during this check:") + html.preformatted(r.output)
         rows.append([html.status(r.passed), _text(r.title), html.Cell(words), r.points, r.max_points])

@@ -374,6 +374,15 @@ class PixelTrace:
     divergence: dict | None = None
     submission_error: str | None = None
     submission_output: str = ""  #: what the submission printed while it was traced (bounded, made visible)
+    written: tuple[str, ...] | None = None  #: the graded functions the submission's file writes out (None: unknown)
+
+    def agreement(self) -> str:
+        """The words for a submission whose tree does not part from the reference's at this pixel."""
+        if self.written == ():
+            return ("none of the chapter's functions is written yet (each is missing or still raises "
+                    "NotImplementedError): the tree is the reference's")  # fmt: skip
+        mine = f" (yours: {', '.join(self.written)})" if self.written else ""
+        return f"your functions follow the reference at this pixel{mine}"
 
     @property
     def color(self) -> list[float]:
@@ -454,7 +463,7 @@ def trace(
         result.submission_tree = record_pixel(listings, scene, options, column, row, chapter)
     elif submission is not None:
         found = _trace_in_child(submission, scene, options, column, row, chapter)
-        result.submission_tree, result.submission_error, result.submission_output = found
+        result.submission_tree, result.submission_error, result.submission_output, result.written = found
     if result.submission_tree is not None:
         result.divergence = first_divergence(tree, result.submission_tree, chapter.kinds)
     return result
@@ -463,13 +472,17 @@ def trace(
 def _trace_in_child(path: str, scene: Scene, options: RenderOptions, column: int, row: int, chapter):
     from pathlib import Path
 
+    from ...child.binding import defined_functions
     from ..checking.answers import Task
     from ..checking.runner import run_tasks
     from ..material.student_file import read_source
 
     task = Task("trace", "trace", scene, options, pixel=(column, row))
-    answer = run_tasks(read_source(path), [task], source_name=Path(path).name, chapter=chapter).answers["trace"]
+    source = read_source(path)
+    answer = run_tasks(source, [task], source_name=Path(path).name, chapter=chapter).answers["trace"]
     output = visible(answer.output, OUTPUT_LIMIT)
+    defined = defined_functions(source, chapter.contract)
+    written = tuple(f for f in chapter.names if f in defined)
     if answer.ok:
-        return answer.value, None, output
-    return None, answer.error, output
+        return answer.value, None, output, written
+    return None, answer.error, output, written

@@ -182,7 +182,7 @@ def trace_html(trace) -> str:
     if trace.divergence is not None:
         parts.append(paragraph(f"first divergence in {trace.divergence['path']}: {trace.divergence['message']}"))
     elif trace.submission_tree is not None:
-        parts.append(paragraph("your functions follow the reference at this pixel"))
+        parts.append(paragraph(trace.agreement()))
     if trace.submission_error:
         parts.append(paragraph(visible(trace.submission_error)))
     if trace.submission_output:
