@@ -99,6 +99,12 @@ CORPUS = {
     "wrong_clamps_colour": ("right_book_style", []),
     "wrong_normal_over_r2": ("right_book_style", []),
     "wrong_trace_ignores_t_min": ("right_book_style", []),
+    # slips no probe caught once (each got full marks): the ambient light set with = (every probe listed it
+    # first), the highlight only where n.l > 0 (no probe had n.l <= 0 with r.v > 0), P = t D without O
+    # (every TraceRay probe started at the camera)
+    "wrong_ambient_assigned": ("right_own_helpers", []),
+    "wrong_specular_only_when_lit": ("right_book_style", []),
+    "wrong_point_from_the_camera": ("right_own_helpers", []),
 }
 
 

@@ -72,6 +72,8 @@ _VIEW = (0.0, -1.0, -5.0)
 _ABOVE = PointLight(0.6, (2.0, 6.0, 2.0))
 _BELOW = PointLight(0.6, (1.0, -3.0, 3.0))
 _SKY = DirectionalLight(0.3, (1.0, 4.0, 4.0))
+#: A point light just under the plane of _TOP's surface, on the side away from the camera.
+_UNDER_HORIZON = PointLight(0.6, (0.0, 0.5, 7.0))
 
 
 @probe("compute_lighting", "ambient")
@@ -93,6 +95,11 @@ def point():
             kit.scene(lights=[AmbientLight(0.2), _ABOVE]),
             where=f"a matte point {kit.vec(_TOP)} facing up, a point light 0.6 at {kit.vec(_ABOVE.position)} "
             "(6 units away)",
+        ),
+        Case(
+            (_TOP, _UP, _VIEW, NO_SPECULAR),
+            kit.scene(lights=[_ABOVE, AmbientLight(0.2)]),
+            where="the same point and lights, the point light listed before the ambient one",
         ),
         Case(
             (_TOP, _UP, _VIEW, NO_SPECULAR),
@@ -182,6 +189,14 @@ def highlight():
             where=f"a shiny point {kit.vec(P)} (s = 10) near the highlight of a point light",
         ),
         Case((P, N, V, 3.0), scene, where=f"the same point {kit.vec(P)} with s = 3"),
+        # Listing 3-2 adds the highlight whatever <N, L> is: here the light is below the surface (<N, L> < 0),
+        # and yet its reflection R leans towards the viewer (<R, V> > 0).
+        Case(
+            (_TOP, _UP, _VIEW, 10.0),
+            kit.scene(lights=[AmbientLight(0.1), _UNDER_HORIZON]),
+            where=f"a shiny point {kit.vec(_TOP)} (s = 10) with a point light just below its surface, at "
+            f"{kit.vec(_UNDER_HORIZON.position)}: <N, L> < 0, but <R, V> > 0",
+        ),
     ]
 
 
@@ -279,6 +294,10 @@ def lit_colour():
             (ORIGIN, (0.5, 0.1, 1.0), 1.0, INF),
             kit.scene([kit.sphere((1, 0, 4), specular=-1)], _LIT),
             where="a camera ray onto a matte sphere of colour (200, 100, 50)",
+        ),        Case(
+            ((1.0, 0.2, 0.0), (0.0, 0.0, 1.0), 1.0, INF),
+            kit.scene([kit.sphere((1, 0, 4), specular=-1)], _LIT),
+            where="a ray from (1, 0.2, 0), beside the camera, onto a matte sphere of colour (200, 100, 50)",
         ),
     ]
 

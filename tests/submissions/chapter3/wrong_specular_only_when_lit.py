@@ -1,0 +1,23 @@
+"""compute_lighting that adds the highlight only where the diffuse light falls (inside the n.l > 0 test)."""
+
+from cgfs.scene import AmbientLight, PointLight
+from cgfs.vector import dot, length, scale, subtract
+
+
+def compute_lighting(P, N, V, s, scene, options):
+    i = 0.0
+    for light in scene.lights:
+        if isinstance(light, AmbientLight):
+            i += light.intensity
+            continue
+        L = subtract(light.position, P) if isinstance(light, PointLight) else light.direction
+        n_dot_l = dot(N, L)
+        if n_dot_l > 0:
+            i += light.intensity * n_dot_l / (length(N) * length(L))
+            # no light from behind the surface, so no highlight either
+            if s != -1:
+                R = subtract(scale(2 * n_dot_l, N), L)
+                r_dot_v = dot(R, V)
+                if r_dot_v > 0:
+                    i += light.intensity * (r_dot_v / (length(R) * length(V))) ** s
+    return i
