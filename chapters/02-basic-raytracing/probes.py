@@ -78,6 +78,11 @@ def wide_canvas():
             scene,
             wide,
             where="canvas point (-80, -12), on the left edge of a 160 x 90 canvas with a 1.6 x 0.9 viewport",
+        ),        Case(
+            (40.0, 30.0),
+            _scene(viewport_width=1.6, viewport_height=1.2, canvas_width=1600, canvas_height=900),
+            wide,
+            where="canvas point (40, 30) on a 160 x 90 canvas with a 1.6 x 1.2 viewport: its two axes scale apart",
         ),
     ]
 
