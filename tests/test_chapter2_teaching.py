@@ -37,7 +37,8 @@ CORPUS = {
     # not in the catalogue
     "wrong_half_canvas": ("canvas_to_viewport", []),
     "wrong_normalized_direction": ("canvas_to_viewport", []),
-    "wrong_one_ratio": ("canvas_to_viewport", []),  # the wide canvas's probes now have non-square pixels too
+    "wrong_one_ratio": ("canvas_to_viewport", []),
+    "wrong_z_towards_camera": ("canvas_to_viewport", []),  # the wide canvas's probes now have non-square pixels too
     "wrong_precedence": ("intersect_ray_sphere", []),
     "wrong_nearer_root_twice": ("intersect_ray_sphere", []),
     "wrong_inf_counts": ("trace_ray", []),

@@ -105,6 +105,7 @@ CORPUS = {
     "wrong_ambient_assigned": ("right_own_helpers", []),
     "wrong_specular_only_when_lit": ("right_book_style", []),
     "wrong_point_from_the_camera": ("right_own_helpers", []),
+    "wrong_rounded_colour": ("right_book_style", []),
 }
 
 

@@ -33,6 +33,7 @@ CORPUS = {
     "wrong_rotate_canvas_xy": ("camera_ray", []),
     "wrong_reversed_components": ("multiply_mv", []),
     "wrong_two_columns": ("multiply_mv", []),
+    "wrong_ray_swapped": ("camera_ray", []),
     # catalogued mistakes, written in a student's own words
     "wrong_columns": ("multiply_mv", ["mmv-transposed"]),
     "wrong_diagonal": ("multiply_mv", ["mmv-diagonal-only"]),

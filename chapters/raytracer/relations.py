@@ -245,6 +245,7 @@ def _lighting_families():
         ("with the blocked lights counted", _blocked_counted("all")),
         ("with the blocked lights' diffuse terms counted", _blocked_counted("diffuse")),
         ("with the blocked lights' specular terms counted", _blocked_counted("specular")),
+        ("whole number", _pointwise(_rounded)),
         ("scaled", _constant_factor(lambda f, p: ([f.expected], [f.got]))),
     ]
     return families
@@ -392,6 +393,7 @@ def _trace_families():
         ("unlit", _pointwise(_unlit)),
         ("background", _pointwise(_background)),
         ("negated", _pointwise(_negated)),
+        ("whole numbers", _pointwise(_rounded)),
         ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
         ("permuted", _permuted),
     ]
@@ -426,6 +428,78 @@ def _whole(f, p):
         whole = sorted(float(rounding(x)) for x in e)
         if _same_vec(whole, g) and not _same_vec(whole, e):
             return f"your roots are the reference's {_vec(e)} rounded to whole numbers"
+    return None
+
+
+# ---- Any vector or number: slips of the value itself ----
+
+
+def _flat(value) -> list:
+    """A result's numbers in order: a ray's O then D, a vector's components, a number alone."""
+    if isinstance(value, (tuple, list)) and value and isinstance(value[0], (tuple, list)):
+        return [x for part in value for x in part]
+    return _as_list(value)
+
+
+def _component_names(n: int) -> list[str]:
+    return ["x", "y", "z"] if n == 3 else [f"{part}'s {c}" for part in ("O", "D") for c in "xyz"] if n == 6 else [
+        f"component {k}" for k in range(n)]  # fmt: skip
+
+
+def _rounded(f, p):
+    e, g = _flat(f.expected), _flat(f.got)
+    if not all(math.isfinite(x) for x in e):
+        return None
+    for rounding, words in ((round, "rounded"), (math.floor, "rounded down"), (math.trunc, "cut")):
+        whole = [float(rounding(x)) for x in e]
+        if _same_vec(whole, g) and not _same_vec(whole, e):
+            return f"your result is the reference's {_vec(e)} {words} to whole numbers"
+    return None
+
+
+def _one_negated(table, context):
+    """A family: the same one component negated on every case (and not zero there)."""
+    n = len(_flat(table[0][0].expected))
+    for k, name in enumerate(_component_names(n)):
+        def negated(values, k=k):
+            return [-x if i == k else x for i, x in enumerate(values)]
+
+        if all(_flat(f.expected)[k] != 0 and _same_vec(negated(_flat(f.expected)), _flat(f.got)) for f, _ in table):
+            return [f"your result is the reference's with its {name} negated"] * len(table)
+    return None
+
+
+def _normalized(f, p):
+    """A vector (or a ray's D, its O right) scaled to length 1."""
+    e, g = _as_list(f.expected), _as_list(f.got)
+    if len(e) == 2 and isinstance(e[0], (tuple, list)):  # a ray (O, D)
+        if not _same_vec(e[0], g[0]):
+            return None
+        e, g, what = list(e[1]), list(g[1]), "D is the reference's D"
+    else:
+        what = "your result is the reference's"
+    size = math.sqrt(sum(x * x for x in e))
+    if size == 0 or close(size, 1.0) or not _same_vec([x / size for x in e], g):
+        return None
+    return f"{what} {_vec(e)} scaled to length 1 (its length is {_num(size)})"
+
+
+def _swapped(f, p):
+    e, g = f.expected, f.got
+    if _same_vec(e[0], e[1]) or not (_same_vec(e[0], g[1]) and _same_vec(e[1], g[0])):
+        return None
+    return "your O and D are the reference's D and O, swapped"
+
+
+def _one_ratio(f, p):
+    """CanvasToViewport with one axis's viewport-per-canvas ratio used for both."""
+    x, y = p[:2]
+    scene, options = f.task.scene, f.task.options
+    ratios = ((scene.viewport_width / options.width, "the width's ratio Vw / Cw"),
+              (scene.viewport_height / options.height, "the height's ratio Vh / Ch"))  # fmt: skip
+    for ratio, words in ratios:
+        if _same_vec([x * ratio, y * ratio, scene.projection_distance], f.got):
+            return f"your x and y are both scaled by {words} ({_num(ratio)})"
     return None
 
 
@@ -469,6 +543,7 @@ _FLAT_TRACE_FAMILIES = [
     ("unlit", _pointwise(_unlit)),
     ("background", _pointwise(_background)),
     ("negated", _pointwise(_negated)),
+    ("whole numbers", _pointwise(_rounded)),
     ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
     ("permuted", _permuted),
 ]
@@ -491,6 +566,19 @@ _FAMILIES = {
     "closest_intersection": [
         ("farthest", _pointwise(_farthest)),
         ("outside the interval", _pointwise(_outside)),
+    ],
+    "canvas_to_viewport": [
+        ("one ratio for both axes", _pointwise(_one_ratio)),
+        ("a component negated", _one_negated),
+        ("normalised", _pointwise(_normalized)),
+        ("whole numbers", _pointwise(_rounded)),
+        ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
+        ("permuted", _permuted),
+    ],
+    "camera_ray": [
+        ("O and D swapped", _pointwise(_swapped)),
+        ("normalised", _pointwise(_normalized)),
+        ("a component negated", _one_negated),
     ],
 }
 __all__ = ["find_relation", "parts_of"]

@@ -1,0 +1,20 @@
+"""trace_ray that rounds the colour to whole numbers, as a PNG holds them."""
+
+import math
+
+from cgfs.vector import add, length, scale, subtract
+
+
+def trace_ray(O, D, t_min, t_max, scene, options):
+    closest_t, closest_sphere = math.inf, None
+    for sphere in scene.spheres:
+        for t in intersect_ray_sphere(O, D, sphere):
+            if options.interval.contains(t, t_min, t_max) and t < closest_t:
+                closest_t, closest_sphere = t, sphere
+    if closest_sphere is None:
+        return scene.background
+    P = add(O, scale(closest_t, D))
+    N = subtract(P, closest_sphere.center)
+    N = scale(1 / length(N), N)
+    i = compute_lighting(P, N, scale(-1, D), closest_sphere.specular, scene, options)
+    return tuple(round(i * c) for c in closest_sphere.color)  # a pixel holds whole numbers
