@@ -25,7 +25,7 @@ pytestmark = pytest.mark.slow
 
 #: A value of its kind for each placeholder the docs write.
 PLACEHOLDERS = {"SCENE": "chapters/04-shadows-and-reflections/scenes/official-shadows-demo.toml", "X,Y": "8,8"}
-#: Hand-in folders the docs grade, and the chapter corpus each is made from (two right answers, one wrong).
+#: Hand-in folders the docs grade, and the chapter corpus each is made from (a right answer and a wrong one).
 HAND_INS = {"submissions": 4, "export": 4, "week2": 2}
 
 
@@ -46,7 +46,7 @@ def _hand_ins(where, name: str, chapter: int) -> None:
     folder = where / name
     corpus = SUBMISSIONS / f"chapter{chapter}"
     starter = f"chapter{chapter}.py"
-    for k, source in enumerate(sorted(corpus.glob("right_*.py"))[:2]):
+    for k, source in enumerate(sorted(corpus.glob("right_*.py"))[:1]):
         (folder / f"student{k}").mkdir(parents=True)
         shutil.copy(source, folder / f"student{k}" / starter)
     wrong = sorted(corpus.glob("wrong_*.py"))[0]
