@@ -270,3 +270,22 @@ def test_the_version_is_written_once():
     assert importlib.metadata.version("cgfs") == cgfs.__version__
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     assert "version" not in project and "version" in project["dynamic"]
+
+
+@pytest.mark.parametrize("room", sorted(ROOM_RULES))
+def test_each_room_s_public_face_is_its_stub_and_loads_nothing_until_used(room):
+    """A room with a public face hands out its names through a lazy_loader stub, each the object its module
+    defines; importing the room loads none of its modules."""
+    package = f"cgfs.teaching.{room}"
+    stub = ROOT / "cgfs" / "teaching" / room / "__init__.pyi"
+    if not stub.exists():
+        assert room == "gradescope"  # no public face: its command and the script the autograder runs
+        return
+    names = lazy_names(stub, package)
+    loaded_now = f"sorted(m for m in sys.modules if m.startswith('{package}.'))"
+    code = f"import json, sys; import {package} as room; print(json.dumps([sorted(room.__all__), {loaded_now}]))"
+    exported, loaded = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                                 check=True).stdout)  # fmt: skip
+    assert exported == sorted(names) and loaded == []
+    for name, module in names.items():
+        assert getattr(importlib.import_module(package), name) is getattr(importlib.import_module(module), name)

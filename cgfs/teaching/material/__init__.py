@@ -12,6 +12,7 @@ chapter itself.
 - :mod:`.chapter_helpers`: what a chapter's helpers module says its functions mean.
 - :mod:`.student_file`: a student's file bound in this process (a notebook's ``load_submission``).
 - :mod:`.starter`: ``cgfs exercise start``.
+- :mod:`.which_chapter`: which chapter a command means, and why (the first line of ``cgfs check``).
 """
 
 import lazy_loader
