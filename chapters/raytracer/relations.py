@@ -19,7 +19,6 @@ recursion) have no mix to relate, so only their colour families apply.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -31,6 +30,19 @@ from cgfs.teaching.material.mistakes import made
 from cgfs.teaching.material.student_file import reference_listings
 
 from .terms import TraceParts, clamped, lighting_terms, trace_parts
+from .value_relations import (
+    constant_factor,
+    negated,
+    normalized,
+    num,
+    one_negated,
+    permuted,
+    pointwise,
+    rounded,
+    same_vec,
+    swapped,
+    vec,
+)
 
 
 def find_relation(chapter, function: str, failures: list[Failure], memo: dict | None = None) -> Relation | None:
@@ -127,59 +139,6 @@ def _arguments(task: Task) -> tuple:
     return tuple(task.scene.spheres[a.index] if isinstance(a, SphereRef) else a for a in task.args)
 
 
-# ---- Helpers ----
-
-
-def _num(x: float) -> str:
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return f"{x:.6g}"
-
-
-def _vec(v) -> str:
-    return "(" + ", ".join(_num(c) for c in v) + ")"
-
-
-def _same_vec(a, b) -> bool:
-    return len(a) == len(b) and all(close(x, y) for x, y in zip(a, b))
-
-
-def _pointwise(test):
-    """A family that is a test of each case on its own."""
-
-    def family(table, context):
-        return [test(f, p) for f, p in table]
-
-    return family
-
-
-def _constant_factor(values):
-    """A family for a result scaled by one factor ``k`` on every case (``values(f, p)`` -> (expected, got) lists)."""
-
-    def family(table, context):
-        pairs = [values(f, p) for f, p in table]
-        first = next(((e, g) for e, g in pairs if any(x != 0 for x in e)), None)
-        if first is None:
-            return None
-        e, g = first
-        j = max(range(len(e)), key=lambda i: abs(e[i]))
-        k = g[j] / e[j]
-        if not math.isfinite(k) or close(k, 1.0) or close(k, 0.0):
-            return None
-        if not all(_same_vec([k * x for x in e], g) for e, g in pairs):
-            return None
-        return [f"your result is the reference's times {k:.6g}"] * len(pairs)
-
-    return family
-
-
-def _as_list(x) -> list:
-    return list(x) if isinstance(x, (tuple, list)) else [x]
-
-
-# ---- ComputeLighting: the sum of listing 4.3 ----
-
-
 def _lights(terms, kind=None):
     return [t for t in terms if kind is None or t.kind == kind]
 
@@ -205,12 +164,12 @@ def _without(kind, part: str):
             return None
         whose = _light_words(kind, chosen)
         if kind == "ambient":
-            return f"your result equals the reference's without {whose} {_num(amount)}"
+            return f"your result equals the reference's without {whose} {num(amount)}"
         if part == "all":
-            return f"your result equals the reference's without {whose[:-2]} (which adds {_num(amount)})"
-        return f"your result equals the reference's without {whose} {part} term ({_num(amount)})"
+            return f"your result equals the reference's without {whose[:-2]} (which adds {num(amount)})"
+        return f"your result equals the reference's without {whose} {part} term ({num(amount)})"
 
-    return _pointwise(test)
+    return pointwise(test)
 
 
 def _blocked_counted(part: str):
@@ -224,11 +183,11 @@ def _blocked_counted(part: str):
         what = {"all": "", "diffuse": "'s diffuse term", "specular": "'s specular term"}[part]
         lights = "the blocked light" if len(blocked) == 1 else "the blocked lights"
         return (
-            f"your result equals the reference's with {lights}{what} counted (+{_num(amount)}), "
+            f"your result equals the reference's with {lights}{what} counted (+{num(amount)}), "
             "though a sphere blocks it"
         )
 
-    return _pointwise(test)
+    return pointwise(test)
 
 
 def _lighting_families():
@@ -245,47 +204,19 @@ def _lighting_families():
         ("with the blocked lights counted", _blocked_counted("all")),
         ("with the blocked lights' diffuse terms counted", _blocked_counted("diffuse")),
         ("with the blocked lights' specular terms counted", _blocked_counted("specular")),
-        ("whole number", _pointwise(_rounded)),
-        ("scaled", _constant_factor(lambda f, p: ([f.expected], [f.got]))),
+        ("whole number", pointwise(rounded)),
+        ("scaled", constant_factor(lambda f, p: ([f.expected], [f.got]))),
     ]
     return families
-
-
-# ---- Vectors: ReflectRay ----
-
-
-def _negated(f, p):
-    e, g = _as_list(f.expected), _as_list(f.got)
-    if any(x != 0 for x in e) and _same_vec([-x for x in e], g):
-        return "your result is the reference's negated"
-    return None
-
-
-def _permuted(table, context):
-    for order in itertools.permutations(range(3)):
-        if order == (0, 1, 2):
-            continue
-        if all(
-            not _same_vec(f.expected, [f.expected[i] for i in order])
-            and _same_vec([f.expected[i] for i in order], f.got)
-            for f, _ in table
-        ):
-            names = "xyz"
-            shown = ", ".join(names[i] for i in order)
-            return [f"your result has the reference's components in another order ({shown})"] * len(table)
-    return None
 
 
 def _equals_argument(table, context):
     names = ("R", "N")
     for k, name in enumerate(names):
         for sign, words in ((1.0, name), (-1.0, f"-{name}")):
-            if all(_same_vec([sign * x for x in p[k]], f.got) for f, p in table):
+            if all(same_vec([sign * x for x in p[k]], f.got) for f, p in table):
                 return [f"your result equals the argument {words}"] * len(table)
     return None
-
-
-# ---- TraceRay: the mix of listing 4.4 ----
 
 
 #: Listing 4.4's mix, as cgfs.listing writes it: the relations below change it at every level.
@@ -301,7 +232,7 @@ def _every_level(variant: _Variant, words: str, needs_reflection: bool = True):
             if needs_reflection and (not parts.hit or parts.reflected is None):
                 return None
             value = context.variant(variant, f.task)
-            if value is None or _same_vec(value, f.expected) or not _same_vec(value, f.got):
+            if value is None or same_vec(value, f.expected) or not same_vec(value, f.got):
                 return None
             out.append(words.format(r=f"{parts.r:g}", s=f"{1 - parts.r:g}"))
         return out
@@ -319,19 +250,19 @@ def _mix_variant(name: str, local: str, reflected: str) -> _Variant:
 
 def _clamped(f, parts):
     c = clamped(f.expected)
-    if _same_vec(c, f.expected) or not _same_vec(c, f.got):
+    if same_vec(c, f.expected) or not same_vec(c, f.got):
         return None
-    return f"your colour is the reference's {_vec(f.expected)} clamped to 0..255; {CANVAS_CLAMPS}"
+    return f"your colour is the reference's {vec(f.expected)} clamped to 0..255; {CANVAS_CLAMPS}"
 
 
 def _unlit(f, parts):
-    if not parts.hit or not _same_vec(parts.color, f.got):
+    if not parts.hit or not same_vec(parts.color, f.got):
         return None
-    return f"your colour is the sphere's own colour {_vec(parts.color)}, as if the light at the point were 1"
+    return f"your colour is the sphere's own colour {vec(parts.color)}, as if the light at the point were 1"
 
 
 def _background(f, parts):
-    if not parts.hit or not _same_vec(f.task.scene.background, f.got):
+    if not parts.hit or not same_vec(f.task.scene.background, f.got):
         return None
     return "your colour is the scene's background, though the ray hits a sphere"
 
@@ -364,6 +295,8 @@ _MIXES = (
         "your colour is local x {r} + reflected x {s} at each reflection: the weights r and 1 - r the other way round",
     ),
 )
+
+
 _CLAMPED_LOCAL = _Variant(
     "relation:local colour clamped",
     "trace_ray",
@@ -375,12 +308,14 @@ _CLAMPED_LOCAL = _Variant(
         ),
     ),
 )
+
+
 CANVAS_CLAMPS = "the colour is clamped only when it is written to the canvas, not inside trace_ray"
 
 
 def _trace_families():
     return [
-        ("clamped", _pointwise(_clamped)),
+        ("clamped", pointwise(_clamped)),
         (
             "local colour clamped",
             _every_level(
@@ -390,16 +325,13 @@ def _trace_families():
             ),
         ),
         *((name, _every_level(_mix_variant(name, a, b), words)) for name, a, b, words in _MIXES),
-        ("unlit", _pointwise(_unlit)),
-        ("background", _pointwise(_background)),
-        ("negated", _pointwise(_negated)),
-        ("whole numbers", _pointwise(_rounded)),
-        ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
-        ("permuted", _permuted),
+        ("unlit", pointwise(_unlit)),
+        ("background", pointwise(_background)),
+        ("negated", pointwise(negated)),
+        ("whole numbers", pointwise(rounded)),
+        ("scaled", constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
+        ("permuted", permuted),
     ]
-
-
-# ---- IntersectRaySphere: the roots ----
 
 
 def _one_root(f, p):
@@ -409,13 +341,13 @@ def _one_root(f, p):
     for root in e:
         if any(close(root, x) for x in g) and all(close(root, x) or math.isinf(x) for x in g):
             other = next(x for x in e if x != root)
-            return f"only one of your roots is the reference's (t = {_num(root)}); the other root is {_num(other)}"
+            return f"only one of your roots is the reference's (t = {num(root)}); the other root is {num(other)}"
     return None
 
 
 def _roots_negated(f, p):
     e, g = sorted(f.expected), sorted(f.got)
-    if all(math.isfinite(x) for x in e) and _same_vec(sorted(-x for x in e), g):
+    if all(math.isfinite(x) for x in e) and same_vec(sorted(-x for x in e), g):
         return "your roots are the reference's negated"
     return None
 
@@ -426,69 +358,9 @@ def _whole(f, p):
         return None
     for rounding in (math.trunc, math.floor, round):
         whole = sorted(float(rounding(x)) for x in e)
-        if _same_vec(whole, g) and not _same_vec(whole, e):
-            return f"your roots are the reference's {_vec(e)} rounded to whole numbers"
+        if same_vec(whole, g) and not same_vec(whole, e):
+            return f"your roots are the reference's {vec(e)} rounded to whole numbers"
     return None
-
-
-# ---- Any vector or number: slips of the value itself ----
-
-
-def _flat(value) -> list:
-    """A result's numbers in order: a ray's O then D, a vector's components, a number alone."""
-    if isinstance(value, (tuple, list)) and value and isinstance(value[0], (tuple, list)):
-        return [x for part in value for x in part]
-    return _as_list(value)
-
-
-def _component_names(n: int) -> list[str]:
-    return ["x", "y", "z"] if n == 3 else [f"{part}'s {c}" for part in ("O", "D") for c in "xyz"] if n == 6 else [
-        f"component {k}" for k in range(n)]  # fmt: skip
-
-
-def _rounded(f, p):
-    e, g = _flat(f.expected), _flat(f.got)
-    if not all(math.isfinite(x) for x in e):
-        return None
-    for rounding, words in ((round, "rounded"), (math.floor, "rounded down"), (math.trunc, "cut")):
-        whole = [float(rounding(x)) for x in e]
-        if _same_vec(whole, g) and not _same_vec(whole, e):
-            return f"your result is the reference's {_vec(e)} {words} to whole numbers"
-    return None
-
-
-def _one_negated(table, context):
-    """A family: the same one component negated on every case (and not zero there)."""
-    n = len(_flat(table[0][0].expected))
-    for k, name in enumerate(_component_names(n)):
-        def negated(values, k=k):
-            return [-x if i == k else x for i, x in enumerate(values)]
-
-        if all(_flat(f.expected)[k] != 0 and _same_vec(negated(_flat(f.expected)), _flat(f.got)) for f, _ in table):
-            return [f"your result is the reference's with its {name} negated"] * len(table)
-    return None
-
-
-def _normalized(f, p):
-    """A vector (or a ray's D, its O right) scaled to length 1."""
-    e, g = _as_list(f.expected), _as_list(f.got)
-    if len(e) == 2 and isinstance(e[0], (tuple, list)):  # a ray (O, D)
-        if not _same_vec(e[0], g[0]):
-            return None
-        e, g, what = list(e[1]), list(g[1]), "D is the reference's D"
-    else:
-        what = "your result is the reference's"
-    size = math.sqrt(sum(x * x for x in e))
-    if size == 0 or close(size, 1.0) or not _same_vec([x / size for x in e], g):
-        return None
-    return f"{what} {_vec(e)} scaled to length 1 (its length is {_num(size)})"
-
-
-def _swapped(f, p):
-    e, g = f.expected, f.got
-    if _same_vec(e[0], e[1]) or not (_same_vec(e[0], g[1]) and _same_vec(e[1], g[0])):
-        return None
-    return "your O and D are the reference's D and O, swapped"
 
 
 def _one_ratio(f, p):
@@ -498,12 +370,9 @@ def _one_ratio(f, p):
     ratios = ((scene.viewport_width / options.width, "the width's ratio Vw / Cw"),
               (scene.viewport_height / options.height, "the height's ratio Vh / Ch"))  # fmt: skip
     for ratio, words in ratios:
-        if _same_vec([x * ratio, y * ratio, scene.projection_distance], f.got):
-            return f"your x and y are both scaled by {words} ({_num(ratio)})"
+        if same_vec([x * ratio, y * ratio, scene.projection_distance], f.got):
+            return f"your x and y are both scaled by {words} ({num(ratio)})"
     return None
-
-
-# ---- ClosestIntersection: which root wins ----
 
 
 def _in_interval(f, roots, t_min, t_max):
@@ -511,7 +380,7 @@ def _in_interval(f, roots, t_min, t_max):
 
 
 def _hit_words(k, t):
-    return f"sphere {k} at t = {_num(t)}"
+    return f"sphere {k} at t = {num(t)}"
 
 
 def _farthest(f, p):
@@ -533,52 +402,55 @@ def _outside(f, p):
     closed = Interval.CLOSED
     if closed.contains(t, t_min, t_max):
         return None
-    side = f"below t_min = {_num(t_min)}" if t < t_min else f"above t_max = {_num(t_max)}"
+    side = f"below t_min = {num(t_min)}" if t < t_min else f"above t_max = {num(t_max)}"
     return f"your hit, {_hit_words(k, t)}, is a root {side}"
 
 
 #: TraceRay of chapters 2 and 3 (listings 2-4 and 3-3): the colour families; there is no mix to relate.
 _FLAT_TRACE_FAMILIES = [
-    ("clamped", _pointwise(_clamped)),
-    ("unlit", _pointwise(_unlit)),
-    ("background", _pointwise(_background)),
-    ("negated", _pointwise(_negated)),
-    ("whole numbers", _pointwise(_rounded)),
-    ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
-    ("permuted", _permuted),
+    ("clamped", pointwise(_clamped)),
+    ("unlit", pointwise(_unlit)),
+    ("background", pointwise(_background)),
+    ("negated", pointwise(negated)),
+    ("whole numbers", pointwise(rounded)),
+    ("scaled", constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
+    ("permuted", permuted),
 ]
+
 
 _FAMILIES = {
     "compute_lighting": _lighting_families(),
     "reflect_ray": [
-        ("negated", _pointwise(_negated)),
+        ("negated", pointwise(negated)),
         ("equals an argument", _equals_argument),
-        ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
-        ("permuted", _permuted),
+        ("scaled", constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
+        ("permuted", permuted),
     ],
     "trace_ray": _trace_families(),
     "intersect_ray_sphere": [
-        ("one root", _pointwise(_one_root)),
-        ("negated", _pointwise(_roots_negated)),
-        ("whole numbers", _pointwise(_whole)),
-        ("scaled", _constant_factor(lambda f, p: (sorted(f.expected), sorted(f.got)))),
+        ("one root", pointwise(_one_root)),
+        ("negated", pointwise(_roots_negated)),
+        ("whole numbers", pointwise(_whole)),
+        ("scaled", constant_factor(lambda f, p: (sorted(f.expected), sorted(f.got)))),
     ],
     "closest_intersection": [
-        ("farthest", _pointwise(_farthest)),
-        ("outside the interval", _pointwise(_outside)),
+        ("farthest", pointwise(_farthest)),
+        ("outside the interval", pointwise(_outside)),
     ],
     "canvas_to_viewport": [
-        ("one ratio for both axes", _pointwise(_one_ratio)),
-        ("a component negated", _one_negated),
-        ("normalised", _pointwise(_normalized)),
-        ("whole numbers", _pointwise(_rounded)),
-        ("scaled", _constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
-        ("permuted", _permuted),
+        ("one ratio for both axes", pointwise(_one_ratio)),
+        ("a component negated", one_negated),
+        ("normalised", pointwise(normalized)),
+        ("whole numbers", pointwise(rounded)),
+        ("scaled", constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
+        ("permuted", permuted),
     ],
     "camera_ray": [
-        ("O and D swapped", _pointwise(_swapped)),
-        ("normalised", _pointwise(_normalized)),
-        ("a component negated", _one_negated),
+        ("O and D swapped", pointwise(swapped)),
+        ("normalised", pointwise(normalized)),
+        ("a component negated", one_negated),
     ],
 }
+
+
 __all__ = ["find_relation", "parts_of"]
