@@ -9,7 +9,7 @@ import pytest
 
 from cgfs.teaching.checking.answers import Task
 from cgfs.teaching.checking.checker import Checker
-from cgfs.teaching.checking.trusted import Memo
+from cgfs.teaching.checking.trusted import Computing, Memo
 
 from .teaching import chapter
 
@@ -71,7 +71,7 @@ def _asking(memo: Memo, key, compute) -> tuple[threading.Thread, list]:
 
 
 def test_a_ready_answer_is_read_while_another_key_is_computed_and_each_key_is_computed_once():
-    memo = Memo(threading.RLock())
+    memo = Memo(Computing())
     ready = memo.get("ready", lambda: object())
     entered, release = threading.Event(), threading.Event()
     computed = []
@@ -96,7 +96,7 @@ def test_a_ready_answer_is_read_while_another_key_is_computed_and_each_key_is_co
 
 
 def test_a_computation_that_fails_reaches_every_waiter_and_leaves_the_key_to_compute_again():
-    memo = Memo(threading.RLock())
+    memo = Memo(Computing())
     entered, release = threading.Event(), threading.Event()
 
     def failing():
@@ -115,6 +115,10 @@ def test_a_computation_that_fails_reaches_every_waiter_and_leaves_the_key_to_com
 
 
 def test_a_computation_that_asks_for_another_missing_key_is_refused_rather_than_deadlocking():
-    memo = Memo(threading.RLock())
+    computing = Computing()
+    memo, other = Memo(computing), Memo(computing)
     with pytest.raises(RuntimeError, match="asked for another key"):
         memo.get("outer", lambda: memo.get("inner", lambda: 1))
+    with pytest.raises(RuntimeError, match="asked for another key"):  # of another memo sharing the lock, too
+        memo.get("outer", lambda: other.get("inner", lambda: 1))
+    assert memo.get("inner", lambda: 1) == 1 and other.get("inner", lambda: 2) == 2  # nothing was left pending

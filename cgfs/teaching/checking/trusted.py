@@ -41,24 +41,31 @@ class Outcome:
     error: str = ""
 
 
+class Computing:
+    """One computation at a time across the memos that share this, and which thread is in one."""
+
+    def __init__(self):
+        self.lock = threading.RLock()
+        self.inside = threading.local()
+
+
 class Memo:
     """Values computed once per key, shared by threads.
 
     :meth:`get` returns a ready value at once.  The first thread to ask for a
     missing key computes it, under ``computing`` (one computation at a time
-    across every memo that shares that lock); any other thread asking for
-    that key meanwhile waits for the same value.  A computation that raises
-    leaves the key missing, and its waiters get the exception.  A
-    computation must not ask a memo for another missing key: it would wait
-    for a thread that waits for the lock it holds.
+    across every memo that shares it); any other thread asking for that key
+    meanwhile waits for the same value.  A computation that raises leaves the
+    key missing, and its waiters get the exception.  A computation may not
+    ask any memo sharing ``computing`` for a missing key (it would wait for a
+    thread that waits for the lock it holds): that is refused.
     """
 
-    def __init__(self, computing: threading.RLock):
+    def __init__(self, computing: Computing):
         self._computing = computing
         self._done: dict = {}
         self._pending: dict[Hashable, Future] = {}
         self._lock = threading.Lock()  # held only to look up or publish a key, never while computing
-        self._inside = threading.local()
 
     def get(self, key: Hashable, compute: Callable[[], object]):
         try:
@@ -74,15 +81,19 @@ class Memo:
                 future = self._pending[key] = Future()
         if not mine:
             return future.result()
-        if getattr(self._inside, "computing", False):
+        inside = self._computing.inside
+        if getattr(inside, "computing", False):
+            with self._lock:
+                del self._pending[key]
+            future.set_exception(RuntimeError("refused: asked while computing"))
             raise RuntimeError(f"a trusted computation asked for another key ({key!r}) while computing")
         try:
-            with self._computing:
-                self._inside.computing = True
+            with self._computing.lock:
+                inside.computing = True
                 try:
                     value = compute()
                 finally:
-                    self._inside.computing = False
+                    inside.computing = False
         except BaseException as exc:
             with self._lock:
                 del self._pending[key]
@@ -108,7 +119,7 @@ class TrustedAnswers:
         self.reference = reference_listings(self.contract)
         #: whether the chapter's listings are the book's (the fast backend renders them as they do)
         self._book_model = set(self.contract.listings) <= set(CHAPTER_MODULES.values())
-        self._computing = threading.RLock()
+        self._computing = Computing()
         self._scenes = Memo(self._computing)
         self._listings = Memo(self._computing)  #: the reference with some mistakes made, by their ids
         self._outcomes = Memo(self._computing)
@@ -157,7 +168,7 @@ class TrustedAnswers:
 
     def relation(self, function: str, failures: list):
         """An exact relation between ``function``'s wrong answers and the expected values' parts, or None."""
-        with self._computing:  # the memo is shared, and the relations run the reference's functions
+        with self._computing.lock:  # the memo is shared, and the relations run the reference's functions
             return self.knowledge.relation(function, failures, self._relation_memo)
 
     def prepare(self, tasks: list[Task], stopped: Callable[[], bool]) -> None:
