@@ -107,6 +107,8 @@ def test_a_crash_in_a_call_at_the_top_level_names_the_function_s_line_and_the_ca
     )
     assert {r.message for r in report.results} == {"not run: the file does not load"}  # said once, not per check
     assert all(r.hint == "" for r in report.results)
+    data = report.as_dict()
+    assert data["loaded"] is False and data["load_error"] == report.load_error  # --json says why, once
 
 
 def test_hint_introduces_only_a_hint_and_what_a_check_looks_at_is_said_as_such():

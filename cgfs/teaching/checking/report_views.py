@@ -127,4 +127,6 @@ def report_html(report) -> str:
             ]
         )
     summary = paragraph(code(report.submission), ": ", summary_line(report))
+    if not report.loaded:
+        summary += note("The file does not load, so no check could run: ", report.load_error)
     return "<div>" + summary + table(["", "check", "points"], rows, compact=True) + "</div>"

@@ -133,6 +133,8 @@ class CheckReport:
             "sandbox": self.sandbox,
             "status": self.status,
             "seconds": round(self.seconds, 3),
+            "loaded": self.loaded,
+            "load_error": self.load_error,  #: why no check could run, said once (each check says "not run")
             "checks": [r.as_dict() for r in self.results],
         }
 
