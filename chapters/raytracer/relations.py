@@ -313,6 +313,18 @@ _CLAMPED_LOCAL = _Variant(
 CANVAS_CLAMPS = "the colour is clamped only when it is written to the canvas, not inside trace_ray"
 
 
+def _colour_families():
+    """What any TraceRay's colour may be, whether or not the chapter mixes reflections: the last families tried."""
+    return [
+        ("unlit", pointwise(_unlit)),
+        ("background", pointwise(_background)),
+        ("negated", pointwise(negated)),
+        ("whole numbers", pointwise(rounded)),
+        ("scaled", constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
+        ("permuted", permuted),
+    ]
+
+
 def _trace_families():
     return [
         ("clamped", pointwise(_clamped)),
@@ -325,12 +337,7 @@ def _trace_families():
             ),
         ),
         *((name, _every_level(_mix_variant(name, a, b), words)) for name, a, b, words in _MIXES),
-        ("unlit", pointwise(_unlit)),
-        ("background", pointwise(_background)),
-        ("negated", pointwise(negated)),
-        ("whole numbers", pointwise(rounded)),
-        ("scaled", constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
-        ("permuted", permuted),
+        *_colour_families(),
     ]
 
 
@@ -407,15 +414,7 @@ def _outside(f, p):
 
 
 #: TraceRay of chapters 2 and 3 (listings 2-4 and 3-3): the colour families; there is no mix to relate.
-_FLAT_TRACE_FAMILIES = [
-    ("clamped", pointwise(_clamped)),
-    ("unlit", pointwise(_unlit)),
-    ("background", pointwise(_background)),
-    ("negated", pointwise(negated)),
-    ("whole numbers", pointwise(rounded)),
-    ("scaled", constant_factor(lambda f, p: (list(f.expected), list(f.got)))),
-    ("permuted", permuted),
-]
+_FLAT_TRACE_FAMILIES = [("clamped", pointwise(_clamped)), *_colour_families()]
 
 
 _FAMILIES = {
