@@ -105,9 +105,6 @@ class Memo:
         future.set_result(value)
         return value
 
-    def __len__(self) -> int:
-        return len(self._done)
-
 
 class TrustedAnswers:
     """A chapter's reference, and its catalogued mistakes, answering tasks in this process."""
