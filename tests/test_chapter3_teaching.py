@@ -106,6 +106,7 @@ CORPUS = {
     "wrong_specular_only_when_lit": ("right_book_style", []),
     "wrong_point_from_the_camera": ("right_own_helpers", []),
     "wrong_rounded_colour": ("right_book_style", []),
+    "wrong_matte_everywhere": ("right_own_helpers", []),
 }
 
 

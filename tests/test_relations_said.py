@@ -18,6 +18,8 @@ SLIPS = [
     ("02-basic-raytracing", "wrong_normalized_direction", "normalised", "scaled to length 1"),
     ("02-basic-raytracing", "wrong_one_ratio", "one ratio for both axes", "both scaled by the width's ratio Vw / Cw"),
     ("03-light", "wrong_rounded_colour", "whole numbers", "rounded to whole numbers"),
+    ("03-light", "wrong_matte_everywhere", "s = -1", "compute_lighting given s = -1"),
+    ("04-shadows-and-reflections", "wrong_matte_everywhere", "s = -1", "compute_lighting given s = -1"),
     ("05-extending-the-raytracer", "wrong_ray_swapped", "O and D swapped", "the reference's D and O, swapped"),
     ("05-extending-the-raytracer", "wrong_normalized_d", "normalised", "D is the reference's D"),
 ]

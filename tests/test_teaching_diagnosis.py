@@ -26,6 +26,7 @@ CORPUS = {
     "wrong_integer_roots": ({"intersect_ray_sphere"}, [], "rounded to whole numbers"),
     "wrong_missing_weight": ({"trace_ray"}, [], "without the weight 1 - r on the local colour"),
     "wrong_directional_sign": ({"compute_lighting"}, [], "without the directional light"),
+    "wrong_matte_everywhere": ({"trace_ray"}, [], "compute_lighting given s = -1"),
     # catalogued mistakes, written in a student's own words
     "wrong_no_recursion": ({"trace_ray"}, ["tr-no-recursion"], None),
     "wrong_unnormalized_normal": ({"trace_ray"}, ["tr-unnormalized-normal"], None),

@@ -15,9 +15,15 @@ make that work:
 
 Both agree on every contract name afterwards.  ``only=`` restricts which of the
 submission's functions take part: that is how one function is graded in
-isolation.  Inside the grading sandbox the reference namespace lacks the
-function being graded altogether (:mod:`cgfs.teaching.material.contract`), so nothing but
-the student's code can answer for it.
+isolation.  A file's own version of a function an earlier chapter grades
+(``Contract.earlier``) is set aside while a function is graded: the
+reference's stands in, so a slip there costs nothing in this chapter (it is
+checked on its own chapter's probes instead).  Where the whole file runs
+(``only=None``: the whole-pipeline image, the step-through) the file's own is
+in force, in both namespaces, as in the student's own program.  Inside the
+grading sandbox the reference namespace lacks the function being graded
+altogether (:mod:`cgfs.teaching.material.contract`), so nothing but the
+student's code can answer for it.
 """
 
 from __future__ import annotations
@@ -57,6 +63,8 @@ class Listings:
     context: dict = field(default_factory=dict, repr=False)
     #: reference functions (not of the contract) given to the submission's module, which it does not define
     provided: tuple[str, ...] = ()
+    #: functions of an earlier chapter (``Contract.earlier``) that the submission defines itself
+    own_earlier: tuple[str, ...] = ()
 
     def rebind(self, name: str, function: Callable) -> Callable | None:
         """Put ``function`` in force for ``name`` everywhere; returns the one it replaces."""
@@ -218,7 +226,13 @@ def bind_source(
                 f"{unknown[0]!r} is not a contract function; choose from {', '.join(contract.names)}"
             )
         found = {name: f for name, f in found.items() if name in only}
-    return bind_functions(found, namespace, contract, module_globals, problems=problems, source=source_name)
+    # a stub of an earlier chapter's function (a starter that carries one) is no version of the student's own
+    for name, _ in stub_definitions(source, contract.earlier):
+        if inspect.isfunction(module_globals.get(name)):
+            del module_globals[name]
+    return bind_functions(
+        found, namespace, contract, module_globals, problems=problems, source=source_name, own_earlier=only is None
+    )
 
 
 def bind_functions(
@@ -229,6 +243,7 @@ def bind_functions(
     *,
     problems: Mapping[str, str] | None = None,
     source: str = "the reference",
+    own_earlier: bool = True,
 ) -> Listings:
     """The listings of ``namespace`` with ``functions`` (contract name -> callable) in place.
 
@@ -236,12 +251,23 @@ def bind_functions(
     it is set to the function now in force (or removed where there is none),
     so a submission calling a function it does not define reaches the
     reference's, where the reference holds one; every other reference
-    function whose name the submission leaves free is added to it.
+    function whose name the submission leaves free is added to it.  Of the
+    functions an earlier chapter grades, the submission's own are in force
+    everywhere where ``own_earlier``, and the reference's where not.
     """
     namespace.update(functions)
     context: dict = {}
-    provided = []
+    provided, own = [], []
     if module_globals is not None:
+        for name in contract.earlier:
+            f = module_globals.get(name)
+            if name in namespace and inspect.isfunction(f) and f.__globals__ is module_globals:
+                own.append(name)
+                provided.append(name)  # a rebind (the step-through's recorder) reaches the module too
+                if own_earlier:
+                    namespace[name] = f
+                else:
+                    module_globals[name] = namespace[name]
         for name in contract.names:
             broken = module_globals.get(name) if name in (problems or {}) else None
             if name in namespace:
@@ -254,8 +280,9 @@ def bind_functions(
                 provided.append(name)
     defined = tuple(n for n in contract.names if n in functions)
     return Listings(
-        namespace, defined, dict(problems or {}), source, module_globals, contract.names, context, tuple(provided)
-    )
+        namespace, defined, dict(problems or {}), source, module_globals, contract.names, context, tuple(provided),
+        tuple(own),
+    )  # fmt: skip
 
 
 def _stand_in(broken, reference: Callable, contract: Contract, context: dict) -> Callable | None:

@@ -46,11 +46,16 @@ class Contract:
     ``recorded`` names the functions whose calls the step-through keeps: the
     graded ones and any others of the listings that a pixel's call tree shows
     (``canvas_to_viewport``); ``signatures`` has the parameters of those.
+    ``earlier`` names the listing functions that an earlier chapter grades and
+    this one does not (chapter 2's IntersectRaySphere in chapter 3): a file's
+    own version of one is not what this chapter's functions are graded with
+    (:mod:`cgfs.child.binding`).
     """
 
     functions: tuple[Function, ...]
     recorded: tuple[str, ...] = ()
     signatures: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    earlier: tuple[str, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -74,6 +79,7 @@ class Contract:
             "functions": [[f.name, list(f.parameters), f.result] for f in self.functions],
             "recorded": list(self.recorded),
             "signatures": [[name, list(params)] for name, params in self.signatures],
+            "earlier": list(self.earlier),
         }
 
     @classmethod
@@ -82,4 +88,5 @@ class Contract:
             tuple(Function(name, tuple(params), result) for name, params, result in data["functions"]),
             tuple(data["recorded"]),
             tuple((name, tuple(params)) for name, params in data["signatures"]),
+            tuple(data.get("earlier", ())),
         )

@@ -26,7 +26,7 @@ from cgfs import listing
 from cgfs.interval import Interval
 from cgfs.teaching.checking.answers import SphereRef, Task, close
 from cgfs.teaching.material.chapter_helpers import Failure, Relation
-from cgfs.teaching.material.mistakes import made
+from cgfs.teaching.material.mistakes import MistakeError, made
 from cgfs.teaching.material.student_file import reference_listings
 
 from .terms import TraceParts, clamped, lighting_terms, trace_parts
@@ -86,7 +86,13 @@ class _Context:
         if key not in self.memo:
             listings = self.memo.get(variant.id)
             if listings is None:
-                listings = self.memo[variant.id] = made([replace(variant, chapter=self.chapter)])
+                try:
+                    listings = made([replace(variant, chapter=self.chapter)])
+                except MistakeError:  # the chapter's listing has no such expression: the relation is not of it
+                    listings = False
+                self.memo[variant.id] = listings
+            if listings is False:
+                return None
             try:
                 self.memo[key] = tuple(getattr(listings, variant.function)(*_arguments(task), task.scene, task.options))
             except Exception:  # the variant cannot compute this case: it holds nowhere here
@@ -312,6 +318,21 @@ _CLAMPED_LOCAL = _Variant(
 
 CANVAS_CLAMPS = "the colour is clamped only when it is written to the canvas, not inside trace_ray"
 
+#: TraceRay lighting every hit as matte: ComputeLighting given s = -1, not the sphere's specular exponent.
+_MATTE = _Variant(
+    "relation:matte", "trace_ray", (("closest_sphere.specular, scene, options)", "-1, scene, options)"),)
+)
+#: The family of :data:`_MATTE`: in chapters 3 and 4 alike (one level, or every level of a recursion).
+_MATTE_FAMILY = (
+    "s = -1",
+    _every_level(
+        _MATTE,
+        "your colour equals the reference's with every sphere lit as matte (compute_lighting given s = -1, "
+        "not the sphere's specular exponent): the highlights are missing",
+        needs_reflection=False,
+    ),
+)
+
 
 def _colour_families():
     """What any TraceRay's colour may be, whether or not the chapter mixes reflections: the last families tried."""
@@ -336,6 +357,7 @@ def _trace_families():
                 needs_reflection=False,
             ),
         ),
+        _MATTE_FAMILY,
         *((name, _every_level(_mix_variant(name, a, b), words)) for name, a, b, words in _MIXES),
         *_colour_families(),
     ]
@@ -414,7 +436,7 @@ def _outside(f, p):
 
 
 #: TraceRay of chapters 2 and 3 (listings 2-4 and 3-3): the colour families; there is no mix to relate.
-_FLAT_TRACE_FAMILIES = [("clamped", pointwise(_clamped)), *_colour_families()]
+_FLAT_TRACE_FAMILIES = [("clamped", pointwise(_clamped)), _MATTE_FAMILY, *_colour_families()]
 
 
 _FAMILIES = {

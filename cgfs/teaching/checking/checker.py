@@ -44,6 +44,7 @@ from ..material.chapter_helpers import knowledge
 from .answers import Task
 from .evidence import Diagnostician
 from .judging import Judge
+from .own_helpers import EarlierChapters
 from .plan import Plan, checks_of
 from .results import CheckReport, CheckResult, ImageComparison, compare_images
 from .reuse import static_reuse
@@ -80,6 +81,7 @@ class Checker:
         self.plan = Plan(self.chapter, self.trusted)
         self.diagnostician = Diagnostician(self.chapter, self.trusted)
         self.judging = Judge(self.chapter, words, self.trusted, self.diagnostician)
+        self.earlier = EarlierChapters(self.contract, lambda earlier: Checker(earlier, self.limits, self.task_seconds))
 
     def tasks(self, exercises: list[Exercise], integrated: bool = True) -> list[Task]:
         """Every task the child must run for ``exercises`` (plus the whole-pipeline image)."""
@@ -93,12 +95,15 @@ class Checker:
         name: str = "submission",
         file: str | None = None,
         integrated: bool = True,
+        earlier: bool = True,
     ) -> CheckReport:
         """Run ``exercises``' checks on submission text ``source`` in a child process.
 
         ``name`` is the submission's name in the report; ``file`` the path of
         its ``.py`` file as the student knows it (default ``name``), which the
-        ``cgfs trace`` commands in the messages name.
+        ``cgfs trace`` commands in the messages name.  Where ``earlier``, the
+        file's own versions of earlier chapters' functions are checked on
+        their chapters' checks too (:mod:`.own_helpers`): notes, no points.
         """
         tasks = self.tasks(exercises, integrated)
         sandbox.preflight()  # bad environment input is one line, before any thread starts
@@ -125,7 +130,10 @@ class Checker:
         finally:
             ready.join()
         run.reuse = {**static_reuse(source, self.contract), **run.reuse}
-        return self.judge(run, exercises, name=name, tasks=tasks, file=file)
+        report = self.judge(run, exercises, name=name, tasks=tasks, file=file)
+        if earlier and report.loaded:
+            report.own_helpers = self.earlier.check(source, name=name, file=file)
+        return report
 
     def prepare(self, tasks: list[Task], stop: threading.Event | None = None) -> None:
         """Compute the trusted answers of ``tasks`` ahead of judging: the reference's, and each mistake's alone.

@@ -27,6 +27,7 @@ def report_lines(report) -> list[str]:
     lines = []
     if not report.loaded:
         lines.append(f"The file does not load, so no check could run: {report.load_error}")
+    lines += [f"note: {h.line}" for h in report.own_helpers]
     unwritten = {r.function: r.hint for r in report.results if r.not_implemented}
     for function, how in unwritten.items():
         lines.append(f"{function} is not written yet (it is missing, or still raises NotImplementedError): "
@@ -129,4 +130,6 @@ def report_html(report) -> str:
     summary = paragraph(code(report.submission), ": ", summary_line(report))
     if not report.loaded:
         summary += note("The file does not load, so no check could run: ", report.load_error)
+    for h in report.own_helpers:
+        summary += note("note: ", h.line)
     return "<div>" + summary + table(["", "check", "points"], rows, compact=True) + "</div>"

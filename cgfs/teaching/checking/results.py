@@ -99,6 +99,8 @@ class CheckReport:
     confinement: str = ""  #: the mechanisms that held its children (uid lease, cgroup, rlimits)
     cpu_seconds: float = 0.0  #: CPU time its children used (0 where the sandbox could not count it)
     grader_error: str = ""  #: why the grader could not run some of its checks (status grader-error), for instructors
+    #: the file's own versions of earlier chapters' functions, checked on their chapters' checks (no points)
+    own_helpers: list = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -135,6 +137,7 @@ class CheckReport:
             "seconds": round(self.seconds, 3),
             "loaded": self.loaded,
             "load_error": self.load_error,  #: why no check could run, said once (each check says "not run")
+            "own_helpers": [h.as_dict() for h in self.own_helpers],
             "checks": [r.as_dict() for r in self.results],
         }
 

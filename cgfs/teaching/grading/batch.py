@@ -389,6 +389,7 @@ def gradescope_results(record: Record, report: CheckReport | None) -> dict:
     lines.append(f"Score {record.score:g} of {record.max_score:g}.")
     if record.mistakes:
         lines.append("Mistakes found: " + ", ".join(record.mistakes) + " (see each failed test's hint).")
+    lines += [f"Note: {h.line}." for h in report.own_helpers]
     if record.status != "graded":
         why = f": {record.reason}" if loaded and record.reason else ""
         lines.append(f"Status: {record.status}{why}.")

@@ -53,6 +53,9 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
             ],
         )
     )
+    if check_report.own_helpers:
+        notes = [html.paragraph(_text(h.line)) for h in check_report.own_helpers]
+        parts.append(html.section("Your own functions from earlier chapters", notes))
     if check_report.mistakes:
         items = []
         for mistake_id in check_report.mistakes:

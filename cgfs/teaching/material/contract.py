@@ -18,12 +18,12 @@ import ast
 import importlib
 import inspect
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from types import MappingProxyType
 
-from ...chapters import find_chapter
+from ...chapters import chapter_dir, find_chapter, teaching_folders
 from ...child.contract import PIXEL, RENDER, RESULT_KINDS, Contract, Function
 from ...child.syntax import parse
 from ...errors import CgfsError
@@ -61,6 +61,8 @@ class ChapterContract:
     title: str = ""
     integrated: ImageSetup | None = None  #: the whole-pipeline image; None: none
     helpers: str = ""  #: a module that knows the chapter's functions (cgfs.teaching.material.chapter_helpers), or none
+    #: listing function -> the folder of the latest earlier chapter that grades it, where this one does not
+    earlier: Mapping[str, Path] = field(default_factory=dict)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -147,10 +149,11 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
             raise ContractError(f"{path}: [chapter] recorded: {name!r} is not a listing function")
     signatures = tuple((n, tuple(inspect.signature(functions_of[n]).parameters)) for n in recorded_extra)
     recorded = tuple(dict.fromkeys(recorded_extra + tuple(f.name for f in functions)))  # each recorded once
-    contract = Contract(tuple(functions), recorded, signatures)
     number = chapter.get("number", 0)
     if type(number) is not int or not 0 <= number < 100:
         raise ContractError(f"{path}: [chapter] number must be a whole number from 0 to 99, got {number!r}")
+    earlier = _earlier(number, functions_of, {f.name for f in functions}, path.parent)
+    contract = Contract(tuple(functions), recorded, signatures, tuple(earlier))
     for key in ("title", "starter", "helpers"):
         if not isinstance(chapter.get(key, ""), str):
             raise ContractError(f"{path}: [chapter] {key} must be a string")
@@ -167,9 +170,35 @@ def load_contract(folder: Path | None = None) -> ChapterContract:
         title=chapter.get("title", ""),
         integrated=_integrated(chapter.get("integrated"), path),
         helpers=chapter.get("helpers", ""),
+        earlier=MappingProxyType(earlier),
     )
     grading_order(loaded)  # refuses a chapter whose graded functions call each other in a cycle
     return loaded
+
+
+def _earlier(number: int, functions_of: dict, graded: set[str], folder: Path) -> dict[str, Path]:
+    """The listing functions an earlier shipped chapter grades and this one does not, by name: that chapter's folder.
+
+    "Earlier" is a smaller chapter number; of several, the latest wins.  A
+    function counts only where both chapters hold the same listing function
+    (not one a later listing replaces with another of the same name).
+    """
+    found: dict[str, Path] = {}
+    for name in reversed(teaching_folders()):
+        other_folder = chapter_dir(name)
+        if not 0 < int(name[:2]) < number or other_folder.resolve() == folder.resolve():
+            continue
+        other = load_contract(other_folder)
+        theirs = namespace([importlib.import_module(m) for m in other.listings])
+        for f in other.names:
+            if f not in graded and f not in found and f in functions_of and _same_code(theirs.get(f), functions_of[f]):
+                found[f] = other_folder
+    return found
+
+
+def _same_code(a, b) -> bool:
+    """Whether two listing functions are copies of one (:func:`cgfs.model.namespace` copies each per namespace)."""
+    return getattr(a, "__code__", None) is not None and getattr(a, "__code__", None) is getattr(b, "__code__", None)
 
 
 def contract_of(chapter=None) -> ChapterContract:

@@ -62,10 +62,14 @@ def reference_source(chapter: ChapterContract, function: str) -> str:
     return inspect.getsource(_reference_function(chapter, function))
 
 
-@cache
 def edits(mistake) -> tuple[Edit, ...]:
     """Where ``mistake``'s text replacements fall in its function's source; :class:`MistakeError` if one is absent."""
-    text = reference_source(mistake.chapter, mistake.function)
+    return _edits(mistake, mistake.chapter)  # equal mistakes of two chapters edit two sources: both in the key
+
+
+@cache
+def _edits(mistake, chapter) -> tuple[Edit, ...]:
+    text = reference_source(chapter, mistake.function)
     found = []
     for old, new in mistake.replace:
         start = text.find(old)
