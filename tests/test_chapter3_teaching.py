@@ -107,6 +107,8 @@ CORPUS = {
     "wrong_point_from_the_camera": ("right_own_helpers", []),
     "wrong_rounded_colour": ("right_book_style", []),
     "wrong_matte_everywhere": ("right_own_helpers", []),
+    # found by mutation testing: no probe had a sphere whose near root is below t_min and far root above it
+    "wrong_smaller_root": ("right_own_helpers", []),
 }
 
 

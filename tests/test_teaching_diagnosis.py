@@ -27,6 +27,8 @@ CORPUS = {
     "wrong_missing_weight": ({"trace_ray"}, [], "without the weight 1 - r on the local colour"),
     "wrong_directional_sign": ({"compute_lighting"}, [], "without the directional light"),
     "wrong_matte_everywhere": ({"trace_ray"}, [], "compute_lighting given s = -1"),
+    # found by mutation testing: no probe's reflection ray was longer than 1 with an object within epsilon |R|
+    "wrong_unit_reflection": ({"trace_ray"}, [], None),
     # catalogued mistakes, written in a student's own words
     "wrong_no_recursion": ({"trace_ray"}, ["tr-no-recursion"], None),
     "wrong_unnormalized_normal": ({"trace_ray"}, ["tr-unnormalized-normal"], None),

@@ -72,6 +72,9 @@ _VIEW = (0.0, -1.0, -5.0)
 _ABOVE = PointLight(0.6, (2.0, 6.0, 2.0))
 _BELOW = PointLight(0.6, (1.0, -3.0, 3.0))
 _SKY = DirectionalLight(0.3, (1.0, 4.0, 4.0))
+#: _VIEW as a unit vector, and a point light behind and above _TOP whose reflection leans gently towards it.
+_UNIT_VIEW = scale(1.0 / (26.0**0.5), _VIEW)
+_BEHIND_ABOVE = PointLight(0.6, (0.0, 1.5, 5.5))
 #: A point light just under the plane of _TOP's surface, on the side away from the camera.
 _UNDER_HORIZON = PointLight(0.6, (0.0, 0.5, 7.0))
 
@@ -196,6 +199,13 @@ def highlight():
             kit.scene(lights=[AmbientLight(0.1), _UNDER_HORIZON]),
             where=f"a shiny point {kit.vec(_TOP)} (s = 10) with a point light just below its surface, at "
             f"{kit.vec(_UNDER_HORIZON.position)}: <N, L> < 0, but <R, V> > 0",
+        ),
+        # The highlight counts wherever <R, V> > 0, however small: here |V| = 1 and <R, V> is about 0.39.
+        Case(
+            (_TOP, _UP, _UNIT_VIEW, 3.0),
+            kit.scene(lights=[AmbientLight(0.1), _BEHIND_ABOVE]),
+            where=f"a shiny point {kit.vec(_TOP)} (s = 3) seen along a unit V, with a point light behind and above "
+            f"it at {kit.vec(_BEHIND_ABOVE.position)}: 0 < <R, V> < 1",
         ),
     ]
 
@@ -376,12 +386,22 @@ def camera_t_min():
         [kit.sphere((0, 0, 0.5), radius=0.2, color=(255, 0, 0)), kit.sphere((0, 0, 5), color=(0, 255, 0))],
         [AmbientLight(0.3), PointLight(0.6, (2.0, 2.0, 0.0))],
     )
+    around = kit.scene(
+        [kit.sphere((0, 0, 1.5), color=(255, 0, 0)), kit.sphere((0, 0, 5), color=(0, 255, 0))],
+        [AmbientLight(0.3), PointLight(0.6, (0.0, 0.5, 2.0))],
+    )
     return [
         Case(
             (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF),
             scene,
             where="a camera ray (t_min = 1) past a small red sphere between the camera and the projection plane",
-        )
+        ),
+        Case(
+            (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF),
+            around,
+            where="a camera ray (t_min = 1) into a red sphere that holds the projection plane: its near root "
+            "(t = 0.5) is below t_min, so the far root (t = 2.5), on the inside of its back, is the hit",
+        ),
     ]
 
 

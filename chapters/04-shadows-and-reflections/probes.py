@@ -546,5 +546,30 @@ def reflection_start():
                 Case((ORIGIN, D, 1.0, INF, 1), scene, where=f"the camera ray through pixel ({column}, {row}), depth 1")
             )
             if len(cases) == 2:
-                return cases
+                return cases + _epsilon_along_r()
     raise ProbeError(f"no pixel of row {row} where reflection rays from t = 0 differ in {scene.name}")
+
+
+def _epsilon_along_r():
+    """Reflection rays start at t = epsilon along R itself (R = ReflectRay(-D, N), as long as D), not along a
+    unit or a longer R: a small sphere 1.2 to 1.8 units from a mirror's hit point, along the reflected ray,
+    is seen with reflection_epsilon = 1 where |D| = 1 (the ray starts 1 unit out) and not where |D| = 2 (2
+    units out)."""
+    mirror = kit.sphere((0, 0, 5), color=(0, 0, 255), reflective=0.8)
+    options = replace(OPTIONS, reflection_epsilon=1.0)
+    cases = []
+    for size in (1.0, 2.0):
+        D = scale(size / length((0.1, 0.0, 1.0)), (0.1, 0.0, 1.0))
+        P, N, V, _ = kit.surface(kit.scene([mirror]), ORIGIN, D, listing.closest_intersection(
+            ORIGIN, D, 1.0, INF, kit.scene([mirror]), options))  # fmt: skip
+        R = listing.reflect_ray(V, N)
+        blocker = kit.sphere(add(P, scale(1.5 / length(R), R)), radius=0.3, color=(255, 255, 0))
+        scene = kit.scene([mirror, blocker], [AmbientLight(0.4), PointLight(0.6, (2.0, 1.0, 0.0))])
+        if listing.closest_intersection(ORIGIN, D, 1.0, INF, scene, options)[0] is not mirror:
+            raise ProbeError("the camera ray of the reflection-epsilon probe no longer meets the mirror first")
+        seen = "seen" if size == 1.0 else "not seen: it lies within 2 units"
+        cases.append(Case((ORIGIN, D, 1.0, INF, 1), scene, options,
+                          where=f"a mirror, a camera ray D with |D| = {size:g} (so |R| = {size:g}) and "
+                          "reflection_epsilon = 1: a small sphere 1.2 to 1.8 units from the hit point along R is "
+                          f"{seen}"))  # fmt: skip
+    return cases
