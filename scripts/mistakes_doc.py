@@ -36,7 +36,23 @@ def catalogue() -> str:
                 cells = [f"`{m.id}`", m.title, m.symptom, m.hint, how]
                 out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
             out.append("")
+        out += _inputs(chapter)
     return "\n".join(out)
+
+
+def _inputs(chapter) -> list[str]:
+    """What the chapter's probes vary and hold fixed, function by function (cgfs.chapters.raytracer.probe_inputs)."""
+    from cgfs.chapters.raytracer.probe_inputs import variation
+
+    rows = variation(chapter)
+    if not rows:
+        return []
+    out = [f"### What chapter {chapter.number}'s probes vary", "", "| function | varied | always | never |",
+           "|---|---|---|---|"]  # fmt: skip
+    for function, answer in rows.items():
+        cells = [f"`{function}`", *("; ".join(answer[k]) or "-" for k in ("varied", "always", "never"))]
+        out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return [*out, ""]
 
 
 def written() -> str:

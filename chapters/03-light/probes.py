@@ -86,7 +86,12 @@ def ambient():
             (_TOP, _UP, _VIEW, NO_SPECULAR),
             kit.scene(lights=[AmbientLight(0.35)]),
             where="only an ambient light of 0.35",
-        )
+        ),
+        Case(
+            (_TOP, _UP, _VIEW, NO_SPECULAR),
+            kit.scene(lights=[AmbientLight(0.15), AmbientLight(0.2)]),
+            where="two ambient lights, of 0.15 and 0.2",
+        ),
     ]
 
 
@@ -300,6 +305,11 @@ def lit_colour():
     return [
         Case((ORIGIN, (0.05, -0.2, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's red sphere"),
         Case((ORIGIN, (-0.45, 0.05, 1.0), 1.0, INF), scene, where="a camera ray onto the demo's green sphere"),
+        Case(
+            (ORIGIN, (0.05, -0.2, 1.0), 1.0, INF),
+            kit.scene(scene.spheres, [*scene.lights[1:], AmbientLight(0.1), AmbientLight(0.1)]),
+            where="the camera ray onto the red sphere with the ambient light listed last, as two of 0.1",
+        ),
         Case(
             (ORIGIN, (0.5, 0.1, 1.0), 1.0, INF),
             kit.scene([kit.sphere((1, 0, 4), specular=-1)], _LIT),

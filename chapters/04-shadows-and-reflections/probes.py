@@ -30,7 +30,7 @@ from cgfs.teaching.checking.answers import SphereRef
 from cgfs.teaching.material import probes as kit
 from cgfs.teaching.material.probes import INF, ORIGIN, Case, ProbeError, ProbeLibrary
 from cgfs.teaching.material.probes import PROBE_OPTIONS as OPTIONS
-from cgfs.vector import add, length, scale, subtract
+from cgfs.vector import add, dot, length, scale, subtract
 
 library = ProbeLibrary()
 probe = library.probe
@@ -130,7 +130,12 @@ def nearest():
             (ORIGIN, (0.0, 0.0, 1.0), 1.0, INF),
             _ROW,
             where="three spheres in a row along the ray, the nearest listed second",
-        )
+        ),
+        Case(
+            ((1.0, 0.5, -1.0), (-0.1, -0.05, 1.0), 1.0, INF),
+            _ROW,
+            where="a ray from (1, 0.5, -1), off the camera, heading back towards -x and -y into the row",
+        ),
     ]
 
 
@@ -210,7 +215,12 @@ def _top_of_lit(scene: Scene):
 def ambient():
     scene = kit.scene([_LIT], [AmbientLight(0.35)])
     P, N, V = _top_of_lit(scene)
-    return [Case((P, N, V, 10.0), scene, where=f"only an ambient light of 0.35, at {kit.vec(P)}")]
+    twice = kit.scene([_LIT], [PointLight(0.5, (0.0, 4.0, 3.0)), AmbientLight(0.15), AmbientLight(0.2)])
+    return [
+        Case((P, N, V, 10.0), scene, where=f"only an ambient light of 0.35, at {kit.vec(P)}"),
+        Case((P, N, V, -1.0), twice, where=f"a point light listed before two ambient lights (0.15 and 0.2), at "
+             f"{kit.vec(P)}"),  # fmt: skip
+    ]
 
 
 @probe("compute_lighting", "diffuse")
@@ -241,7 +251,26 @@ def specular():
             where=f"a shiny point {kit.vec(P)} (s = 10) under a point and a directional light",
         ),
         Case((P, N, V, -1.0), scene, where=f"the same point {kit.vec(P)} when the sphere is matte (s = -1)"),
+        # Listing 4.3 adds the highlight whatever <N, L> is: a light just below the surface, whose reflection
+        # still leans towards the viewer.
+        Case(
+            (P, N, V, 10.0),
+            kit.scene([], [AmbientLight(0.1), PointLight(0.6, _under_horizon(P, N, V))]),
+            where=f"a shiny point {kit.vec(P)} (s = 10) with a point light just below its surface, no sphere in "
+            "the scene: <N, L> < 0, but <R, V> > 0",
+        ),
     ]
+
+
+def _under_horizon(P, N, V):
+    """A point just below the tangent plane at ``P``, on the side away from the viewer: <N, L> < 0 < <R, V>."""
+    away = subtract(scale(dot(V, N), N), V)  # V's part along the surface, reversed: away from the viewer
+    spot = add(P, add(scale(2.0 / length(away), away), scale(-0.05, N)))
+    L = subtract(spot, P)
+    R = subtract(scale(2 * dot(N, L), N), L)
+    if not (dot(N, L) < 0 < dot(R, V)):
+        raise ProbeError("the light below the horizon no longer reflects towards the viewer")
+    return spot
 
 
 @probe("compute_lighting", "directional")
@@ -374,6 +403,11 @@ def local():
     return [
         Case((ORIGIN, (0.05, -0.2, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the red sphere, depth 0"),
         Case((ORIGIN, (-0.45, 0.05, 1.0), 1.0, INF, 0), scene, where="a camera ray onto the green sphere, depth 0"),
+        Case(
+            (ORIGIN, (0.05, -0.2, 1.0), 1.0, INF, 0),
+            kit.scene(scene.spheres, [*scene.lights[1:], AmbientLight(0.1), AmbientLight(0.1)]),
+            where="the camera ray onto the red sphere, depth 0, with the ambient light listed last, as two of 0.1",
+        ),
     ]
 
 
