@@ -497,8 +497,11 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
         left = child.survivors(wait_s=0, exact=True)
         assert len(left) == 2, "the child and its daemon did not start"
         uid = os.stat(f"/proc/{left[0]}").st_uid
+        # the dead job's own workdirs, by name: once its uid is cleared, a job of another test beside this one may
+        # lease that uid at once, and its workdir must not count
+        workdirs = list(Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*"))
         if has_uid(child) and ROOT:
-            assert list(Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*")), "no workdir for the job's uid"
+            assert workdirs, "no workdir for the job's uid"
     finally:
         proc.kill()
         proc.wait()
@@ -522,7 +525,7 @@ def test_a_grader_killed_midway_leaves_nothing_running(child):
     # too: it runs nothing, so only a live one counts
     assert [pid for pid in json.loads(result.reply) if _state(pid) not in ("Z", "gone")] == []
     assert child.survivors() == []
-    assert not list(Path(tempfile.gettempdir()).glob(f"cgfs-sandbox-{uid}-*"))  # its workdir went with it
+    assert not [w for w in workdirs if w.exists()]  # its workdir went with it
 
 
 def _state(pid: int) -> str:
