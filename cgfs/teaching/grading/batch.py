@@ -39,19 +39,15 @@ import hashlib
 import io
 import json
 import math
-import os
-import shutil
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path, PurePath
 
 from ... import __version__
-from ...errors import CgfsError
-from ...files import check_output_folder, write_atomically
+from ...files import write_atomically
 from ...safetext import csv_cell, visible
 from ..checking.checker import Checker, CheckReport
 from ..checking.report_views import dumps, write_images
@@ -59,7 +55,8 @@ from ..isolation import sandbox
 from ..isolation.sandbox import Limits
 from ..material.chapter import Chapter, Exercise
 from ..material.student_file import SOURCE_NAME
-from .discovery import GRADEBOOK_MARKER, Submission, duplicates, identity_conflicts
+from .discovery import Submission, duplicates, identity_conflicts
+from .out_folder import EVERY_ROW, SUBMISSIONS, Setup, check_out_folder, prepare_out_folder, private_files, remove_stale
 
 #: The gradebook's status values.  ``grader-error``: the grader could not run some checks (a kill it did
 #: not send, a failed set-up, a machine too busy) after trying again; the row's points are not counted,
@@ -68,8 +65,6 @@ STATUSES = ("graded", "error", "timeout", "memory", "rejected", "grader-error")
 #: The status whose rows a resumed batch never keeps.
 GRADER_ERROR = "grader-error"
 RECORD = "grade.json"
-#: The folder of ``DIR`` that holds one folder of results per submission.
-SUBMISSIONS = "submissions"
 #: The identity columns of grades.csv, before the scores.
 IDENTITY = ("submission", "source", "student", "student_id", "email")
 
@@ -127,82 +122,17 @@ def functions_of(exercises: list[Exercise], chapter: Chapter) -> list[str]:
     return [f for f in chapter.functions if f in graded]
 
 
-def setup_key(chapter: Chapter, exercises: list[Exercise], limits: Limits) -> str:
-    """A hash of everything besides the source that decides a grade."""
-    digest = hashlib.sha256(f"cgfs {__version__}\n{sorted(e.id for e in exercises)}\n{asdict(limits)}".encode())
+def setup_key(chapter: Chapter, exercises: list[Exercise]) -> str:
+    """A hash of everything besides the source and the limits that decides a grade.
+
+    The limits are not in it: a change of limits regrades only the rows it can
+    change (:func:`cgfs.teaching.grading.out_folder.limit_change`, ``redo``).
+    """
+    digest = hashlib.sha256(f"cgfs {__version__}\n{sorted(e.id for e in exercises)}".encode())
     for path in sorted(chapter.folder.rglob("*")):
         if path.is_file() and path.suffix in (".toml", ".py"):
             digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
-
-
-# ---- The --out folder ----
-
-
-def check_out_folder(out: Path, inputs: list[Path] = ()) -> Path:
-    """``--out``: refused (a one-line :class:`CgfsError`, nothing changed) unless cgfs grade may write there.
-
-    It must be a folder that exists or can be made, must not be one of the
-    ``inputs`` or hold one (the next run would grade the results), and, if
-    it exists and is not empty, must be one that ``cgfs grade`` wrote (it
-    holds :data:`GRADEBOOK_MARKER`): an instructor's own folder is never
-    written into.  An ``--out`` inside an input folder is fine: discovery
-    leaves it out.
-    """
-    out = check_output_folder(out)
-    shown = visible(out, newlines=False)
-    real = Path(os.path.realpath(out))
-    for given in inputs:
-        source = Path(os.path.realpath(given))
-        if source == real:
-            raise CgfsError(f"{shown}: is also the input {visible(given, newlines=False)}; name another --out folder")
-        if source.is_relative_to(real):
-            raise CgfsError(
-                f"{shown}: holds the input {visible(given, newlines=False)}; name an --out folder outside it"
-            )
-    if out.is_dir() and any(out.iterdir()) and not (out / GRADEBOOK_MARKER).is_file():
-        raise CgfsError(
-            f"{shown}: exists, is not empty and was not written by cgfs grade (it has no {GRADEBOOK_MARKER}); "
-            "name a new or empty folder"
-        )
-    return out
-
-
-def prepare_out_folder(out: Path) -> None:
-    """Make ``out`` (0700) with its marker, and make everything already in it private (0700, 0600)."""
-    out.mkdir(mode=0o700, exist_ok=True)
-    for folder, folders, files in os.walk(out):  # links are neither followed nor changed
-        os.chmod(folder, 0o700)
-        for name in files:
-            path = os.path.join(folder, name)
-            if not os.path.islink(path):
-                os.chmod(path, 0o600)
-        folders[:] = [f for f in folders if not os.path.islink(os.path.join(folder, f))]
-    marker = {"written_by": "cgfs grade", "version": __version__}
-    write_atomically(out / GRADEBOOK_MARKER, (json.dumps(marker) + "\n").encode())
-    (out / SUBMISSIONS).mkdir(mode=0o700, exist_ok=True)
-
-
-@contextmanager
-def private_files() -> Iterator[None]:
-    """Files and folders made in the block are the user's only (umask 077), whichever thread makes them."""
-    previous = os.umask(0o077)
-    try:
-        yield
-    finally:
-        os.umask(previous)
-
-
-def _remove_stale(out: Path, keys: set[str]) -> None:
-    """Remove the results folders of hand-ins that are no longer given."""
-    folder = out / SUBMISSIONS
-    for entry in os.scandir(folder):
-        if entry.name in keys:
-            continue
-        if entry.is_dir(follow_symlinks=False):
-            shutil.rmtree(entry.path)
-        else:
-            os.unlink(entry.path)
 
 
 # ---- Grading ----
@@ -217,31 +147,47 @@ def grade_batch(
     jobs: int = 2,
     progress: Callable[[int, int], None] | None = None,
     stop: threading.Event | None = None,
+    setup: Setup | None = None,
+    only: set[str] | None = None,
+    redo: frozenset[str] = frozenset(),
 ) -> BatchResult:
     """Grade ``submissions`` into ``out``; returns every record (kept and new).
 
     ``out`` should have passed :func:`check_out_folder`.  Setting ``stop``
     (and calling :func:`cgfs.teaching.isolation.sandbox.interrupt`) ends the batch
-    early; see the module docstring.
+    early; see the module docstring.  ``setup`` is kept in the folder's
+    marker; ``only`` (keys) grades those submissions again and keeps every
+    other row and folder as it is; ``redo`` names statuses whose rows are
+    graded again (:data:`~.out_folder.EVERY_ROW`: all), after a change of limits.
     """
     start = time.perf_counter()
     out = Path(out)
     stop = stop or threading.Event()
     with private_files():
-        prepare_out_folder(out)
-        setup = setup_key(checker.chapter, exercises, checker.limits)
+        prepare_out_folder(out, setup)
+        key = setup_key(checker.chapter, exercises)
         functions = functions_of(exercises, checker.chapter)
         doubles = duplicates(submissions, checker.chapter.contract.starter)
-        _remove_stale(out, {s.key for s in submissions})
+        if only is None:
+            remove_stale(out, {s.key for s in submissions})
         records: dict[str, Record] = {}
         todo = []
         for s in submissions:
-            digest = hashlib.sha256(f"{s.digest}\n{setup}".encode()).hexdigest()
+            digest = hashlib.sha256(f"{s.digest}\n{key}".encode()).hexdigest()
             old = Record.read(out / SUBMISSIONS / s.key / RECORD)
-            if old is not None and old.digest == digest and old.status != GRADER_ERROR:
+            if only is not None:
+                if s.key in only:
+                    todo.append((s, digest))
+                elif old is not None:
+                    records[s.key] = old.identified(s)  # kept as it is, changed or not
+                continue
+            again = old is not None and (old.status in redo or EVERY_ROW <= redo)
+            if old is not None and old.digest == digest and old.status != GRADER_ERROR and not again:
                 records[s.key] = old.identified(s)
             else:
                 todo.append((s, digest))
+        if only is not None:
+            submissions = [s for s in submissions if s.key in records or s.key in only]
         order = [s.key for s in submissions]
         lock = threading.Lock()
         done = len(records)

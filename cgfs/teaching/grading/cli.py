@@ -68,15 +68,23 @@ def register(commands) -> None:
         "--timeout",
         metavar="S",
         type=limited(Limit(1, 3600)),
-        default=60.0,
-        help="CPU seconds one submission may use in all (default 60)",
+        default=None,
+        help="CPU seconds one submission may use in all (default: the gradebook's, or 60)",
     )
     p.add_argument(
         "--memory",
         metavar="MB",
         type=limited(Limit(64, 65536, whole=True)),
-        default=768,
-        help="memory limit of a submission's process, MB (default 768, Gradescope's)",
+        default=None,
+        help="memory limit of a submission's process, MB (default: the gradebook's, or 768, Gradescope's)",
+    )
+    p.add_argument(
+        "--only",
+        metavar="NAME",
+        action="append",
+        default=None,
+        help="grade again only this hand-in (its name, key, student or student id), keeping every other row; "
+        "repeatable",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run_grade)
@@ -89,8 +97,24 @@ def run_grade(args) -> int:
     from ..isolation.sandbox import Limits
     from .batch import GRADER_ERROR, check_out_folder, grade_batch
     from .discovery import discover
+    from .out_folder import (
+        DEFAULT_MEMORY,
+        DEFAULT_TIMEOUT,
+        Setup,
+        check_same_inputs,
+        limit_change,
+        read_setup,
+    )
 
     out = check_out_folder(args.out, args.submissions)
+    stored = read_setup(out)
+    setup = Setup.of(
+        args.submissions,
+        args.timeout if args.timeout is not None else stored.timeout if stored else DEFAULT_TIMEOUT,
+        args.memory if args.memory is not None else stored.memory if stored else DEFAULT_MEMORY,
+    )
+    check_same_inputs(out, stored, setup)
+    redo, changed = limit_change(stored, setup)
     found_for = {}
 
     def hand_ins(contract):  # which file of a hand-in is graded depends on the chapter's starter name
@@ -105,13 +129,17 @@ def run_grade(args) -> int:
         raise CgfsError("no submissions found (.py files, folders or .zip files)")
     _refuse_readable_inputs(args.submissions)
     exercises = chapter.select(args.exercise)
-    limits = Limits.for_cpu(args.timeout, memory_mb=args.memory)
+    only = None if args.only is None else chosen(submissions, args.only)
+    limits = Limits.for_cpu(setup.timeout, memory_mb=setup.memory)
     checker = Checker(chapter, limits)
     if not args.quiet:
         print(visible(choice.line()))
         for kind, n in sorted(found.ignored.items()):
-            print(f"ignored {n} {'entry' if n == 1 else 'entries'}: {kind}")
-    bar = None if args.quiet else ProgressBar(f"grading {len(submissions)} submissions")
+            print(f"ignored {plural(n, 'entry', 'entries')}: {kind}")
+        if changed:
+            print(visible(changed))
+    todo = len(submissions) if only is None else len(only)
+    bar = None if args.quiet else ProgressBar(f"grading {plural(todo, 'submission')}")
     stop = threading.Event()
 
     def on_interrupt(signum, frame):
@@ -125,7 +153,8 @@ def run_grade(args) -> int:
 
     previous = signal.signal(signal.SIGINT, on_interrupt)
     try:
-        result = grade_batch(submissions, out, exercises, checker=checker, jobs=args.jobs, progress=bar, stop=stop)
+        result = grade_batch(submissions, out, exercises, checker=checker, jobs=args.jobs, progress=bar, stop=stop,
+                             setup=setup, only=only, redo=redo)  # fmt: skip
     except CgfsError:
         raise
     except Exception as exc:  # the batch itself failed: what is graded so far is kept
@@ -154,11 +183,15 @@ def run_grade(args) -> int:
         doubles = len(result.duplicates)
         doubles = f"; {doubles} earlier hand-ins of a student marked duplicate_of" if doubles else ""
         print(
-            f"wrote {shown}/grades.csv ({len(result.records)} submissions: "
+            f"wrote {shown}/grades.csv ({plural(len(result.records), 'submission')}: "
             + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
             + f"{doubles}; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
             f"{result.sandbox or 'none'}) and {shown}/summary.html"
         )
+    unrowed = len(submissions) - len(result.records)
+    if only is not None and unrowed and not args.quiet:
+        print(f"{plural(unrowed, 'hand-in')} of these inputs {'has' if unrowed == 1 else 'have'} no row yet: run "
+              "without --only to grade them")  # fmt: skip
     lost = sum(r.status == GRADER_ERROR for r in result.records)
     if lost:
         print(
@@ -169,6 +202,29 @@ def run_grade(args) -> int:
         )
         return 3
     return 0
+
+
+def chosen(submissions, names: list[str]) -> set[str]:
+    """The keys of the hand-ins ``--only`` names: by key, name on disk, student or student id (any case).
+
+    A name that matches no hand-in is bad input (one line, exit 2), naming it.
+    """
+    keys = set()
+    for name in names:
+        wanted = name.casefold()
+        found = {s.key for s in submissions
+                 if wanted in (s.key.casefold(), s.source.casefold(), s.identity.student.casefold(),
+                               s.identity.student_id.casefold()) and wanted}  # fmt: skip
+        if not found:
+            raise CgfsError(f"--only {visible(name, newlines=False)}: no hand-in of these inputs has that name, key, "
+                            "student or student id (grades.csv lists them)")  # fmt: skip
+        keys |= found
+    return keys
+
+
+def plural(n: int, word: str, words: str | None = None) -> str:
+    """``1 submission``, ``2 submissions``."""
+    return f"{n} {word if n == 1 else words or word + 's'}"
 
 
 def _refuse_readable_inputs(paths: list[Path]) -> None:
