@@ -62,7 +62,7 @@ def main() -> None:
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if done.returncode != 0:
             sys.exit(f"cgfs grade failed: {done.stderr.strip()}")
-        rows = (out / "grades.csv").read_text().splitlines()[1:]
+        rows = (out / "grades.csv").read_text(encoding="utf-8-sig").splitlines()[1:]
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         print(
             f"{len(rows)} whole-chapter submissions, --jobs {args.jobs}: {seconds:.1f} s, "

@@ -81,7 +81,7 @@ def test_grade_takes_a_chapter_and_its_starter_name_chooses_the_file(tmp_path):
     out = tmp_path / "grades"
     done = cgfs("grade", export, "--out", out, "--chapter", "2", "--jobs", "2")
     assert done.returncode == 0, done.stderr
-    with open(out / "grades.csv", newline="") as f:
+    with open(out / "grades.csv", newline="", encoding="utf-8-sig") as f:
         table = {row["submission"]: row for row in csv.DictReader(f)}
     assert set(table) == {"ana.py", "ben.py", "cleo"}
     full = table["ana.py"]["max_score"]

@@ -27,6 +27,15 @@ pytestmark = pytest.mark.slow
 PLACEHOLDERS = {"SCENE": "chapters/04-shadows-and-reflections/scenes/official-shadows-demo.toml", "X,Y": "8,8"}
 #: Hand-in folders the docs grade, and the chapter corpus each is made from (a right answer and a wrong one).
 HAND_INS = {"submissions": 4, "export": 4, "week2": 2}
+#: The LMS sheets the docs give cgfs grade, as the LMSs export them (tests/test_lms_round_trip.py has fuller ones).
+SHEETS = {
+    "gradebook.csv": "\ufeffStudent,ID,SIS User ID,SIS Login ID,Section,Chapter 4 (4322)\r\n"
+    "    Points Possible,,,,,10.00\r\n\"Doe, Jane\",777,s004,jdoe,A,\r\n",
+    "worksheet.csv": "Identifier,Full name,Email address,Status,Grade,Maximum Grade,Feedback comments\n"
+    "Participant 4410001,Jane Doe,jane@example.edu,Submitted for grading,,100.00,\n",
+}
+#: A flag of cgfs grade -> the file of --out it writes.
+SHEETS_WRITTEN = {"--canvas-gradebook": "canvas-import.csv", "--moodle-worksheet": "moodle-worksheet.csv"}
 
 
 def _doc_lines(doc: str) -> list[list[str]]:
@@ -75,8 +84,11 @@ def _wrote_what_it_says(args: list[str], cwd) -> None:
     if "-o" in args:
         assert (cwd / args[args.index("-o") + 1]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", args
     if args[0] == "grade":
-        rows = (cwd / args[args.index("--out") + 1] / "grades.csv").read_text().splitlines()
+        rows = (cwd / args[args.index("--out") + 1] / "grades.csv").read_text(encoding="utf-8-sig").splitlines()
         assert len(rows) == 1 + len(list((cwd / args[1]).iterdir())), args  # a header, and a row per student
+        for flag, written in SHEETS_WRITTEN.items():
+            if flag in args:
+                assert (cwd / args[args.index("--out") + 1] / written).is_file(), args
     if args[:2] == ["autograder", "build"]:
         assert (cwd / args[2]).stat().st_size > 0, args
 
@@ -90,6 +102,8 @@ def test_every_command_a_doc_shows_runs_as_written_in_order(doc, tmp_path):
     (tmp_path / "chapters").symlink_to(ROOT / "chapters")  # the shipped scenes, at the paths the README gives
     for name, chapter in HAND_INS.items():
         _hand_ins(tmp_path, name, chapter)
+    for name, text in SHEETS.items():
+        (tmp_path / name).write_bytes(text.encode())
     if "/exercises/" in doc:  # an exercise README is read beside the starter that `cgfs exercise start` wrote
         chapter = doc.split("/")[1]
         done = _run(["exercise", "start", "--chapter", chapter, "."], tmp_path)

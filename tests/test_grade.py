@@ -25,6 +25,7 @@ COLUMNS = [
     "student",
     "student_id",
     "email",
+    "late",
     "score",
     "max_score",
     "status",
@@ -93,7 +94,7 @@ def finished(lines):
 
 
 def rows(out):
-    with open(out / "grades.csv", newline="") as f:
+    with open(out / "grades.csv", newline="", encoding="utf-8-sig") as f:
         return list(csv.DictReader(f))
 
 
@@ -139,7 +140,7 @@ def test_a_batch_gives_a_gradebook_results_and_pages(batch, tmp_path):
     out = tmp_path / "grades"
     result = grade(batch, "--out", out, "--jobs", "2")
     assert result.returncode == 0, result.stderr
-    with open(out / "grades.csv", newline="") as f:
+    with open(out / "grades.csv", newline="", encoding="utf-8-sig") as f:
         assert next(csv.reader(f)) == COLUMNS
     table = {r["submission"]: r for r in rows(out)}
     assert set(table) == {"right.py", "acne", "zipped.zip", "broken.py", "empty", "cheat.py"}
@@ -277,7 +278,7 @@ def test_ctrl_c_stops_the_batch_writes_what_is_done_and_the_rerun_matches_an_uni
     assert again.returncode == 0, again.stderr
     whole = tmp_path / "whole"
     assert grade(*args, "--out", whole).returncode == 0
-    assert (out / "grades.csv").read_text() == (whole / "grades.csv").read_text()
+    assert (out / "grades.csv").read_bytes() == (whole / "grades.csv").read_bytes()
 
 
 def test_sandbox_interrupt_kills_the_running_child_and_starts_no_new_one(monkeypatch):

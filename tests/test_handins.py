@@ -32,7 +32,7 @@ def grade(*args, timeout=300):
 
 
 def rows(out):
-    with open(out / "grades.csv", newline="", encoding="utf-8") as f:
+    with open(out / "grades.csv", newline="", encoding="utf-8-sig") as f:
         return list(csv.DictReader(f))
 
 
@@ -427,7 +427,7 @@ def test_hostile_names_a_surrogate_and_escape_sequences_in_one_batch_each_get_a_
     for path in [*texts, None]:
         data = path.read_bytes() if path else result.stdout + result.stderr
         assert b"\x1b" not in data and b"\x07" not in data, path
-    for line in (out / "grades.csv").read_text().splitlines()[1:]:
+    for line in (out / "grades.csv").read_text(encoding="utf-8-sig").splitlines()[1:]:
         assert not any(cell.startswith(("=", "+", "-", "@")) for cell in next(csv.reader([line])))
 
 

@@ -165,7 +165,7 @@ def test_a_hostile_batch_gets_a_row_each_and_nothing_escapes(tmp_path):
     )
     seconds = time.monotonic() - start
     assert result.returncode == 0, result.stderr  # the grader survived every one of them
-    with open(out / "grades.csv", newline="") as f:
+    with open(out / "grades.csv", newline="", encoding="utf-8-sig") as f:
         rows = {r["submission"].removesuffix(".py"): r for r in csv.DictReader(f)}
     assert set(rows) == set(submissions(0))
     assert rows["honest"]["score"] == rows["honest"]["max_score"] == "17"

@@ -267,7 +267,7 @@ def test_cgfs_grade_reports_lost_checks_as_grader_error_and_a_rerun_grades_them(
     done = subprocess.run([sys.executable, "-c", script, "3", *args], capture_output=True, text=True, timeout=300)
     assert done.returncode == 3, done.stderr
     assert "1 submission needs a rerun" in done.stderr and "Traceback" not in done.stderr
-    rows = {r["submission"]: r for r in csv.DictReader((out / "grades.csv").open())}
+    rows = {r["submission"]: r for r in csv.DictReader((out / "grades.csv").open(encoding="utf-8-sig", newline=""))}
     lost = [r for r in rows.values() if r["status"] == "grader-error"]
     kept = [r for r in rows.values() if r["status"] == "graded"]
     assert len(lost) == 1 and len(kept) == 1
@@ -280,7 +280,7 @@ def test_cgfs_grade_reports_lost_checks_as_grader_error_and_a_rerun_grades_them(
     # the same command again, on a quiet machine: the lost row is graded, the other kept
     done = subprocess.run([sys.executable, "-m", "cgfs", "grade", *args], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    rows = list(csv.DictReader((out / "grades.csv").open()))
+    rows = list(csv.DictReader((out / "grades.csv").open(encoding="utf-8-sig", newline="")))
     assert [(r["status"], r["score"] == r["max_score"]) for r in rows] == [("graded", True)] * 2
 
 
@@ -318,7 +318,8 @@ def test_two_graders_at_once_give_every_right_answer_full_marks(tmp_path):
         _, err = proc.communicate(timeout=300)
         assert proc.returncode == 0, err
     for batch in ("monday", "tuesday"):
-        rows = list(csv.DictReader((tmp_path / f"{batch}-grades" / "grades.csv").open()))
+        with (tmp_path / f"{batch}-grades" / "grades.csv").open(encoding="utf-8-sig", newline="") as f:
+            rows = list(csv.DictReader(f))
         assert len(rows) == 4
         assert all((r["status"], r["score"]) == ("graded", r["max_score"]) for r in rows), rows
 

@@ -97,7 +97,7 @@ def test_cgfs_grade_takes_a_class_s_chapter_from_its_hand_ins_taken_together(cli
         f"chapter 2 (Basic Raytracing): {len(rights)} of the {len(rights) + 1} hand-ins define its functions "
         "(canvas_to_viewport, intersect_ray_sphere, trace_ray)"
     )
-    rows = (tmp_path / "grades" / "grades.csv").read_text().splitlines()
+    rows = (tmp_path / "grades" / "grades.csv").read_text(encoding="utf-8-sig").splitlines()
     header = rows[0].split(",")
     scores = {row.split(",")[0]: row.split(",") for row in rows[1:]}
     score, max_score = header.index("score"), header.index("max_score")

@@ -44,7 +44,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path, PurePath
+from pathlib import Path
 
 from ... import __version__
 from ...files import write_atomically
@@ -56,6 +56,7 @@ from ..isolation.sandbox import Limits
 from ..material.chapter import Chapter, Exercise
 from ..material.student_file import SOURCE_NAME
 from .discovery import Submission, duplicates, identity_conflicts
+from .lms_names import handed_in_name
 from .out_folder import EVERY_ROW, SUBMISSIONS, Setup, check_out_folder, prepare_out_folder, private_files, remove_stale
 
 #: The gradebook's status values.  ``grader-error``: the grader could not run some checks (a kill it did
@@ -65,6 +66,10 @@ STATUSES = ("graded", "error", "timeout", "memory", "rejected", "grader-error")
 #: The status whose rows a resumed batch never keeps.
 GRADER_ERROR = "grader-error"
 RECORD = "grade.json"
+#: The gradebook file, and the byte-order mark it starts with: Excel then reads it as UTF-8 (``müllerzoë``, not
+#: ``mÃ¼llerzoÃ«``); Python's ``utf-8-sig``, LibreOffice and the LMSs read it either way.
+GRADEBOOK = "grades.csv"
+CSV_BOM = "\ufeff"
 #: The identity columns of grades.csv, before the scores.
 IDENTITY = ("submission", "source", "student", "student_id", "email")
 
@@ -87,6 +92,8 @@ class Record:
     student: str = ""
     student_id: str = ""
     email: str = ""
+    convention: str = ""  #: the export's: canvas, moodle, gradescope (whose ids student_id holds), or ""
+    late: bool = False  #: the export marks it late (Canvas)
     origin: str = ""
     file: str = ""  #: the file graded inside a folder or zip
     reason: str = ""  #: why it is rejected, did not load, or was stopped
@@ -102,7 +109,8 @@ class Record:
     def identified(self, s: Submission) -> Record:
         """This record with the identity ``s`` has now (an export's metadata may have changed)."""
         who = s.identity
-        return replace(self, source=s.source, student=who.student, student_id=who.student_id, email=who.email)
+        return replace(self, source=s.source, student=who.student, student_id=who.student_id, email=who.email,
+                       convention=who.convention, late=who.late)  # fmt: skip
 
 
 @dataclass
@@ -250,7 +258,8 @@ def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise
     max_score = sum(e.max_points for e in exercises)
     functions = functions_of(exercises, checker.chapter)
     who = s.identity
-    identity = dict(source=s.source, student=who.student, student_id=who.student_id, email=who.email)
+    identity = dict(source=s.source, student=who.student, student_id=who.student_id, email=who.email,
+                    convention=who.convention, late=who.late)  # fmt: skip
     if s.code is None:
         folder.mkdir(exist_ok=True)
         record = Record(
@@ -259,7 +268,7 @@ def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise
         )  # fmt: skip
         report = None
     else:
-        graded_file = visible(PurePath(s.file or s.source).name, 200, newlines=False)  # what messages name
+        graded_file = visible(handed_in_name(s.source, s.file), 200, newlines=False)  # what messages name
         report = checker.check(s.code, exercises, name=s.key, file=graded_file)
         folder.mkdir(exist_ok=True)
         status = _status(report)
@@ -354,11 +363,13 @@ def gradescope_results(record: Record, report: CheckReport | None) -> dict:
 def _write_gradebook(out: Path, records: list[Record], functions: list[str], doubles: dict[str, str]) -> None:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow([*IDENTITY, "score", "max_score", "status", *functions, "mistakes", "duplicate_of", "reason"])
+    writer.writerow([*IDENTITY, "late", "score", "max_score", "status", *functions, "mistakes", "duplicate_of",
+                     "reason"])  # fmt: skip
     for r in records:
         writer.writerow(
             [
                 *(csv_cell(getattr(r, column)) for column in IDENTITY),
+                "late" if r.late else "",
                 "" if r.status == GRADER_ERROR else f"{r.score:g}",  # no grade rather than a wrong one
                 f"{r.max_score:g}",
                 r.status,
@@ -368,7 +379,7 @@ def _write_gradebook(out: Path, records: list[Record], functions: list[str], dou
                 csv_cell(r.reason),
             ]
         )
-    write_atomically(out / "grades.csv", buffer.getvalue().encode())
+    write_atomically(out / GRADEBOOK, (CSV_BOM + buffer.getvalue()).encode())
 
 
 __all__ = [

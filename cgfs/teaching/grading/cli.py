@@ -86,6 +86,19 @@ def register(commands) -> None:
         help="grade again only this hand-in (its name, key, student or student id), keeping every other row; "
         "repeatable",
     )
+    p.add_argument(
+        "--canvas-gradebook",
+        metavar="CSV",
+        type=Path,
+        help="Canvas's gradebook export: write DIR/canvas-import.csv, its assignment column filled in, to import back",
+    )
+    p.add_argument("--assignment", metavar="NAME", help="the --canvas-gradebook column to fill, where it has several")
+    p.add_argument(
+        "--moodle-worksheet",
+        metavar="CSV",
+        type=Path,
+        help="Moodle's grading worksheet: write DIR/moodle-worksheet.csv with Grade and Feedback comments filled in",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run_grade)
 
@@ -97,6 +110,7 @@ def run_grade(args) -> int:
     from ..isolation.sandbox import Limits
     from .batch import GRADER_ERROR, check_out_folder, grade_batch
     from .discovery import discover
+    from .lms_sheets import CanvasGradebook, MoodleWorksheet
     from .out_folder import (
         DEFAULT_MEMORY,
         DEFAULT_TIMEOUT,
@@ -115,6 +129,10 @@ def run_grade(args) -> int:
     )
     check_same_inputs(out, stored, setup)
     redo, changed = limit_change(stored, setup)
+    if args.assignment is not None and args.canvas_gradebook is None:
+        raise CgfsError("--assignment chooses a column of --canvas-gradebook; give the gradebook too")
+    canvas = None if args.canvas_gradebook is None else CanvasGradebook(args.canvas_gradebook, args.assignment)
+    moodle = None if args.moodle_worksheet is None else MoodleWorksheet(args.moodle_worksheet)
     found_for = {}
 
     def hand_ins(contract):  # which file of a hand-in is graded depends on the chapter's starter name
@@ -188,6 +206,7 @@ def run_grade(args) -> int:
             + f"{doubles}; {result.graded} graded now, {result.kept} kept; {result.seconds:.1f} s; sandbox "
             f"{result.sandbox or 'none'}) and {shown}/summary.html"
         )
+    _back_to_the_lms(out, result, chapter, canvas, moodle, args.quiet)
     unrowed = len(submissions) - len(result.records)
     if only is not None and unrowed and not args.quiet:
         print(f"{plural(unrowed, 'hand-in')} of these inputs {'has' if unrowed == 1 else 'have'} no row yet: run "
@@ -202,6 +221,26 @@ def run_grade(args) -> int:
         )
         return 3
     return 0
+
+
+def _back_to_the_lms(out: Path, result, chapter, canvas, moodle, quiet: bool) -> None:
+    """The LMS's own sheets filled in, and Moodle's feedback zip where the class came from Moodle."""
+    from .lms_sheets import moodle_feedback_zip
+    from .out_folder import SUBMISSIONS
+
+    lines = []
+    if canvas is not None:
+        lines.append(canvas.fill(out, result.records, result.duplicates).line() + f" (column {canvas.assignment!r})")
+    if moodle is not None:
+        lines.append(moodle.fill(out, result.records, result.duplicates, chapter).line())
+    if any(r.convention == "moodle" for r in result.records):
+        path, count = moodle_feedback_zip(out, result.records, result.duplicates,
+                                          lambda r: out / SUBMISSIONS / r.submission / "feedback.html")  # fmt: skip
+        lines.append(f"wrote {visible(path)}: {plural(count, 'feedback page')}, for Moodle's Upload multiple feedback "
+                     "files in a zip")  # fmt: skip
+    if not quiet:
+        for line in lines:
+            print(visible(line))
 
 
 def chosen(submissions, names: list[str]) -> set[str]:

@@ -63,6 +63,7 @@ class Identity:
     convention: str = ""  #: canvas, moodle, gradescope; ambiguous (no id taken); or "" when none matched
     attempt: int = -1  #: orders one student's hand-ins, later is larger (Canvas: the submission id)
     late: bool = False  #: Canvas marks late hand-ins
+    file: str = ""  #: the file's name as the student gave it, where the LMS prefixed it (Canvas, Moodle)
 
 
 def identity(name: str) -> Identity:
@@ -73,12 +74,22 @@ def identity(name: str) -> Identity:
     if len(marks) > 1 or (marks and match):
         return Identity(convention="ambiguous")
     if marks and marks[0].start() > 0:
-        return Identity(name[: marks[0].start()].strip(), marks[0]["id"], convention="moodle")
+        return Identity(name[: marks[0].start()].strip(), marks[0]["id"], convention="moodle",
+                        file=name[marks[0].end():])  # fmt: skip
     if match:
-        return Identity(
-            match["student"], match["id"], convention="canvas", attempt=int(match["attempt"]), late=bool(match["late"])
-        )
+        return Identity(match["student"], match["id"], convention="canvas", attempt=int(match["attempt"]),
+                        late=bool(match["late"]), file=match["file"])  # fmt: skip
     return Identity()
+
+
+def handed_in_name(source: str, file: str) -> str:
+    """The name of the file graded as its student knows it: ``chapter2.py``, not Canvas's
+    ``ivanovaolga_101012_9001012_chapter2.py`` (``source``: the hand-in's name in the export; ``file``: the
+    file graded, inside it or itself)."""
+    graded = file.replace("\\", "/").rsplit("/", 1)[-1] or source
+    if graded == source:
+        return identity(source).file or graded
+    return graded
 
 
 def shown_name(name: str) -> str:

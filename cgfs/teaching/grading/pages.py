@@ -16,6 +16,7 @@ from urllib.parse import quote
 from ... import report as html
 from ...safetext import visible
 from ..checking.report_views import image_name
+from .lms_names import handed_in_name
 
 #: Where ``DIR/summary.html`` finds each submission's folder (``grade.SUBMISSIONS``).
 _SUBMISSIONS = "submissions"
@@ -29,7 +30,10 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
     """``feedback.html`` for one submission: the checks, the messages, the images, the mistakes."""
     parts = []
     subtitle = f"score {record.score:g} of {record.max_score:g} · status {record.status}"
-    title = f"Chapter {chapter.number} feedback: {_text(record.submission)}"
+    whom = record.student or record.submission
+    title = f"Chapter {chapter.number} feedback: {_text(whom)}" + (
+        f" ({_text(record.submission)})" if record.student else ""
+    )
     if check_report is None:
         parts.append(html.section("Not graded", [html.paragraph(_text(record.reason))]))
         return html.write_page(path, html.page(title, parts, subtitle))
@@ -69,6 +73,7 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
             Path("images") / image_name(r),
             f"{r.title}: yours | reference | difference (red: differs by more than one level)",
             page_dir=path.parent,
+            embed=True,
         )
         for r in check_report.results
         if r.image is not None and (path.parent / "images" / image_name(r)).exists()
@@ -83,6 +88,7 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
                 + (f", recursion depth {whole.recursion_depth}" if whole.recursion_depth else "")
                 + ": yours | reference | difference",
                 page_dir=path.parent,
+                embed=True,
             ),
         )
     if figures:
@@ -108,7 +114,7 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
 
 def _not_loaded(record, check_report) -> list:
     """A file that did not load: the error once, at the top, then the points it missed by function."""
-    graded = _text(Path(record.file).name or record.source or "your file")
+    graded = _text(handed_in_name(record.source, record.file) or "your file")
     maxima: dict[str, float] = {}
     for r in check_report.results:
         maxima[r.function] = maxima.get(r.function, 0.0) + r.max_points
