@@ -39,6 +39,7 @@ matplotlib (its Agg renderer only) when called, for the figures that need it.
 from __future__ import annotations
 
 import base64
+import hashlib
 import html
 import io
 import math
@@ -261,6 +262,95 @@ def table(header: list, rows: Iterable[list], caption=None, compact: bool = Fals
         _element("tbody", body),
     ]
     return _element("div", _element("table", parts, class_="compact" if compact else None), class_="table-wrap")
+
+
+def sortable_table(header: list, rows: Iterable[tuple[list, dict]], caption=None, table_id: str = "rows") -> Markup:
+    """A table whose columns sort and whose rows filter in the page (:data:`SORTING_SCRIPT`; give ``page`` it).
+
+    Each row is ``(cells, marks)``: ``marks`` become ``data-`` attributes of
+    the row (``{"help": "1"}`` is what the "needs help" filter keeps).  A
+    cell's sort key is its ``data-key`` where :class:`Cell` content is a
+    number, else its text.  Without the script the table reads as any other.
+    """
+    head = _element("tr", [_element("th", h, scope="col") for h in header])
+    body = []
+    for cells, marks in rows:
+        out = []
+        for cell in cells:
+            if not isinstance(cell, Cell):
+                cell = Cell(cell)
+            content, numeric = cell.content, cell.numeric
+            key = None
+            if isinstance(content, (int, float)) and not isinstance(content, bool):
+                key, content, numeric = repr(float(content)), number(content), True
+            classes = [name for name, on in (("num", numeric), ("pass", cell.passed is True),
+                                             ("fail", cell.passed is False)) if on]  # fmt: skip
+            out.append(_element("td", content, class_=" ".join(classes) or None, data_key=key))
+        attributes = {f"data_{k}": v for k, v in marks.items() if re.fullmatch(r"[a-z]+", k)}
+        body.append(_element("tr", out, **attributes))
+    parts = ([_element("caption", caption)] if caption is not None else []) + [
+        _element("thead", head),
+        _element("tbody", body),
+    ]
+    table = _element("table", parts, class_="compact sortable", id=table_id)
+    return _element("div", table, class_="table-wrap")
+
+
+#: The one script a page may run (its hash is in the page's Content-Security-Policy): it makes each
+#: :func:`sortable_table` sort by a click (or Enter) on a column's heading and adds a text filter and a
+#: "needs help only" box above it.  It reads the page's own table, and nothing else.
+SORTING_SCRIPT = """
+for (const table of document.querySelectorAll("table.sortable")) {
+  const body = table.tBodies[0];
+  const rows = Array.from(body.rows);
+  const tools = document.createElement("p");
+  tools.className = "tools";
+  const filter = document.createElement("input");
+  filter.type = "search";
+  filter.placeholder = "filter: a name, a status, a mistake";
+  filter.setAttribute("aria-label", "filter the rows");
+  const label = document.createElement("label");
+  const help = document.createElement("input");
+  help.type = "checkbox";
+  label.append(help, " needs help only");
+  tools.append(filter, " ", label);
+  table.parentNode.before(tools);
+  const apply = () => {
+    const words = filter.value.toLowerCase();
+    for (const row of rows) {
+      const shown = row.textContent.toLowerCase().includes(words) && (!help.checked || row.dataset.help === "1");
+      row.hidden = !shown;
+    }
+  };
+  filter.addEventListener("input", apply);
+  help.addEventListener("change", apply);
+  Array.from(table.tHead.rows[0].cells).forEach((th, column) => {
+    const button = document.createElement("button");
+    button.type = "button";
+    button.className = "sort";
+    button.append(...th.childNodes);
+    th.append(button);
+    button.addEventListener("click", () => {
+      const up = th.getAttribute("aria-sort") !== "ascending";
+      for (const other of table.tHead.rows[0].cells) other.removeAttribute("aria-sort");
+      th.setAttribute("aria-sort", up ? "ascending" : "descending");
+      const key = (row) => {
+        const cell = row.cells[column];
+        if (cell.dataset.key !== undefined) return parseFloat(cell.dataset.key);
+        const text = cell.textContent.trim();
+        const value = parseFloat(text.replace("\u2212", "-"));
+        return cell.classList.contains("num") && !isNaN(value) ? value : text.toLowerCase();
+      };
+      rows.sort((a, b) => {
+        const x = key(a), y = key(b);
+        const order = typeof x === "number" && typeof y === "number" ? x - y : String(x).localeCompare(String(y));
+        return up ? order : -order;
+      });
+      body.append(...rows);
+    });
+  });
+}
+"""
 
 
 # ---- Figures ----
@@ -612,27 +702,39 @@ figcaption { color: var(--muted); font-size: .86rem; margin-top: .3rem; max-widt
 .gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(210px, 1fr)); gap: 0 16px; }
 .gallery figure img { width: 100%; }
 header .meta { color: var(--muted); font-size: .9rem; max-width: none; }
+button.sort { font: inherit; font-weight: 600; background: none; border: 0; padding: 0; cursor: pointer; color: inherit;
+  text-align: left; }
+th[aria-sort="ascending"] button.sort::after { content: " \\2191"; }
+th[aria-sort="descending"] button.sort::after { content: " \\2193"; }
+p.tools input[type=search] { font: inherit; padding: .2rem .4rem; min-width: 18rem; max-width: 100%; }
 @media print { main { max-width: none; } h2 { break-before: auto; } figure, table { break-inside: avoid; } }
 """
 
 
-def page(title, parts: Iterable, subtitle=None, lang: str = "en") -> str:
+def page(title, parts: Iterable, subtitle=None, lang: str = "en", script: str | None = None) -> str:
     """One complete, self-contained HTML document.
 
     ``title`` heads the page (and names the browser tab); ``subtitle`` is a
     line under it (provenance: when, what, where).  ``parts`` are the
-    sections, tables and figures, in order.
+    sections, tables and figures, in order.  ``script`` (this module's own,
+    such as :data:`SORTING_SCRIPT`) runs at the end of the page: its hash is
+    the only script the page's Content-Security-Policy allows.
     """
     header = [heading(title, 1)] + ([_element("p", subtitle, class_="meta")] if subtitle is not None else [])
     body = _element("main", [_element("header", header), *parts])
+    scripts, allowed = "", ""
+    if script is not None:
+        digest = base64.b64encode(hashlib.sha256(script.encode("utf-8")).digest()).decode()
+        scripts, allowed = f"\n<script>{script}</script>", f"; script-src 'sha256-{digest}'"
     return (
         "<!DOCTYPE html>\n"
         f'<html lang="{escape(lang)}">\n<head>\n<meta charset="utf-8">\n'
         '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-        # Nothing may load from anywhere but the page's own folder (and data: images).
+        # Nothing may load from anywhere but the page's own folder (and data: images); no script but its own.
         "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; img-src 'self' data:; "
-        "style-src 'unsafe-inline'\">\n"
-        f"<title>{escape(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}\n</body>\n</html>\n"
+        f"style-src 'unsafe-inline'{allowed}\">\n"
+        f"<title>{escape(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}{scripts}\n</body>\n"
+        "</html>\n"
     )
 
 

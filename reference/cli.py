@@ -19,6 +19,7 @@ from pathlib import Path
 from cgfs.cliargs import Limit, add_render_flags, limited, options_from_flags, scene_from_flags, size_at_least
 from cgfs.errors import CgfsError
 from cgfs.files import check_output, check_output_folder, staged_folder
+from cgfs.words import plural
 
 #: Default canvas side of ``cgfs conform`` (square): large enough for SSIM
 #: and silhouettes to mean something, small enough for a quick run.
@@ -256,7 +257,7 @@ def run_conform(args) -> int:
     verdict = "all features pass" if not failed else f"{len(failed)} failed: {', '.join(failed)}"
     print(
         f"wrote {out / 'conformance.json'} and {out / 'report.html'} "
-        f"({len(scenes)} scenes, {document['variant']}, {document['seconds']:.1f} s): {verdict}"
+        f"({plural(len(scenes), 'scene')}, {document['variant']}, {document['seconds']:.1f} s): {verdict}"
     )
     return 0 if not failed else 1
 

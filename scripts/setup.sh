@@ -42,7 +42,23 @@ if [ "$have" != "$hash $mode" ] && [ "$have" != "$hash all" ]; then
     fi
     echo "$hash $mode" > "$stamp"
 fi
-[ "$mode" = render ] && exit 0  # the rest is the Mitsuba cross-check's
+[ "$mode" = render ] && exit 0  # the rest is the tests' and the Mitsuba cross-check's
+
+# ---- Chromium for the tests of the pages in a real browser ----
+# Playwright drives Debian's chromium (its own browser download does not work everywhere); the browser
+# tests skip, saying why, where there is none.
+if ! command -v chromium >/dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        say "installing chromium for the browser tests"
+        if ! { DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null 2>&1 \
+               || { apt-get update -qq >/dev/null 2>&1 \
+                    && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null 2>&1; }; }; then
+            say "could not install chromium; the browser tests will be skipped"
+        fi
+    else
+        say "no chromium found (install Debian's chromium package); the browser tests will be skipped"
+    fi
+fi
 
 # ---- libLLVM for Mitsuba's LLVM variants ----
 # Dr.Jit's LLVM backend needs libLLVM >= 16; Debian bookworm's default 15

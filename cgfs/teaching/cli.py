@@ -18,6 +18,7 @@ from pathlib import Path
 from ..errors import CgfsError
 from ..files import check_output_folder
 from ..safetext import visible
+from ..words import plural
 
 CHECK_EPILOG = """\
 Runs the exercises' checks on your file in a separate process (time and memory
@@ -183,7 +184,7 @@ def run_exercise_start(args) -> int:
     folder = args.folder if args.folder is not None else Path(Path(chapter.contract.starter).stem)
     written = write_starter(chapter, folder)
     print(
-        f"wrote {len(written)} files into {folder}/: start with {folder / 'README.md'}; "
+        f"wrote {plural(len(written), 'file')} into {folder}/: start with {folder / 'README.md'}; "
         f"write your functions in {folder / chapter.contract.starter}"
     )
     return 0

@@ -51,6 +51,9 @@ from .reuse import static_reuse
 from .runner import TASK_SECONDS, RunResult, run_tasks
 from .trusted import TrustedAnswers
 
+#: What may stop a function's tasks, as the report's ``troubles`` names it per function.
+TROUBLES = ("timeout", "memory", "crash")
+
 
 class Checker:
     """Runs a chapter's checks; keeps the trusted answers it computes between submissions.
@@ -166,6 +169,11 @@ class Checker:
             task = by_id["integrated"]
             integrated = compare_images(quantize(answer.value), self.trusted.reference_images(task), task.scene.name)
         mistakes = [m for f in functions if f in diagnoses for m in diagnoses[f].named]
+        troubles = {}
+        for task in tasks:
+            answer = run.answers.get(task.id)
+            if task.target is not None and answer is not None and answer.status in TROUBLES:
+                troubles.setdefault(task.target, answer.status)
         return CheckReport(
             name,
             results,
@@ -181,6 +189,7 @@ class Checker:
             confinement=run.confinement,
             cpu_seconds=run.cpu_seconds,
             grader_error="; ".join(dict.fromkeys(run.faults)) if run.status == "grader-error" else "",
+            troubles=troubles,
         )
 
 

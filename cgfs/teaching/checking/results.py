@@ -101,6 +101,8 @@ class CheckReport:
     grader_error: str = ""  #: why the grader could not run some of its checks (status grader-error), for instructors
     #: the file's own versions of earlier chapters' functions, checked on their chapters' checks (no points)
     own_helpers: list = field(default_factory=list)
+    #: function -> what stopped some of its tasks (timeout, memory, crash), where something did
+    troubles: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -138,6 +140,7 @@ class CheckReport:
             "loaded": self.loaded,
             "load_error": self.load_error,  #: why no check could run, said once (each check says "not run")
             "own_helpers": [h.as_dict() for h in self.own_helpers],
+            "troubles": dict(self.troubles),
             "checks": [r.as_dict() for r in self.results],
         }
 

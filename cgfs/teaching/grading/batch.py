@@ -58,6 +58,7 @@ from ..material.student_file import SOURCE_NAME
 from .discovery import Submission, duplicates, identity_conflicts
 from .lms_names import handed_in_name
 from .out_folder import EVERY_ROW, SUBMISSIONS, Setup, check_out_folder, prepare_out_folder, private_files, remove_stale
+from .pages import HELP_BELOW
 
 #: The gradebook's status values.  ``grader-error``: the grader could not run some checks (a kill it did
 #: not send, a failed set-up, a machine too busy) after trying again; the row's points are not counted,
@@ -97,6 +98,7 @@ class Record:
     origin: str = ""
     file: str = ""  #: the file graded inside a folder or zip
     reason: str = ""  #: why it is rejected, did not load, or was stopped
+    troubles: dict = field(default_factory=dict)  #: function -> timeout, memory or crash, where some task had it
 
     @classmethod
     def read(cls, path: Path) -> Record | None:
@@ -158,6 +160,7 @@ def grade_batch(
     setup: Setup | None = None,
     only: set[str] | None = None,
     redo: frozenset[str] = frozenset(),
+    help_below: float = HELP_BELOW,
 ) -> BatchResult:
     """Grade ``submissions`` into ``out``; returns every record (kept and new).
 
@@ -166,7 +169,8 @@ def grade_batch(
     early; see the module docstring.  ``setup`` is kept in the folder's
     marker; ``only`` (keys) grades those submissions again and keeps every
     other row and folder as it is; ``redo`` names statuses whose rows are
-    graded again (:data:`~.out_folder.EVERY_ROW`: all), after a change of limits.
+    graded again (:data:`~.out_folder.EVERY_ROW`: all), after a change of limits.  The summary's "needs
+    help" list holds the counted hand-ins below ``help_below`` of the points, and those not graded as they are.
     """
     start = time.perf_counter()
     out = Path(out)
@@ -233,11 +237,12 @@ def grade_batch(
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         final = [records[k] for k in order if k in records]
-        from .pages import write_summary
+        from .pages import write_similar, write_summary
 
         interrupted = len(final) < len(order)
+        pairs = write_similar(out, submissions, checker.chapter)
         write_summary(out, final, functions, checker.chapter, doubles, missing=len(order) - len(final),
-                      conflicts=identity_conflicts(submissions))
+                      conflicts=identity_conflicts(submissions), help_below=help_below, similar=pairs)
     graded = len(final) - (len(submissions) - len(todo))
     sandbox_level = next((r.sandbox for r in final if r.sandbox), "")
     return BatchResult(
@@ -277,6 +282,7 @@ def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise
             s.key, digest, status, sum(points.values()), report.max_score, {f: points.get(f, 0.0) for f in functions},
             list(report.mistakes), round(report.seconds, 3), report.sandbox, report.confinement,
             **identity, origin=s.origin, file=s.file, reason=_reason(status, report, s.file, checker.limits),
+            troubles=dict(report.troubles),
         )  # fmt: skip
         (folder / "images").mkdir(exist_ok=True)
         write_images(report, folder / "images")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ...errors import CgfsError
 from ...safetext import visible
+from ...words import plural
 from ..cli import chapter_flag, chosen_chapter
 
 GRADE_EPILOG = """\
@@ -99,6 +100,13 @@ def register(commands) -> None:
         type=Path,
         help="Moodle's grading worksheet: write DIR/moodle-worksheet.csv with Grade and Feedback comments filled in",
     )
+    p.add_argument(
+        "--needs-help-below",
+        metavar="SHARE",
+        type=limited(Limit(0, 1)),
+        default=0.5,
+        help="summary.html lists the students below this share of the points as needing help (default 0.5)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run_grade)
 
@@ -172,7 +180,7 @@ def run_grade(args) -> int:
     previous = signal.signal(signal.SIGINT, on_interrupt)
     try:
         result = grade_batch(submissions, out, exercises, checker=checker, jobs=args.jobs, progress=bar, stop=stop,
-                             setup=setup, only=only, redo=redo)  # fmt: skip
+                             setup=setup, only=only, redo=redo, help_below=args.needs_help_below)  # fmt: skip
     except CgfsError:
         raise
     except Exception as exc:  # the batch itself failed: what is graded so far is kept
@@ -189,7 +197,7 @@ def run_grade(args) -> int:
     shown = visible(out)
     if result.interrupted:
         print(
-            f"cgfs: interrupted: {len(result.records)} of {len(submissions)} submissions are in "
+            f"cgfs: interrupted: {len(result.records)} of {plural(len(submissions), 'submission')} are in "
             f"{shown}/grades.csv and {shown}/summary.html; run the same command again to grade the rest",
             file=sys.stderr,
         )
@@ -259,11 +267,6 @@ def chosen(submissions, names: list[str]) -> set[str]:
                             "student or student id (grades.csv lists them)")  # fmt: skip
         keys |= found
     return keys
-
-
-def plural(n: int, word: str, words: str | None = None) -> str:
-    """``1 submission``, ``2 submissions``."""
-    return f"{n} {word if n == 1 else words or word + 's'}"
 
 
 def _refuse_readable_inputs(paths: list[Path]) -> None:

@@ -15,8 +15,10 @@ from urllib.parse import quote
 
 from ... import report as html
 from ...safetext import visible
+from ...words import plural
 from ..checking.report_views import image_name
 from .lms_names import handed_in_name
+from .similarity import THRESHOLD
 
 #: Where ``DIR/summary.html`` finds each submission's folder (``grade.SUBMISSIONS``).
 _SUBMISSIONS = "submissions"
@@ -125,7 +127,8 @@ def _not_loaded(record, check_report) -> list:
                 html.paragraph("The file graded was ", html.code(graded), "."),
                 html.paragraph(_text(record.reason)),
                 html.note(
-                    f"None of the {len(check_report.results)} checks could run, so each scores 0. Run the file "
+                    f"None of the {plural(len(check_report.results), 'check')} could run, so each scores 0. Run the "
+                    "file "
                     "yourself (",
                     html.code(f"python {graded}"),
                     " or ",
@@ -157,9 +160,99 @@ def _printed(check_report) -> list:
     ]
 
 
+#: The share of the points below which a counted hand-in is on the summary's "needs help" list.
+HELP_BELOW = 0.5
+
+
+def needs_help(record, help_below: float = HELP_BELOW) -> str:
+    """Why a counted hand-in's student needs help, in a few words; "" where they do not."""
+    if record.status == "grader-error":
+        return "the grader lost some of its checks: run the command again"
+    if record.status == "rejected":
+        return "nothing gradable was handed in"
+    if record.status == "error":
+        return "the file does not load"
+    if record.status in ("timeout", "memory"):
+        return f"its process ran out of {'time' if record.status == 'timeout' else 'memory'}"
+    if record.max_score and record.score < help_below * record.max_score:
+        return f"below {help_below:.0%} of the points"
+    return ""
+
+
+#: The file of similar pairs, and the folder of their side-by-side pages.
+SIMILAR_CSV = "similar.csv"
+SIMILAR_PAGES = "similar"
+
+
+def write_similar(out: Path, submissions: list, chapter) -> list:
+    """``OUT/similar.csv`` and a side-by-side page per pair (:mod:`.similarity`); returns the pairs.
+
+    The starter and the chapter's listings are everyone's code and count for no one.
+    """
+    import csv
+    import importlib
+    import inspect
+    import io
+    import shutil
+
+    from ...files import write_atomically
+    from ...safetext import csv_cell
+    from .similarity import similar_pairs
+
+    graded = [s for s in submissions if s.code is not None]
+    shared = [inspect.getsource(importlib.import_module(m)) for m in chapter.contract.listings]
+    starter = chapter.folder / "exercises" / "starter.py"
+    if starter.is_file():
+        shared.append(starter.read_text(encoding="utf-8"))
+    who = {s.key: s.identity.student_id or s.identity.student for s in graded}
+    pairs = similar_pairs([(s.key, who[s.key], s.code) for s in graded], shared)
+    folder = Path(out) / SIMILAR_PAGES
+    if folder.is_dir() and not folder.is_symlink():
+        shutil.rmtree(folder)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["a", "b", "similarity", "reason", "page"])
+    code = {s.key: s.code for s in graded}
+    for n, pair in enumerate(pairs, start=1):
+        page = f"{SIMILAR_PAGES}/pair-{n:03d}.html"
+        folder.mkdir(mode=0o700, exist_ok=True)
+        _side_by_side(Path(out) / page, pair, code[pair.a], code[pair.b])
+        writer.writerow([csv_cell(pair.a), csv_cell(pair.b), f"{pair.similarity:g}", pair.reason, page])
+    write_atomically(Path(out) / SIMILAR_CSV, ("\ufeff" + buffer.getvalue()).encode())
+    return [(pair, f"{SIMILAR_PAGES}/pair-{n:03d}.html") for n, pair in enumerate(pairs, start=1)]
+
+
+def _side_by_side(path: Path, pair, a: str, b: str) -> Path:
+    """The two files side by side, the lines their shared fingerprints cover marked."""
+
+    def column(key, text, covered):
+        marked = {line for first, last in covered for line in range(first, last + 1)}
+        lines = text.splitlines() or [""]
+        rows = [html.Markup(f'<span class="{"shared" if k in marked else "own"}">')
+                + html.Markup(html.escape(f"{k:4d}  " + visible(line, 400, newlines=False)))
+                + html.Markup("</span>") for k, line in enumerate(lines, start=1)]  # fmt: skip
+        return html.section(_text(key), [html.Markup('<pre class="code">') + html.Markup("\n".join(rows))
+                                         + html.Markup("</pre>")], level=3)  # fmt: skip
+
+    everything = not pair.lines_a  # identical files: every line is shared
+    parts = [
+        html.paragraph(f"similarity {pair.similarity:g}: {pair.reason}. Highlighted: the lines the shared "
+                       "fingerprints cover (the starter's and the listings' code is left out of the match)."),
+        html.Markup('<div class="pair">')
+        + column(pair.a, a, [(1, len(a.splitlines()))] if everything else pair.lines_a)
+        + column(pair.b, b, [(1, len(b.splitlines()))] if everything else pair.lines_b)
+        + html.Markup("</div>"),
+    ]
+    style = html.Markup('<style>.pair{display:grid;grid-template-columns:repeat(auto-fit,minmax(420px,1fr));'
+                        'gap:16px}pre.code{font-size:.8rem;overflow-x:auto}span.shared{background:#ffe08a}</style>')
+    return html.write_page(path, html.page(f"Similar hand-ins: {_text(pair.a)} and {_text(pair.b)}",
+                                           [style, *parts]))  # fmt: skip
+
+
 def write_summary(out: Path, records: list, functions: list[str], chapter, duplicates=None, missing: int = 0,
-                  conflicts=None) -> Path:  # fmt: skip
-    """``summary.html``: score histogram, mean per function, most common mistakes, a row linking each feedback.
+                  conflicts=None, help_below: float = HELP_BELOW, similar=None) -> Path:  # fmt: skip
+    """``summary.html``: who needs help, score histogram, mean per function, most common mistakes, and a table
+    of every hand-in (sorting and filtering in the page) linking each feedback.
 
     ``duplicates`` (key -> the key of the same student's counted hand-in)
     are listed but left out of the figures; ``missing`` submissions were
@@ -169,11 +262,14 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
     duplicates, conflicts = duplicates or {}, conflicts or {}
     counted = [r for r in records if r.submission not in duplicates]
     parts = []
+    helped = [(r, needs_help(r, help_below)) for r in counted]
+    helped = [(r, why) for r, why in helped if why]
     if missing:
         parts.append(
             html.paragraph(
                 html.status(False, "stopped"),
-                f" The batch was stopped before {missing} submissions were graded; "
+                f" The batch was stopped before {plural(missing, 'submission')} {'was' if missing == 1 else 'were'} "
+                "graded; "
                 "run the same command again to grade them.",
             )
         )
@@ -183,7 +279,7 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
         top = max(r.max_score for r in counted)
         parts.append(
             html.paragraph(
-                f"{len(counted)} submissions; mean score ",
+                f"{plural(len(counted), 'submission')}; mean score ",
                 html.number(sum(scores) / len(scores)),
                 f" of {top:g}; ",
                 ", ".join(f"{n} {s}" for s, n in sorted(statuses.items())),
@@ -191,6 +287,8 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
                 f"; {len(conflicts)} with an identity to check (see their rows)" if conflicts else "",
             )
         )
+        parts.append(_needs_help_section(helped, help_below))
+        parts.append(_similar_section(similar or []))
         parts += _figures(counted, functions, chapter)
         mistakes = Counter(m for r in counted for m in r.mistakes).most_common(10)
         if mistakes:
@@ -206,7 +304,8 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
                 )
             )
     if records:
-        parts.append(html.section("Submissions", [_submissions_table(records, functions, duplicates, conflicts)]))
+        table = _submissions_table(records, functions, duplicates, conflicts, {r.submission for r, _ in helped})
+        parts.append(html.section("Submissions", [table]))
     else:
         parts.append(html.paragraph("No submissions were graded."))
     sandbox = next((r.sandbox for r in records if r.sandbox), "none")
@@ -214,8 +313,43 @@ def write_summary(out: Path, records: list, functions: list[str], chapter, dupli
     return html.write_page(
         out / "summary.html",
         html.page(f"Chapter {chapter.number} ({chapter.title}): the class at a glance", parts,
-                  f"student code ran in the {sandbox} sandbox" + (f": {held}" if held else "")),  # fmt: skip
+                  f"student code ran in the {sandbox} sandbox" + (f": {held}" if held else ""),
+                  script=html.SORTING_SCRIPT),  # fmt: skip
     )
+
+
+def _similar_section(similar: list) -> html.Markup:
+    """The pairs of hand-ins that share their code (similar.csv), each linking its side-by-side page."""
+    if not similar:
+        return html.section("Similar hand-ins", [html.paragraph(
+            "None: no two students' hand-ins share their code beyond the starter and the listings.")])
+    rows = [[html.link(_text(pair.a), page), html.link(_text(pair.b), page), pair.similarity, _text(pair.reason)]
+            for pair, page in similar]  # fmt: skip
+    return html.section("Similar hand-ins", [
+        html.paragraph(f"{plural(len(similar), 'pair')} of hand-ins share their code (a similarity from 0 to 1; "
+                       f"pairs from {THRESHOLD:g} are listed, and identical files always): look before you decide."),
+        html.table(["hand-in", "and", "similarity", "why"], rows, compact=True),
+    ])  # fmt: skip
+
+
+def _needs_help_section(helped: list, help_below: float) -> html.Markup:
+    """The students to look at first: below ``help_below`` of the points, or whose hand-in could not be graded."""
+    if not helped:
+        return html.section("Needs help", [html.paragraph(
+            f"No one: every counted hand-in was graded and earned at least {help_below:.0%} of the points.")])
+    rows = []
+    for r, why in sorted(helped, key=lambda item: (item[0].score, item[0].submission)):
+        href = f"{_SUBMISSIONS}/{quote(r.submission, safe='')}/feedback.html"
+        who = html.link(_text(r.student or r.submission), href)
+        rows.append([html.Cell(who), html.Cell(html.Markup(f"{html.number(r.score)}&nbsp;/&nbsp;"
+                                                           f"{html.number(r.max_score)}"), numeric=True),
+                     _text(why), _text(r.reason, 200)])  # fmt: skip
+    count = plural(len(helped), "student")
+    return html.section("Needs help", [
+        html.paragraph(f"{count}: below {help_below:.0%} of the points, or a hand-in that could not be graded "
+                       "as it is (lowest score first)."),
+        html.table(["student", "score", "why", "reason"], rows, compact=True),
+    ])  # fmt: skip
 
 
 def _figures(records: list, functions: list[str], chapter) -> list:
@@ -243,11 +377,13 @@ def _figures(records: list, functions: list[str], chapter) -> list:
     return [html.section("The class at a glance", [html.gallery(figures, columns=2)])]
 
 
-def _submissions_table(records: list, functions: list[str], duplicates: dict, conflicts: dict) -> html.Markup:
-    """One row per submission, narrow enough for a 1366-pixel screen.
+def _submissions_table(records: list, functions: list[str], duplicates: dict, conflicts: dict,
+                       helped: set) -> html.Markup:  # fmt: skip
+    """One row per submission, narrow enough for a 1366-pixel screen; its columns sort and its rows filter.
 
     The key (which may wrap anywhere) with the hand-in's name and the student
-    under it; the reason under the status of a row that is not simply graded.
+    under it; the reason under the status of a row that is not simply graded;
+    a function's points with what stopped its tasks (timeout, memory).
     """
     rows = []
     for r in records:
@@ -264,17 +400,25 @@ def _submissions_table(records: list, functions: list[str], duplicates: dict, co
             state = state + html.note("identity: " + _text(conflicts[r.submission], 300))
         if r.reason:
             state = state + html.note(_text(r.reason, 300))
+        if r.late:
+            state = state + html.note("late")
+        troubles = getattr(r, "troubles", {}) or {}
+        points = [html.Cell(html.number(r.points.get(f, 0.0)) + (html.note(troubles[f]) if f in troubles else ""),
+                            numeric=True) for f in functions]  # fmt: skip
         rows.append(
-            [
-                html.Cell(who),
-                html.Cell(html.Markup(f"{html.number(r.score)}&nbsp;/&nbsp;{html.number(r.max_score)}"), numeric=True),
-                html.Cell(state),
-                *(r.points.get(f, 0.0) for f in functions),
-                html.Markup(" ".join(html.code(m, wrap=False) for m in r.mistakes)),
-            ]
+            (
+                [
+                    html.Cell(who),
+                    r.score,
+                    html.Cell(state),
+                    *points,
+                    html.Markup(" ".join(html.code(m, wrap=False) for m in r.mistakes)),
+                ],
+                {"help": "1" if r.submission in helped else "0"},
+            )
         )
     header = ["submission", "score", "status", *(_breakable(f) for f in functions), "mistakes"]
-    return html.table(header, rows, compact=True)
+    return html.sortable_table(header, rows, table_id="submissions")
 
 
 def _breakable(name: str) -> html.Markup:
