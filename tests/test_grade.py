@@ -332,7 +332,7 @@ def test_discovery_of_folders_and_zips(tmp_path):
     (tmp_path / "two.py").write_text(BOOK)
     found = {s.key: s for s in discover([tmp_path]).submissions}
     assert found["two"].file == "a.py" and found["two"].code is not None
-    assert "2 .py files and none named chapter4.py" in found["tie"].reason
+    assert "2 .py files (" in found["tie"].reason and ") and none named chapter4.py" in found["tie"].reason
     assert "too large" in found["bomb.zip"].reason
     assert "not a readable zip" in found["bad.zip"].reason
     assert "not UTF-8" in found["latin.py"].reason

@@ -449,7 +449,7 @@ def test_discovery_is_bounded_before_anything_is_parsed(tmp_path):
     named = {f"f{k:04d}.py": filler for k in range(500)} | {"x/chapter4.py": BOOK}
     (tmp_path / "named.zip").write_bytes(_zip_of(named))
     found = {s.key: s for s in discover([tmp_path]).submissions}
-    assert "1999 .py files and none named chapter4.py; name the one to grade" in found["many.zip"].reason
+    assert "and 1991 more) and none named chapter4.py; name the one to grade" in found["many.zip"].reason
     assert "more than 2000 files and folders" in found["members.zip"].reason
     assert "nested more than 12 deep" in found["deep"].reason
     assert found["named.zip"].file == "x/chapter4.py" and found["named.zip"].code == BOOK

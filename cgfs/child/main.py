@@ -32,6 +32,7 @@ import traceback
 from .answers import AnswerError, FlatCanvas, checked, encode, evaluate
 from .binding import SubmissionError, bind_source
 from .contract import Contract
+from .own_modules import install as install_modules
 from .protocol import MAX_TEXT, message
 from .wire import tasks_from_wire
 
@@ -64,6 +65,7 @@ def main() -> int:
     source, source_name, reference = request["source"], request["source_name"], request["reference"]
     withheld = request.get("withheld", {})
     capture = _Capture(request.get("output_bytes", MAX_TEXT))
+    install_modules(request.get("modules", {}))  # the hand-in's other files that the graded one imports
     del request
 
     def bind(only):

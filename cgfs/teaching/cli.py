@@ -196,7 +196,7 @@ def run_exercise_start(args) -> int:
 def run_check(args) -> int:
     from .checking.checker import Checker
     from .checking.report_views import dumps, report_lines, write_images
-    from .material.student_file import read_source
+    from .material.student_file import imported_modules, modules_beside, read_source
 
     source = read_source(args.submission)
     choice = chosen_chapter(args, [(args.submission.name, source)])
@@ -209,7 +209,8 @@ def run_check(args) -> int:
         except OSError as e:
             raise CgfsError(f"{visible(out.parent)}: cannot be made ({e.strerror}); give --out DIR") from None
     out = check_output_folder(args.out if args.out is not None else out)
-    report = Checker(chapter).check(source, exercises, name=str(args.submission))
+    modules = imported_modules(source, modules_beside(args.submission))
+    report = Checker(chapter).check(source, exercises, name=str(args.submission), modules=modules)
     out.mkdir(exist_ok=True)
     images = write_images(report, out)
     if args.json:

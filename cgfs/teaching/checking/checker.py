@@ -99,6 +99,7 @@ class Checker:
         file: str | None = None,
         integrated: bool = True,
         earlier: bool = True,
+        modules: dict | None = None,
     ) -> CheckReport:
         """Run ``exercises``' checks on submission text ``source`` in a child process.
 
@@ -107,6 +108,8 @@ class Checker:
         ``cgfs trace`` commands in the messages name.  Where ``earlier``, the
         file's own versions of earlier chapters' functions are checked on
         their chapters' checks too (:mod:`.own_helpers`): notes, no points.
+        ``modules`` (name -> text) are the hand-in's other files that ``source``
+        imports, served to it in the child (:mod:`cgfs.child.own_modules`).
         """
         tasks = self.tasks(exercises, integrated)
         sandbox.preflight()  # bad environment input is one line, before any thread starts
@@ -126,6 +129,7 @@ class Checker:
                 task_seconds=self.task_seconds,
                 chapter=self.contract,
                 source_name=graded if graded.endswith(".py") else "submission.py",
+                modules=modules,
             )
         except BaseException:
             stop.set()  # nothing to judge: the answers computed ahead are not waited for
@@ -135,7 +139,7 @@ class Checker:
         run.reuse = {**static_reuse(source, self.contract), **run.reuse}
         report = self.judge(run, exercises, name=name, tasks=tasks, file=file)
         if earlier and report.loaded:
-            report.own_helpers = self.earlier.check(source, name=name, file=file)
+            report.own_helpers = self.earlier.check(source, name=name, file=file, modules=modules)
         return report
 
     def prepare(self, tasks: list[Task], stop: threading.Event | None = None) -> None:

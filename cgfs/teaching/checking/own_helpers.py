@@ -90,7 +90,7 @@ class EarlierChapters:
                 self._checkers[folder] = self.make(load_chapter(folder=folder))
             return self._checkers[folder]
 
-    def check(self, source: str, *, name: str, file: str | None) -> list[OwnHelper]:
+    def check(self, source: str, *, name: str, file: str | None, modules: dict | None = None) -> list[OwnHelper]:
         """Each of the file's own earlier-chapter functions, run on its chapter's checks of it alone."""
         own = own_earlier(source, self.contract)
         by_chapter: dict[Path, list[str]] = {}
@@ -102,7 +102,8 @@ class EarlierChapters:
             exercises = [replace(e, checks=tuple(c for c in e.checks if c.function in functions))
                          for e in checker.chapter.exercises]  # fmt: skip
             exercises = [e for e in exercises if e.checks]
-            report = checker.check(source, exercises, name=name, file=file, integrated=False, earlier=False)
+            report = checker.check(source, exercises, name=name, file=file, integrated=False, earlier=False,
+                                   modules=modules)  # fmt: skip
             for function in functions:
                 results = [r for r in report.results if r.function == function]
                 failed = [r for r in results if not r.passed]

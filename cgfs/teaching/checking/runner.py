@@ -76,8 +76,12 @@ def run_tasks(
     task_seconds: float = TASK_SECONDS,
     source_name: str = "submission.py",
     chapter: ChapterContract | None = None,
+    modules: dict | None = None,
 ) -> RunResult:
     """Run ``tasks`` with the submission ``source``; every task gets an :class:`Answer`.
+
+    ``modules`` (name -> text) are the hand-in's other files that ``source`` imports
+    (:mod:`cgfs.child.own_modules` serves them in the child).
 
     ``limits.cpu_s`` is the CPU time the submission's children may use in
     all, ``limits.timeout_s`` their wall clock in all (a backstop);
@@ -112,6 +116,7 @@ def run_tasks(
             request = {
                 "source": source,
                 "source_name": source_name,
+                "modules": dict(modules or {}),
                 "target": target,
                 "contract": chapter.contract.to_wire(),
                 "reference": reference,

@@ -274,7 +274,7 @@ def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise
         report = None
     else:
         graded_file = visible(handed_in_name(s.source, s.file), 200, newlines=False)  # what messages name
-        report = checker.check(s.code, exercises, name=s.key, file=graded_file)
+        report = checker.check(s.code, exercises, name=s.key, file=graded_file, modules=dict(s.modules))
         folder.mkdir(exist_ok=True)
         status = _status(report)
         points = report.points_by_function() if status != GRADER_ERROR else {}  # not counted: graded again

@@ -30,12 +30,23 @@ import os
 import re
 import stat
 from collections import Counter
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, field, replace
+from pathlib import Path, PurePosixPath
 
 from ...errors import CgfsError
 from ..material.contract import ChapterContract, load_contract
-from .handin_files import MAX_FILE_BYTES, File, Rejected, folder_files, is_litter, open_plain, read_plain, zip_files
+from ..material.student_file import imported_modules
+from .handin_files import (
+    MAX_FILE_BYTES,
+    File,
+    Rejected,
+    folder_files,
+    is_litter,
+    open_plain,
+    read_plain,
+    zip_bytes,
+    zip_files,
+)
 from .lms_names import (
     GRADESCOPE_METADATA,
     Identity,
@@ -95,11 +106,15 @@ class Submission:
     reason: str = ""  #: why it is rejected
     file: str = ""  #: the file graded, inside a folder or zip
     identity: Identity = field(default_factory=Identity)
+    #: the hand-in's other .py files that the graded one imports: (module name, text), served to it in the child
+    modules: tuple = ()
 
     @property
     def digest(self) -> str:
-        """SHA-256 of what is graded (or of the rejection), for resuming a batch."""
+        """SHA-256 of what is graded (or of the rejection), and of the modules it imports, for resuming a batch."""
         text = self.code if self.code is not None else f"rejected: {self.reason}"
+        for name, module in self.modules:
+            text += f"\0{name}\0{module}"
         return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
 
 
@@ -139,10 +154,73 @@ def _discover(paths: list[Path], exclude: list[Path]) -> Discovery:
             folder = str(path.parent) if str(path.parent) else "."
             fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
             try:
-                found.append(_handin(fd, path.name, path, identity(path.name)))
+                exported = _zip_export(fd, path, ignored) if path.name.lower().endswith(".zip") else None
+                found += exported if exported is not None else [_handin(fd, path.name, path, identity(path.name))]
             finally:
                 os.close(fd)
     return Discovery(_unique(found), ignored)
+
+
+def _zip_export(fd: int, path: Path, ignored: Counter) -> list[Submission] | None:
+    """The hand-ins of an LMS's export zip given as the input (each top-level entry one), or None when the zip
+    is one student's hand-in.
+
+    It is an export when its entries, inside one wrapping folder or not, hold Gradescope's metadata or at
+    least two names of an LMS's convention (Canvas's files, Moodle's folders).  It is read as any zip is
+    (:func:`zip_files`: in memory, bounded, no links), and each entry as a hand-in of a folder would be.
+    """
+    try:
+        members = zip_files(path.name, fd, shown_name(path.name))
+    except Rejected:
+        return None  # graded as one hand-in, which gives the reason
+    parts = [m.path.split("/") for m in members]
+    wrapper = parts[0][0] if parts and all(len(q) > 1 and q[0] == parts[0][0] for q in parts) else None
+    if wrapper is not None:
+        parts = [q[1:] for q in parts]
+    tops = sorted({q[0] for q in parts})
+    lms = sum(identity(name).convention in ("canvas", "moodle") for name in tops)
+    if GRADESCOPE_METADATA not in tops and lms < 2:
+        return None
+    people = None
+    if GRADESCOPE_METADATA in tops:
+        meta = next(m for m, q in zip(members, parts) if q == [GRADESCOPE_METADATA])
+        people = gradescope_metadata(meta.read()[:MAX_METADATA_BYTES].decode("utf-8", "replace"))
+        ignored[IGNORED_METADATA] += 1
+    found = []
+    for name in tops:
+        if name == GRADESCOPE_METADATA:
+            continue
+        if is_litter(name) or name == GRADEBOOK_MARKER:
+            ignored[IGNORED_LITTER] += 1
+            continue
+        inside = [(m, q) for m, q in zip(members, parts) if q[0] == name]
+        who = people.get(name, Identity()) if people is not None else identity(name)
+        what = f"{shown_name(path.name)}: {shown_name(name)}"
+        origin = f"{shown_name(str(path))}/{shown_name(name)}"
+
+        def made(code, reason="", file="", modules=(), name=name, who=who, origin=origin):
+            return Submission(submission_key(name), shown_name(name), origin, code, reason, file, who, modules)
+
+        try:
+            if len(inside) == 1 and len(inside[0][1]) == 1:  # a file at the top
+                member = inside[0][0]
+                lower = name.lower()
+                if lower.endswith(".py"):
+                    found.append(made(_read_text(member, what), file=name))
+                elif lower.endswith(".zip"):
+                    if member.size > MAX_FILE_BYTES:
+                        raise Rejected(f"{what}: a zip of more than {MAX_FILE_BYTES // 1000} KB inside the export")
+                    file, code, modules = _choose(zip_bytes(member.read(), what), what, nested=False)
+                    found.append(made(code, file=file, modules=modules))
+                else:
+                    raise Rejected(_not_python(what, [], alone=True))
+            else:  # a folder: its files, their paths taken from inside it
+                files = [File("/".join(q[1:]), m.size, m.read) for m, q in inside if len(q) > 1]
+                file, code, modules = _choose(files, what)
+                found.append(made(code, file=file, modules=modules))
+        except Rejected as exc:
+            found.append(made(None, str(exc)))
+    return found
 
 
 def single(folder: Path, chapter: ChapterContract | None = None) -> Submission:
@@ -223,10 +301,11 @@ def _handin(dir_fd: int | None, name: str, path: Path, who: Identity, key: str |
     """One hand-in, the entry ``name`` of the folder open as ``dir_fd``: graded or rejected."""
     what = shown_name(name if dir_fd is not None else path.name)
 
-    def made(code: str | None, reason: str = "", file: str = "") -> Submission:
+    def made(code: str | None, reason: str = "", file: str = "", modules: tuple = ()) -> Submission:
         return Submission(
-            key or submission_key(path.name), shown_name(path.name), shown_name(str(path)), code, reason, file, who
-        )
+            key or submission_key(path.name), shown_name(path.name), shown_name(str(path)), code, reason, file, who,
+            modules,
+        )  # fmt: skip
 
     try:
         try:
@@ -235,33 +314,46 @@ def _handin(dir_fd: int | None, name: str, path: Path, who: Identity, key: str |
             raise Rejected(f"{what}: cannot be read ({exc.strerror or exc})") from None
         if stat.S_ISDIR(mode):
             with folder_files(name, what, dir_fd) as files:
-                file, code = _choose(files, what)
-            return made(code, file=file)
+                file, code, modules = _choose(files, what)
+            return made(code, file=file, modules=modules)
         if not stat.S_ISREG(mode):
             read_plain(name, dir_fd, what)  # raises: names what it is (a link, a FIFO, a device)
         lower = name.lower()
         if lower.endswith(".py"):
             return made(_text(read_plain(name, dir_fd, what), what), file=path.name)
         if lower.endswith(".zip"):
-            file, code = _choose(zip_files(name, dir_fd, what), what)
-            return made(code, file=file)
+            file, code, modules = _choose(zip_files(name, dir_fd, what), what)
+            return made(code, file=file, modules=modules)
         raise Rejected(_not_python(what, [], alone=True))
     except Rejected as exc:
         return made(None, str(exc))
 
 
-def _choose(files: list[File], what: str) -> tuple[str, str]:
-    """The file to grade among a folder's or zip's files, and its text; or :class:`Rejected`."""
+def _choose(files: list[File], what: str, nested: bool = True) -> tuple[str, str, tuple]:
+    """The file to grade among a folder's or zip's files, its text, and the modules beside it that it imports.
+
+    A hand-in with no ``.py`` file but a zip (Moodle and Gradescope keep a student's zip inside their folder)
+    is read inside that zip, one level deep, with the same bounds; :class:`Rejected` where nothing can be graded.
+    """
     python = [f for f in files if f.name.lower().endswith(".py")]
+    zips = [f for f in files if f.name.lower().endswith(".zip")]
+    if not python and len(zips) == 1 and nested:
+        inner = zips[0]
+        if inner.size > MAX_FILE_BYTES:
+            raise Rejected(f"{what}: {inner.path} is a zip of more than {MAX_FILE_BYTES // 1000} KB inside the hand-in")
+        members = zip_bytes(inner.read(), f"{what}: {inner.path}")
+        path, code, modules = _choose(members, f"{what}: {inner.path}", nested=False)
+        return f"{inner.path}/{path}", code, modules
     if not python:
         raise Rejected(_not_python(what, [f.path for f in files]))
-    if len(python) == 1:
-        return python[0].path, _read_text(python[0], what)
     name = _preferred()
     preferred = [f for f in python if f.name.lower() == name]
-    if len(preferred) == 1:
-        return preferred[0].path, _read_text(preferred[0], what)
-    several = f"{what}: {len(python)} .py files and {'several' if preferred else 'none'} named {name}"
+    if len(python) == 1 or len(preferred) == 1:
+        chosen = python[0] if len(python) == 1 else preferred[0]
+        code = _read_text(chosen, what)
+        return chosen.path, code, _beside(chosen, python, code, what)
+    shown = ", ".join(f.path for f in python[:8]) + (f" and {len(python) - 8} more" if len(python) > 8 else "")
+    several = f"{what}: {len(python)} .py files ({shown}) and {'several' if preferred else 'none'} named {name}"
     if len(python) > MAX_CANDIDATES:
         raise Rejected(f"{several}; name the one to grade {name}")
     counts = {}
@@ -270,12 +362,32 @@ def _choose(files: list[File], what: str) -> tuple[str, str]:
             text = _read_text(f, what)
         except Rejected:
             continue
-        counts[f.path] = (len(_defined_functions(text)), text)
-    best = max((n for n, _ in counts.values()), default=0)
-    leaders = [path for path, (n, _) in counts.items() if n == best]
+        counts[f.path] = (len(_defined_functions(text)), text, f)
+    best = max((n for n, _, _ in counts.values()), default=0)
+    leaders = [path for path, (n, _, _) in counts.items() if n == best]
     if best == 0 or len(leaders) > 1:
-        raise Rejected(f"{several}, and no one of them defines the most chapter functions; name it {name}")
-    return leaders[0], counts[leaders[0]][1]
+        raise Rejected(f"{several}, and no one of them defines the most chapter functions; name the one to grade "
+                       f"{name}")  # fmt: skip
+    _, code, chosen = counts[leaders[0]]
+    return leaders[0], code, _beside(chosen, python, code, what)
+
+
+def _beside(chosen: File, python: list[File], code: str, what: str) -> tuple:
+    """The ``.py`` files in the graded file's folder that it imports (through each other too): (name, text)."""
+    folder = PurePosixPath(chosen.path).parent
+    available = {}
+    for f in python:
+        if f is chosen or PurePosixPath(f.path).parent != folder:
+            continue
+
+        def read(f=f):
+            try:
+                return _read_text(f, what)
+            except Rejected:
+                return None
+
+        available[PurePosixPath(f.path).stem] = read
+    return tuple(sorted(imported_modules(code, available).items()))
 
 
 def _read_text(f: File, what: str) -> str:
@@ -324,7 +436,7 @@ def _unique(found: list[Submission]) -> list[Submission]:
     unique = []
     for s in found:
         if counts[s.key] > 1:
-            s = Submission(f"{s.key}-{name_hash(s.origin)}", s.source, s.origin, s.code, s.reason, s.file, s.identity)
+            s = replace(s, key=f"{s.key}-{name_hash(s.origin)}")
         unique.append(s)
     if len({s.key for s in unique}) != len(unique):  # only by a collision of hashes
         raise CgfsError("two hand-ins have the same name and path hash; rename one of them")

@@ -273,11 +273,16 @@ def zip_files(name: str, dir_fd: int | None = None, what: str | None = None) -> 
     try:
         if info.st_size > MAX_BYTES:
             raise Rejected(f"{what}: a zip of more than {MAX_BYTES // 1_000_000} MB; too large to be a hand-in")
-        data = io.BytesIO(_read_fd(fd, MAX_BYTES))
+        data = _read_fd(fd, MAX_BYTES)
     finally:
         os.close(fd)
+    return zip_bytes(data, what)
+
+
+def zip_bytes(data: bytes, what: str) -> list[File]:
+    """The plain-file members of a zip held in memory, as :func:`zip_files` lists them (the same bounds)."""
     try:
-        archive = zipfile.ZipFile(data)
+        archive = zipfile.ZipFile(io.BytesIO(data))
         members = archive.infolist()
     except (zipfile.BadZipFile, OSError, RuntimeError, NotImplementedError, EOFError, ValueError) as exc:
         raise Rejected(f"{what}: not a readable zip ({exc.__class__.__name__})") from None

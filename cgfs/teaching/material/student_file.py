@@ -33,7 +33,9 @@ __all__ = [
     "bind_listings",
     "bind_source",
     "contract_parameters",
+    "imported_modules",
     "load_submission",
+    "modules_beside",
     "read_source",
     "reference_listings",
     "signature_text",
@@ -79,6 +81,70 @@ def read_source(path: str | Path) -> str:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise SubmissionError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+
+
+#: The most modules of its own a submission's file may import (each at most MAX_SOURCE_BYTES).
+MAX_OWN_MODULES = 20
+
+
+def imported_modules(source: str, available: Mapping[str, Callable[[], str | None]]) -> dict[str, str]:
+    """The files beside a submission that it imports, directly or through each other: name -> text.
+
+    ``available`` maps a module name (``myvec`` for ``myvec.py``) to a
+    function reading its text (None where it cannot be read).  Only names the
+    code imports are read, at most :data:`MAX_OWN_MODULES`; a name of the
+    standard library, numpy or cgfs is never one of them, nor one that is not
+    a Python identifier.  Nothing is run: the imports are read from the
+    syntax tree.
+    """
+    import ast
+    import sys
+
+    reserved = set(sys.stdlib_module_names) | {"cgfs", "numpy", "np"}
+    found: dict[str, str] = {}
+    queue = [source]
+    while queue and len(found) < MAX_OWN_MODULES:
+        try:
+            tree = ast.parse(queue.pop())
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            continue
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names = [alias.name.split(".")[0] for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                names = [node.module.split(".")[0]]
+            else:
+                continue
+            for name in names:
+                if name in found or name in reserved or name not in available or not name.isidentifier():
+                    continue
+                text = available[name]()
+                if text is not None and len(found) < MAX_OWN_MODULES:
+                    found[name] = text
+                    queue.append(text)
+    return found
+
+
+def modules_beside(path: str | Path) -> dict[str, Callable[[], str | None]]:
+    """The ``.py`` files in the folder of the submission at ``path`` (itself left out), each readable once asked:
+    what :func:`imported_modules` may serve to ``cgfs check``.  Links and files that are not plain are left out."""
+    path = Path(path)
+    found = {}
+    try:
+        entries = list(path.resolve().parent.iterdir())
+    except OSError:
+        return {}
+    for entry in entries:
+        if entry.suffix == ".py" and entry.name != path.name and entry.stem.isidentifier() and not entry.is_symlink():
+
+            def read(entry=entry):
+                try:
+                    return read_source(entry)
+                except SubmissionError:
+                    return None
+
+            found[entry.stem] = read
+    return found
 
 
 def load_submission(
