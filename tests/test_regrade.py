@@ -64,6 +64,11 @@ def test_limits_are_remembered_and_a_longer_timeout_regrades_only_the_rows_that_
     first = grade(folder, "--out", out, "--exercise", "reflect-ray", "--timeout", "2")
     assert first.returncode == 0, first.stderr
     assert {r["submission"]: r["status"] for r in rows(out)} == {"ann.py": "graded", "loops.py": "timeout"}
+    # the function that ran out of time says so where its points are, not only the row's status
+    record = json.loads((out / "submissions" / "loops.py" / "grade.json").read_text())
+    assert record["troubles"] == {"reflect_ray": "timeout"}
+    assert "ran out of time" in (out / "submissions" / "loops.py" / "feedback.html").read_text()
+    assert "ran out of time" not in (out / "submissions" / "ann.py" / "feedback.html").read_text()
     setup = json.loads((out / ".cgfs-grade").read_text())["setup"]
     assert (setup["timeout"], setup["memory"]) == (2.0, 768)
     same = grade(folder, "--out", out, "--exercise", "reflect-ray")  # no flags: the gradebook's limits

@@ -52,8 +52,9 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
             "By function",
             [
                 html.table(
-                    ["function", "points", "of"],
-                    [[html.code(f), points.get(f, 0.0), m] for f, m in maxima.items()],
+                    ["function", "points", "of", "stopped"],
+                    [[html.code(f), points.get(f, 0.0), m, _stopped(check_report.troubles.get(f))]
+                     for f, m in maxima.items()],
                     compact=True,
                 )
             ],
@@ -112,6 +113,13 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
         )
     )
     return html.write_page(path, html.page(title, parts, subtitle))
+
+
+def _stopped(trouble: str | None) -> str:
+    """What stopped some of a function's tasks, in words for its row; "" where nothing did."""
+    return {"timeout": "ran out of time", "memory": "ran out of memory", "crash": "its process crashed"}.get(
+        trouble or "", ""
+    )
 
 
 def _not_loaded(record, check_report) -> list:
