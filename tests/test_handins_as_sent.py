@@ -123,3 +123,12 @@ def test_cgfs_check_serves_the_modules_beside_the_file_that_it_imports(tmp_path)
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)  # fmt: skip
     assert done.returncode == 0, done.stdout + done.stderr
     assert "score 4/4" in done.stdout
+
+
+def test_an_export_zip_of_a_large_class_is_read_with_a_class_s_bounds(tmp_path):
+    from cgfs.teaching.grading.discovery import discover
+
+    _zip(tmp_path / "class.zip", {f"student{k}_{1000 + k}_{5000 + k}_chapter4.py": "x = 1\n" for k in range(2500)})
+    found = discover([tmp_path / "class.zip"]).submissions
+    assert len(found) == 2500  # a hand-in may hold 2,000 files; a class's export more
+    assert {s.identity.convention for s in found} == {"canvas"} and all(s.code == "x = 1\n" for s in found)

@@ -37,6 +37,8 @@ from ...errors import CgfsError
 from ..material.contract import ChapterContract, load_contract
 from ..material.student_file import imported_modules
 from .handin_files import (
+    MAX_BYTES,
+    MAX_ENTRIES,
     MAX_FILE_BYTES,
     File,
     Rejected,
@@ -170,7 +172,7 @@ def _zip_export(fd: int, path: Path, ignored: Counter) -> list[Submission] | Non
     (:func:`zip_files`: in memory, bounded, no links), and each entry as a hand-in of a folder would be.
     """
     try:
-        members = zip_files(path.name, fd, shown_name(path.name))
+        members = zip_files(path.name, fd, shown_name(path.name), export=True)
     except Rejected:
         return None  # graded as one hand-in, which gives the reason
     parts = [m.path.split("/") for m in members]
@@ -180,7 +182,7 @@ def _zip_export(fd: int, path: Path, ignored: Counter) -> list[Submission] | Non
     tops = sorted({q[0] for q in parts})
     lms = sum(identity(name).convention in ("canvas", "moodle") for name in tops)
     if GRADESCOPE_METADATA not in tops and lms < 2:
-        return None
+        return None  # one student's zip: graded as a hand-in, with a hand-in's bounds
     people = None
     if GRADESCOPE_METADATA in tops:
         meta = next(m for m, q in zip(members, parts) if q == [GRADESCOPE_METADATA])
@@ -202,6 +204,9 @@ def _zip_export(fd: int, path: Path, ignored: Counter) -> list[Submission] | Non
             return Submission(submission_key(name), shown_name(name), origin, code, reason, file, who, modules)
 
         try:
+            if len(inside) > MAX_ENTRIES or sum(m.size for m, _ in inside) > MAX_BYTES:  # a hand-in's bounds
+                raise Rejected(f"{what}: more than {MAX_ENTRIES} files or {MAX_BYTES // 1_000_000} MB; too large to "
+                               "be a hand-in")  # fmt: skip
             if len(inside) == 1 and len(inside[0][1]) == 1:  # a file at the top
                 member = inside[0][0]
                 lower = name.lower()

@@ -108,19 +108,21 @@ class File:
 class _Budget:
     """The limits of one listing: entries, bytes and a deadline."""
 
-    def __init__(self, what: str):
+    def __init__(self, what: str, entries: int = MAX_ENTRIES, size: int = MAX_BYTES, noun: str = "a hand-in"):
         self.what = what
         self.entries = 0
         self.bytes = 0
+        self.most_entries, self.most_bytes, self.noun = entries, size, noun
         self.deadline = time.monotonic() + MAX_SECONDS
 
     def entry(self, size: int = 0) -> None:
         self.entries += 1
         self.bytes += size
-        if self.entries > MAX_ENTRIES:
-            raise Rejected(f"{self.what}: more than {MAX_ENTRIES} files and folders; too many to be a hand-in")
-        if self.bytes > MAX_BYTES:
-            raise Rejected(f"{self.what}: more than {MAX_BYTES // 1_000_000} MB of files; too large to be a hand-in")
+        if self.entries > self.most_entries:
+            raise Rejected(f"{self.what}: more than {self.most_entries} files and folders; too many to be {self.noun}")
+        if self.bytes > self.most_bytes:
+            raise Rejected(f"{self.what}: more than {self.most_bytes // 1_000_000} MB of files; too large to be "
+                           f"{self.noun}")  # fmt: skip
         if time.monotonic() > self.deadline:
             raise Rejected(f"{self.what}: took more than {MAX_SECONDS:g} s to list; too slow to be a hand-in")
 
@@ -259,7 +261,12 @@ def _reader(root: int, parts: tuple[str, ...], listed: os.stat_result, what: str
     return read
 
 
-def zip_files(name: str, dir_fd: int | None = None, what: str | None = None) -> list[File]:
+#: The bounds of an LMS's export zip given as the input (a class of hand-ins): entries, and bytes uncompressed.
+MAX_EXPORT_ZIP_ENTRIES = 20_000
+MAX_EXPORT_ZIP_BYTES = 500_000_000
+
+
+def zip_files(name: str, dir_fd: int | None = None, what: str | None = None, export: bool = False) -> list[File]:
     """The plain-file members of the zip file ``name`` (litter skipped), read in memory when asked.
 
     The zip is read whole into memory (at most :data:`MAX_BYTES`), through
@@ -269,24 +276,27 @@ def zip_files(name: str, dir_fd: int | None = None, what: str | None = None) -> 
     folder (``../x``, ``/x``).
     """
     what = what or name
+    most = MAX_EXPORT_ZIP_BYTES if export else MAX_BYTES
     fd, info = open_plain(name, dir_fd, what)
     try:
-        if info.st_size > MAX_BYTES:
-            raise Rejected(f"{what}: a zip of more than {MAX_BYTES // 1_000_000} MB; too large to be a hand-in")
-        data = _read_fd(fd, MAX_BYTES)
+        if info.st_size > most:
+            raise Rejected(f"{what}: a zip of more than {most // 1_000_000} MB; too large to be "
+                           f"{'an export' if export else 'a hand-in'}")  # fmt: skip
+        data = _read_fd(fd, most)
     finally:
         os.close(fd)
-    return zip_bytes(data, what)
+    return zip_bytes(data, what, export)
 
 
-def zip_bytes(data: bytes, what: str) -> list[File]:
-    """The plain-file members of a zip held in memory, as :func:`zip_files` lists them (the same bounds)."""
+def zip_bytes(data: bytes, what: str, export: bool = False) -> list[File]:
+    """The plain-file members of a zip held in memory, as :func:`zip_files` lists them (the same bounds; an
+    ``export``'s are a class's: :data:`MAX_EXPORT_ZIP_ENTRIES`, :data:`MAX_EXPORT_ZIP_BYTES`)."""
     try:
         archive = zipfile.ZipFile(io.BytesIO(data))
         members = archive.infolist()
     except (zipfile.BadZipFile, OSError, RuntimeError, NotImplementedError, EOFError, ValueError) as exc:
         raise Rejected(f"{what}: not a readable zip ({exc.__class__.__name__})") from None
-    budget = _Budget(what)
+    budget = _Budget(what, MAX_EXPORT_ZIP_ENTRIES, MAX_EXPORT_ZIP_BYTES, "an export") if export else _Budget(what)
     files = []
     for m in members:
         name = m.filename.replace("\\", "/")

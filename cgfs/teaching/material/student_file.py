@@ -100,12 +100,14 @@ def imported_modules(source: str, available: Mapping[str, Callable[[], str | Non
     import ast
     import sys
 
+    from ...child.syntax import parse
+
     reserved = set(sys.stdlib_module_names) | {"cgfs", "numpy", "np"}
     found: dict[str, str] = {}
     queue = [source]
     while queue and len(found) < MAX_OWN_MODULES:
         try:
-            tree = ast.parse(queue.pop())
+            tree = parse(queue.pop())
         except (SyntaxError, ValueError, RecursionError, MemoryError):
             continue
         for node in ast.walk(tree):
