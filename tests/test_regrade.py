@@ -61,7 +61,7 @@ def test_one_file_of_the_export_or_another_export_is_refused_and_nothing_changes
 def test_limits_are_remembered_and_a_longer_timeout_regrades_only_the_rows_that_ran_out_of_time(tmp_path):
     folder = _export(tmp_path, {"ann.py": BOOK, "loops.py": LOOPS})
     out = tmp_path / "out"
-    first = grade(folder, "--out", out, "--exercise", "reflect-ray", "--timeout", "2")
+    first = grade(folder, "--out", out, "--exercise", "reflect-ray", "--timeout", "1")
     assert first.returncode == 0, first.stderr
     assert {r["submission"]: r["status"] for r in rows(out)} == {"ann.py": "graded", "loops.py": "timeout"}
     # the function that ran out of time says so where its points are, not only the row's status
@@ -70,12 +70,12 @@ def test_limits_are_remembered_and_a_longer_timeout_regrades_only_the_rows_that_
     assert "ran out of time" in (out / "submissions" / "loops.py" / "feedback.html").read_text()
     assert "ran out of time" not in (out / "submissions" / "ann.py" / "feedback.html").read_text()
     setup = json.loads((out / ".cgfs-grade").read_text())["setup"]
-    assert (setup["timeout"], setup["memory"]) == (2.0, 768)
+    assert (setup["timeout"], setup["memory"]) == (1.0, 768)
     same = grade(folder, "--out", out, "--exercise", "reflect-ray")  # no flags: the gradebook's limits
     assert same.returncode == 0 and "0 graded now, 2 kept" in same.stdout
-    longer = grade(folder, "--out", out, "--exercise", "reflect-ray", "--timeout", "3")
+    longer = grade(folder, "--out", out, "--exercise", "reflect-ray", "--timeout", "1.5")
     assert longer.returncode == 0, longer.stderr
-    assert "--timeout 2 s -> 3 s: the rows that ran out of time are graded again" in longer.stdout
+    assert "--timeout 1 s -> 1.5 s: the rows that ran out of time are graded again" in longer.stdout
     assert "1 graded now, 1 kept" in longer.stdout
-    shorter = grade(folder, "--out", out, "--exercise", "reflect-ray", "--timeout", "2")
+    shorter = grade(folder, "--out", out, "--exercise", "reflect-ray", "--timeout", "1")
     assert "every row is graded again" in shorter.stdout and "2 graded now, 0 kept" in shorter.stdout
