@@ -711,14 +711,15 @@ p.tools input[type=search] { font: inherit; padding: .2rem .4rem; min-width: 18r
 """
 
 
-def page(title, parts: Iterable, subtitle=None, lang: str = "en", script: str | None = None) -> str:
+def page(title, parts: Iterable, subtitle=None, lang: str = "en", script: str | None = None, style: str = "") -> str:
     """One complete, self-contained HTML document.
 
     ``title`` heads the page (and names the browser tab); ``subtitle`` is a
     line under it (provenance: when, what, where).  ``parts`` are the
     sections, tables and figures, in order.  ``script`` (this module's own,
     such as :data:`SORTING_SCRIPT`) runs at the end of the page: its hash is
-    the only script the page's Content-Security-Policy allows.
+    the only script the page's Content-Security-Policy allows.  ``style`` is
+    CSS of the caller's own, added to the page's.
     """
     header = [heading(title, 1)] + ([_element("p", subtitle, class_="meta")] if subtitle is not None else [])
     body = _element("main", [_element("header", header), *parts])
@@ -733,7 +734,7 @@ def page(title, parts: Iterable, subtitle=None, lang: str = "en", script: str | 
         # Nothing may load from anywhere but the page's own folder (and data: images); no script but its own.
         "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; img-src 'self' data:; "
         f"style-src 'unsafe-inline'{allowed}\">\n"
-        f"<title>{escape(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}{scripts}\n</body>\n"
+        f"<title>{escape(title)}</title>\n<style>{STYLE}{style}</style>\n</head>\n<body>\n{body}{scripts}\n</body>\n"
         "</html>\n"
     )
 

@@ -123,6 +123,10 @@ def test_cgfs_check_serves_the_modules_beside_the_file_that_it_imports(tmp_path)
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)  # fmt: skip
     assert done.returncode == 0, done.stdout + done.stderr
     assert "score 4/4" in done.stdout
+    traced = subprocess.run([sys.executable, "-m", "cgfs", "trace", "official-reflections-demo", "--pixel", "30,30",
+                             "--size", "64x64", "--recursion-depth", "1", "--submission", "chapter4.py"],
+                            cwd=tmp_path, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert traced.returncode == 0 and "your functions follow the reference" in traced.stdout, traced.stdout
 
 
 def test_an_export_zip_of_a_large_class_is_read_with_a_class_s_bounds(tmp_path):

@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from ..errors import CgfsError
-from ..files import check_output_folder
+from ..files import check_output, check_output_folder, write_atomically
 from ..safetext import visible
 from ..words import plural
 
@@ -105,6 +105,13 @@ def register(commands) -> None:
         type=Path,
         help="write the images (yours | reference | difference) here (default: a folder per file in the user's "
         "cache, ~/.cache/cgfs/check/; the path is printed)",
+    )
+    p.add_argument(
+        "--html",
+        metavar="OUT.html",
+        type=Path,
+        help="also write the step-through in one file: your images beside the reference's, and the call trees "
+        "of the pixels where they differ, to click and step through (works from file://, no network)",
     )
     p.set_defaults(func=run_check)
 
@@ -209,10 +216,17 @@ def run_check(args) -> int:
         except OSError as e:
             raise CgfsError(f"{visible(out.parent)}: cannot be made ({e.strerror}); give --out DIR") from None
     out = check_output_folder(args.out if args.out is not None else out)
+    page = None if args.html is None else check_output(args.html, ".html")
     modules = imported_modules(source, modules_beside(args.submission))
-    report = Checker(chapter).check(source, exercises, name=str(args.submission), modules=modules)
+    checker = Checker(chapter)
+    report = checker.check(source, exercises, name=str(args.submission), modules=modules)
     out.mkdir(exist_ok=True)
     images = write_images(report, out)
+    if page is not None:
+        from .stepthrough.view import view_document, view_page
+
+        document = view_document(checker, report, source, exercises, file=args.submission.name, modules=modules)
+        write_atomically(page, view_page(document).encode("utf-8"))
     if args.json:
         data = {"chapter": choice.as_dict(), **report.as_dict()}
         data["images"] = [str(p) for p in images]
@@ -222,6 +236,8 @@ def run_check(args) -> int:
         print("\n".join(report_lines(report)))
         if images:
             print(f"images (yours | reference | difference) in {out}/")
+        if page is not None:
+            print(f"step-through in one file: {visible(page)} (open it in a browser)")
     return 0 if report.passed else 1
 
 

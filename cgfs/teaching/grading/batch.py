@@ -67,6 +67,8 @@ STATUSES = ("graded", "error", "timeout", "memory", "rejected", "grader-error")
 #: The status whose rows a resumed batch never keeps.
 GRADER_ERROR = "grader-error"
 RECORD = "grade.json"
+#: A submission's step-through page (``cgfs grade --step-through``), beside its feedback.
+STEP_THROUGH = "step-through.html"
 #: The gradebook file, and the byte-order mark it starts with: Excel then reads it as UTF-8 (``müllerzoë``, not
 #: ``mÃ¼llerzoÃ«``); Python's ``utf-8-sig``, LibreOffice and the LMSs read it either way.
 GRADEBOOK = "grades.csv"
@@ -161,6 +163,7 @@ def grade_batch(
     only: set[str] | None = None,
     redo: frozenset[str] = frozenset(),
     help_below: float = HELP_BELOW,
+    step_through: bool = False,
 ) -> BatchResult:
     """Grade ``submissions`` into ``out``; returns every record (kept and new).
 
@@ -171,6 +174,7 @@ def grade_batch(
     other row and folder as it is; ``redo`` names statuses whose rows are
     graded again (:data:`~.out_folder.EVERY_ROW`: all), after a change of limits.  The summary's "needs
     help" list holds the counted hand-ins below ``help_below`` of the points, and those not graded as they are.
+    ``step_through`` writes each graded submission's step-through page beside its feedback.
     """
     start = time.perf_counter()
     out = Path(out)
@@ -217,7 +221,7 @@ def grade_batch(
             if stop.is_set():
                 return
             try:
-                record = grade_one(s, digest, out / SUBMISSIONS / s.key, exercises, checker)
+                record = grade_one(s, digest, out / SUBMISSIONS / s.key, exercises, checker, step_through)
             except sandbox.Interrupted:
                 return  # stopped midway: no record, so the next run grades it
             except BaseException:
@@ -256,8 +260,13 @@ def grade_batch(
     )
 
 
-def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise], checker: Checker) -> Record:
-    """Grade one submission into ``folder``: images, feedback, results.json, then the record."""
+def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise], checker: Checker,
+              step_through: bool = False) -> Record:  # fmt: skip
+    """Grade one submission into ``folder``: images, feedback, results.json, then the record.
+
+    ``step_through`` adds ``step-through.html`` (:mod:`cgfs.teaching.stepthrough.view`), which the feedback
+    links, for a file that loaded.
+    """
     from .pages import write_feedback
 
     max_score = sum(e.max_points for e in exercises)
@@ -286,6 +295,11 @@ def grade_one(s: Submission, digest: str, folder: Path, exercises: list[Exercise
         )  # fmt: skip
         (folder / "images").mkdir(exist_ok=True)
         write_images(report, folder / "images")
+        if step_through and report.loaded and status != GRADER_ERROR:
+            from ..stepthrough.view import view_document, view_page
+
+            document = view_document(checker, report, s.code, exercises, file=graded_file, modules=dict(s.modules))
+            write_atomically(folder / STEP_THROUGH, view_page(document).encode("utf-8"))
     write_atomically(
         folder / "results.json", (json.dumps(gradescope_results(record, report), indent=2) + "\n").encode()
     )

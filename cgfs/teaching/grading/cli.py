@@ -107,6 +107,12 @@ def register(commands) -> None:
         default=0.5,
         help="summary.html lists the students below this share of the points as needing help (default 0.5)",
     )
+    p.add_argument(
+        "--step-through",
+        action="store_true",
+        help="also write each submission's step-through page (submissions/KEY/step-through.html, linked from its "
+        "feedback): its images and the call trees of the pixels where they differ; about 1 s more a submission",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=run_grade)
 
@@ -180,7 +186,8 @@ def run_grade(args) -> int:
     previous = signal.signal(signal.SIGINT, on_interrupt)
     try:
         result = grade_batch(submissions, out, exercises, checker=checker, jobs=args.jobs, progress=bar, stop=stop,
-                             setup=setup, only=only, redo=redo, help_below=args.needs_help_below)  # fmt: skip
+                             setup=setup, only=only, redo=redo, help_below=args.needs_help_below,
+                             step_through=args.step_through)  # fmt: skip
     except CgfsError:
         raise
     except Exception as exc:  # the batch itself failed: what is graded so far is kept

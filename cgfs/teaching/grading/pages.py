@@ -60,6 +60,11 @@ def write_feedback(path: Path, record, check_report, chapter) -> Path:
             ],
         )
     )
+    if (path.parent / "step-through.html").is_file():
+        parts.append(html.paragraph(html.link("Step through your images and the calls behind their pixels",
+                                               "step-through.html"),
+                                    " (one page: click a pixel where your image differs, then step through the "
+                                    "calls beside the book's)."))  # fmt: skip
     if check_report.own_helpers:
         notes = [html.paragraph(_text(h.line)) for h in check_report.own_helpers]
         parts.append(html.section("Your own functions from earlier chapters", notes))

@@ -475,11 +475,12 @@ def _trace_in_child(path: str, scene: Scene, options: RenderOptions, column: int
     from ...child.binding import defined_functions
     from ..checking.answers import Task
     from ..checking.runner import run_tasks
-    from ..material.student_file import read_source
+    from ..material.student_file import imported_modules, modules_beside, read_source
 
     task = Task("trace", "trace", scene, options, pixel=(column, row))
     source = read_source(path)
-    answer = run_tasks(source, [task], source_name=Path(path).name, chapter=chapter).answers["trace"]
+    modules = imported_modules(source, modules_beside(path))  # the files beside it that it imports
+    answer = run_tasks(source, [task], source_name=Path(path).name, chapter=chapter, modules=modules).answers["trace"]
     output = visible(answer.output, OUTPUT_LIMIT)
     defined = defined_functions(source, chapter.contract)
     written = tuple(f for f in chapter.names if f in defined)

@@ -1,0 +1,322 @@
+"""The step-through as one file: your images beside the book's, a pixel's two call trees, stepped through.
+
+:func:`view_document` gathers, for one checked submission, everything the
+page shows as one JSON value (docs/teaching.md, "The step-through in one
+file", has its shape):
+
+- each image of the report (every image check, and the whole pipeline): the
+  student's render, the reference's and the difference map, as PNG data, with
+  the count of pixels that differ;
+- for a bounded set of pixels (:data:`MAX_PIXELS`: the first differing pixel
+  of each image, then evenly spaced others of its differing pixels), the
+  reference's call tree and the student's, the first divergence, and the
+  calls in the order they ran, each with the reference's call at the same
+  place in its tree;
+- the student's source of each function they wrote, and the reference's with
+  its listing number.
+
+The student's trees come from one sandboxed child (trace tasks, the whole
+file in force, as ``cgfs trace --submission`` runs it); nothing of the
+student's runs in this process.  :func:`view_page` writes the document into
+one self-contained HTML page with its one script (allowed by hash in the
+page's policy), which works from ``file://`` with no network: it survives
+being attached to an LMS comment.
+"""
+
+from __future__ import annotations
+
+import base64
+import inspect
+import json
+
+import numpy as np
+
+from ... import report as html
+from ...canvas import encode_png
+from ...child.syntax import parse
+from ...safetext import visible
+from ..checking.answers import Task
+from ..checking.plan import checks_of
+from ..checking.report_views import json_safe
+from ..checking.results import differing
+from ..checking.runner import run_tasks
+from ..material.student_file import reference_listings
+from .pixel_trace import first_divergence, node_at, record_pixel
+
+#: Most pixels whose trees one page carries, and most per image (the first differing one included).
+MAX_PIXELS = 24
+MAX_PER_IMAGE = 6
+#: The document's version: a reader checks it before reading the rest.
+VERSION = 1
+
+
+def _png(image: np.ndarray) -> str:
+    return "data:image/png;base64," + base64.b64encode(encode_png(image)).decode("ascii")
+
+
+def _difference(yours: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    mask = differing(yours, reference)
+    grey = (0.3 * reference.mean(axis=2, keepdims=True)).astype(np.uint8).repeat(3, axis=2)
+    grey[mask] = (255, 40, 40)
+    return grey
+
+
+def _sample(mask: np.ndarray, first, most: int) -> list[tuple[int, int]]:
+    """``first`` and then evenly spaced others of the differing pixels (``(column, row)``), at most ``most``."""
+    rows, columns = np.nonzero(mask)
+    chosen = [tuple(first)] if first is not None else []
+    if len(rows) and most > len(chosen):
+        for k in np.linspace(0, len(rows) - 1, num=min(len(rows), most), dtype=int):
+            pixel = (int(columns[k]), int(rows[k]))
+            if pixel not in chosen and len(chosen) < most:
+                chosen.append(pixel)
+    return chosen
+
+
+def _steps(student: dict | None, reference: dict) -> list[dict]:
+    """The student's calls in the order they ran, each with its path and the reference's call at that path."""
+    steps = []
+
+    def walk(node, at):
+        for k, call in enumerate(node.get("calls") or []):
+            here = [*at, k]
+            theirs = node_at(reference, here)
+            same = theirs is not None and theirs.get("function") == call.get("function")
+            steps.append({"at": here, "function": call.get("function"), "args": call.get("args"),
+                          "result": call.get("result"), "error": call.get("error"),
+                          "reference": None if not same else {"args": theirs.get("args"),
+                                                               "result": theirs.get("result")}})  # fmt: skip
+            walk(call, here)
+
+    walk(student if student is not None else reference, [])
+    return steps
+
+
+def _sources(source: str, chapter) -> dict:
+    """The student's source of each graded function they wrote; the reference's, with its listing number."""
+    try:
+        tree = parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        tree = None
+    lines = source.splitlines()
+    theirs = {}
+    if tree is not None:
+        for node in tree.body:
+            if getattr(node, "name", None) in chapter.functions and node.__class__.__name__ == "FunctionDef":
+                theirs[node.name] = "\n".join(lines[node.lineno - 1 : node.end_lineno])
+    reference = reference_listings(chapter.contract)
+    listing = {}
+    for e in chapter.exercises:
+        for f in e.functions:
+            listing.setdefault(f, e.listing)
+    books = {}
+    for f in chapter.functions:
+        try:
+            books[f] = {"listing": listing.get(f, ""), "source": inspect.getsource(getattr(reference, f))}
+        except (AttributeError, OSError, TypeError):
+            continue
+    return {"yours": theirs, "book": books}
+
+
+def view_document(checker, report, source: str, exercises, *, file: str, modules: dict | None = None) -> dict:
+    """The page's data for a checked submission (see the module docstring)."""
+    chapter = checker.chapter
+    specs = checks_of(exercises)
+    images, wanted = [], []
+    shown = [(r, spec) for r, spec in zip(report.results, specs) if r.image is not None]
+    setups = [(f"{r.exercise}-{r.function}-{r.name}", r.title, r.image, *checker.plan.image_setup(spec.image))
+              for r, spec in shown]  # fmt: skip
+    if report.integrated is not None and chapter.contract.integrated is not None:
+        setups.insert(0, ("whole-pipeline", "your whole pipeline (all your functions together)", report.integrated,
+                          *checker.plan.image_setup(chapter.contract.integrated)))  # fmt: skip
+    for key, title, image, scene, options in setups:
+        mask = differing(image.yours, image.reference)
+        room = max(0, min(MAX_PER_IMAGE, MAX_PIXELS - len(wanted)))
+        pixels = _sample(mask, image.first, room) if mask.any() else []
+        wanted += [(key, scene, options, p) for p in pixels]
+        images.append({
+            "id": key, "title": title, "scene": scene.name, "width": options.width, "height": options.height,
+            "recursion_depth": options.recursion_depth, "differing": int(mask.sum()),
+            "yours": _png(image.yours), "reference": _png(image.reference),
+            "difference": _png(_difference(image.yours, image.reference)),
+            "pixels": [list(p) for p in pixels],
+        })  # fmt: skip
+    tasks = [Task(f"trace:{k}", "trace", scene, options, pixel=p) for k, (_, scene, options, p) in enumerate(wanted)]
+    answers = {}
+    if tasks:
+        answers = run_tasks(source, tasks, checker.limits, chapter=chapter.contract, source_name=file,
+                            modules=modules).answers  # fmt: skip
+    pixels = {}
+    for k, (key, scene, options, (column, row)) in enumerate(wanted):
+        reference = record_pixel(reference_listings(chapter.contract), scene, options, column, row, chapter.contract)
+        answer = answers.get(f"trace:{k}")
+        student = answer.value if answer is not None and answer.ok else None
+        divergence = first_divergence(reference, student, chapter.contract.kinds) if student is not None else None
+        pixels[f"{key}:{column},{row}"] = {
+            "image": key, "pixel": [column, row], "reference": reference, "student": student,
+            "error": None if student is not None else visible(answer.error if answer else "not traced", 300),
+            "divergence": divergence, "steps": _steps(student, reference),
+        }  # fmt: skip
+    return {
+        "version": VERSION,
+        "file": visible(file, 200, newlines=False),
+        "chapter": {"number": chapter.number, "title": chapter.title},
+        "summary": visible(f"score {report.score:g}/{report.max_score:g}", 200),
+        "images": images,
+        "pixels": pixels,
+        "sources": _sources(source, chapter),
+    }
+
+
+def view_page(document: dict) -> str:
+    """The single-file page of a :func:`view_document` (every string is shown as text by the script)."""
+    data = json.dumps(json_safe(document), allow_nan=False, default=str)
+    # no < > & in the data block at all (each only ever in a JSON string): nothing in it can end or restart a script
+    data = data.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+    parts = [
+        html.paragraph(f"{document['file']}: {document['summary']}. Click a marked pixel of an image (or choose "
+                       "it from its list) to see the two call trees, then step through the calls with the buttons "
+                       "or the arrow keys."),  # fmt: skip
+        html.Markup('<div id="view"><p>This page needs JavaScript to show the trees; the images and the '
+                    "commands below work without it.</p></div>"),
+        html.Markup(f'<script type="application/json" id="view-data">{data}</script>'),
+    ]
+    title = f"Chapter {document['chapter']['number']} step-through: {document['file']}"
+    return html.page(title, parts, "your images beside the book's, and where a pixel's calls part",
+                     script=VIEW_SCRIPT, style=VIEW_STYLE)  # fmt: skip
+
+
+VIEW_STYLE = """
+.images { display: flex; flex-wrap: wrap; gap: 12px; }
+.images figure { margin: 0; }
+.images img { width: 192px; height: auto; image-rendering: pixelated; cursor: crosshair; }
+.trees { display: grid; grid-template-columns: repeat(auto-fit, minmax(300px, 1fr)); gap: 12px; }
+.trees ol { padding-left: 1.2rem; font-family: ui-monospace, monospace; font-size: .82rem; }
+.trees li.current > span { background: #ffe08a; }
+.trees li.diverges > span { outline: 2px solid #b3261e; }
+.differs { background: #f9d0cc; }
+pre.code { font-size: .8rem; overflow-x: auto; background: #f6f6f6; padding: .4rem; }
+button { font: inherit; }
+"""
+
+VIEW_SCRIPT = """
+const doc = JSON.parse(document.getElementById("view-data").textContent);
+const root = document.getElementById("view");
+root.textContent = "";
+const el = (tag, text, cls) => { const e = document.createElement(tag); if (text !== undefined) e.textContent = text;
+  if (cls) e.className = cls; return e; };
+const show = (v) => JSON.stringify(v, (k, x) => typeof x === "number" ? Math.round(x * 1e4) / 1e4 : x);
+let current = null, step = 0;
+const matching = doc.images.filter((i) => !i.differing);
+for (const image of doc.images.filter((i) => i.differing)) {
+  const section = el("section"); section.append(el("h2", image.title + " (" + image.scene + ")"));
+  section.append(el("p", image.differing + " pixels differ"));
+  const row = el("div", undefined, "images");
+  for (const [side, label] of [["yours", "yours"], ["reference", "the reference"], ["difference", "difference"]]) {
+    const figure = el("figure"); const img = el("img"); img.src = image[side];
+    img.alt = image.title + ": " + label + ", " + image.width + " by " + image.height + " pixels";
+    img.addEventListener("click", (event) => {
+      const x = Math.floor(event.offsetX / img.clientWidth * image.width);
+      const y = Math.floor(event.offsetY / img.clientHeight * image.height);
+      choose(image.id, x, y);
+    });
+    figure.append(img, el("figcaption", label)); row.append(figure);
+  }
+  section.append(row);
+  const list = el("p", "pixels with their trees in this file: ");
+  for (const [x, y] of image.pixels) {
+    const b = el("button", "(" + x + ", " + y + ")"); b.type = "button";
+    b.addEventListener("click", () => choose(image.id, x, y)); list.append(b, " ");
+  }
+  section.append(list); root.append(section);
+}
+if (matching.length) {
+  root.append(el("p", "Your images that match the reference: " + matching.map((i) => i.title).join("; ") + "."));
+}
+const panel = el("section"); panel.id = "pixel"; root.append(panel);
+function choose(id, x, y) {
+  const key = id + ":" + x + "," + y;
+  if (!doc.pixels[key]) {
+    panel.textContent = "";
+    panel.append(el("p", "Pixel (" + x + ", " + y + ") has no trees in this file; trace it with cgfs trace " +
+      "--pixel " + x + "," + y + " --submission " + doc.file));
+    return;
+  }
+  current = doc.pixels[key]; step = 0;
+  const d = current.divergence;
+  if (d) { const k = current.steps.findIndex((s) => s.at.join() === d.at.join()); if (k >= 0) step = k; }
+  draw();
+}
+function tree(node, at, steps) {
+  const list = el("ol");
+  (node.calls || []).forEach((call, k) => {
+    const here = [...at, k];
+    const item = el("li"); const words = el("span", call.function + " -> " + show(call.result));
+    item.append(words); item.dataset.at = here.join();
+    words.addEventListener("click", () => {
+      const k = current.steps.findIndex((s) => s.at.join() === here.join());
+      if (k >= 0) { step = k; draw(); }
+    });
+    if (call.calls && call.calls.length) item.append(tree(call, here, steps));
+    list.append(item);
+  });
+  return list;
+}
+function draw() {
+  panel.textContent = "";
+  const d = current.divergence;
+  panel.append(el("h2", "Pixel (" + current.pixel[0] + ", " + current.pixel[1] + ")"));
+  panel.append(el("p", d ? "first divergence in " + d.path + ": " + d.message :
+    (current.error ? "your file could not be traced here: " + current.error : "your calls follow the reference here")));
+  const s = current.steps[step];
+  const controls = el("p");
+  const back = el("button", "\\u2190 back"); back.type = "button"; back.onclick = () => move(-1);
+  const next = el("button", "forward \\u2192"); next.type = "button"; next.onclick = () => move(1);
+  controls.append(back, " ", next, " step " + (current.steps.length ? step + 1 : 0) + " of " + current.steps.length);
+  panel.append(controls);
+  if (s) {
+    const detail = el("div", undefined, "step");
+    detail.append(el("h3", s.function));
+    const table = el("table");
+    for (const [label, mine, theirs] of [["arguments", s.args, s.reference && s.reference.args],
+                                         ["result", s.error || s.result, s.reference && s.reference.result]]) {
+      const tr = el("tr"); tr.append(el("th", label));
+      const a = el("td", show(mine));
+      const b = el("td", s.reference ? show(theirs) : "(no such call in the reference)");
+      if (show(mine) !== show(theirs)) { a.className = "differs"; }
+      tr.append(a, b); table.append(tr);
+    }
+    const head = el("tr"); head.append(el("th", ""), el("th", "yours"), el("th", "the reference"));
+    table.prepend(head); detail.append(table);
+    const mine = doc.sources.yours[s.function], book = doc.sources.book[s.function];
+    if (mine) { detail.append(el("h4", "your " + s.function)); detail.append(el("pre", mine, "code")); }
+    if (book) { detail.append(el("h4", "the book's, listing " + book.listing));
+      detail.append(el("pre", book.source, "code")); }
+    panel.append(detail);
+  }
+  const trees = el("div", undefined, "trees");
+  for (const [label, t] of [["yours", current.student], ["the reference", current.reference]]) {
+    const box = el("div"); box.append(el("h3", label));
+    if (t) box.append(tree(t, [], current.steps)); else box.append(el("p", "no tree"));
+    trees.append(box);
+  }
+  panel.append(trees);
+  for (const item of panel.querySelectorAll(".trees li")) {
+    if (s && item.dataset.at === s.at.join()) item.classList.add("current");
+    if (d && item.dataset.at === d.at.join()) item.classList.add("diverges");
+  }
+}
+function move(by) {
+  if (!current) return;
+  step = Math.max(0, Math.min(current.steps.length - 1, step + by)); draw();
+}
+document.addEventListener("keydown", (e) => {
+  if (e.key === "ArrowRight") move(1);
+  if (e.key === "ArrowLeft") move(-1);
+});
+const first = doc.images.find((i) => i.pixels.length);
+if (first) choose(first.id, first.pixels[0][0], first.pixels[0][1]);
+"""
+
+
+__all__ = ["MAX_PER_IMAGE", "MAX_PIXELS", "VERSION", "view_document", "view_page"]
