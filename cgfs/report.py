@@ -711,7 +711,10 @@ p.tools input[type=search] { font: inherit; padding: .2rem .4rem; min-width: 18r
 """
 
 
-def page(title, parts: Iterable, subtitle=None, lang: str = "en", script: str | None = None, style: str = "") -> str:
+def page(
+    title, parts: Iterable, subtitle=None, lang: str = "en", script: str | None = None, style: str = "",
+    connect: bool = False,
+) -> str:  # fmt: skip
     """One complete, self-contained HTML document.
 
     ``title`` heads the page (and names the browser tab); ``subtitle`` is a
@@ -719,7 +722,8 @@ def page(title, parts: Iterable, subtitle=None, lang: str = "en", script: str | 
     sections, tables and figures, in order.  ``script`` (this module's own,
     such as :data:`SORTING_SCRIPT`) runs at the end of the page: its hash is
     the only script the page's Content-Security-Policy allows.  ``style`` is
-    CSS of the caller's own, added to the page's.
+    CSS of the caller's own, added to the page's.  ``connect`` lets the script
+    fetch from the page's own origin (a local server's page), and nowhere else.
     """
     header = [heading(title, 1)] + ([_element("p", subtitle, class_="meta")] if subtitle is not None else [])
     body = _element("main", [_element("header", header), *parts])
@@ -727,6 +731,8 @@ def page(title, parts: Iterable, subtitle=None, lang: str = "en", script: str | 
     if script is not None:
         digest = base64.b64encode(hashlib.sha256(script.encode("utf-8")).digest()).decode()
         scripts, allowed = f"\n<script>{script}</script>", f"; script-src 'sha256-{digest}'"
+    if connect:
+        allowed += "; connect-src 'self'"
     return (
         "<!DOCTYPE html>\n"
         f'<html lang="{escape(lang)}">\n<head>\n<meta charset="utf-8">\n'

@@ -111,7 +111,7 @@ def test_every_command_a_doc_shows_runs_as_written_in_order(doc, tmp_path):
     ran = 0
     for args in _doc_lines(doc):
         filled = _runnable(args)
-        if filled is None or filled[0] == "--help":
+        if filled is None or filled[0] in ("--help", "studio"):  # cgfs studio serves until stopped: test_studio.py
             continue
         done = _run(filled, tmp_path)
         assert "Traceback" not in done.stderr, (doc, filled, done.stderr)

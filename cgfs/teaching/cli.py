@@ -116,6 +116,23 @@ def register(commands) -> None:
     p.set_defaults(func=run_check)
 
     p = commands.add_parser(
+        "studio",
+        help="step through your file's images and ray trees in the browser",
+        description="Serve the step-through of one submission on 127.0.0.1: your render beside the reference's "
+        "for any of the chapter's scenes and options, any pixel's two call trees, stepped through. The URL (with "
+        "its token) is the first line printed. Your code runs only in the sandbox.",
+    )
+    p.add_argument("submission", metavar="FILE", type=Path, help="your .py file")
+    chapter_flag(p)
+    from ..cliargs import limited
+    from ..options import Limit
+
+    p.add_argument("--port", metavar="P", type=limited(Limit(0, 65535, whole=True)), default=0,
+                   help="the port to listen on (default: a free one)")  # fmt: skip
+    p.add_argument("--no-browser", action="store_true", help="print the URL only; do not open a browser")
+    p.set_defaults(func=run_studio)
+
+    p = commands.add_parser(
         "trace",
         help="step through one pixel's ray tree",
         description="Record every listing call behind one pixel and print the tree.",
@@ -239,6 +256,15 @@ def run_check(args) -> int:
         if page is not None:
             print(f"step-through in one file: {visible(page)} (open it in a browser)")
     return 0 if report.passed else 1
+
+
+def run_studio(args) -> int:
+    from .material.student_file import read_source
+    from .stepthrough.studio import run
+
+    source = read_source(args.submission)
+    choice = chosen_chapter(args, [(args.submission.name, source)])
+    return run(args.submission, choice.chapter, port=args.port, browser=not args.no_browser)
 
 
 def images_folder(submission: Path) -> Path:

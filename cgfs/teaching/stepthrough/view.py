@@ -118,29 +118,22 @@ def _sources(source: str, chapter) -> dict:
     return {"yours": theirs, "book": books}
 
 
-def view_document(checker, report, source: str, exercises, *, file: str, modules: dict | None = None) -> dict:
-    """The page's data for a checked submission (see the module docstring)."""
+def image_entry(key: str, title: str, image, options, pixels) -> dict:
+    """One image of the document: the three pictures, its size, what differs, the pixels it carries."""
+    mask = differing(image.yours, image.reference)
+    return {
+        "id": key, "title": title, "scene": image.scene, "width": options.width, "height": options.height,
+        "recursion_depth": options.recursion_depth, "differing": int(mask.sum()),
+        "yours": _png(image.yours), "reference": _png(image.reference),
+        "difference": _png(_difference(image.yours, image.reference)),
+        "pixels": [list(p) for p in pixels],
+    }  # fmt: skip
+
+
+def trace_pixels(checker, source: str, wanted: list, *, file: str, modules: dict | None = None) -> dict:
+    """The document's entries of ``wanted`` pixels (``(image id, scene, options, (column, row))``), keyed
+    ``"<image id>:<x>,<y>"``: the student's trees from one sandboxed child, the reference's from this process."""
     chapter = checker.chapter
-    specs = checks_of(exercises)
-    images, wanted = [], []
-    shown = [(r, spec) for r, spec in zip(report.results, specs) if r.image is not None]
-    setups = [(f"{r.exercise}-{r.function}-{r.name}", r.title, r.image, *checker.plan.image_setup(spec.image))
-              for r, spec in shown]  # fmt: skip
-    if report.integrated is not None and chapter.contract.integrated is not None:
-        setups.insert(0, ("whole-pipeline", "your whole pipeline (all your functions together)", report.integrated,
-                          *checker.plan.image_setup(chapter.contract.integrated)))  # fmt: skip
-    for key, title, image, scene, options in setups:
-        mask = differing(image.yours, image.reference)
-        room = max(0, min(MAX_PER_IMAGE, MAX_PIXELS - len(wanted)))
-        pixels = _sample(mask, image.first, room) if mask.any() else []
-        wanted += [(key, scene, options, p) for p in pixels]
-        images.append({
-            "id": key, "title": title, "scene": scene.name, "width": options.width, "height": options.height,
-            "recursion_depth": options.recursion_depth, "differing": int(mask.sum()),
-            "yours": _png(image.yours), "reference": _png(image.reference),
-            "difference": _png(_difference(image.yours, image.reference)),
-            "pixels": [list(p) for p in pixels],
-        })  # fmt: skip
     tasks = [Task(f"trace:{k}", "trace", scene, options, pixel=p) for k, (_, scene, options, p) in enumerate(wanted)]
     answers = {}
     if tasks:
@@ -157,18 +150,38 @@ def view_document(checker, report, source: str, exercises, *, file: str, modules
             "error": None if student is not None else visible(answer.error if answer else "not traced", 300),
             "divergence": divergence, "steps": _steps(student, reference),
         }  # fmt: skip
+    return pixels
+
+
+def view_document(checker, report, source: str, exercises, *, file: str, modules: dict | None = None) -> dict:
+    """The page's data for a checked submission (see the module docstring)."""
+    chapter = checker.chapter
+    specs = checks_of(exercises)
+    images, wanted = [], []
+    shown = [(r, spec) for r, spec in zip(report.results, specs) if r.image is not None]
+    setups = [(f"{r.exercise}-{r.function}-{r.name}", r.title, r.image, *checker.plan.image_setup(spec.image))
+              for r, spec in shown]  # fmt: skip
+    if report.integrated is not None and chapter.contract.integrated is not None:
+        setups.insert(0, ("whole-pipeline", "your whole pipeline (all your functions together)", report.integrated,
+                          *checker.plan.image_setup(chapter.contract.integrated)))  # fmt: skip
+    for key, title, image, scene, options in setups:
+        mask = differing(image.yours, image.reference)
+        room = max(0, min(MAX_PER_IMAGE, MAX_PIXELS - len(wanted)))
+        pixels = _sample(mask, image.first, room) if mask.any() else []
+        wanted += [(key, scene, options, p) for p in pixels]
+        images.append(image_entry(key, title, image, options, pixels))
     return {
         "version": VERSION,
         "file": visible(file, 200, newlines=False),
         "chapter": {"number": chapter.number, "title": chapter.title},
         "summary": visible(f"score {report.score:g}/{report.max_score:g}", 200),
         "images": images,
-        "pixels": pixels,
+        "pixels": trace_pixels(checker, source, wanted, file=file, modules=modules),
         "sources": _sources(source, chapter),
     }
 
 
-def view_page(document: dict) -> str:
+def view_page(document: dict, connect: bool = False) -> str:
     """The single-file page of a :func:`view_document` (every string is shown as text by the script)."""
     data = json.dumps(json_safe(document), allow_nan=False, default=str)
     # no < > & in the data block at all (each only ever in a JSON string): nothing in it can end or restart a script
@@ -183,7 +196,7 @@ def view_page(document: dict) -> str:
     ]
     title = f"Chapter {document['chapter']['number']} step-through: {document['file']}"
     return html.page(title, parts, "your images beside the book's, and where a pixel's calls part",
-                     script=VIEW_SCRIPT, style=VIEW_STYLE)  # fmt: skip
+                     script=VIEW_SCRIPT, style=VIEW_STYLE, connect=connect)  # fmt: skip
 
 
 VIEW_STYLE = """
@@ -200,64 +213,81 @@ button { font: inherit; }
 """
 
 VIEW_SCRIPT = """
-const doc = JSON.parse(document.getElementById("view-data").textContent);
+let doc = JSON.parse(document.getElementById("view-data").textContent);
 const root = document.getElementById("view");
-root.textContent = "";
 const el = (tag, text, cls) => { const e = document.createElement(tag); if (text !== undefined) e.textContent = text;
   if (cls) e.className = cls; return e; };
 const show = (v) => JSON.stringify(v, (k, x) => typeof x === "number" ? Math.round(x * 1e4) / 1e4 : x);
-let current = null, step = 0;
-const matching = doc.images.filter((i) => !i.differing);
-for (const image of doc.images.filter((i) => i.differing)) {
-  const section = el("section"); section.append(el("h2", image.title + " (" + image.scene + ")"));
-  section.append(el("p", image.differing + " pixels differ"));
-  const row = el("div", undefined, "images");
-  for (const [side, label] of [["yours", "yours"], ["reference", "the reference"], ["difference", "difference"]]) {
-    const figure = el("figure"); const img = el("img"); img.src = image[side];
-    img.alt = image.title + ": " + label + ", " + image.width + " by " + image.height + " pixels";
-    img.addEventListener("click", (event) => {
-      const x = Math.floor(event.offsetX / img.clientWidth * image.width);
-      const y = Math.floor(event.offsetY / img.clientHeight * image.height);
-      choose(image.id, x, y);
-    });
-    figure.append(img, el("figcaption", label)); row.append(figure);
+let current = null, step = 0, panel = null;
+const live = doc.live || null;
+const api = (path, params) => {
+  const query = new URLSearchParams({...params, token: live.token});
+  return fetch(path + "?" + query).then((r) => r.json().then((body) => {
+    if (!r.ok) throw new Error(body.error || r.statusText); return body; }));
+};
+function render() {
+  root.textContent = "";
+  if (live) root.append(liveTools());
+  root.append(el("p", doc.file + ": " + doc.summary + "."));
+  const matching = doc.images.filter((i) => !i.differing);
+  for (const image of doc.images.filter((i) => i.differing || live)) {
+    const section = el("section"); section.append(el("h2", image.title + " (" + image.scene + ")"));
+    section.append(el("p", image.differing + " pixels differ"));
+    const row = el("div", undefined, "images");
+    for (const [side, label] of [["yours", "yours"], ["reference", "the reference"], ["difference", "difference"]]) {
+      const figure = el("figure"); const img = el("img"); img.src = image[side];
+      img.alt = image.title + ": " + label + ", " + image.width + " by " + image.height + " pixels";
+      img.addEventListener("click", (event) => {
+        const x = Math.floor(event.offsetX / img.clientWidth * image.width);
+        const y = Math.floor(event.offsetY / img.clientHeight * image.height);
+        choose(image.id, x, y);
+      });
+      figure.append(img, el("figcaption", label)); row.append(figure);
+    }
+    section.append(row);
+    const list = el("p", "pixels with their trees here: ");
+    for (const [x, y] of image.pixels) {
+      const b = el("button", "(" + x + ", " + y + ")"); b.type = "button";
+      b.addEventListener("click", () => choose(image.id, x, y)); list.append(b, " ");
+    }
+    if (!image.pixels.length) list.append(live ? "click any pixel" : "none");
+    section.append(list); root.append(section);
   }
-  section.append(row);
-  const list = el("p", "pixels with their trees in this file: ");
-  for (const [x, y] of image.pixels) {
-    const b = el("button", "(" + x + ", " + y + ")"); b.type = "button";
-    b.addEventListener("click", () => choose(image.id, x, y)); list.append(b, " ");
+  if (matching.length && !live) {
+    root.append(el("p", "Your images that match the reference: " + matching.map((i) => i.title).join("; ") + "."));
   }
-  section.append(list); root.append(section);
+  panel = el("section"); panel.id = "pixel"; root.append(panel);
 }
-if (matching.length) {
-  root.append(el("p", "Your images that match the reference: " + matching.map((i) => i.title).join("; ") + "."));
-}
-const panel = el("section"); panel.id = "pixel"; root.append(panel);
 function choose(id, x, y) {
   const key = id + ":" + x + "," + y;
-  if (!doc.pixels[key]) {
+  if (doc.pixels[key]) return open(doc.pixels[key]);
+  if (!live) {
     panel.textContent = "";
     panel.append(el("p", "Pixel (" + x + ", " + y + ") has no trees in this file; trace it with cgfs trace " +
       "--pixel " + x + "," + y + " --submission " + doc.file));
     return;
   }
-  current = doc.pixels[key]; step = 0;
+  panel.textContent = ""; panel.append(el("p", "tracing pixel (" + x + ", " + y + ")..."));
+  api("/api/pixel", {...live.params, image: id, x, y}).then((entry) => { doc.pixels[key] = entry; open(entry); })
+    .catch((e) => { panel.textContent = ""; panel.append(el("p", "could not trace it: " + e.message)); });
+}
+function open(entry) {
+  current = entry; step = 0;
   const d = current.divergence;
   if (d) { const k = current.steps.findIndex((s) => s.at.join() === d.at.join()); if (k >= 0) step = k; }
   draw();
 }
-function tree(node, at, steps) {
+function tree(node, at) {
   const list = el("ol");
   (node.calls || []).forEach((call, k) => {
     const here = [...at, k];
     const item = el("li"); const words = el("span", call.function + " -> " + show(call.result));
     item.append(words); item.dataset.at = here.join();
     words.addEventListener("click", () => {
-      const k = current.steps.findIndex((s) => s.at.join() === here.join());
-      if (k >= 0) { step = k; draw(); }
+      const j = current.steps.findIndex((s) => s.at.join() === here.join());
+      if (j >= 0) { step = j; draw(); }
     });
-    if (call.calls && call.calls.length) item.append(tree(call, here, steps));
+    if (call.calls && call.calls.length) item.append(tree(call, here));
     list.append(item);
   });
   return list;
@@ -278,6 +308,7 @@ function draw() {
     const detail = el("div", undefined, "step");
     detail.append(el("h3", s.function));
     const table = el("table");
+    const head = el("tr"); head.append(el("th", ""), el("th", "yours"), el("th", "the reference")); table.append(head);
     for (const [label, mine, theirs] of [["arguments", s.args, s.reference && s.reference.args],
                                          ["result", s.error || s.result, s.reference && s.reference.result]]) {
       const tr = el("tr"); tr.append(el("th", label));
@@ -286,8 +317,7 @@ function draw() {
       if (show(mine) !== show(theirs)) { a.className = "differs"; }
       tr.append(a, b); table.append(tr);
     }
-    const head = el("tr"); head.append(el("th", ""), el("th", "yours"), el("th", "the reference"));
-    table.prepend(head); detail.append(table);
+    detail.append(table);
     const mine = doc.sources.yours[s.function], book = doc.sources.book[s.function];
     if (mine) { detail.append(el("h4", "your " + s.function)); detail.append(el("pre", mine, "code")); }
     if (book) { detail.append(el("h4", "the book's, listing " + book.listing));
@@ -297,7 +327,7 @@ function draw() {
   const trees = el("div", undefined, "trees");
   for (const [label, t] of [["yours", current.student], ["the reference", current.reference]]) {
     const box = el("div"); box.append(el("h3", label));
-    if (t) box.append(tree(t, [], current.steps)); else box.append(el("p", "no tree"));
+    if (t) box.append(tree(t, [])); else box.append(el("p", "no tree"));
     trees.append(box);
   }
   panel.append(trees);
@@ -311,12 +341,73 @@ function move(by) {
   step = Math.max(0, Math.min(current.steps.length - 1, step + by)); draw();
 }
 document.addEventListener("keydown", (e) => {
+  if (e.target && e.target.tagName === "INPUT") return;
   if (e.key === "ArrowRight") move(1);
   if (e.key === "ArrowLeft") move(-1);
 });
-const first = doc.images.find((i) => i.pixels.length);
-if (first) choose(first.id, first.pixels[0][0], first.pixels[0][1]);
+function firstPixel() {
+  const wanted = live && live.pixel;
+  if (wanted && doc.images.length) return choose(doc.images[0].id, wanted[0], wanted[1]);
+  const first = doc.images.find((i) => i.pixels.length);
+  if (first) choose(first.id, first.pixels[0][0], first.pixels[0][1]);
+}
+function liveTools() {
+  const form = el("form"); form.className = "tools";
+  const field = (label, name, value, kind) => {
+    const l = el("label", label + " "); const input = el(kind === "select" ? "select" : "input");
+    input.name = name;
+    if (kind === "select") for (const n of live.scenes) { const o = el("option", n); o.value = n;
+      if (n === value) o.selected = true; input.append(o); }
+    else { input.type = "number"; input.step = "any"; input.value = value; }
+    l.append(input); form.append(l, " "); return input;
+  };
+  const p = live.params;
+  field("scene", "scene", p.scene, "select");
+  field("recursion depth", "recursion_depth", p.recursion_depth ?? "");
+  field("shadow epsilon", "shadow_epsilon", p.shadow_epsilon ?? "");
+  field("reflection epsilon", "reflection_epsilon", p.reflection_epsilon ?? "");
+  const go = el("button", "show"); go.type = "submit"; form.append(go);
+  const banner = el("p", "", "changed"); banner.id = "changed"; form.append(banner);
+  form.addEventListener("submit", (event) => {
+    event.preventDefault();
+    const params = {};
+    for (const [k, v] of new FormData(form)) if (v !== "") params[k] = v;
+    load(params, null);
+  });
+  return form;
+}
+function load(params, pixel) {
+  live.params = params; live.pixel = pixel;
+  history.replaceState(null, "", "?" + new URLSearchParams({...params, token: live.token,
+    ...(pixel ? {pixel: pixel.join(",")} : {})}));
+  return api("/api/view", params).then((body) => { doc = {...body, live}; render(); firstPixel(); })
+    .catch((e) => { root.textContent = ""; root.append(el("p", "could not show it: " + e.message)); });
+}
+if (live) {
+  const query = new URLSearchParams(location.search);
+  const params = {};
+  for (const k of ["scene", "recursion_depth", "shadow_epsilon", "reflection_epsilon"]) {
+    if (query.get(k)) params[k] = query.get(k);
+  }
+  const pixel = query.get("pixel") ? query.get("pixel").split(",").map(Number) : null;
+  load(params, pixel);
+  let seen = null;
+  const watch = () => api("/api/status", {}).then((status) => {
+    if (seen === null) { seen = status.modified; document.body.dataset.watching = "1"; return; }
+    if (status.modified !== seen) {
+      const banner = document.getElementById("changed"); banner.textContent = "";
+      const again = el("button", "your file changed: check again"); again.type = "button";
+      again.onclick = () => { seen = status.modified; banner.textContent = ""; load(live.params, live.pixel); };
+      banner.append(again);
+      return;
+    }
+  }).catch(() => {});
+  watch();
+  setInterval(watch, 1500);
+} else {
+  render(); firstPixel();
+}
 """
 
 
-__all__ = ["MAX_PER_IMAGE", "MAX_PIXELS", "VERSION", "view_document", "view_page"]
+__all__ = ["MAX_PER_IMAGE", "MAX_PIXELS", "VERSION", "image_entry", "trace_pixels", "view_document", "view_page"]
