@@ -81,3 +81,11 @@ def test_cgfs_grade_step_through_writes_a_page_per_graded_hand_in_linked_from_it
     assert 'href="step-through.html"' in (bob / "feedback.html").read_text()
     assert "reflect_ray" in (bob / "step-through.html").read_text()
     assert not (tmp_path / "out" / "submissions" / "eve.ipynb" / "step-through.html").exists()
+
+
+@pytest.mark.parametrize("width", [390, 1366])
+def test_the_page_fits_a_phone_and_a_laptop_without_scrolling_sideways(browser, page_file, width):  # noqa: F811
+    page = browser.new_page(viewport={"width": width, "height": 800})
+    page.goto(page_file.as_uri())
+    page.locator("#pixel .step h3").wait_for()
+    assert page.evaluate("document.documentElement.scrollWidth") <= width

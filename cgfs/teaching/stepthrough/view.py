@@ -186,10 +186,12 @@ def view_page(document: dict, connect: bool = False) -> str:
     data = json.dumps(json_safe(document), allow_nan=False, default=str)
     # no < > & in the data block at all (each only ever in a JSON string): nothing in it can end or restart a script
     data = data.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+    how = ("Choose a scene and its options, then click any pixel of an image" if document.get("live") else
+           f"{document['file']}: {document['summary']}. Click a marked pixel of an image (or choose it from its "
+           "list)")  # fmt: skip
     parts = [
-        html.paragraph(f"{document['file']}: {document['summary']}. Click a marked pixel of an image (or choose "
-                       "it from its list) to see the two call trees, then step through the calls with the buttons "
-                       "or the arrow keys."),  # fmt: skip
+        html.paragraph(f"{how} to see the two call trees, then step through the calls with the buttons or the "
+                       "arrow keys."),  # fmt: skip
         html.Markup('<div id="view"><p>This page needs JavaScript to show the trees; the images and the '
                     "commands below work without it.</p></div>"),
         html.Markup(f'<script type="application/json" id="view-data">{data}</script>'),
@@ -203,12 +205,16 @@ VIEW_STYLE = """
 .images { display: flex; flex-wrap: wrap; gap: 12px; }
 .images figure { margin: 0; }
 .images img { width: 192px; height: auto; image-rendering: pixelated; cursor: crosshair; }
-.trees { display: grid; grid-template-columns: repeat(auto-fit, minmax(300px, 1fr)); gap: 12px; }
+.trees { display: grid; grid-template-columns: repeat(auto-fit, minmax(min(300px, 100%), 1fr)); gap: 12px; }
+.step table { display: block; overflow-x: auto; max-width: 100%; }
+.step td { word-break: break-all; }
+.trees ol { overflow-x: auto; }
+#view { max-width: 100%; }
 .trees ol { padding-left: 1.2rem; font-family: ui-monospace, monospace; font-size: .82rem; }
 .trees li.current > span { background: #ffe08a; }
 .trees li.diverges > span { outline: 2px solid #b3261e; }
 .differs { background: #f9d0cc; }
-pre.code { font-size: .8rem; overflow-x: auto; background: #f6f6f6; padding: .4rem; }
+pre.code { font-size: .8rem; overflow-x: auto; max-width: 100%; background: #f6f6f6; padding: .4rem; }
 button { font: inherit; }
 """
 
@@ -228,7 +234,7 @@ const api = (path, params) => {
 function render() {
   root.textContent = "";
   if (live) root.append(liveTools());
-  root.append(el("p", doc.file + ": " + doc.summary + "."));
+  if (live) root.append(el("p", doc.file + ": " + doc.summary + "."));
   const matching = doc.images.filter((i) => !i.differing);
   for (const image of doc.images.filter((i) => i.differing || live)) {
     const section = el("section"); section.append(el("h2", image.title + " (" + image.scene + ")"));
