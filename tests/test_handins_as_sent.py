@@ -136,3 +136,17 @@ def test_an_export_zip_of_a_large_class_is_read_with_a_class_s_bounds(tmp_path):
     found = discover([tmp_path / "class.zip"]).submissions
     assert len(found) == 2500  # a hand-in may hold 2,000 files; a class's export more
     assert {s.identity.convention for s in found} == {"canvas"} and all(s.code == "x = 1\n" for s in found)
+
+
+def test_a_zip_made_without_the_utf8_flag_keeps_its_accented_names(tmp_path):
+    """Info-ZIP and macOS write UTF-8 names without the flag that says so; Python would read them as cp437."""
+    from cgfs.teaching.grading.discovery import discover
+
+    placeholder = "Zoxx Mxxller_4410001_assignsubmission_file_"  # the same length in bytes as the real name
+    real = "Zoë Müller_4410001_assignsubmission_file_"
+    assert len(placeholder.encode()) == len(real.encode())
+    data = _zip_bytes({f"{placeholder}/chapter4.py": BOOK, "Olga Ivanova_4410002_assignsubmission_file_/c.py": BOOK})
+    assert data.count(placeholder.encode()) == 2  # its local header and its central directory entry
+    (tmp_path / "export.zip").write_bytes(data.replace(placeholder.encode(), real.encode()))
+    keys = sorted(s.key for s in discover([tmp_path / "export.zip"]).submissions)
+    assert keys == ["Olga Ivanova_4410002_assignsubmission_file_", real]

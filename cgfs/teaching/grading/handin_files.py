@@ -299,7 +299,7 @@ def zip_bytes(data: bytes, what: str, export: bool = False) -> list[File]:
     budget = _Budget(what, MAX_EXPORT_ZIP_ENTRIES, MAX_EXPORT_ZIP_BYTES, "an export") if export else _Budget(what)
     files = []
     for m in members:
-        name = m.filename.replace("\\", "/")
+        name = _member_name(m).replace("\\", "/")
         parts = [p for p in name.split("/") if p not in ("", ".")]
         if any(is_litter(p) for p in parts):
             continue
@@ -313,6 +313,17 @@ def zip_bytes(data: bytes, what: str, export: bool = False) -> list[File]:
             continue
         files.append(File("/".join(parts), m.file_size, _zip_reader(archive, m, what)))
     return files
+
+
+def _member_name(member: zipfile.ZipInfo) -> str:
+    """A member's name as its maker meant it: a zip without the UTF-8 flag (Info-ZIP's, macOS's) still holds
+    UTF-8 bytes, which Python decodes as cp437 (``ZoÃ«`` for ``Zoë``); those are decoded as UTF-8 again."""
+    if member.flag_bits & 0x800:
+        return member.filename
+    try:
+        return member.filename.encode("cp437").decode("utf-8")
+    except (UnicodeEncodeError, UnicodeDecodeError):
+        return member.filename
 
 
 def _zip_reader(archive: zipfile.ZipFile, member: zipfile.ZipInfo, what: str) -> Callable[[], bytes]:
