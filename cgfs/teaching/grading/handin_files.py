@@ -263,7 +263,7 @@ def _reader(root: int, parts: tuple[str, ...], listed: os.stat_result, what: str
 
 #: The bounds of an LMS's export zip given as the input (a class of hand-ins): entries, and bytes uncompressed.
 MAX_EXPORT_ZIP_ENTRIES = 20_000
-MAX_EXPORT_ZIP_BYTES = 500_000_000
+MAX_EXPORT_ZIP_BYTES = 200_000_000
 
 
 def zip_files(name: str, dir_fd: int | None = None, what: str | None = None, export: bool = False) -> list[File]:
