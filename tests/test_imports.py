@@ -169,14 +169,14 @@ def test_the_import_graph_has_no_cycle_but_the_known_ones():
 
 
 #: The harness's rooms (cgfs/teaching/*/), and the other rooms each may import: the layering a reader
-#: sees in the folder names.  Grading uses checking, never the reverse; isolation knows no chapter,
-#: check or grade; material is read by everyone and reads no one.
+#: sees in the folder names.  Grading uses checking (and the step-through, for each feedback's page), never
+#: the reverse; isolation knows no chapter, check or grade; material is read by everyone and reads no one.
 ROOM_RULES = {
     "isolation": set(),
     "material": set(),
     "checking": {"material", "isolation"},
     "stepthrough": {"material", "checking"},
-    "grading": {"material", "isolation", "checking"},
+    "grading": {"material", "isolation", "checking", "stepthrough"},
     "gradescope": {"material", "checking", "grading"},
 }
 

@@ -130,8 +130,13 @@ def test_a_student_clicks_a_pixel_steps_changes_an_option_follows_a_link_and_rec
     assert page.locator("#pixel p").nth(1).text_content() != where
     page.get_by_role("button", name="back").click()
     assert page.locator("#pixel p").nth(1).text_content() == where
+    page.locator("#checks h2", has_text="score").wait_for(timeout=60_000)  # the checks' panel, once they ran
+    link = page.get_by_role("button", name="show pixel")
+    assert link.count() >= 1  # a failing image check links the pixel it is about
+    link.first.click()
+    panel.locator("h2", has_text="Pixel (").wait_for()
     page.locator("input[name=recursion_depth]").fill("0")  # a scene option: the view is rendered again
-    page.get_by_role("button", name="show").click()
+    page.get_by_role("button", name="show", exact=True).click()
     page.wait_for_function("() => new URLSearchParams(location.search).get('recursion_depth') === '0'")
     page.locator("#view h2").first.wait_for()
     page.wait_for_function("() => document.body.dataset.watching === '1'")  # the page knows the file's time

@@ -14,6 +14,8 @@ file:
   its first differing pixel (the shape of ``cgfs check --html``'s);
 - ``/api/pixel?image=&x=&y=`` (and the same options) one pixel's entry: both
   trees, the first divergence, the steps;
+- ``/api/checks`` the chapter's checks of the file as it is (computed once per change), each failing
+  image check with the view and pixel it is about;
 - ``/api/status`` when the file last changed, for the page's "check again".
 
 The student's code runs only in the sandbox, one child per answer, as ``cgfs
@@ -138,6 +140,33 @@ class Studio:
                                    file=self.path.name, modules=modules)  # fmt: skip
         return next(iter(entries.values()))
 
+    def checks(self, query: dict) -> dict:
+        """The chapter's checks of the file as it is now (kept until it changes), each failing image check with
+        the view and pixel it is about, as the page's links."""
+        from ..checking.plan import checks_of
+
+        modified = self.status()["modified"]
+        with self.lock:
+            if getattr(self, "_checked", (None, None))[0] != modified:
+                source, modules = self._source()
+                exercises = list(self.chapter.exercises)
+                report = self.checker.check(source, exercises, name=self.path.name, file=self.path.name,
+                                            integrated=False, modules=modules)  # fmt: skip
+                rows = []
+                for r, spec in zip(report.results, checks_of(exercises)):
+                    row = {"title": r.title, "passed": r.passed, "points": r.points, "max_points": r.max_points,
+                           "message": "" if r.passed else visible(r.message, 600)}  # fmt: skip
+                    if r.image is not None and not r.passed and r.image.first is not None:
+                        _, options = self.checker.plan.image_setup(spec.image)
+                        row["view"] = {"scene": spec.image.scene, "recursion_depth": options.recursion_depth,
+                                       "shadow_epsilon": options.shadow_epsilon,
+                                       "reflection_epsilon": options.reflection_epsilon}  # fmt: skip
+                        row["pixel"] = list(r.image.first)
+                    rows.append(row)
+                summary = f"score {report.score:g}/{report.max_score:g}"
+                self._checked = (modified, {"summary": summary, "checks": rows})
+            return self._checked[1]
+
     def status(self) -> dict:
         try:
             return {"modified": str(os.stat(self.path).st_mtime_ns)}  # a string: JavaScript numbers round it
@@ -178,7 +207,8 @@ def handler_for(studio: Studio):
             query = {k: v[-1] for k, v in parse_qs(url.query, max_num_fields=20).items()}
             if not secrets.compare_digest(query.get("token", ""), studio.token):
                 return self._json(403, {"error": "the token of the studio's URL is missing or wrong"})
-            routes = {"/": None, "/api/view": studio.view, "/api/pixel": studio.pixel, "/api/status": None}
+            routes = {"/": None, "/api/view": studio.view, "/api/pixel": studio.pixel, "/api/checks": studio.checks,
+                      "/api/status": None}  # fmt: skip
             if url.path not in routes:
                 return self._json(404, {"error": "no such page"})
             try:

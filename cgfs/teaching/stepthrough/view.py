@@ -41,7 +41,8 @@ from ..checking.report_views import json_safe
 from ..checking.results import differing
 from ..checking.runner import run_tasks
 from ..material.student_file import reference_listings
-from .pixel_trace import first_divergence, node_at, record_pixel
+from .pixel_trace import PixelTrace, first_divergence, node_at, record_pixel
+from .ray_pictures import trace_svg
 
 #: Most pixels whose trees one page carries, and most per image (the first differing one included).
 MAX_PIXELS = 24
@@ -130,6 +131,16 @@ def image_entry(key: str, title: str, image, options, pixels) -> dict:
     }  # fmt: skip
 
 
+def _rays(scene, options, pixel, reference, student, divergence, contract) -> str:
+    """The pixel's rays from the camera and from above, the student's dashed over the reference's, as SVG data."""
+    trace = PixelTrace(scene, options, pixel, reference, contract, submission_tree=student, divergence=divergence)
+    try:
+        svg = trace_svg(trace)
+    except Exception:  # a tree the pictures cannot read (a crash midway): the trees still show it
+        return ""
+    return "data:image/svg+xml;base64," + base64.b64encode(svg.encode("utf-8")).decode("ascii")
+
+
 def trace_pixels(checker, source: str, wanted: list, *, file: str, modules: dict | None = None) -> dict:
     """The document's entries of ``wanted`` pixels (``(image id, scene, options, (column, row))``), keyed
     ``"<image id>:<x>,<y>"``: the student's trees from one sandboxed child, the reference's from this process."""
@@ -149,6 +160,7 @@ def trace_pixels(checker, source: str, wanted: list, *, file: str, modules: dict
             "image": key, "pixel": [column, row], "reference": reference, "student": student,
             "error": None if student is not None else visible(answer.error if answer else "not traced", 300),
             "divergence": divergence, "steps": _steps(student, reference),
+            "rays": _rays(scene, options, (column, row), reference, student, divergence, chapter.contract),
         }  # fmt: skip
     return pixels
 
@@ -210,6 +222,8 @@ VIEW_STYLE = """
 .step td { word-break: break-all; }
 .trees ol { overflow-x: auto; }
 #view { max-width: 100%; }
+img.rays { max-width: 100%; height: auto; }
+.trees li > span { cursor: pointer; }
 .trees ol { padding-left: 1.2rem; font-family: ui-monospace, monospace; font-size: .82rem; }
 .trees li.current > span { background: #ffe08a; }
 .trees li.diverges > span { outline: 2px solid #b3261e; }
@@ -337,6 +351,13 @@ function draw() {
     trees.append(box);
   }
   panel.append(trees);
+  if (current.rays) {
+    const figure = el("figure"); const img = el("img"); img.src = current.rays; img.className = "rays";
+    img.alt = "the rays of pixel (" + current.pixel[0] + ", " + current.pixel[1] + ") from the camera and from " +
+      "above: the reference's, and yours dashed";
+    figure.append(img, el("figcaption", "the rays, from the camera and from above: the reference's, yours dashed"));
+    panel.append(figure);
+  }
   for (const item of panel.querySelectorAll(".trees li")) {
     if (s && item.dataset.at === s.at.join()) item.classList.add("current");
     if (d && item.dataset.at === d.at.join()) item.classList.add("diverges");
@@ -386,8 +407,27 @@ function load(params, pixel) {
   live.params = params; live.pixel = pixel;
   history.replaceState(null, "", "?" + new URLSearchParams({...params, token: live.token,
     ...(pixel ? {pixel: pixel.join(",")} : {})}));
-  return api("/api/view", params).then((body) => { doc = {...body, live}; render(); firstPixel(); })
+  return api("/api/view", params).then((body) => { doc = {...body, live}; render(); firstPixel(); checks(); })
     .catch((e) => { root.textContent = ""; root.append(el("p", "could not show it: " + e.message)); });
+}
+function checks() {
+  const box = el("section"); box.id = "checks"; box.append(el("h2", "The checks"));
+  box.append(el("p", "checking your file...")); root.prepend(box);
+  api("/api/checks", {}).then((body) => {
+    box.textContent = ""; box.append(el("h2", "The checks: " + body.summary));
+    const list = el("ul");
+    for (const c of body.checks) {
+      const item = el("li", (c.passed ? "\u2713 " : "\u2717 ") + c.title + " (" + c.points + "/" + c.max_points + ")");
+      if (c.message) item.append(el("div", c.message, "message"));
+      if (c.view) {
+        const go = el("button", "show pixel (" + c.pixel[0] + ", " + c.pixel[1] + ")"); go.type = "button";
+        const view = {}; for (const [k, v] of Object.entries(c.view)) if (v !== null) view[k] = String(v);
+        go.onclick = () => load(view, c.pixel); item.append(" ", go);
+      }
+      list.append(item);
+    }
+    box.append(list);
+  }).catch((e) => { box.textContent = ""; box.append(el("p", "the checks could not run: " + e.message)); });
 }
 if (live) {
   const query = new URLSearchParams(location.search);
