@@ -58,6 +58,10 @@ def test_a_differing_pixel_shows_the_divergence_and_the_calls_step_forward_and_b
     assert page.locator("#pixel .step h3").text_content() == "reflect_ray"
     assert page.locator("#pixel td.differs").count() >= 1  # the result that differs is marked
     assert "the book's, listing" in panel.text_content() and "your reflect_ray" in panel.text_content()
+    call = page.locator("#pixel .trees li > span[role=button]").first  # a call in a tree, from the keyboard
+    call.focus()
+    page.keyboard.press("Enter")
+    assert "step 1 of" in page.locator("#pixel p").nth(1).text_content()
     buttons = page.locator("section button", has_text="(")
     assert buttons.count() >= 2
     buttons.nth(1).click()

@@ -70,8 +70,24 @@ def test_the_server_answers_only_with_its_token_only_its_own_paths_and_never_a_f
     assert code == 400 and "is not one of this chapter's" in json.loads(body)["error"]
     code, body = _get(f"{base}/api/pixel?token={token}&scene={SCENE}&x=999&y=1")
     assert code == 400 and "outside" in json.loads(body)["error"]
+    for bad, words in (("lighting=bright", "lighting must be"), ("camera=1,2", "camera must be X,Y,Z"),
+                       ("shadows=maybe", "shadows must be"), ("recursion_depth=1.5", "recursion_depth must be")):
+        code, body = _get(f"{base}/api/view?token={token}&scene={SCENE}&{bad}")
+        assert code == 400 and words in json.loads(body)["error"], bad
     code, body = _get(f"{base}/?token={token}")
     assert code == 200 and b"connect-src 'self'" in body and b"<script>" in body
+
+
+def test_lighting_shadows_and_the_camera_change_the_view(studio):
+    _, url, _ = studio
+    base, token = url.split("/?token=")
+    seen = {}
+    for options in ("recursion_depth=0", "recursion_depth=0&lighting=none", "recursion_depth=0&shadows=off",
+                    "recursion_depth=0&camera=0.5,0.5,-1"):  # fmt: skip
+        code, body = _get(f"{base}/api/view?token={token}&scene={SCENE}&{options}")
+        assert code == 200, body
+        seen[options] = json.loads(body)["images"][0]["reference"]
+    assert len(set(seen.values())) == 4  # each option renders another reference image
 
 
 def test_the_view_and_a_pixel_come_back_as_the_documented_json(studio):

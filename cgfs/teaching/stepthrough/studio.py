@@ -8,7 +8,7 @@ file:
 
 - ``/`` the page (:func:`cgfs.teaching.stepthrough.view.view_page` with the
   live part of :data:`~cgfs.teaching.stepthrough.view.VIEW_SCRIPT`);
-- ``/api/view?scene=&recursion_depth=&shadow_epsilon=&reflection_epsilon=``
+- ``/api/view?scene=&recursion_depth=&shadow_epsilon=&reflection_epsilon=&lighting=&shadows=&camera=``
   the document of one render of the chapter's scene with those options:
   the student's image beside the reference's, the difference, the trees of
   its first differing pixel (the shape of ``cgfs check --html``'s);
@@ -31,6 +31,7 @@ import os
 import secrets
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
@@ -84,6 +85,22 @@ class Studio:
             if not low <= value <= high or (isinstance(low, int) and float(query[key]) != value):
                 raise BadRequest(f"{key} must be from {low} to {high}, got {query[key]!r}")
             overrides[key] = value
+        if query.get("lighting") not in (None, ""):
+            if query["lighting"] not in ("none", "diffuse", "specular"):
+                raise BadRequest(f"lighting must be none, diffuse or specular, got {query['lighting']!r}")
+            overrides["lighting"] = query["lighting"]
+        if query.get("shadows") not in (None, ""):
+            if query["shadows"] not in ("on", "off"):
+                raise BadRequest(f"shadows must be on or off, got {query['shadows']!r}")
+            overrides["shadows"] = query["shadows"] == "on"
+        if query.get("camera") not in (None, ""):
+            try:
+                position = tuple(float(v) for v in query["camera"].split(","))
+            except ValueError:
+                position = ()
+            if len(position) != 3 or not all(abs(v) <= 1e4 for v in position):
+                raise BadRequest(f"camera must be X,Y,Z (three numbers), got {query['camera']!r}")
+            scene = replace(scene, camera_position=position)
         return scene, resolve_options(scene, width=SIZE, height=SIZE, **overrides)
 
     def _default_scene(self) -> str:
@@ -91,7 +108,7 @@ class Studio:
         return integrated.scene if integrated is not None else self.scenes[0]
 
     def _image(self, source, modules, scene, options):
-        task = Task(f"studio:{scene.name}", "render", scene, options, target=None)
+        task = Task(f"studio:{scene.name}:{scene.camera_position}", "render", scene, options, target=None)
         answer = run_tasks(source, [task], self.checker.limits, chapter=self.chapter.contract,
                            source_name=self.path.name, modules=modules).answers[task.id]  # fmt: skip
         from ...canvas import quantize

@@ -303,10 +303,13 @@ function tree(node, at) {
     const here = [...at, k];
     const item = el("li"); const words = el("span", call.function + " -> " + show(call.result));
     item.append(words); item.dataset.at = here.join();
+    words.tabIndex = 0; words.setAttribute("role", "button");  // reachable and chosen from the keyboard too
     words.addEventListener("click", () => {
       const j = current.steps.findIndex((s) => s.at.join() === here.join());
       if (j >= 0) { step = j; draw(); }
     });
+    words.addEventListener("keydown", (e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault();
+      words.click(); } });
     if (call.calls && call.calls.length) item.append(tree(call, here));
     list.append(item);
   });
@@ -368,7 +371,7 @@ function move(by) {
   step = Math.max(0, Math.min(current.steps.length - 1, step + by)); draw();
 }
 document.addEventListener("keydown", (e) => {
-  if (e.target && e.target.tagName === "INPUT") return;
+  if (e.target && ["INPUT", "SELECT"].includes(e.target.tagName)) return;
   if (e.key === "ArrowRight") move(1);
   if (e.key === "ArrowLeft") move(-1);
 });
@@ -380,19 +383,23 @@ function firstPixel() {
 }
 function liveTools() {
   const form = el("form"); form.className = "tools";
-  const field = (label, name, value, kind) => {
-    const l = el("label", label + " "); const input = el(kind === "select" ? "select" : "input");
+  const field = (label, name, value, choices) => {
+    const l = el("label", label + " "); const input = el(choices ? "select" : "input");
     input.name = name;
-    if (kind === "select") for (const n of live.scenes) { const o = el("option", n); o.value = n;
-      if (n === value) o.selected = true; input.append(o); }
-    else { input.type = "number"; input.step = "any"; input.value = value; }
+    if (choices) for (const n of choices) { const o = el("option", n || "(the scene's)"); o.value = n;
+      if (n === (value ?? "")) o.selected = true; input.append(o); }
+    else { input.type = name === "camera" ? "text" : "number"; input.step = "any"; input.value = value ?? "";
+      if (name === "camera") input.placeholder = "X,Y,Z"; }
     l.append(input); form.append(l, " "); return input;
   };
   const p = live.params;
-  field("scene", "scene", p.scene, "select");
-  field("recursion depth", "recursion_depth", p.recursion_depth ?? "");
-  field("shadow epsilon", "shadow_epsilon", p.shadow_epsilon ?? "");
-  field("reflection epsilon", "reflection_epsilon", p.reflection_epsilon ?? "");
+  field("scene", "scene", p.scene, live.scenes);
+  field("recursion depth", "recursion_depth", p.recursion_depth);
+  field("shadow epsilon", "shadow_epsilon", p.shadow_epsilon);
+  field("reflection epsilon", "reflection_epsilon", p.reflection_epsilon);
+  field("lighting", "lighting", p.lighting, ["", "none", "diffuse", "specular"]);
+  field("shadows", "shadows", p.shadows, ["", "on", "off"]);
+  field("camera at", "camera", p.camera);
   const go = el("button", "show"); go.type = "submit"; form.append(go);
   const banner = el("p", "", "changed"); banner.id = "changed"; form.append(banner);
   form.addEventListener("submit", (event) => {
@@ -432,7 +439,8 @@ function checks() {
 if (live) {
   const query = new URLSearchParams(location.search);
   const params = {};
-  for (const k of ["scene", "recursion_depth", "shadow_epsilon", "reflection_epsilon"]) {
+  for (const k of ["scene", "recursion_depth", "shadow_epsilon", "reflection_epsilon", "lighting", "shadows",
+                   "camera"]) {
     if (query.get(k)) params[k] = query.get(k);
   }
   const pixel = query.get("pixel") ? query.get("pixel").split(",").map(Number) : null;
