@@ -11,6 +11,7 @@ what it finds comes back as an :class:`OwnHelper` note that costs no points.
 
 from __future__ import annotations
 
+import ast
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -69,8 +70,8 @@ def own_earlier(source: str, contract: ChapterContract) -> dict[str, Path]:
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return {}
     stubs = {name for name, _ in stub_definitions(source, contract.earlier)}
-    defined = {node.name for node in tree.body if getattr(node, "name", None) in contract.earlier
-               and node.__class__.__name__ == "FunctionDef" and node.name not in stubs}  # fmt: skip
+    defined = {node.name for node in tree.body
+               if isinstance(node, ast.FunctionDef) and node.name in contract.earlier and node.name not in stubs}
     return {name: folder for name, folder in contract.earlier.items() if name in defined}
 
 

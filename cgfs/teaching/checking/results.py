@@ -19,13 +19,17 @@ class ImageComparison:
     first: tuple[int, int] | None  #: ``(column, row)`` of the first differing pixel
     scene: str = ""
 
-    def side_by_side(self, scale: int = 3) -> np.ndarray:
-        """yours | reference | difference (differing pixels red on grey), enlarged ``scale`` times."""
+    def difference(self) -> np.ndarray:
+        """The difference map: differing pixels red on the reference's image darkened to grey."""
         mask = differing(self.yours, self.reference)
         grey = (0.3 * self.reference.mean(axis=2, keepdims=True)).astype(np.uint8).repeat(3, axis=2)
         grey[mask] = (255, 40, 40)
+        return grey
+
+    def side_by_side(self, scale: int = 3) -> np.ndarray:
+        """yours | reference | difference (differing pixels red on grey), enlarged ``scale`` times."""
         gap = np.full((self.yours.shape[0], 2, 3), 255, dtype=np.uint8)
-        strip = np.concatenate([self.yours, gap, self.reference, gap, grey], axis=1)
+        strip = np.concatenate([self.yours, gap, self.reference, gap, self.difference()], axis=1)
         return strip.repeat(scale, axis=0).repeat(scale, axis=1)
 
 

@@ -9,16 +9,22 @@ any control character.  The summary's charts are inline SVG drawn by
 
 from __future__ import annotations
 
+import csv
+import importlib
+import inspect
+import io
+import shutil
 from collections import Counter
 from pathlib import Path
 from urllib.parse import quote
 
 from ... import report as html
-from ...safetext import visible
+from ...files import write_atomically
+from ...safetext import csv_cell, visible
 from ...words import plural
 from ..checking.report_views import image_name
 from .lms_names import handed_in_name
-from .similarity import THRESHOLD
+from .similarity import THRESHOLD, similar_pairs
 
 #: Where ``DIR/summary.html`` finds each submission's folder (``grade.SUBMISSIONS``).
 _SUBMISSIONS = "submissions"
@@ -202,16 +208,6 @@ def write_similar(out: Path, submissions: list, chapter) -> list:
 
     The starter and the chapter's listings are everyone's code and count for no one.
     """
-    import csv
-    import importlib
-    import inspect
-    import io
-    import shutil
-
-    from ...files import write_atomically
-    from ...safetext import csv_cell
-    from .similarity import similar_pairs
-
     graded = [s for s in submissions if s.code is not None]
     shared = [inspect.getsource(importlib.import_module(m)) for m in chapter.contract.listings]
     starter = chapter.folder / "exercises" / "starter.py"

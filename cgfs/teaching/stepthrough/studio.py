@@ -35,12 +35,13 @@ from dataclasses import replace
 from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
+from ...canvas import quantize
 from ...errors import CgfsError
 from ...options import resolve_options
 from ...safetext import visible
 from ..checking.answers import Task
 from ..checking.report_views import json_safe
-from ..checking.results import compare_images
+from ..checking.results import compare_images, differing
 from ..checking.runner import run_tasks
 from ..material.student_file import imported_modules, modules_beside, read_source
 from .view import _sample, _sources, image_entry, trace_pixels, view_page
@@ -111,8 +112,6 @@ class Studio:
         task = Task(f"studio:{scene.name}:{scene.camera_position}", "render", scene, options, target=None)
         answer = run_tasks(source, [task], self.checker.limits, chapter=self.chapter.contract,
                            source_name=self.path.name, modules=modules).answers[task.id]  # fmt: skip
-        from ...canvas import quantize
-
         references = self.checker.trusted.reference_images(task)
         if not answer.ok:  # shown black, with why: a click on a pixel still traces it (and shows where it fails)
             return compare_images(references[0] * 0, references, scene.name), visible(answer.error, 300)
@@ -124,8 +123,6 @@ class Studio:
             source, modules = self._source()
             image, failed = self._image(source, modules, scene, options)
             key = f"studio-{scene.name}"
-            from ..checking.results import differing
-
             mask = differing(image.yours, image.reference)
             pixels = _sample(mask, image.first, 1) if mask.any() and not failed else []
             entries = trace_pixels(self.checker, source, [(key, scene, options, p) for p in pixels],

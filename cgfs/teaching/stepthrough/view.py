@@ -25,6 +25,7 @@ being attached to an LMS comment.
 
 from __future__ import annotations
 
+import ast
 import base64
 import inspect
 import json
@@ -53,13 +54,6 @@ VERSION = 1
 
 def _png(image: np.ndarray) -> str:
     return "data:image/png;base64," + base64.b64encode(encode_png(image)).decode("ascii")
-
-
-def _difference(yours: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    mask = differing(yours, reference)
-    grey = (0.3 * reference.mean(axis=2, keepdims=True)).astype(np.uint8).repeat(3, axis=2)
-    grey[mask] = (255, 40, 40)
-    return grey
 
 
 def _sample(mask: np.ndarray, first, most: int) -> list[tuple[int, int]]:
@@ -103,7 +97,7 @@ def _sources(source: str, chapter) -> dict:
     theirs = {}
     if tree is not None:
         for node in tree.body:
-            if getattr(node, "name", None) in chapter.functions and node.__class__.__name__ == "FunctionDef":
+            if isinstance(node, ast.FunctionDef) and node.name in chapter.functions:
                 theirs[node.name] = "\n".join(lines[node.lineno - 1 : node.end_lineno])
     reference = reference_listings(chapter.contract)
     listing = {}
@@ -126,7 +120,7 @@ def image_entry(key: str, title: str, image, options, pixels) -> dict:
         "id": key, "title": title, "scene": image.scene, "width": options.width, "height": options.height,
         "recursion_depth": options.recursion_depth, "differing": int(mask.sum()),
         "yours": _png(image.yours), "reference": _png(image.reference),
-        "difference": _png(_difference(image.yours, image.reference)),
+        "difference": _png(image.difference()),
         "pixels": [list(p) for p in pixels],
     }  # fmt: skip
 
