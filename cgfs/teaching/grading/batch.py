@@ -17,14 +17,16 @@ Every file is written atomically, readable by the grader's user only (folders
 0700, files 0600), so no sandboxed child, which runs as another uid, can read
 the gradebook or another student's results.
 
-Resuming: a record holds the SHA-256 of the graded source together with the
-grading setup (cgfs's version, the material, the exercises, the limits).  A
-batch started again with the same ``--out`` keeps every record whose hash
-still matches, but never one of status ``grader-error`` (a fault of the
-grading machine, not of the submission), and grades only what is missing,
-changed or lost; since the
-gradebook is made from the records, no row is ever written twice.  Rows and
-folders of hand-ins that are no longer given are removed.
+Resuming: a record holds the SHA-256 of the graded source (and the modules it
+imports) together with the grading setup (cgfs's version, the material, the
+exercises).  A batch started again with the same ``--out`` keeps every record
+whose hash still matches, but never one of status ``grader-error`` (a fault of
+the grading machine, not of the submission), and grades only what is missing,
+changed or lost; since the gradebook is made from the records, no row is ever
+written twice.  Rows and folders of hand-ins that are no longer given are
+removed.  The limits live in the folder's marker (:mod:`.out_folder`): a
+change of limit regrades the rows it can change (``redo``), and ``only``
+regrades named hand-ins and keeps the rest as they are.
 
 Stopping: when ``stop`` is set (the command sets it on Ctrl-C, together with
 :func:`cgfs.teaching.isolation.sandbox.interrupt`), no further submission starts, the
