@@ -70,7 +70,8 @@ ONE_WORKER_TESTS = {
 SLOW = {"test_hostile.py", "test_autograder.py", "test_shared_machine.py", "test_integrity.py", "test_grade.py",
         "test_handins.py", "test_grading_order.py", "test_relay_channels.py", "test_kernels.py", "test_notebook.py",
         "test_teaching_diagnosis.py", "test_teaching_checks.py", "test_sandbox.py", "test_chapter2_teaching.py",
-        "test_chapter3_teaching.py", "test_chapter5_teaching.py"}  # fmt: skip
+        "test_chapter3_teaching.py", "test_chapter5_teaching.py", "test_regrade.py", "test_studio.py",
+        "test_stepthrough_page.py"}  # fmt: skip
 
 
 def pytest_collection_modifyitems(config, items):

@@ -8,7 +8,7 @@ import pytest
 
 from .test_grade import BOOK, grade
 
-pytestmark = pytest.mark.xdist_group("browser")
+pytestmark = pytest.mark.xdist_group("browser-summary")
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 WRONG = BOOK.replace("scale(2 * dot(N, R), N)", "scale(dot(N, R), N)")

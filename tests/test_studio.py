@@ -16,7 +16,7 @@ import pytest
 from .teaching import CHAPTER4
 from .test_pages_in_browser import browser  # noqa: F401 (the fixture)
 
-pytestmark = pytest.mark.xdist_group("browser")
+pytestmark = pytest.mark.xdist_group("browser-studio")
 
 WRONG_REFLECT = (CHAPTER4 / "right_book_style.py").read_text().replace("scale(2 * dot(N, R), N)", "scale(dot(N, R), N)")
 SCENE = "official-reflections-demo"
