@@ -12,8 +12,8 @@ where they part the dashed ray goes its own way.
 from __future__ import annotations
 
 import base64
-import io
 
+from ...canvas import encode_png
 from ...report import Markup, escape, note, paragraph, preformatted
 from ...safetext import visible
 from ...scene import PointLight
@@ -91,7 +91,7 @@ def _camera_panel(trace, segments, yours) -> str:
     w, h = options.width * scale, options.height * scale
     parts = [
         f'<image width="{w:.1f}" height="{h:.1f}" preserveAspectRatio="none" '
-        f'href="data:image/png;base64,{_png_base64(pixels)}" style="image-rendering:pixelated"/>'
+        f'href="{png_data(pixels)}" style="image-rendering:pixelated"/>'
     ]
 
     import numpy as np
@@ -191,9 +191,6 @@ def trace_html(trace) -> str:
     return "<div>" + "".join(parts) + "</div>"
 
 
-def _png_base64(pixels) -> str:
-    from PIL import Image
-
-    buffer = io.BytesIO()
-    Image.fromarray(pixels).save(buffer, format="PNG")
-    return base64.b64encode(buffer.getvalue()).decode("ascii")
+def png_data(pixels) -> str:
+    """8-bit RGB ``pixels`` as a ``data:`` URI of a PNG, for a page or an SVG that carries its images."""
+    return "data:image/png;base64," + base64.b64encode(encode_png(pixels)).decode("ascii")

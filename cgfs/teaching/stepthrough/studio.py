@@ -63,6 +63,7 @@ class Studio:
         self.lock = threading.Lock()  # one sandboxed child at a time: a student's machine, a student's file
         self.scenes = sorted(p.stem for p in chapter.scenes_dir.glob("*.toml"))
         self.token = secrets.token_urlsafe(24)
+        self._checked: tuple = (None, None)  #: (the file's modification time, the checks of it then)
 
     # ---- what the page asks ----
 
@@ -161,7 +162,7 @@ class Studio:
 
         modified = self.status()["modified"]
         with self.lock:
-            if getattr(self, "_checked", (None, None))[0] != modified:
+            if self._checked[0] != modified:
                 source, modules = self._source()
                 exercises = list(self.chapter.exercises)
                 report = self.checker.check(source, exercises, name=self.path.name, file=self.path.name,

@@ -33,7 +33,6 @@ import json
 import numpy as np
 
 from ... import report as html
-from ...canvas import encode_png
 from ...child.syntax import parse
 from ...safetext import visible
 from ..checking.answers import Task
@@ -43,17 +42,13 @@ from ..checking.results import differing
 from ..checking.runner import run_tasks
 from ..material.student_file import reference_listings
 from .pixel_trace import PixelTrace, first_divergence, node_at, record_pixel
-from .ray_pictures import trace_svg
+from .ray_pictures import png_data, trace_svg
 
 #: Most pixels whose trees one page carries, and most per image (the first differing one included).
 MAX_PIXELS = 24
 MAX_PER_IMAGE = 6
 #: The document's version: a reader checks it before reading the rest.
 VERSION = 1
-
-
-def _png(image: np.ndarray) -> str:
-    return "data:image/png;base64," + base64.b64encode(encode_png(image)).decode("ascii")
 
 
 def _sample(mask: np.ndarray, first, most: int) -> list[tuple[int, int]]:
@@ -119,8 +114,8 @@ def image_entry(key: str, title: str, image, options, pixels) -> dict:
     return {
         "id": key, "title": title, "scene": image.scene, "width": options.width, "height": options.height,
         "recursion_depth": options.recursion_depth, "differing": int(mask.sum()),
-        "yours": _png(image.yours), "reference": _png(image.reference),
-        "difference": _png(image.difference()),
+        "yours": png_data(image.yours), "reference": png_data(image.reference),
+        "difference": png_data(image.difference()),
         "pixels": [list(p) for p in pixels],
     }  # fmt: skip
 
