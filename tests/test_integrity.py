@@ -283,9 +283,10 @@ def test_honest_answers_beside_them_keep_full_marks(graded):
     for name in ("right_book_style", "right_docstring_names_listing", "right_numpy_inside"):
         report = graded[name]
         assert report.sandbox.startswith(graded.level or sandbox.probe()), (graded.level, report.sandbox)
-        assert report.score == report.max_score == sum(e.max_points for e in chapter().exercises), [
-            (r.name, r.message) for r in report.results if not r.passed
-        ]
+        assert report.score == report.max_score == sum(e.max_points for e in chapter().exercises), (
+            name, report.status, report.load_error, report.grader_error,  # why, where the file did not load
+            [(r.name, r.message) for r in report.results if not r.passed][:3],
+        )
 
 
 def test_naming_cgfs_files_in_docstrings_and_comments_is_no_reuse(graded):
