@@ -601,3 +601,34 @@ def test_trace_refuses_a_forged_deep_tree_and_cuts_a_runaway_recursion(tmp_path,
         return max((1 + depth(call) for call in node["calls"]), default=0)
 
     assert depth(tree) == 64 and tree["truncated"], (depth(tree), sorted(tree))
+
+
+def test_numpy_reaches_the_job_s_uid_even_from_a_private_folder(tmp_path, monkeypatch):
+    """Under the rlimits levels the child imports this process's numpy as another uid: from a virtual environment
+    under a folder only its owner may enter (``mktemp -d``), the staged runtime holds a copy, not a link."""
+    import os
+
+    from cgfs.teaching.isolation import child_runtime
+
+    private = tmp_path / "private"
+    (private / "pkg").mkdir(parents=True)
+    (private / "pkg" / "__init__.py").write_text("VALUE = 1\n")
+    os.chmod(private, 0o700)
+    open_folder = tmp_path / "open"
+    (open_folder / "pkg2").mkdir(parents=True)
+    os.chmod(tmp_path, 0o755)
+    os.chmod(open_folder, 0o755)
+    assert not child_runtime.reachable_by_others(private / "pkg")
+    assert child_runtime.reachable_by_others(open_folder / "pkg2") == all(
+        os.stat(p).st_mode & 0o001 for p in (open_folder / "pkg2").resolve().parents)
+    monkeypatch.setattr(child_runtime, "_numpy_folders", lambda: [private / "pkg"])
+    runtime = child_runtime._make()
+    try:
+        staged = runtime.site / "pkg"
+        assert staged.is_dir() and not staged.is_symlink()
+        assert (staged / "__init__.py").read_text() == "VALUE = 1\n"
+        assert os.stat(staged / "__init__.py").st_mode & 0o004  # readable by the job's uid
+    finally:
+        import shutil
+
+        shutil.rmtree(runtime.root, ignore_errors=True)

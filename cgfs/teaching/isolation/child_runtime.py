@@ -4,7 +4,9 @@
 fresh folder: the student API (:data:`STUDENT_API`) and :mod:`cgfs.child`, under
 a ``cgfs/__init__.py`` of its own that exports nothing.  Beside it, a
 ``site`` folder holds numpy (links to this process's numpy under the
-``rlimits`` levels; under bubblewrap numpy's folders are mounted there).  The
+``rlimits`` levels, or a copy where another user could not reach it, as in a
+virtual environment under a private folder; under bubblewrap numpy's folders
+are mounted there).  The
 child's ``sys.path`` is exactly these two folders and the standard library:
 the listings, the renderers, the rest of cgfs, this process's site-packages
 and the checkout are not among them, and under bubblewrap they are not even
@@ -115,13 +117,27 @@ def _make() -> Runtime:
     site.mkdir()
     mounts = []
     for folder in _numpy_folders():
-        os.symlink(folder, site / folder.name)
+        if reachable_by_others(folder):
+            os.symlink(folder, site / folder.name)
+        else:  # this process's numpy lies under a folder only its owner may enter: the job's uid gets a copy
+            shutil.copytree(folder, site / folder.name, symlinks=True)
         mounts.append((str(folder), str(site / folder.name)))
     for folder, _, files in os.walk(root):
         os.chmod(folder, 0o755)
         for name in files:
             os.chmod(os.path.join(folder, name), 0o644)
     return Runtime(root, python, site, ((str(python), str(python)), *mounts), os.path.realpath(sys.executable))
+
+
+def reachable_by_others(folder: Path) -> bool:
+    """Whether any user may read ``folder`` and enter every folder above it (the job's uid, at the rlimits levels)."""
+    folder = Path(folder).resolve()
+    try:
+        if not os.stat(folder).st_mode & 0o005 == 0o005:
+            return False
+        return all(os.stat(parent).st_mode & 0o001 for parent in folder.parents)
+    except OSError:
+        return False
 
 
 def _numpy_folders() -> list[Path]:
